@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(stereomap VERSION 0.1.0 LANGUAGES CXX)
+
+# Options are prefixed so that stereomap can be added to a larger build without clashes.
+option(STEREOMAP_BUILD_TESTS "Build the unit and end-to-end tests" ON)
+option(STEREOMAP_BUILD_BENCHMARKS "Build the Google Benchmark binaries in bench/" ON)
+option(STEREOMAP_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(STEREOMAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(httplib QUIET)
+
+include(cmake/StereomapModule.cmake)
+
+if(STEREOMAP_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+# Library modules, in dependency order (see docs/architecture.md).
+foreach(module core stereo vision mapping io sim pipeline viewer)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/stereomap/${module}/CMakeLists.txt)
+    add_subdirectory(stereomap/${module})
+  endif()
+endforeach()
+
+add_subdirectory(apps/stereomap)
+
+if(STEREOMAP_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt)
+  add_subdirectory(tests)
+endif()
+
+if(STEREOMAP_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

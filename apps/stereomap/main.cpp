@@ -1,0 +1,78 @@
+// The `stereomap` command line: parses arguments, calls the library, turns a failed Status into
+// one line on stderr and exit code 2.
+
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/stereomap/command.h"
+
+namespace stereomap::cli {
+
+std::vector<CommandSpec>& command_registry() {
+  static std::vector<CommandSpec> registry;
+  return registry;
+}
+
+namespace {
+
+// One line, no help dump: CLI11's messages already name the option and the rule.
+int report_parse_error(const CLI::App& app, const CLI::ParseError& e) {
+  if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) {
+    std::cout << app.help();
+    return kExitOk;
+  }
+  std::string msg = e.what();
+  std::replace(msg.begin(), msg.end(), '\n', ' ');
+  std::cerr << "stereomap: " << msg << " (see --help)\n";
+  return kExitError;
+}
+
+}  // namespace
+
+int run_main(int argc, char** argv) {
+  CLI::App app{"stereomap: 2D maps from a stereo camera in real time"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "stereomap 0.1.0");
+  auto& registry = command_registry();
+  std::sort(registry.begin(), registry.end(),
+            [](const CommandSpec& a, const CommandSpec& b) { return a.name < b.name; });
+  std::vector<std::pair<CLI::App*, Runner>> runners;
+  for (const auto& spec : registry) {
+    CLI::App* sub = app.add_subcommand(spec.name, spec.summary);
+    runners.emplace_back(sub, spec.setup(*sub));
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // Help for a subcommand is printed by that subcommand's own help formatter.
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) {
+      return app.exit(e);
+    }
+    return report_parse_error(app, e);
+  }
+  for (auto& [sub, runner] : runners) {
+    if (!sub->parsed()) continue;
+    Status st;
+    try {
+      st = runner();
+    } catch (const std::exception& e) {
+      st = Status::error(std::string("internal error: ") + e.what());
+    }
+    if (!st) {
+      std::string msg = st.message();
+      std::replace(msg.begin(), msg.end(), '\n', ' ');
+      std::cerr << "stereomap " << sub->get_name() << ": " << msg << "\n";
+      return kExitError;
+    }
+    return kExitOk;
+  }
+  return kExitError;
+}
+
+}  // namespace stereomap::cli
+
+int main(int argc, char** argv) { return stereomap::cli::run_main(argc, argv); }

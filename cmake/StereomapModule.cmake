@@ -1,0 +1,32 @@
+# Shared build settings for stereomap's own targets only (never for imported ones).
+add_library(stereomap_flags INTERFACE)
+target_compile_options(stereomap_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  -Wno-sign-conversion)
+if(STEREOMAP_WERROR)
+  target_compile_options(stereomap_flags INTERFACE -Werror)
+endif()
+if(STEREOMAP_SANITIZE)
+  target_compile_options(stereomap_flags INTERFACE -fsanitize=address,undefined
+    -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(stereomap_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
+# stereomap_add_module(NAME SOURCES a.cpp ... DEPS target ... TESTS a_test.cpp ...)
+# Makes the library stereomap_<name> with alias stereomap::<name>, and, when tests are on, one
+# gtest binary <name>_test registered with ctest.
+function(stereomap_add_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;TESTS;TEST_DEPS" ${ARGN})
+  set(target stereomap_${name})
+  add_library(${target} STATIC ${ARG_SOURCES})
+  add_library(stereomap::${name} ALIAS ${target})
+  target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${target} PUBLIC ${ARG_DEPS} PRIVATE stereomap_flags)
+  if(STEREOMAP_BUILD_TESTS AND ARG_TESTS)
+    add_executable(${name}_test ${ARG_TESTS})
+    target_link_libraries(${name}_test PRIVATE ${target} ${ARG_TEST_DEPS} GTest::gtest_main
+      stereomap_flags)
+    target_compile_definitions(${name}_test PRIVATE
+      STEREOMAP_OPENCV_DATA="/usr/share/doc/opencv-doc/examples/data")
+    gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  endif()
+endfunction()

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs what stereomap needs (Debian packages, only those missing) and builds it.
+#   scripts/setup.sh            Release build in build/
+#   scripts/setup.sh --sanitize ASan+UBSan build in build-sanitize/
+# Idempotent: with everything installed and built it finishes in seconds.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+build_dir=build
+cmake_args=(-DCMAKE_BUILD_TYPE=Release)
+if [[ "${1:-}" == "--sanitize" ]]; then
+  build_dir=build-sanitize
+  cmake_args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTEREOMAP_SANITIZE=ON -DSTEREOMAP_BUILD_BENCHMARKS=OFF)
+fi
+[[ -n "${CI:-}" ]] && cmake_args+=(-DSTEREOMAP_WERROR=ON)
+
+# Why each package is here: docs/dependencies.md.
+packages=(build-essential cmake ninja-build pkg-config libopencv-dev opencv-doc libgtest-dev
+  libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
+  libcpp-httplib-dev)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}" >&2
+  sudo_cmd=()
+  [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends \
+    "${missing[@]}" >/dev/null
+fi
+
+if [[ ! -f "$build_dir/build.ninja" ]]; then
+  cmake -S . -B "$build_dir" -G Ninja "${cmake_args[@]}" >/dev/null
+else
+  cmake "$build_dir" "${cmake_args[@]}" >/dev/null
+fi
+cmake --build "$build_dir" -j "$(nproc)"

@@ -1,0 +1,146 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "stereomap/core/cv_interop.h"
+#include "stereomap/core/files.h"
+#include "stereomap/core/geometry.h"
+#include "stereomap/core/image.h"
+#include "stereomap/core/progress.h"
+#include "stereomap/core/status.h"
+
+namespace stereomap {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(Image, ViewRowsFollowStride) {
+  std::vector<int> buf(4 * 3);
+  for (int i = 0; i < 12; ++i) buf[i] = i;
+  ImageView<int> v(buf.data(), 3, 3, 4);  // 3 wide, padded to 4
+  EXPECT_EQ(v(0, 1), 4);
+  EXPECT_EQ(v(2, 2), 10);
+  EXPECT_TRUE(v.contains(2, 2));
+  EXPECT_FALSE(v.contains(3, 0));
+}
+
+TEST(Image, CopyOfIsDeepAndEqual) {
+  Image<std::uint8_t> a(5, 4, 7);
+  a(3, 2) = 9;
+  auto b = Image<std::uint8_t>::copy_of(a.view());
+  EXPECT_EQ(a, b);
+  b(0, 0) = 1;
+  EXPECT_NE(a, b);
+}
+
+TEST(Image, MatInteropSharesPixels) {
+  cv::Mat m(3, 5, CV_8UC1, cv::Scalar(0));
+  auto v = as_view<std::uint8_t>(m);
+  v(4, 2) = 42;
+  EXPECT_EQ(m.at<std::uint8_t>(2, 4), 42);
+  cv::Mat roi = m(cv::Rect(1, 1, 3, 2));
+  auto rv = as_view<std::uint8_t>(roi);
+  EXPECT_EQ(rv.stride(), 5);
+  Image<std::uint8_t> img(4, 2, 3);
+  cv::Mat back = as_mat(img);
+  back.at<std::uint8_t>(1, 3) = 8;
+  EXPECT_EQ(img(3, 1), 8);
+}
+
+TEST(Status, CarriesMessageAndContext) {
+  Status ok = Status::ok();
+  EXPECT_TRUE(ok.is_ok());
+  Status err = Status::error("must be in [1, 255]").with_context("matcher.max_disparity = 0");
+  EXPECT_FALSE(err);
+  EXPECT_EQ(err.message(), "matcher.max_disparity = 0: must be in [1, 255]");
+  Expected<int> e = Status::error("bad");
+  EXPECT_FALSE(e.has_value());
+  EXPECT_EQ(e.status().message(), "bad");
+  Expected<int> v = 3;
+  EXPECT_EQ(*v, 3);
+  EXPECT_TRUE(v.status().is_ok());
+}
+
+TEST(Pose2D, IdentityComposeAndInverse) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> pos(-5000, 5000), ang(-4, 4);
+  const Pose2D id;
+  for (int i = 0; i < 100; ++i) {
+    Pose2D p{pos(rng), pos(rng), ang(rng)};
+    Pose2D q{pos(rng), pos(rng), ang(rng)};
+    Pose2D pi = p.compose(p.inverse());
+    EXPECT_NEAR(pi.x_mm, 0, 1e-9);
+    EXPECT_NEAR(pi.y_mm, 0, 1e-9);
+    EXPECT_NEAR(pi.theta_rad, 0, 1e-12);
+    Pose2D pid = p.compose(id);
+    EXPECT_NEAR(pid.x_mm, p.x_mm, 1e-9);
+    // (p∘q)(x) == p(q(x))
+    Point2 x{pos(rng), pos(rng)};
+    Point2 a = p.compose(q).apply(x), b = p.apply(q.apply(x));
+    EXPECT_NEAR(a.x, b.x, 1e-8);
+    EXPECT_NEAR(a.y, b.y, 1e-8);
+  }
+  // Tiny angles stay tiny and wrap keeps angles in (-pi, pi].
+  EXPECT_NEAR(wrap_angle(1e-12), 1e-12, 1e-18);
+  EXPECT_NEAR(wrap_angle(3 * kPi), kPi, 1e-12);
+  EXPECT_NEAR(wrap_angle(-kPi), kPi, 1e-12);
+}
+
+TEST(Pose2D, QuarterTurnMovesForwardToLeft) {
+  Pose2D p{1000, 0, deg_to_rad(90)};
+  Point2 w = p.apply({500, 0});
+  EXPECT_NEAR(w.x, 1000, 1e-9);
+  EXPECT_NEAR(w.y, 500, 1e-9);
+}
+
+TEST(StereoRig, DepthAndDisparityAreInverse) {
+  StereoRig rig{{400, 400, 160, 120, 320, 240}, 90};
+  EXPECT_DOUBLE_EQ(rig.disparity_px(3600), 10.0);
+  EXPECT_DOUBLE_EQ(rig.depth_mm(10.0), 3600.0);
+  EXPECT_TRUE(std::isinf(rig.depth_mm(0)));
+}
+
+TEST(Files, AtomicWriteReplacesWholeFileAndLeavesNoTemp) {
+  fs::path dir = fs::temp_directory_path() / "stereomap_core_test";
+  fs::create_directories(dir);
+  fs::path f = dir / "a.txt";
+  ASSERT_TRUE(write_file_atomically(f, "first").is_ok());
+  ASSERT_TRUE(write_file_atomically(f, "second").is_ok());
+  EXPECT_EQ(*read_file(f), "second");
+  // A writer that fails leaves the old content.
+  Status st = write_file_atomically(f, [](std::ostream& out) {
+    out << "partial";
+    return Status::error("generator failed");
+  });
+  EXPECT_FALSE(st);
+  EXPECT_EQ(*read_file(f), "second");
+  int files = 0;
+  for (auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1);
+  EXPECT_FALSE(read_file(dir / "missing.txt").has_value());
+  EXPECT_NE(read_file(dir / "missing.txt").status().message().find("missing.txt"),
+            std::string::npos);
+  EXPECT_FALSE(write_file_atomically(dir / "no" / "such" / "dir.txt", "x"));
+  fs::remove_all(dir);
+}
+
+TEST(Progress, FormatsRateAndEta) {
+  EXPECT_EQ(Progress::format("frames", 50, 100, 5.0, ""),
+            "frames 50/100 ( 50%) 10.0 fps ETA 5s");
+  EXPECT_EQ(Progress::format("frames", 7, 0, 1.0, "3 objects"), "frames 7 7.0 fps  3 objects");
+}
+
+TEST(Progress, SilentWhenDisabled) {
+  std::FILE* f = std::tmpfile();
+  {
+    Progress p("x", 10, f, false);
+    for (int i = 0; i <= 10; ++i) p.update(i);
+  }
+  EXPECT_EQ(std::ftell(f), 0);
+  std::fclose(f);
+}
+
+}  // namespace
+}  // namespace stereomap

@@ -1,0 +1,25 @@
+#pragma once
+// Crash-safe file output: whole files go to a temporary sibling and are renamed into place, so
+// a reader never sees half a file and a kill leaves the previous version intact.
+
+#include <filesystem>
+#include <functional>
+#include <ostream>
+#include <string_view>
+
+#include "stereomap/core/status.h"
+
+namespace stereomap {
+
+/// Writes `path` by calling `write` on a stream to `path.tmp-<pid>`, then renaming it over
+/// `path`. On any failure the temporary file is removed and `path` is left untouched.
+Status write_file_atomically(const std::filesystem::path& path,
+                             const std::function<Status(std::ostream&)>& write);
+
+/// Convenience: atomically writes `bytes` to `path`.
+Status write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
+
+/// Reads a whole file; the error names the file.
+Expected<std::string> read_file(const std::filesystem::path& path);
+
+}  // namespace stereomap
