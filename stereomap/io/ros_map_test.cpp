@@ -1,0 +1,57 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "stereomap/io/ros_map.h"
+
+namespace stereomap::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(RosMap, PgmBytesPutLargestYFirstAndRoundTrip) {
+  fs::path dir = fs::temp_directory_path() / "stereomap_ros_map_test";
+  fs::create_directories(dir);
+  RosMap map;
+  map.cells = Image<std::uint8_t>(3, 2, kPgmUnknown);
+  map.cells(0, 0) = kPgmOccupied;  // bottom-left
+  map.cells(2, 1) = kPgmFree;      // top-right
+  map.resolution_m = 0.1;
+  map.origin_x_m = -1.5;
+  map.origin_y_m = 2.0;
+  ASSERT_TRUE(write_ros_map(dir / "map", map).is_ok());
+  // Raw bytes: the header, then the top row (y = 1) first.
+  std::ifstream in(dir / "map.pgm", std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  const std::string header = "P5\n3 2\n255\n";
+  ASSERT_EQ(bytes.substr(0, header.size()), header);
+  const auto* px = reinterpret_cast<const unsigned char*>(bytes.data() + header.size());
+  EXPECT_EQ(px[0], kPgmUnknown);
+  EXPECT_EQ(px[2], kPgmFree);
+  EXPECT_EQ(px[3], kPgmOccupied);
+  auto back = read_ros_map(dir / "map.yaml");
+  ASSERT_TRUE(back.has_value()) << back.status().message();
+  EXPECT_EQ(back->cells, map.cells);
+  EXPECT_DOUBLE_EQ(back->origin_x_m, -1.5);
+  EXPECT_DOUBLE_EQ(back->resolution_m, 0.1);
+  fs::remove_all(dir);
+}
+
+TEST(RosMap, MissingFieldsAreNamed) {
+  fs::path dir = fs::temp_directory_path() / "stereomap_ros_map_test2";
+  fs::create_directories(dir);
+  std::ofstream(dir / "m.yaml") << "image: m.pgm\n";
+  auto r = read_ros_map(dir / "m.yaml");
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.status().message().find("resolution"), std::string::npos);
+  std::ofstream(dir / "n.yaml") << "image: absent.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n";
+  auto n = read_ros_map(dir / "n.yaml");
+  ASSERT_FALSE(n.has_value());
+  EXPECT_NE(n.status().message().find("absent.pgm"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace stereomap::io
