@@ -1,0 +1,40 @@
+#pragma once
+// Where stereo frames come from: a stereomap data set, the KITTI odometry layout, a single pair,
+// or a video/camera. `stereomap run` reads every input through this interface.
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "stereomap/core/geometry.h"
+#include "stereomap/core/status.h"
+
+namespace stereomap::io {
+
+/// One stereo pair with its odometry.
+struct StereoFrame {
+  long index = 0;         ///< 0-based position in the input
+  double time_s = 0.0;    ///< seconds since the first frame (or the input's own clock)
+  cv::Mat left;           ///< 8-bit gray
+  cv::Mat right;          ///< 8-bit gray, same size as left
+  std::optional<Pose2D> odometry;  ///< robot pose from odometry; none for a static camera
+  std::optional<Pose2D> truth;     ///< true robot pose, when the input knows it (simulator)
+  std::string name;       ///< what to call the frame in messages, e.g. "left/000012.png"
+};
+
+/// A stream of frames. `next()` returns the next frame, std::nullopt at the end, or an error
+/// for a frame that cannot be read (the caller decides whether to skip it or stop; a later call
+/// goes on with the frame after it).
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  virtual Expected<std::optional<StereoFrame>> next() = 0;
+  /// Number of frames when known, else -1.
+  [[nodiscard]] virtual long size() const = 0;
+  /// Frame rate of the input when known (for --realtime pacing), else 0.
+  [[nodiscard]] virtual double rate_hz() const { return 0.0; }
+};
+
+}  // namespace stereomap::io
