@@ -1,5 +1,6 @@
 #include "stereomap/io/calib.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -19,6 +20,7 @@ bool finite_positive(double v) { return std::isfinite(v) && v > 0; }
 
 Status check_mat(const cv::Mat& m, int rows, int cols, const char* name) {
   if (m.empty()) return Status::error(std::string(name) + ": missing");
+  if (m.type() != CV_64FC1) return Status::error(std::string(name) + ": must hold doubles");
   if (m.rows != rows || m.cols != cols) {
     return Status::error(std::string(name) + ": must be " + std::to_string(rows) + "x" +
                          std::to_string(cols) + ", is " + std::to_string(m.rows) + "x" +
@@ -29,6 +31,74 @@ Status check_mat(const cv::Mat& m, int rows, int cols, const char* name) {
       if (!std::isfinite(m.at<double>(r, c))) {
         return Status::error(std::string(name) + ": contains a non-finite value");
       }
+  return Status::ok();
+}
+
+// K = [fx 0 cx; 0 fy cy; 0 0 1] with positive focal lengths.
+Status check_camera_matrix(const cv::Mat& k, const char* name) {
+  const bool ok = k.at<double>(0, 0) > 0 && k.at<double>(1, 1) > 0 && k.at<double>(1, 0) == 0 &&
+                  k.at<double>(2, 0) == 0 && k.at<double>(2, 1) == 0 && k.at<double>(2, 2) == 1;
+  if (!ok) {
+    return Status::error(std::string(name) +
+                         ": not a camera matrix (fx, fy must be > 0, the last row 0 0 1)");
+  }
+  return Status::ok();
+}
+
+// OpenCV's distortion models have 4, 5, 8, 12 or 14 coefficients; none means no distortion.
+Status check_distortion(const cv::Mat& d, const char* name) {
+  if (d.empty()) return Status::ok();
+  if (d.type() != CV_64FC1) return Status::error(std::string(name) + ": must hold doubles");
+  const int n = d.cols;
+  if (d.rows != 1 || (n != 4 && n != 5 && n != 8 && n != 12 && n != 14)) {
+    return Status::error(std::string(name) + ": has " + std::to_string(d.total()) +
+                         " coefficients, must be a list of 4, 5, 8, 12 or 14");
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(d.at<double>(0, i))) {
+      return Status::error(std::string(name) + ": contains a non-finite value");
+    }
+  }
+  return Status::ok();
+}
+
+// Orthonormal with determinant +1, to the 12 digits the file keeps (1e-6 leaves room for
+// hand-copied values and catches a transposed or mistyped entry).
+Status check_rotation(const cv::Mat& r, const char* name) {
+  const cv::Mat err = r.t() * r - cv::Mat::eye(3, 3, CV_64F);
+  if (cv::norm(err, cv::NORM_INF) > 1e-6 || cv::determinant(r) <= 0) {
+    return Status::error(std::string(name) + ": not a rotation matrix");
+  }
+  return Status::ok();
+}
+
+// What stereomap's matchers assume of a rectified pair: one camera matrix for both (rows
+// aligned, equal cx so disparity is x_left - x_right), the right camera on the left one's +x.
+Status check_rectified_projections(const cv::Mat& p1, const cv::Mat& p2) {
+  const auto near = [](double a, double b) {
+    return std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(b));
+  };
+  const bool left_ok = p1.at<double>(0, 0) > 0 && p1.at<double>(1, 1) > 0 &&
+                       p1.at<double>(0, 3) == 0 && p1.at<double>(1, 3) == 0 &&
+                       p1.at<double>(2, 2) == 1 && p1.at<double>(2, 3) == 0;
+  if (!left_ok) {
+    return Status::error("P1: not a rectified left projection [fx 0 cx 0; 0 fy cy 0; 0 0 1 0]");
+  }
+  for (int r = 0; r < 3; ++r)
+    for (int col = 0; col < 3; ++col)
+      if (!near(p2.at<double>(r, col), p1.at<double>(r, col))) {
+        return Status::error("P2: its camera matrix differs from P1's (P2[" + std::to_string(r) +
+                             "][" + std::to_string(col) + "] = " +
+                             std::to_string(p2.at<double>(r, col)) +
+                             "); rectify with zero disparity at infinity and side by side");
+      }
+  if (p2.at<double>(1, 3) != 0 || p2.at<double>(2, 3) != 0) {
+    return Status::error("P2: the cameras are not side by side (P2[1][3] and P2[2][3] must be 0)");
+  }
+  if (!(p2.at<double>(0, 3) < 0)) {
+    return Status::error("P2[0][3] = " + std::to_string(p2.at<double>(0, 3)) +
+                         ": must be < 0 (-f * baseline); are left and right swapped?");
+  }
   return Status::ok();
 }
 
@@ -103,14 +173,28 @@ Status validate(const Calibration& c) {
     STEREOMAP_RETURN_IF_ERROR(check_mat(c.R2, 3, 3, "R2"));
     STEREOMAP_RETURN_IF_ERROR(check_mat(c.P1, 3, 4, "P1"));
     STEREOMAP_RETURN_IF_ERROR(check_mat(c.P2, 3, 4, "P2"));
-    for (const auto* d : {&c.D1, &c.D2}) {
-      if (!d->empty() && d->rows != 1) return Status::error("D1/D2: must be a single list");
-    }
+    if (!c.Q.empty()) STEREOMAP_RETURN_IF_ERROR(check_mat(c.Q, 4, 4, "Q"));
+    STEREOMAP_RETURN_IF_ERROR(check_camera_matrix(c.K1, "K1"));
+    STEREOMAP_RETURN_IF_ERROR(check_camera_matrix(c.K2, "K2"));
+    STEREOMAP_RETURN_IF_ERROR(check_distortion(c.D1, "D1"));
+    STEREOMAP_RETURN_IF_ERROR(check_distortion(c.D2, "D2"));
+    STEREOMAP_RETURN_IF_ERROR(check_rotation(c.R, "R"));
+    STEREOMAP_RETURN_IF_ERROR(check_rotation(c.R1, "R1"));
+    STEREOMAP_RETURN_IF_ERROR(check_rotation(c.R2, "R2"));
+    STEREOMAP_RETURN_IF_ERROR(check_rectified_projections(c.P1, c.P2));
     // The rectified geometry must agree with P1/P2 (a hand-edited file is caught here).
     const double fx = c.P1.at<double>(0, 0);
     const double b = -c.P2.at<double>(0, 3) / c.P2.at<double>(0, 0);
-    if (std::abs(fx - in.fx) > 1e-6 * fx || std::abs(std::abs(b) - c.baseline_mm) > 1e-3) {
-      return Status::error("fx/baseline_mm: disagree with P1/P2");
+    const auto differs = [](double a, double ref) {
+      return std::abs(a - ref) > 1e-6 * std::max(1.0, std::abs(ref));
+    };
+    if (differs(in.fx, fx) || differs(in.fy, c.P1.at<double>(1, 1)) ||
+        differs(in.cx, c.P1.at<double>(0, 2)) || differs(in.cy, c.P1.at<double>(1, 2))) {
+      return Status::error("fx/fy/cx/cy: disagree with P1");
+    }
+    if (std::abs(b - c.baseline_mm) > 1e-3) {
+      return Status::error("baseline_mm = " + std::to_string(c.baseline_mm) +
+                           ": disagrees with P2 (" + std::to_string(b) + ")");
     }
   }
   if (c.mount) {
