@@ -1,0 +1,5 @@
+stereomap_add_module(stereo
+  SOURCES calibration.cpp
+  DEPS stereomap::core stereomap::io opencv_core opencv_imgproc opencv_calib3d
+  TESTS calibration_test.cpp
+  TEST_DEPS opencv_imgcodecs)
