@@ -1,6 +1,17 @@
 # One source file per subcommand; each registers itself (see command.h).
 add_executable(stereomap
   main.cpp
+  cmd_calibrate.cpp
+  cmd_rectify.cpp
 )
-target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::io stereomap_flags)
+target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::io
+  stereomap::stereo stereomap_flags)
 target_include_directories(stereomap PRIVATE ${PROJECT_SOURCE_DIR})
+
+if(STEREOMAP_BUILD_TESTS)
+  # End-to-end checks of the calibrate and rectify commands (exit codes, one-line errors).
+  add_test(NAME cli_calibrate_rectify
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_rectify_cli_test.sh $<TARGET_FILE:stereomap>
+      /usr/share/doc/opencv-doc/examples/data)
+  set_tests_properties(cli_calibrate_rectify PROPERTIES LABELS cli)
+endif()
