@@ -73,6 +73,11 @@ expect_error "4 usable views of 4, need at least 5" calibrate --left "$data/left
   --right "$data/right0[1-4].jpg" --board 9x6 --square 25 -o "$calib"
 cmp -s "$calib" "$tmp/before.yaml" || fail "a failed calibrate changed $calib"
 
+# A lens model that bends wildly beyond the board's corners: refused, not written.
+expect_error "rectification is degenerate" calibrate --left "$left" --right "$right" \
+  --board 9x6 --square 25 --distortion rational8 --corner-window 8 -o "$tmp/x.yaml"
+[[ -e $tmp/x.yaml ]] && fail "a refused calibration was written"
+
 # A board that is not in the images: every view is rejected, by name.
 expect_error "left01.jpg + right01.jpg (board not found in either image)" calibrate \
   --left "$left" --right "$right" --board 8x5 --square 25 -o "$tmp/x.yaml"

@@ -227,14 +227,14 @@ TEST(CalibrateSynthetic, RecoversAKnownRigFromExactCorners) {
   EXPECT_LT(r->report.epipolar_max_px, 3e-4);
 }
 
-// 20 views with 0.1 px corner noise, ten seeds. Tolerances: the worst errors measured over the
-// ten seeds (printed; docs/calibration.md) with a margin of about 1.5.
+// 20 views with 0.1 px corner noise, 30 seeds. Tolerances: the worst errors measured over the
+// seeds (printed; docs/calibration.md) with a margin of about 1.5.
 TEST(CalibrateSynthetic, RecoversAKnownRigFromNoisyCorners) {
   const SyntheticRig rig = make_rig();
   StereoCalibrationOptions o = doc_options();
   double worst_f = 0, worst_pp = 0, worst_k1 = 0, worst_angle = 0, worst_t = 0, worst_b = 0;
   double worst_epi = 0, min_rms = 1e9, max_rms = 0;
-  for (unsigned seed = 1; seed <= 10; ++seed) {
+  for (unsigned seed = 1; seed <= 30; ++seed) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     auto r = calibrate_stereo(synthetic_views(rig, o.board, 20, 0.1, seed), o);
     ASSERT_TRUE(r.has_value()) << r.status().message();
@@ -253,10 +253,10 @@ TEST(CalibrateSynthetic, RecoversAKnownRigFromNoisyCorners) {
     EXPECT_LT(f_err, 0.0036);
     EXPECT_LT(pp_err, 3.5);
     EXPECT_LT(k1_err, 0.011);
-    EXPECT_LT(angle, 0.22);
-    EXPECT_LT(t_err, 0.55);
+    EXPECT_LT(angle, 0.35);
+    EXPECT_LT(t_err, 0.75);
     EXPECT_LT(b_err, 0.11);
-    EXPECT_LT(r->report.epipolar_max_px, 0.8);
+    EXPECT_LT(r->report.epipolar_max_px, 0.9);
     worst_f = std::max(worst_f, f_err);
     worst_pp = std::max(worst_pp, pp_err);
     worst_k1 = std::max(worst_k1, k1_err);
@@ -267,11 +267,29 @@ TEST(CalibrateSynthetic, RecoversAKnownRigFromNoisyCorners) {
     min_rms = std::min(min_rms, r->report.rms_px);
     max_rms = std::max(max_rms, r->report.rms_px);
   }
-  std::printf("measured (worst of 10 seeds): rms %.4f..%.4f px, focal %.3f %%, principal point "
+  std::printf("measured (worst of 30 seeds): rms %.4f..%.4f px, focal %.3f %%, principal point "
               "%.2f px, k1 %.4f, rotation %.3f deg, T %.3f mm, |T| %.3f mm, epipolar max "
               "%.3f px\n",
               min_rms, max_rms, 100 * worst_f, worst_pp, worst_k1, worst_angle, worst_t, worst_b,
               worst_epi);
+}
+
+// Regression: with k3 free (brown5), this seed's views fit a k3 that bends the lens model far
+// beyond the corners, and stereoRectify returned f = 10666 px with the principal point outside
+// the image. Such a calibration must be refused, not written.
+TEST(CalibrateSynthetic, DegenerateRectificationIsRefused) {
+  const SyntheticRig rig = make_rig();
+  StereoCalibrationOptions o = doc_options();
+  o.distortion = DistortionModel::kBrown5;
+  const auto views = synthetic_views(rig, o.board, 20, 0.1, 8);
+  auto r = calibrate_stereo(views, o);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_TRUE(contains(r.status().message(), "rectification is degenerate (rectified f = "))
+      << r.status().message();
+  // The default model calibrates the same views.
+  o.distortion = DistortionModel::kBrown4;
+  auto ok = calibrate_stereo(views, o);
+  ASSERT_TRUE(ok.has_value()) << ok.status().message();
 }
 
 TEST(CalibrateSynthetic, SwappedCamerasAreAnError) {
