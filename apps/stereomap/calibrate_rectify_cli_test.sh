@@ -82,7 +82,8 @@ expect_error "rectification is degenerate" calibrate --left "$left" --right "$ri
 expect_error "left01.jpg + right01.jpg (board not found in either image)" calibrate \
   --left "$left" --right "$right" --board 8x5 --square 25 -o "$tmp/x.yaml"
 
-expect_error "aloeL.jpg (calibration $calib): left image is 1282x1110, the calibration is for 640x480" \
+expect_error \
+  "aloeL.jpg (calibration $calib): left image is 1282x1110, the calibration is for 640x480" \
   rectify "$data/aloeL.jpg" "$data/right01.jpg" --calib "$calib" -o "$tmp/rect"
 expect_error "aloeR.jpg (calibration $calib): right image is 1282x1110" \
   rectify "$data/left01.jpg" "$data/aloeR.jpg" --calib "$calib" -o "$tmp/rect"

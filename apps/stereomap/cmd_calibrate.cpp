@@ -1,4 +1,4 @@
-// `stereomap calibrate`: chessboard image pairs in, calib.yaml out (see README, docs/calibration.md).
+// `stereomap calibrate`: chessboard image pairs in, calib.yaml out (README, docs/calibration.md).
 
 #include <glob.h>
 

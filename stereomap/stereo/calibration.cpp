@@ -12,7 +12,9 @@ namespace stereomap::stereo {
 
 namespace {
 
-std::string size_text(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+std::string size_text(cv::Size s) {
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
 
 bool all_finite(const cv::Mat& m) { return cv::checkRange(m); }
 

@@ -9,7 +9,9 @@ namespace stereomap::stereo {
 
 namespace {
 
-std::string size_text(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+std::string size_text(cv::Size s) {
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
 
 bool share_memory(const cv::Mat& a, const cv::Mat& b) {
   return a.datastart != nullptr && b.datastart != nullptr && a.datastart < b.dataend &&
