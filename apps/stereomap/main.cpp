@@ -27,7 +27,12 @@ int report_parse_error(const CLI::App& app, const CLI::ParseError& e) {
   }
   std::string msg = e.what();
   std::replace(msg.begin(), msg.end(), '\n', ' ');
-  std::cerr << "stereomap: " << msg << " (see --help)\n";
+  // Name the subcommand the error belongs to, as run errors do.
+  std::string where = "stereomap";
+  for (const CLI::App* sub : app.get_subcommands({})) {
+    if (sub->parsed()) where += " " + sub->get_name();
+  }
+  std::cerr << where << ": " << msg << " (see --help)\n";
   return kExitError;
 }
 

@@ -25,6 +25,9 @@ class [[nodiscard]] Status {
     if (failed_) message_ = context + ": " + message_;
     return std::move(*this);
   }
+  Status with_context(const std::string& context) const& {
+    return Status(*this).with_context(context);
+  }
 
  private:
   Status(std::string message, bool failed) : message_(std::move(message)), failed_(failed) {}
@@ -50,13 +53,15 @@ class [[nodiscard]] Expected {
   const T& operator*() const& { return value(); }
   T* operator->() { return &value(); }
   const T* operator->() const { return &value(); }
-  /// The error; an ok Status when a value is held.
-  [[nodiscard]] Status status() const {
-    return has_value() ? Status::ok() : std::get<Status>(state_);
+  /// The error; an ok Status when a value is held. A reference, so that
+  /// `const std::string& m = e.status().message()` does not dangle.
+  [[nodiscard]] const Status& status() const {
+    return has_value() ? ok_status_ : std::get<Status>(state_);
   }
 
  private:
   std::variant<T, Status> state_;
+  static inline const Status ok_status_{};
 };
 
 /// Returns from the calling function when `expr` (a Status) failed.
