@@ -1,0 +1,119 @@
+#include "stereomap/vision/labelling.h"
+
+#include <algorithm>
+#include <string>
+
+namespace stereomap::vision {
+
+namespace {
+
+// Scanline stack flood fill (the method of fig. 3.7; Heckbert, "A Seed Fill Algorithm",
+// Graphics Gems, 1990, in its simplest form). A stack entry is one pixel known to be unlabelled
+// and at `level`; popping it fills the whole horizontal span through it and pushes one pixel per
+// unlabelled span of the same level in the rows above and below. The stack holds at most a few
+// entries per row of the object, so a 400×400 object costs a few kB, not a deep recursion.
+void fill_object(ConstDisparityView disparity, ImageView<std::int32_t> labels,
+                 std::vector<PixelPoint>& stack, LabelledObject& object) {
+  const auto level = static_cast<std::uint8_t>(object.level);
+  const std::int32_t id = object.label;
+  const int width = disparity.width();
+  const int height = disparity.height();
+  // A pixel belongs to the fill when it is at `level` and not yet labelled; a labelled pixel at
+  // `level` can only be this object's, since objects of one level are never 4-connected.
+  auto open = [&](const std::uint8_t* d, const std::int32_t* l, int x) {
+    return d[x] == level && l[x] == 0;
+  };
+  // Pushes one pixel for each run of open pixels in row y within columns [left, right].
+  auto push_runs = [&](int y, int left, int right) {
+    const std::uint8_t* d = disparity.row(y);
+    const std::int32_t* l = labels.row(y);
+    int x = left;
+    while (x <= right) {
+      while (x <= right && !open(d, l, x)) ++x;
+      if (x > right) break;
+      stack.push_back({x, y});
+      while (x <= right && open(d, l, x)) ++x;
+    }
+  };
+
+  stack.clear();
+  stack.push_back(object.seed);
+  while (!stack.empty()) {
+    const PixelPoint p = stack.back();
+    stack.pop_back();
+    const std::uint8_t* d = disparity.row(p.y);
+    std::int32_t* l = labels.row(p.y);
+    if (l[p.x] != 0) continue;  // filled meanwhile through another entry of the same span
+    int left = p.x;
+    while (left > 0 && open(d, l, left - 1)) --left;
+    int right = p.x;
+    while (right + 1 < width && open(d, l, right + 1)) ++right;
+    std::fill(l + left, l + right + 1, id);
+    object.pixel_count += right - left + 1;
+    object.min_x = std::min(object.min_x, left);
+    object.max_x = std::max(object.max_x, right);
+    object.min_y = std::min(object.min_y, p.y);
+    object.max_y = std::max(object.max_y, p.y);
+    if (p.y > 0) push_runs(p.y - 1, left, right);
+    if (p.y + 1 < height) push_runs(p.y + 1, left, right);
+  }
+}
+
+}  // namespace
+
+Status validate(const LabelOptions& options) {
+  if (options.min_level < 1 || options.min_level > 255) {
+    return Status::error("labels.min_level = " + std::to_string(options.min_level) +
+                         ": must be in [1, 255]");
+  }
+  return Status::ok();
+}
+
+LabelStats label_objects(const LabelOptions& options, ConstDisparityView disparity,
+                         Labelling& out) {
+  LabelStats stats;
+  const int width = disparity.width();
+  const int height = disparity.height();
+  out.labels.resize(width, height);
+  out.labels.fill(0);
+  out.objects.clear();
+  const auto min_level = static_cast<std::uint8_t>(std::clamp(options.min_level, 1, 255));
+  ImageView<std::int32_t> labels = out.labels.view();
+
+  // One raster pass finds the seeds of all levels at once: objects of different levels never
+  // share pixels, so this labels exactly what the thesis's one-pass-per-level loop labels, and
+  // the objects are put in its order (level descending) afterwards.
+  int candidates = 0;  // pixels at levels >= min_level
+  for (int y = 0; y < height; ++y) {
+    const std::uint8_t* d = disparity.row(y);
+    const std::int32_t* l = labels.row(y);
+    for (int x = 0; x < width; ++x) {
+      const std::uint8_t v = d[x];
+      if (v < min_level) continue;
+      ++candidates;
+      stats.max_level = std::max(stats.max_level, static_cast<int>(v));
+      if (l[x] != 0 || y == 0 || y + 1 == height || x == 0 || x + 1 == width) continue;
+      if (d[x - 1] != v || d[x + 1] != v) continue;
+      if (disparity.row(y - 1)[x] != v || disparity.row(y + 1)[x] != v) continue;
+      LabelledObject object;
+      object.label = static_cast<std::int32_t>(out.objects.size() + 1);
+      object.level = v;
+      object.min_x = x;
+      object.max_x = x;
+      object.min_y = y;
+      object.max_y = y;
+      object.seed = {x, y};
+      fill_object(disparity, labels, out.fill_stack, object);
+      stats.pixels_labelled += object.pixel_count;
+      out.objects.push_back(object);
+    }
+  }
+  std::stable_sort(out.objects.begin(), out.objects.end(),
+                   [](const LabelledObject& a, const LabelledObject& b) { return a.level > b.level; });
+  stats.objects = static_cast<int>(out.objects.size());
+  stats.pixels_unlabelled = candidates - stats.pixels_labelled;
+  stats.levels_examined = stats.max_level >= min_level ? stats.max_level - min_level + 1 : 0;
+  return stats;
+}
+
+}  // namespace stereomap::vision

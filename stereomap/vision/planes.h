@@ -1,0 +1,44 @@
+#pragma once
+// Rectangle fitting (thesis §3.6.4, fig. 3.8) and, as its suggested extension §5.2.4, convex
+// hulls: each labelled object becomes a stereomap::Plane for the mapping stages.
+
+#include <vector>
+
+#include "stereomap/core/plane.h"
+#include "stereomap/core/status.h"
+#include "stereomap/vision/labelling.h"
+
+namespace stereomap::vision {
+
+/// The outline each plane carries besides its rectangle.
+enum class PlaneShape {
+  kRectangle,         ///< bounding box only (the thesis)
+  kRectangleAndHull,  ///< also the convex hull of the object's pixels (thesis §5.2.4)
+};
+
+/// Options of plane fitting.
+struct PlaneOptions {
+  PlaneShape shape = PlaneShape::kRectangle;
+  /// Objects with fewer pixels are dropped (specks). Pixels; range [0, 2^31 - 1]; default 0
+  /// (keep all: labelling already requires a 3×3 cross per object).
+  int min_pixels = 0;
+};
+
+/// What plane fitting produced.
+struct PlaneStats {
+  int planes = 0;           ///< planes returned
+  int objects_dropped = 0;  ///< objects below min_pixels
+  int hull_points = 0;      ///< vertices of all hulls
+};
+
+/// Checks every field; the message names field, value and rule.
+[[nodiscard]] Status validate(const PlaneOptions& options);
+
+/// One Plane per object of `labelling` with at least `min_pixels` pixels, in the objects' order,
+/// into `planes` (cleared first). Hulls are over pixel centres, without collinear points, and
+/// run counter-clockwise with y pointing up, as the thesis lists its rectangle's corners (so
+/// clockwise as drawn on the screen, where y points down).
+PlaneStats fit_planes(const PlaneOptions& options, const Labelling& labelling,
+                      std::vector<Plane>& planes);
+
+}  // namespace stereomap::vision
