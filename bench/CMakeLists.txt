@@ -5,3 +5,7 @@ function(stereomap_add_benchmark name)
   target_compile_definitions(${name} PRIVATE
     STEREOMAP_OPENCV_DATA="/usr/share/doc/opencv-doc/examples/data")
 endfunction()
+
+stereomap_add_benchmark(vision_bench vision_bench.cpp)
+target_link_libraries(vision_bench PRIVATE stereomap::vision opencv_imgcodecs opencv_imgproc
+  opencv_calib3d)

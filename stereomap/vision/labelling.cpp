@@ -1,7 +1,10 @@
 #include "stereomap/vision/labelling.h"
 
 #include <algorithm>
+#include <array>
 #include <string>
+
+#include "stereomap/vision/flag_scan.h"
 
 namespace stereomap::vision {
 
@@ -82,37 +85,59 @@ LabelStats label_objects(const LabelOptions& options, ConstDisparityView dispari
 
   // One raster pass finds the seeds of all levels at once: objects of different levels never
   // share pixels, so this labels exactly what the thesis's one-pass-per-level loop labels, and
-  // the objects are put in its order (level descending) afterwards.
+  // the objects are put in its order (level descending) afterwards. Per row, a vectorisable
+  // loop marks the seed candidates of a chunk of columns (level >= min_level, 4 neighbours at
+  // the same level); only marked pixels that no fill has reached yet start a fill.
+  constexpr int kChunk = 64;
+  std::array<std::uint8_t, kChunk> seed{};
   int candidates = 0;  // pixels at levels >= min_level
+  int max_level = 0;
   for (int y = 0; y < height; ++y) {
     const std::uint8_t* d = disparity.row(y);
-    const std::int32_t* l = labels.row(y);
+    unsigned row_count = 0;
+    std::uint8_t row_max = 0;
     for (int x = 0; x < width; ++x) {
-      const std::uint8_t v = d[x];
-      if (v < min_level) continue;
-      ++candidates;
-      stats.max_level = std::max(stats.max_level, static_cast<int>(v));
-      if (l[x] != 0 || y == 0 || y + 1 == height || x == 0 || x + 1 == width) continue;
-      if (d[x - 1] != v || d[x + 1] != v) continue;
-      if (disparity.row(y - 1)[x] != v || disparity.row(y + 1)[x] != v) continue;
-      LabelledObject object;
-      object.label = static_cast<std::int32_t>(out.objects.size() + 1);
-      object.level = v;
-      object.min_x = x;
-      object.max_x = x;
-      object.min_y = y;
-      object.max_y = y;
-      object.seed = {x, y};
-      fill_object(disparity, labels, out.fill_stack, object);
-      stats.pixels_labelled += object.pixel_count;
-      out.objects.push_back(object);
+      row_count += d[x] >= min_level;
+      row_max = std::max(row_max, d[x]);
+    }
+    candidates += static_cast<int>(row_count);
+    max_level = std::max(max_level, static_cast<int>(row_max));
+    if (y == 0 || y + 1 == height || row_count == 0) continue;
+    const std::uint8_t* up = disparity.row(y - 1);
+    const std::uint8_t* down = disparity.row(y + 1);
+    const std::int32_t* l = labels.row(y);
+    for (int x0 = 1; x0 + 1 < width; x0 += kChunk) {
+      const int n = std::min(kChunk, width - 1 - x0);
+      const std::uint8_t* c = d + x0;
+      unsigned any = 0;
+      for (int i = 0; i < n; ++i) {
+        const std::uint8_t v = c[i];
+        seed[i] = static_cast<std::uint8_t>((v >= min_level) & (c[i - 1] == v) & (c[i + 1] == v) &
+                                            (up[x0 + i] == v) & (down[x0 + i] == v));
+        any |= seed[i];
+      }
+      if (any == 0) continue;
+      detail::for_each_flag(seed.data(), n, [&](int i) {
+        const int x = x0 + i;
+        if (l[x] != 0) return;
+        LabelledObject object;
+        object.label = static_cast<std::int32_t>(out.objects.size() + 1);
+        object.level = d[x];
+        object.min_x = object.max_x = x;
+        object.min_y = object.max_y = y;
+        object.seed = {x, y};
+        fill_object(disparity, labels, out.fill_stack, object);
+        stats.pixels_labelled += object.pixel_count;
+        out.objects.push_back(object);
+      });
     }
   }
+  stats.max_level = max_level;
   std::stable_sort(out.objects.begin(), out.objects.end(),
                    [](const LabelledObject& a, const LabelledObject& b) { return a.level > b.level; });
   stats.objects = static_cast<int>(out.objects.size());
   stats.pixels_unlabelled = candidates - stats.pixels_labelled;
-  stats.levels_examined = stats.max_level >= min_level ? stats.max_level - min_level + 1 : 0;
+  stats.levels_examined = max_level >= min_level ? max_level - min_level + 1 : 0;
   return stats;
 }
 

@@ -47,7 +47,7 @@ struct LabelStats {
   int objects = 0;            ///< objects found
   int pixels_labelled = 0;    ///< pixels in some object
   int pixels_unlabelled = 0;  ///< pixels at levels >= min_level in no object (too thin)
-  int max_level = 0;          ///< largest level present (0 for an empty image)
+  int max_level = 0;          ///< largest level present (0 when the image is all 0)
   int levels_examined = 0;    ///< max_level - min_level + 1, or 0
 };
 

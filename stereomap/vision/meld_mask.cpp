@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <string>
 
+#include "stereomap/vision/flag_scan.h"
+
 namespace stereomap::vision {
 
 namespace {
@@ -25,7 +27,7 @@ Status check_range(const char* field, int value, int lo, int hi) {
 
 Status validate(const MeldMaskOptions& options) {
   STEREOMAP_RETURN_IF_ERROR(check_range("mask_level", options.mask_level, 1, 255));
-  STEREOMAP_RETURN_IF_ERROR(check_range("proximity_px", options.proximity_px, 0, 1024));
+  STEREOMAP_RETURN_IF_ERROR(check_range("proximity_px", options.proximity_px, 0, 254));
   STEREOMAP_RETURN_IF_ERROR(check_range("variance_levels", options.variance_levels, 0, 255));
   return Status::ok();
 }
@@ -33,67 +35,71 @@ Status validate(const MeldMaskOptions& options) {
 MeldMaskStats meld_and_mask(const MeldMaskOptions& options, DisparityView disparity) {
   MeldMaskStats stats;
   if (disparity.empty()) return stats;
-  const int width = disparity.width();
   const int height = disparity.height();
   const std::ptrdiff_t stride = disparity.stride();
   const auto mask = static_cast<std::uint8_t>(std::clamp(options.mask_level, 1, 255));
-  const int proximity = options.proximity_px;
-  const int variance = options.variance_levels;
+  const auto proximity = static_cast<std::uint8_t>(std::clamp(options.proximity_px, 0, 254));
+  const auto variance = static_cast<std::uint8_t>(std::clamp(options.variance_levels, 0, 255));
 
-  // Row-major walk over strips of columns. Each row is handled in two loops:
-  //  1. only where a gap ends (a pixel >= m under a pixel < m): decide the gap from the state,
-  //     i.e. from its upper bound's level and its length, and fill it upwards if it qualifies;
-  //  2. for every pixel, branch-free so that it vectorises: erase pixels below m and update the
-  //     per-column state. Erasing at once is what makes this one pass; `gap_nonzero` remembers
-  //     how many non-zero pixels an open gap erased, so a later fill can take them back out of
-  //     `pixels_masked` and every pixel is counted once against the input.
-  // The state uses 16 bits so the vector loop stays narrow: `gap_length` saturates at 65535,
-  // beyond every allowed proximity (<= 1024), so a saturated gap is never filled.
-  for (int x0 = 0; x0 < width; x0 += kStrip) {
-    const int n = std::min(kStrip, width - x0);
+  // Row-major walk over strips of columns, with the state of each column's open gap. Each row
+  // is handled in two vectorisable loops and a scalar step for the marked columns only:
+  //  1. mark the columns where a gap ends here (a pixel >= m under a run below m) and
+  //     qualifies: bounded above, at most p long, bounds within v; the marked gaps are then
+  //     filled upwards with the larger bound;
+  //  2. erase the row's pixels below m and update the state. Erasing at once is what makes
+  //     this one pass; `gap_nonzero` remembers how many non-zero pixels an open gap erased, so
+  //     that a later fill takes them back out of `pixels_masked` and every pixel is counted once
+  //     against the input.
+  // The state is one byte per column so that the loops run on full-width byte vectors:
+  // `gap_length` saturates at 255, beyond every allowed p (<= 254), so a saturated gap is never
+  // filled, and `gap_nonzero` (<= gap_length) is only read for gaps that are filled.
+  for (int x0 = 0; x0 < disparity.width(); x0 += kStrip) {
+    const int n = std::min(kStrip, disparity.width() - x0);
     std::uint8_t* strip_top = disparity.row(0) + x0;
-    std::array<std::uint8_t, kStrip> bound_level{};   // level of the last pixel >= m; 0 = none
-    std::array<std::uint16_t, kStrip> gap_length{};   // pixels below m since then
-    std::array<std::uint16_t, kStrip> gap_nonzero{};  // of those, how many were non-zero
+    std::array<std::uint8_t, kStrip> bound_level{};  // level of the last pixel >= m; 0 = none
+    std::array<std::uint8_t, kStrip> gap_length{};   // pixels below m since then
+    std::array<std::uint8_t, kStrip> gap_nonzero{};  // of those, how many were non-zero
+    std::array<std::uint8_t, kStrip> fill{};         // level to fill a gap ending here, or 0
     for (int y = 0; y < height; ++y) {
       std::uint8_t* row = strip_top + y * stride;
       if (proximity > 0) {
-        unsigned gap_ends = 0;
+        unsigned any = 0;
         for (int i = 0; i < n; ++i) {
-          gap_ends |= static_cast<unsigned>(row[i] >= mask) & static_cast<unsigned>(gap_length[i] != 0);
+          const std::uint8_t v = row[i];
+          const std::uint8_t above = bound_level[i];
+          const std::uint8_t len = gap_length[i];
+          const std::uint8_t hi = std::max(v, above);
+          const std::uint8_t lo = std::min(v, above);
+          const bool qualifies = v >= mask && len != 0 && len <= proximity && above != 0 &&
+                                 static_cast<std::uint8_t>(hi - lo) <= variance;
+          fill[i] = qualifies ? hi : std::uint8_t{0};
+          any |= fill[i];
         }
-        if (gap_ends != 0) {
-          for (int i = 0; i < n; ++i) {
-            const int level = row[i];
-            const int length = gap_length[i];
-            const int above = bound_level[i];
-            if (level < mask || length == 0 || above == 0 || length > proximity ||
-                std::abs(level - above) > variance) {
-              continue;
-            }
-            const auto fill = static_cast<std::uint8_t>(std::max(level, above));
-            std::uint8_t* p = row + i - length * stride;
-            for (int k = 0; k < length; ++k, p += stride) *p = fill;
-            stats.pixels_melded += length;
+        if (any != 0) {
+          detail::for_each_flag(fill.data(), n, [&](int i) {
+            const int len = gap_length[i];
+            std::uint8_t* p = row + i - len * stride;
+            for (int k = 0; k < len; ++k, p += stride) *p = fill[i];
+            stats.pixels_melded += len;
             stats.pixels_masked -= gap_nonzero[i];
             ++stats.gaps_filled;
-          }
+          });
         }
       }
-      int masked = 0;
+      // Written with byte masks (keep = 0xFF or 0) rather than branches so that it vectorises.
+      unsigned masked = 0;
       for (int i = 0; i < n; ++i) {
         const std::uint8_t v = row[i];
-        const bool keep = v >= mask;
-        const auto erased_nonzero = static_cast<std::uint16_t>(!keep && v != 0);
+        const auto keep = static_cast<std::uint8_t>(0u - static_cast<unsigned>(v >= mask));
+        const auto erased_nonzero = static_cast<std::uint8_t>((v != 0) & (v < mask));
         masked += erased_nonzero;
-        gap_nonzero[i] = keep ? std::uint16_t{0}
-                              : static_cast<std::uint16_t>(gap_nonzero[i] + erased_nonzero);
-        gap_length[i] = keep ? std::uint16_t{0}
-                             : static_cast<std::uint16_t>(gap_length[i] + (gap_length[i] != 0xFFFF));
-        bound_level[i] = keep ? v : bound_level[i];
-        row[i] = keep ? v : std::uint8_t{0};
+        const std::uint8_t len = gap_length[i];
+        gap_nonzero[i] = static_cast<std::uint8_t>((gap_nonzero[i] + erased_nonzero) & ~keep);
+        gap_length[i] = static_cast<std::uint8_t>((len + (len != 255)) & ~keep);
+        bound_level[i] = static_cast<std::uint8_t>((v & keep) | (bound_level[i] & ~keep));
+        row[i] = static_cast<std::uint8_t>(v & keep);
       }
-      stats.pixels_masked += masked;
+      stats.pixels_masked += static_cast<int>(masked);
     }
   }
   return stats;

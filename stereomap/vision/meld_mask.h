@@ -14,7 +14,7 @@ struct MeldMaskOptions {
   /// Disparity levels; range [1, 255]; default 17 (the thesis's corridor runs at D = 20).
   int mask_level = 17;
   /// p: the tallest vertical gap (run of pixels below m) that melding fills. 0 = mask only.
-  /// Pixels; range [0, 1024]; default 5.
+  /// Pixels; range [0, 254]; default 5.
   int proximity_px = 5;
   /// v: the most the levels just above and just below a gap may differ for it to be filled.
   /// Disparity levels; range [0, 255]; default 1.

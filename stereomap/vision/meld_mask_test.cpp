@@ -138,8 +138,9 @@ TEST(MeldMask, ValidateNamesFieldValueAndRule) {
   EXPECT_TRUE(validate(MeldMaskOptions{}).is_ok());
   EXPECT_EQ(validate(MeldMaskOptions{.mask_level = 0}).message(),
             "meld.mask_level = 0: must be in [1, 255]");
-  EXPECT_EQ(validate(MeldMaskOptions{.proximity_px = 2000}).message(),
-            "meld.proximity_px = 2000: must be in [0, 1024]");
+  EXPECT_EQ(validate(MeldMaskOptions{.proximity_px = 255}).message(),
+            "meld.proximity_px = 255: must be in [0, 254]");
+  EXPECT_TRUE(validate(MeldMaskOptions{.proximity_px = 254}).is_ok());
   EXPECT_EQ(validate(MeldMaskOptions{.variance_levels = -1}).message(),
             "meld.variance_levels = -1: must be in [0, 255]");
 }

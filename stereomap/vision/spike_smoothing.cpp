@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <string>
 
+#include "stereomap/vision/flag_scan.h"
+
 namespace stereomap::vision {
 
 namespace {
@@ -13,62 +15,65 @@ namespace {
 // row of the strip is one cache line, so the column scan of fig. A.1 becomes a row-major walk.
 constexpr int kStrip = 64;
 
-// True when the n bytes are equal. Written as an OR of XORs (no early exit) so that the compiler
-// turns it into a few vector instructions; most rows of a disparity image continue the runs of
-// the row above, and this lets the scalar loop below skip them.
-inline bool same_bytes(const std::uint8_t* a, const std::uint8_t* b, int n) {
-  unsigned acc = 0;
-  for (int i = 0; i < n; ++i) acc |= static_cast<unsigned>(a[i] ^ b[i]);
-  return acc == 0;
-}
-
 }  // namespace
 
 Status validate(const SpikeSmoothingOptions& options) {
-  if (options.max_run < 0 || options.max_run > 65535) {
+  if (options.max_run < 0 || options.max_run > 254) {
     return Status::error("spikes.max_run = " + std::to_string(options.max_run) +
-                         ": must be in [0, 65535]");
+                         ": must be in [0, 254]");
   }
   return Status::ok();
 }
 
 SpikeSmoothingStats smooth_spikes(const SpikeSmoothingOptions& options, DisparityView disparity) {
   SpikeSmoothingStats stats;
-  const int max_run = options.max_run;
-  if (max_run <= 0 || disparity.empty()) return stats;
-  const int width = disparity.width();
+  if (options.max_run <= 0 || disparity.empty()) return stats;
+  const auto max_run = static_cast<std::uint8_t>(std::min(options.max_run, 254));
   const int height = disparity.height();
   const std::ptrdiff_t stride = disparity.stride();
 
-  // Erases rows [begin, end) of column x when the run there is a spike. The run's level comes
-  // from the state, not from the image, so erasing rows above never disturbs a later decision.
-  auto close_run = [&](std::uint8_t* column_top, int begin, int end, std::uint8_t level) {
-    const int length = end - begin;
-    if (level == 0 || length > max_run) return;
-    std::uint8_t* p = column_top + begin * stride;
+  // Erases the `length` rows above row `end` in the column starting at `top`.
+  auto erase = [&](std::uint8_t* top, int end, int length) {
+    std::uint8_t* p = top + (end - length) * stride;
     for (int k = 0; k < length; ++k, p += stride) *p = 0;
     stats.pixels_erased += length;
     ++stats.runs_erased;
   };
 
-  for (int x0 = 0; x0 < width; x0 += kStrip) {
-    const int n = std::min(kStrip, width - x0);
+  // Fig. A.1 keeps, per column, the level and start of the open run and closes the run when the
+  // level changes. Here the same state is kept for a strip of columns and updated a row at a
+  // time, branch-free so that it vectorises; a run's length saturates at 255, beyond every
+  // allowed max_run (<= 254), so a saturated run is never erased. A run decided to be a spike
+  // is erased upwards at once: later decisions read the run state, never the erased pixels.
+  for (int x0 = 0; x0 < disparity.width(); x0 += kStrip) {
+    const int n = std::min(kStrip, disparity.width() - x0);
     std::uint8_t* strip_top = disparity.row(0) + x0;
-    std::array<std::uint8_t, kStrip> run_level{};  // level of the open run in each column
-    std::array<int, kStrip> run_begin{};           // its first row
-    std::copy_n(strip_top, n, run_level.begin());
+    std::array<std::uint8_t, kStrip> level{};   // level of the open run in each column
+    std::array<std::uint8_t, kStrip> length{};  // its length so far (saturating)
+    std::array<std::uint8_t, kStrip> spike{};   // length of a spike closed at this row, or 0
+    std::copy_n(strip_top, n, level.begin());
+    std::fill_n(length.begin(), n, std::uint8_t{1});
     for (int y = 1; y < height; ++y) {
-      const std::uint8_t* row = disparity.row(y) + x0;
-      if (same_bytes(row, run_level.data(), n)) continue;
+      const std::uint8_t* row = strip_top + y * stride;
+      unsigned any = 0;
       for (int i = 0; i < n; ++i) {
         const std::uint8_t v = row[i];
-        if (v == run_level[i]) continue;
-        close_run(strip_top + i, run_begin[i], y, run_level[i]);
-        run_level[i] = v;
-        run_begin[i] = y;
+        const std::uint8_t len = length[i];
+        const bool changed = v != level[i];
+        const bool is_spike = changed && level[i] != 0 && len <= max_run;
+        spike[i] = is_spike ? len : std::uint8_t{0};
+        any |= spike[i];
+        length[i] = changed ? std::uint8_t{1} : static_cast<std::uint8_t>(len + (len != 255));
+        level[i] = v;
+      }
+      if (any != 0) {
+        detail::for_each_flag(spike.data(), n,
+                              [&](int i) { erase(strip_top + i, y, spike[i]); });
       }
     }
-    for (int i = 0; i < n; ++i) close_run(strip_top + i, run_begin[i], height, run_level[i]);
+    for (int i = 0; i < n; ++i) {
+      if (level[i] != 0 && length[i] <= max_run) erase(strip_top + i, height, length[i]);
+    }
   }
   return stats;
 }

@@ -12,7 +12,7 @@ namespace stereomap::vision {
 struct SpikeSmoothingOptions {
   /// s in the thesis: vertical runs of one level at most this many pixels tall are erased
   /// (set to 0); runs touching the top or bottom row count the same. 0 disables the stage.
-  /// Pixels; range [0, 65535]; default 10 (the thesis's corridor runs).
+  /// Pixels; range [0, 254]; default 10 (the thesis's corridor runs).
   int max_run = 10;
 };
 

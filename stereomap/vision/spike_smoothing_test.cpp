@@ -115,8 +115,9 @@ TEST(SpikeSmoothing, ValidateNamesFieldValueAndRule) {
   EXPECT_TRUE(validate(SpikeSmoothingOptions{.max_run = 0}).is_ok());
   const Status bad = validate(SpikeSmoothingOptions{.max_run = -1});
   ASSERT_FALSE(bad.is_ok());
-  EXPECT_EQ(bad.message(), "spikes.max_run = -1: must be in [0, 65535]");
-  EXPECT_FALSE(validate(SpikeSmoothingOptions{.max_run = 70000}).is_ok());
+  EXPECT_EQ(bad.message(), "spikes.max_run = -1: must be in [0, 254]");
+  EXPECT_FALSE(validate(SpikeSmoothingOptions{.max_run = 255}).is_ok());
+  EXPECT_TRUE(validate(SpikeSmoothingOptions{.max_run = 254}).is_ok());
 }
 
 TEST(SpikeSmoothing, MatchesTheColumnScanReferenceOnRandomOddSizes) {

@@ -48,10 +48,10 @@ TEST(VisionPresets, UnknownNamesListTheKnownOnes) {
 TEST(VisionStages, ValidateReportsTheFirstBadStageOption) {
   VisionOptions o;
   o.spikes.max_run = -2;
-  EXPECT_EQ(validate(o).message(), "spikes.max_run = -2: must be in [0, 65535]");
+  EXPECT_EQ(validate(o).message(), "spikes.max_run = -2: must be in [0, 254]");
   auto stages = VisionStages::create(o);
   ASSERT_FALSE(stages.has_value());
-  EXPECT_EQ(stages.status().message(), "spikes.max_run = -2: must be in [0, 65535]");
+  EXPECT_EQ(stages.status().message(), "spikes.max_run = -2: must be in [0, 254]");
 }
 
 // A 40×40 scene at D = 20: a near box (level 19) cut in two by a 2-row gap (halves of 14 and

@@ -1,0 +1,266 @@
+// Vision stages on real disparity images: each stage alone (BM_Stage) beside its plain reference
+// (and OpenCV's connected components for labelling), and all stages together (BM_VisionStages),
+// at 320×240 / D = 20 (the thesis) and 1280×1024 / D = 80. Figures: docs/performance.md.
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <utility>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "stereomap/core/cv_interop.h"
+#include "stereomap/vision/reference_stages.h"
+#include "stereomap/vision/vision_stages.h"
+
+namespace stereomap::vision {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// THE FIXTURE'S DISPARITY. Until the project's Birchfield–Tomasi matcher (stereo/) is merged,
+// the input is OpenCV's StereoSGBM on the Aloe pair resized to width×height, its disparities
+// (pixels) quantised to levels 1..D with D = 20 · width / 320 (the thesis's 20 at 320×240):
+// level = ceil(d · D / d_max), where d_max = 211 · width / 1282 is Aloe's largest disparity at
+// that width (aloeGT.png: 211 px at 1282), so the nearest leaves get level D as the nearest
+// object did in the thesis's images. To switch to our matcher, change only this function.
+// ---------------------------------------------------------------------------------------------
+Disparity aloe_disparity_levels(int width, int height) {
+  const std::string dir = STEREOMAP_OPENCV_DATA;
+  cv::Mat left = cv::imread(dir + "/aloeL.jpg", cv::IMREAD_GRAYSCALE);
+  cv::Mat right = cv::imread(dir + "/aloeR.jpg", cv::IMREAD_GRAYSCALE);
+  if (left.empty() || right.empty()) {
+    std::fprintf(stderr, "vision_bench: cannot read %s/aloeL.jpg, aloeR.jpg (opencv-doc)\n",
+                 dir.c_str());
+    std::exit(2);
+  }
+  cv::resize(left, left, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  cv::resize(right, right, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  const double d_max = 211.0 * width / 1282.0;
+  const int range = 16 * static_cast<int>(std::ceil(d_max / 16.0));  // SGBM: a multiple of 16
+  const int levels = 20 * width / 320;
+  const int block = 5;
+  auto sgbm = cv::StereoSGBM::create(0, range, block, 8 * block * block, 32 * block * block, 1,
+                                     10, 10, 100, 2, cv::StereoSGBM::MODE_SGBM);
+  cv::Mat fixed;  // disparity × 16
+  sgbm->compute(left, right, fixed);
+  Disparity out(width, height, 0);
+  for (int y = 0; y < height; ++y) {
+    const auto* s = fixed.ptr<std::int16_t>(y);
+    for (int x = 0; x < width; ++x) {
+      if (s[x] <= 0) continue;
+      const double d = s[x] / 16.0;
+      out(x, y) = static_cast<std::uint8_t>(
+          std::clamp(static_cast<int>(std::ceil(d * levels / d_max)), 1, levels));
+    }
+  }
+  return out;
+}
+
+struct Fixture {
+  Disparity input;          // matcher output
+  Disparity after_spikes;   // input of meld/mask
+  Disparity after_meld;     // input of labelling
+  Labelling labelling;      // input of plane fitting
+  VisionOptions options;    // the preset, scaled to the image's levels
+  FloorGeometry camera;     // the thesis's camera, scaled to the image
+  int max_level = 20;
+};
+
+// A thesis preset (set for D = 20 at 320×240) scaled with the number of levels and rows, so
+// that the 1280×1024 image sees the same scene the same way.
+VisionOptions scaled_preset(const std::string& name, int width) {
+  const int k = width / 320;
+  VisionOptions o = *vision_preset(name);
+  o.spikes.max_run *= k;
+  o.meld.mask_level = (o.meld.mask_level - 1) * k + 1;
+  o.meld.proximity_px *= k;
+  o.meld.variance_levels *= k;
+  o.labels.min_level = o.meld.mask_level;
+  return o;
+}
+
+const Fixture& fixture(int width, int height, const std::string& preset) {
+  static std::map<std::string, Disparity> inputs;
+  static std::map<std::string, Fixture> cache;
+  const std::string size = std::to_string(width) + "x" + std::to_string(height);
+  auto it = cache.find(size + preset);
+  if (it != cache.end()) return it->second;
+  auto in = inputs.find(size);
+  if (in == inputs.end()) in = inputs.emplace(size, aloe_disparity_levels(width, height)).first;
+  Fixture f;
+  f.input = in->second;
+  f.options = scaled_preset(preset, width);
+  f.max_level = 20 * width / 320;
+  f.camera.rig.intrinsics = {.fx = 1.25 * width, .fy = 1.25 * width, .cx = (width - 1) / 2.0,
+                             .cy = (height - 1) / 2.0, .width = width, .height = height};
+  f.camera.rig.baseline_mm = 90;
+  f.camera.mount.height_mm = 470;
+  f.after_spikes = f.input;
+  smooth_spikes(f.options.spikes, f.after_spikes.view());
+  f.after_meld = f.after_spikes;
+  meld_and_mask(f.options.meld, f.after_meld.view());
+  label_objects(f.options.labels, f.after_meld.view(), f.labelling);
+  return cache.emplace(size + preset, std::move(f)).first->second;
+}
+
+void copy_pixels(const Disparity& from, Disparity& to) {
+  std::copy_n(from.data(), static_cast<std::size_t>(from.width()) * from.height(), to.data());
+}
+
+void set_items(benchmark::State& state, const Disparity& img) {
+  state.SetItemsProcessed(state.iterations() * img.width() * img.height());
+}
+
+enum class Stage { kCopy, kFloor, kSpikes, kMeld, kLabels, kPlanes, kPlanesHull };
+enum class Impl { kFast, kReference, kOpenCv };
+
+// One stage on its real input. Stages that work in place first copy their input back into the
+// working image; that copy is timed too and is reported alone as Stage::kCopy.
+// Stage benchmarks use the open-area preset (m = 9): of the thesis's three it keeps the most
+// pixels for labelling, so it is the slowest.
+void BM_Stage(benchmark::State& state, Stage stage, Impl impl, int width, int height) {
+  const Fixture& f = fixture(width, height, "open-area");
+  Disparity work = f.input;
+  Labelling labelling;
+  std::vector<Plane> planes;
+  auto floor = FloorModel::create(FloorOptions{}, f.camera);
+  if (!floor) {
+    state.SkipWithError(floor.status().message().c_str());
+    return;
+  }
+  cv::Mat mask, cc_labels, cc_stats, cc_centroids;
+  for (auto _ : state) {
+    switch (stage) {
+      case Stage::kCopy:
+        copy_pixels(f.input, work);
+        break;
+      case Stage::kFloor:
+        if (impl == Impl::kFast) {
+          copy_pixels(f.input, work);
+          benchmark::DoNotOptimize(remove_floor(*floor, work.view()));
+        } else {
+          work = reference::remove_floor(f.input.view(), FloorOptions{}, f.camera);
+        }
+        break;
+      case Stage::kSpikes:
+        if (impl == Impl::kFast) {
+          copy_pixels(f.input, work);
+          benchmark::DoNotOptimize(smooth_spikes(f.options.spikes, work.view()));
+        } else {
+          work = reference::smooth_spikes(f.input.view(), f.options.spikes.max_run);
+        }
+        break;
+      case Stage::kMeld:
+        if (impl == Impl::kFast) {
+          copy_pixels(f.after_spikes, work);
+          benchmark::DoNotOptimize(meld_and_mask(f.options.meld, work.view()));
+        } else {
+          const MeldMaskOptions& m = f.options.meld;
+          work = reference::meld_and_mask(f.after_spikes.view(), m.mask_level, m.proximity_px,
+                                          m.variance_levels);
+        }
+        break;
+      case Stage::kLabels:
+        if (impl == Impl::kFast) {
+          benchmark::DoNotOptimize(
+              label_objects(f.options.labels, f.after_meld.view(), labelling));
+        } else if (impl == Impl::kReference) {
+          labelling = reference::label_objects(f.after_meld.view(), f.options.labels.min_level);
+        } else {
+          // The OpenCV way: one connected-components pass per level examined. It has no seed
+          // rule (thin objects are kept), so it does a little less work than our stage.
+          const cv::Mat levels = as_mat(f.after_meld.view());
+          for (int level = f.max_level; level >= f.options.labels.min_level; --level) {
+            cv::compare(levels, level, mask, cv::CMP_EQ);
+            benchmark::DoNotOptimize(
+                cv::connectedComponentsWithStats(mask, cc_labels, cc_stats, cc_centroids, 4,
+                                                 CV_32S));
+          }
+        }
+        break;
+      case Stage::kPlanes:
+        benchmark::DoNotOptimize(fit_planes({}, f.labelling, planes));
+        break;
+      case Stage::kPlanesHull:
+        benchmark::DoNotOptimize(
+            fit_planes({.shape = PlaneShape::kRectangleAndHull}, f.labelling, planes));
+        break;
+    }
+    benchmark::ClobberMemory();
+  }
+  set_items(state, f.input);
+  state.counters["objects"] = static_cast<double>(f.labelling.objects.size());
+}
+
+// Stages 2–5 with a thesis preset, as the thesis ran them, or 1–5 with floor removal on.
+void BM_VisionStages(benchmark::State& state, const char* preset, bool with_floor, int width,
+                     int height) {
+  const Fixture& f = fixture(width, height, preset);
+  VisionOptions o = f.options;
+  std::optional<FloorGeometry> camera;
+  if (with_floor) {
+    o.floor.mode = FloorMode::kFloor;
+    camera = f.camera;
+  }
+  auto stages = VisionStages::create(o, camera);
+  if (!stages) {
+    state.SkipWithError(stages.status().message().c_str());
+    return;
+  }
+  VisionResult result;
+  for (auto _ : state) {
+    const Status st = stages->run(f.input.view(), result);
+    benchmark::DoNotOptimize(st);
+    benchmark::DoNotOptimize(result.planes.data());
+  }
+  set_items(state, f.input);
+  state.counters["planes"] = static_cast<double>(result.planes.size());
+  state.counters["labelled_%"] = 100.0 * result.stats.labels.pixels_labelled / (width * height);
+  state.counters["changed_%"] =
+      100.0 * (result.stats.spikes.pixels_erased + result.stats.meld.pixels_changed()) /
+      (width * height);
+}
+
+#define STAGE_BENCH(name, stage, impl)                                       \
+  BENCHMARK_CAPTURE(BM_Stage, name/320x240, stage, impl, 320, 240);         \
+  BENCHMARK_CAPTURE(BM_Stage, name/1280x1024, stage, impl, 1280, 1024)
+
+STAGE_BENCH(copy_frame, Stage::kCopy, Impl::kFast);
+STAGE_BENCH(floor, Stage::kFloor, Impl::kFast);
+STAGE_BENCH(floor_reference, Stage::kFloor, Impl::kReference);
+STAGE_BENCH(hss, Stage::kSpikes, Impl::kFast);
+STAGE_BENCH(hss_reference, Stage::kSpikes, Impl::kReference);
+STAGE_BENCH(meld, Stage::kMeld, Impl::kFast);
+STAGE_BENCH(meld_reference, Stage::kMeld, Impl::kReference);
+STAGE_BENCH(labels, Stage::kLabels, Impl::kFast);
+STAGE_BENCH(labels_reference, Stage::kLabels, Impl::kReference);
+STAGE_BENCH(labels_opencv_cc, Stage::kLabels, Impl::kOpenCv);
+STAGE_BENCH(planes, Stage::kPlanes, Impl::kFast);
+STAGE_BENCH(planes_hull, Stage::kPlanesHull, Impl::kFast);
+
+#define ALL_STAGES_BENCH(name, preset, floor)                                        \
+  BENCHMARK_CAPTURE(BM_VisionStages, name/320x240, preset, floor, 320, 240);        \
+  BENCHMARK_CAPTURE(BM_VisionStages, name/1280x1024, preset, floor, 1280, 1024)
+
+ALL_STAGES_BENCH(corridor, "corridor", false);
+ALL_STAGES_BENCH(open_area, "open-area", false);
+ALL_STAGES_BENCH(open_area_floor, "open-area", true);
+
+}  // namespace
+}  // namespace stereomap::vision
+
+int main(int argc, char** argv) {
+  cv::setNumThreads(1);  // one core, for the fixture's SGBM as for the stages
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
