@@ -29,6 +29,15 @@ std::uint8_t to_level(double threshold) {
 
 }  // namespace
 
+std::string_view floor_mode_name(FloorMode mode) {
+  switch (mode) {
+    case FloorMode::kOff: return "off";
+    case FloorMode::kFloor: return "floor";
+    case FloorMode::kFloorAndCeiling: return "floor+ceiling";
+  }
+  return "?";
+}
+
 Status validate(const FloorOptions& options) {
   if (options.mode != FloorMode::kOff && options.mode != FloorMode::kFloor &&
       options.mode != FloorMode::kFloorAndCeiling) {

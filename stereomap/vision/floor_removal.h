@@ -14,6 +14,7 @@
 // A point seen in row v with disparity d lies h − fx·B·g(v)/d above the floor. A ceiling at
 // height H_c is met, where g(v) < 0, at d_ceiling(v) = fx · B · (−g(v)) / (H_c − h).
 
+#include <string_view>
 #include <vector>
 
 #include "stereomap/core/geometry.h"
@@ -28,6 +29,9 @@ enum class FloorMode {
   kFloor,            ///< the floor and everything below min_obstacle_height_mm
   kFloorAndCeiling,  ///< also the ceiling at ceiling_height_mm and anything beyond it
 };
+
+/// "off", "floor" or "floor+ceiling", as in statistics and configuration.
+[[nodiscard]] std::string_view floor_mode_name(FloorMode mode);
 
 /// Options of floor removal.
 struct FloorOptions {

@@ -36,6 +36,14 @@ void object_hull(const Labelling& labelling, const LabelledObject& object,
 
 }  // namespace
 
+std::string_view plane_shape_name(PlaneShape shape) {
+  switch (shape) {
+    case PlaneShape::kRectangle: return "rectangle";
+    case PlaneShape::kRectangleAndHull: return "hull";
+  }
+  return "?";
+}
+
 Status validate(const PlaneOptions& options) {
   if (options.min_pixels < 0) {
     return Status::error("planes.min_pixels = " + std::to_string(options.min_pixels) +

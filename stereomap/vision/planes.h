@@ -2,6 +2,7 @@
 // Rectangle fitting (thesis §3.6.4, fig. 3.8) and, as its suggested extension §5.2.4, convex
 // hulls: each labelled object becomes a stereomap::Plane for the mapping stages.
 
+#include <string_view>
 #include <vector>
 
 #include "stereomap/core/plane.h"
@@ -15,6 +16,9 @@ enum class PlaneShape {
   kRectangle,         ///< bounding box only (the thesis)
   kRectangleAndHull,  ///< also the convex hull of the object's pixels (thesis §5.2.4)
 };
+
+/// "rectangle" or "hull", as in statistics and configuration.
+[[nodiscard]] std::string_view plane_shape_name(PlaneShape shape);
 
 /// Options of plane fitting.
 struct PlaneOptions {
