@@ -77,8 +77,11 @@ LabelStats label_objects(const LabelOptions& options, ConstDisparityView dispari
   LabelStats stats;
   const int width = disparity.width();
   const int height = disparity.height();
-  out.labels.resize(width, height);
-  out.labels.fill(0);
+  if (out.labels.width() == width && out.labels.height() == height) {
+    out.labels.fill(0);
+  } else {
+    out.labels = Image<std::int32_t>(width, height, 0);  // zeroed once, not resized then filled
+  }
   out.objects.clear();
   const auto min_level = static_cast<std::uint8_t>(std::clamp(options.min_level, 1, 255));
   ImageView<std::int32_t> labels = out.labels.view();

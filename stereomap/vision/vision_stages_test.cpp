@@ -200,6 +200,11 @@ TEST(VisionStages, StageNames) {
   std::set<std::string_view> names;
   for (VisionStage s : kVisionStages) names.insert(stage_name(s));
   EXPECT_EQ(names, (std::set<std::string_view>{"floor", "hss", "meld", "labels", "planes"}));
+  EXPECT_EQ(floor_mode_name(FloorMode::kOff), "off");
+  EXPECT_EQ(floor_mode_name(FloorMode::kFloor), "floor");
+  EXPECT_EQ(floor_mode_name(FloorMode::kFloorAndCeiling), "floor+ceiling");
+  EXPECT_EQ(plane_shape_name(PlaneShape::kRectangle), "rectangle");
+  EXPECT_EQ(plane_shape_name(PlaneShape::kRectangleAndHull), "hull");
 }
 
 }  // namespace
