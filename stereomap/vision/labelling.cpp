@@ -112,17 +112,21 @@ LabelStats label_objects(const LabelOptions& options, ConstDisparityView dispari
     for (int x0 = 1; x0 + 1 < width; x0 += kChunk) {
       const int n = std::min(kChunk, width - 1 - x0);
       const std::uint8_t* c = d + x0;
+      const std::int32_t* lc = l + x0;
       unsigned any = 0;
       for (int i = 0; i < n; ++i) {
         const std::uint8_t v = c[i];
+        // Pixels already filled (the interior of objects found above) are left out here, in the
+        // vector loop, rather than one by one below.
         seed[i] = static_cast<std::uint8_t>((v >= min_level) & (c[i - 1] == v) & (c[i + 1] == v) &
-                                            (up[x0 + i] == v) & (down[x0 + i] == v));
+                                            (up[x0 + i] == v) & (down[x0 + i] == v) &
+                                            (lc[i] == 0));
         any |= seed[i];
       }
       if (any == 0) continue;
       detail::for_each_flag(seed.data(), n, [&](int i) {
         const int x = x0 + i;
-        if (l[x] != 0) return;
+        if (l[x] != 0) return;  // filled by a seed found earlier in this chunk
         LabelledObject object;
         object.label = static_cast<std::int32_t>(out.objects.size() + 1);
         object.level = d[x];

@@ -196,6 +196,18 @@ TEST(VisionStages, FloorRemovalRunsWithACameraAndChecksTheImageHeight) {
             "mount.height_mm = -1: must be > 0 for floor removal");
 }
 
+TEST(VisionStages, EmptyAndAllZeroImagesGiveNoPlanes) {
+  for (Disparity img : {Disparity(), Disparity(13, 0), Disparity(17, 9, 0)}) {
+    auto result = run_vision_stages(VisionOptions{}, img.view(), {}, KeepIntermediates::kYes);
+    ASSERT_TRUE(result.has_value());
+    EXPECT_TRUE(result->planes.empty());
+    EXPECT_EQ(result->stats.spikes.pixels_erased, 0);
+    EXPECT_EQ(result->stats.meld.pixels_changed(), 0);
+    EXPECT_EQ(result->stats.labels.objects, 0);
+    EXPECT_EQ(result->labelling.labels.width(), img.width());
+  }
+}
+
 TEST(VisionStages, StageNames) {
   std::set<std::string_view> names;
   for (VisionStage s : kVisionStages) names.insert(stage_name(s));
