@@ -8,3 +8,6 @@ endfunction()
 
 stereomap_add_benchmark(rectify_bench rectify_bench.cpp)
 target_link_libraries(rectify_bench PRIVATE stereomap::stereo)
+stereomap_add_benchmark(vision_bench vision_bench.cpp)
+target_link_libraries(vision_bench PRIVATE stereomap::vision opencv_imgcodecs opencv_imgproc
+  opencv_calib3d)

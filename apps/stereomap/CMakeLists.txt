@@ -2,10 +2,11 @@
 add_executable(stereomap
   main.cpp
   cmd_calibrate.cpp
+  cmd_planes.cpp
   cmd_rectify.cpp
 )
 target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::io
-  stereomap::stereo stereomap_flags)
+  stereomap::stereo stereomap::vision nlohmann_json::nlohmann_json stereomap_flags)
 target_include_directories(stereomap PRIVATE ${PROJECT_SOURCE_DIR})
 
 if(STEREOMAP_BUILD_TESTS)
@@ -14,4 +15,12 @@ if(STEREOMAP_BUILD_TESTS)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_rectify_cli_test.sh $<TARGET_FILE:stereomap>
       /usr/share/doc/opencv-doc/examples/data)
   set_tests_properties(cli_calibrate_rectify PROPERTIES LABELS cli)
+
+  # End-to-end tests of a command run the built binary; one test binary per command file.
+  add_executable(cmd_planes_test cmd_planes_test.cpp)
+  target_link_libraries(cmd_planes_test PRIVATE stereomap::io stereomap::vision
+    nlohmann_json::nlohmann_json GTest::gtest_main stereomap_flags)
+  target_compile_definitions(cmd_planes_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
+  add_dependencies(cmd_planes_test stereomap)
+  gtest_discover_tests(cmd_planes_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
 endif()
