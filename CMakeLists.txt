@@ -22,7 +22,15 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# cpp-httplib for the viewer. Upstream installs a CMake package with httplib::httplib; Debian 12's
+# libcpp-httplib-dev ships only a pkg-config file (a compiled library whose flags, e.g.
+# CPPHTTPLIB_OPENSSL_SUPPORT, must match), so fall back to that under the same target name.
 find_package(httplib QUIET)
+if(NOT TARGET httplib::httplib)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(cpp_httplib REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
+  add_library(httplib::httplib ALIAS PkgConfig::cpp_httplib)
+endif()
 
 include(cmake/StereomapModule.cmake)
 

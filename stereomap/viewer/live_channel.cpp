@@ -1,0 +1,304 @@
+#include "stereomap/viewer/live_channel.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+
+namespace stereomap::viewer {
+namespace {
+
+void append_int(std::string& out, std::int64_t value) {
+  char buf[24];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value);
+  (void)ec;  // 24 chars always hold an int64
+  out.append(buf, end);
+}
+
+// Four decimals, as the .cd format writes probabilities, so that a live page and a page that
+// loaded map.cd show the same numbers.
+void append_fixed4(std::string& out, double value) {
+  char buf[32];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value, std::chars_format::fixed, 4);
+  (void)ec;  // value is in [0, 1] or a finite setting: 32 chars always suffice
+  out.append(buf, end);
+}
+
+std::string fov_json(const std::optional<CameraFov>& fov) {
+  if (!fov) return "null";
+  std::string out = "{\"mount_yaw_deg\":";
+  append_fixed4(out, fov->mount_yaw_deg);
+  out += ",\"hfov_deg\":";
+  append_fixed4(out, fov->hfov_deg);
+  out += ",\"range_mm\":";
+  append_fixed4(out, fov->range_mm);
+  out += '}';
+  return out;
+}
+
+void append_event(std::string& out, std::string_view name, std::string_view data) {
+  out += "event: ";
+  out += name;
+  out += "\ndata: ";
+  out += data;
+  out += "\n\n";
+}
+
+}  // namespace
+
+Status validate(const LiveChannelOptions& o) {
+  if (o.resolution_mm < 1 || o.resolution_mm > 10000) {
+    return Status::error("live.resolution_mm = " + std::to_string(o.resolution_mm) +
+                         ": must be in [1, 10000]");
+  }
+  if (o.max_buffered_bytes < (64u << 10) || o.max_buffered_bytes > (std::size_t{1} << 30)) {
+    return Status::error("live.max_buffered_bytes = " + std::to_string(o.max_buffered_bytes) +
+                         ": must be in [65536, 1073741824]");
+  }
+  if (o.max_buffered_frames < 16 || o.max_buffered_frames > 1000000) {
+    return Status::error("live.max_buffered_frames = " + std::to_string(o.max_buffered_frames) +
+                         ": must be in [16, 1000000]");
+  }
+  if (o.keepalive_ms < 100 || o.keepalive_ms > 60000) {
+    return Status::error("live.keepalive_ms = " + std::to_string(o.keepalive_ms) +
+                         ": must be in [100, 60000]");
+  }
+  return Status::ok();
+}
+
+std::string format_frame_json(const LiveFrame& frame, std::int64_t& rejected_cells) {
+  std::size_t cell_count = 0;
+  for (const auto& object : frame.objects) cell_count += object.cells.size();
+  std::string out;
+  out.reserve(64 + frame.objects.size() * 32 + cell_count * 20);
+  out += "{\"pose\":[";
+  append_int(out, frame.robot_x);
+  out += ',';
+  append_int(out, frame.robot_y);
+  out += ',';
+  append_int(out, ((frame.theta_deg % 360) + 360) % 360);
+  out += "],\"objects\":[";
+  for (std::size_t k = 0; k < frame.objects.size(); ++k) {
+    const LiveObject& object = frame.objects[k];
+    if (k) out += ',';
+    out += "{\"d\":";
+    append_int(out, object.distance_mm);
+    // Cells as a flat [x, y, p, x, y, p, ...] list: a third of the size of objects per cell, and
+    // the page stores them in flat typed arrays anyway.
+    out += ",\"cells\":[";
+    bool first = true;
+    for (const LiveCell& cell : object.cells) {
+      if (!std::isfinite(cell.probability)) {
+        ++rejected_cells;
+        continue;
+      }
+      if (!first) out += ',';
+      first = false;
+      append_int(out, cell.x);
+      out += ',';
+      append_int(out, cell.y);
+      out += ',';
+      append_fixed4(out, std::clamp(static_cast<double>(cell.probability), 0.0, 1.0));
+    }
+    out += "]}";
+  }
+  out += "]}";
+  return out;
+}
+
+Expected<std::shared_ptr<LiveChannel>> LiveChannel::create(const LiveChannelOptions& options) {
+  STEREOMAP_RETURN_IF_ERROR(validate(options));
+  return std::shared_ptr<LiveChannel>(new LiveChannel(options));
+}
+
+std::int64_t LiveChannel::push_frame(const LiveFrame& frame) {
+  // The JSON is formatted before taking the lock, so a page never holds up the producer for
+  // longer than a deque append; the sequence number goes into the `id:` line under the lock.
+  std::int64_t rejected = 0;
+  const std::string data = format_frame_json(frame, rejected);
+  std::string text;
+  text.reserve(data.size() + 48);
+  std::int64_t seq = 0;
+  {
+    std::lock_guard lock(mutex_);
+    if (closed_) return -1;
+    seq = next_seq_++;
+    text += "id: ";
+    append_int(text, seq);
+    text += '\n';
+    append_event(text, "frame", data);
+    ring_bytes_ += text.size();
+    ring_.push_back(Event{seq, std::make_shared<const std::string>(std::move(text))});
+    // Keep at least the newest frame, even when it alone is over the byte budget.
+    while (ring_.size() > 1 &&
+           (ring_.size() > static_cast<std::size_t>(options_.max_buffered_frames) ||
+            ring_bytes_ > options_.max_buffered_bytes)) {
+      ring_bytes_ -= ring_.front().text->size();
+      ring_.pop_front();
+      ++oldest_seq_;
+      ++stats_.frames_evicted;
+    }
+    ++stats_.frames_pushed;
+    stats_.cells_rejected += rejected;
+  }
+  changed_.notify_all();
+  return seq;
+}
+
+void LiveChannel::set_left_image_png(std::string png) {
+  auto shared = std::make_shared<const std::string>(std::move(png));
+  {
+    std::lock_guard lock(mutex_);
+    left_png_ = std::move(shared);
+    ++images_version_;
+    ++stats_.image_updates;
+  }
+  changed_.notify_all();
+}
+
+void LiveChannel::set_disparity_png(std::string png) {
+  auto shared = std::make_shared<const std::string>(std::move(png));
+  {
+    std::lock_guard lock(mutex_);
+    disparity_png_ = std::move(shared);
+    ++images_version_;
+    ++stats_.image_updates;
+  }
+  changed_.notify_all();
+}
+
+void LiveChannel::set_camera_fov(const CameraFov& fov) {
+  {
+    std::lock_guard lock(mutex_);
+    fov_ = fov;
+    ++fov_version_;
+  }
+  changed_.notify_all();
+}
+
+void LiveChannel::close() {
+  {
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+  }
+  changed_.notify_all();
+}
+
+std::shared_ptr<const std::string> LiveChannel::left_image_png() const {
+  std::lock_guard lock(mutex_);
+  return left_png_;
+}
+
+std::shared_ptr<const std::string> LiveChannel::disparity_png() const {
+  std::lock_guard lock(mutex_);
+  return disparity_png_;
+}
+
+LiveStats LiveChannel::stats() const {
+  std::lock_guard lock(mutex_);
+  LiveStats s = stats_;
+  s.buffered_bytes = ring_bytes_;
+  return s;
+}
+
+std::unique_ptr<LiveSubscription> LiveChannel::subscribe(std::optional<std::int64_t> first_seq) {
+  std::lock_guard lock(mutex_);
+  ++stats_.subscribers;
+  const std::int64_t start = first_seq ? std::max<std::int64_t>(*first_seq, 0) : oldest_seq_;
+  return std::unique_ptr<LiveSubscription>(new LiveSubscription(shared_from_this(), start));
+}
+
+LiveSubscription::~LiveSubscription() {
+  std::lock_guard lock(channel_->mutex_);
+  --channel_->stats_.subscribers;
+}
+
+LiveSubscription::Next LiveSubscription::next(std::chrono::milliseconds wait, std::string& out,
+                                              std::size_t max_bytes) {
+  if (finished_) return Next::kFinished;
+  LiveChannel& ch = *channel_;
+  std::vector<std::shared_ptr<const std::string>> frames;
+  std::string control;  // hello / resync / images / fov: small, formatted under the lock
+  std::string trailer;  // `end`, written after the frames so that it is the last thing read
+  bool finished = false;
+  {
+    std::unique_lock lock(ch.mutex_);
+    auto has_news = [&] {
+      return !hello_sent_ || cursor_ < ch.next_seq_ || images_seen_ != ch.images_version_ ||
+             fov_seen_ != ch.fov_version_ || ch.closed_;
+    };
+    ch.changed_.wait_for(lock, wait, has_news);
+    if (!hello_sent_) {
+      std::string data = "{\"resolution_mm\":";
+      append_int(data, ch.options_.resolution_mm);
+      data += ",\"next_seq\":";
+      append_int(data, ch.next_seq_);
+      data += ",\"oldest_seq\":";
+      append_int(data, ch.oldest_seq_);
+      data += ",\"closed\":";
+      data += ch.closed_ ? "true" : "false";
+      data += ",\"fov\":" + fov_json(ch.fov_);
+      data += ",\"images\":";
+      append_int(data, static_cast<std::int64_t>(ch.images_version_));
+      data += '}';
+      // retry: how long a browser waits before reconnecting a dropped stream, ms.
+      control += "retry: 1000\n";
+      append_event(control, "hello", data);
+      hello_sent_ = true;
+      images_seen_ = ch.images_version_;
+      fov_seen_ = ch.fov_version_;
+    }
+    if (cursor_ < ch.oldest_seq_) {
+      // This stream wanted frames the ring no longer holds: the page reloads map.cd and
+      // reconnects; meanwhile it goes on from the oldest frame held.
+      std::string data = "{\"oldest_seq\":";
+      append_int(data, ch.oldest_seq_);
+      data += ",\"next_seq\":";
+      append_int(data, ch.next_seq_);
+      data += '}';
+      append_event(control, "resync", data);
+      cursor_ = ch.oldest_seq_;
+      ++ch.stats_.resyncs;
+    }
+    std::size_t bytes = 0;
+    while (cursor_ < ch.next_seq_ && bytes < max_bytes) {
+      const auto& event = ch.ring_[static_cast<std::size_t>(cursor_ - ch.oldest_seq_)];
+      bytes += event.text->size();
+      frames.push_back(event.text);
+      ++cursor_;
+    }
+    if (images_seen_ != ch.images_version_) {
+      images_seen_ = ch.images_version_;
+      std::string data = "{\"images\":";
+      append_int(data, static_cast<std::int64_t>(images_seen_));
+      data += '}';
+      append_event(control, "images", data);
+    }
+    if (fov_seen_ != ch.fov_version_) {
+      fov_seen_ = ch.fov_version_;
+      append_event(control, "fov", fov_json(ch.fov_));
+    }
+    if (ch.closed_ && cursor_ >= ch.next_seq_) {
+      std::string data = "{\"frames\":";
+      append_int(data, ch.next_seq_);
+      data += '}';
+      append_event(trailer, "end", data);
+      finished = true;
+    }
+  }
+  const std::size_t before = out.size();
+  out += control;
+  for (const auto& text : frames) out += *text;
+  out += trailer;
+  const auto now = std::chrono::steady_clock::now();
+  if (out.size() == before && now - last_write_ >= std::chrono::milliseconds(ch.options_.keepalive_ms)) {
+    out += ": keep-alive\n\n";
+  }
+  if (out.size() != before) last_write_ = now;
+  if (finished) {
+    finished_ = true;
+    return Next::kFinished;
+  }
+  return out.size() != before ? Next::kData : Next::kIdle;
+}
+
+}  // namespace stereomap::viewer

@@ -1,0 +1,315 @@
+#include "stereomap/viewer/live_channel.h"
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "stereomap/viewer/sse_test_util.h"
+#include "stereomap/viewer/thumbnail.h"
+
+namespace stereomap::viewer {
+namespace {
+
+using std::chrono::milliseconds;
+
+LiveFrame frame_with_cell(int k) {
+  LiveFrame f;
+  f.robot_x = k;
+  f.robot_y = -k;
+  f.theta_deg = 90;
+  f.objects.push_back({1000 + k, {{k, 2 * k, 0.5f}}});
+  return f;
+}
+
+std::shared_ptr<LiveChannel> make_channel(LiveChannelOptions o = {}) {
+  auto ch = LiveChannel::create(o);
+  EXPECT_TRUE(ch) << ch.status().message();
+  return *ch;
+}
+
+// Reads from `sub` until `pred(events)` holds or about two seconds passed.
+template <typename Pred>
+std::vector<SseEvent> read_until(LiveSubscription& sub, Pred pred) {
+  std::string text;
+  std::vector<SseEvent> events;
+  for (int k = 0; k < 40 && !pred(events); ++k) {
+    sub.next(milliseconds(50), text);
+    events = parse_sse(text);
+  }
+  return events;
+}
+
+TEST(LiveChannelOptions, ValidateNamesFieldValueAndRule) {
+  LiveChannelOptions o;
+  EXPECT_TRUE(validate(o));
+  o.max_buffered_frames = 3;
+  EXPECT_EQ(validate(o).message(), "live.max_buffered_frames = 3: must be in [16, 1000000]");
+  o = {};
+  o.resolution_mm = 0;
+  EXPECT_EQ(validate(o).message(), "live.resolution_mm = 0: must be in [1, 10000]");
+  o = {};
+  o.max_buffered_bytes = 10;
+  EXPECT_FALSE(validate(o));
+  o = {};
+  o.keepalive_ms = 0;
+  EXPECT_FALSE(validate(o));
+  EXPECT_FALSE(LiveChannel::create(o));
+}
+
+TEST(FormatFrameJson, WritesPoseObjectsAndCellsLikeTheCdFile) {
+  LiveFrame f;
+  f.robot_x = -3;
+  f.robot_y = 12;
+  f.theta_deg = -90;  // normalised to 270 as in .cd
+  f.objects.push_back({2450, {{-1, 5, 0.81234f}, {0, 5, 1.5f}}});
+  f.objects.push_back({900, {}});
+  std::int64_t rejected = 0;
+  EXPECT_EQ(format_frame_json(f, rejected),
+            "{\"pose\":[-3,12,270],\"objects\":[{\"d\":2450,\"cells\":[-1,5,0.8123,0,5,1.0000]},"
+            "{\"d\":900,\"cells\":[]}]}");
+  EXPECT_EQ(rejected, 0);
+}
+
+TEST(FormatFrameJson, LeavesOutNonFiniteProbabilitiesAndCountsThem) {
+  LiveFrame f;
+  f.theta_deg = 725;
+  f.objects.push_back({100, {{1, 1, std::numeric_limits<float>::quiet_NaN()},
+                             {2, 2, 0.25f},
+                             {3, 3, std::numeric_limits<float>::infinity()}}});
+  std::int64_t rejected = 0;
+  EXPECT_EQ(format_frame_json(f, rejected),
+            "{\"pose\":[0,0,5],\"objects\":[{\"d\":100,\"cells\":[2,2,0.2500]}]}");
+  EXPECT_EQ(rejected, 2);
+}
+
+TEST(LiveChannel, StreamStartsWithHelloThenFramesInOrder) {
+  auto ch = make_channel();
+  EXPECT_EQ(ch->push_frame(frame_with_cell(0)), 0);
+  EXPECT_EQ(ch->push_frame(frame_with_cell(1)), 1);
+  auto sub = ch->subscribe(std::nullopt);
+  EXPECT_EQ(ch->stats().subscribers, 1);
+  ch->push_frame(frame_with_cell(2));
+  const auto events = read_until(*sub, [](const auto& e) { return e.size() >= 4; });
+  ASSERT_EQ(events.size(), 4u);
+  EXPECT_EQ(events[0].event, "hello");
+  EXPECT_NE(events[0].data.find("\"resolution_mm\":100"), std::string::npos);
+  EXPECT_NE(events[0].data.find("\"oldest_seq\":0"), std::string::npos);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(events[1 + k].event, "frame");
+    EXPECT_EQ(events[1 + k].id, std::to_string(k));
+    std::int64_t unused = 0;
+    EXPECT_EQ(events[1 + k].data, format_frame_json(frame_with_cell(k), unused));
+  }
+  sub.reset();
+  EXPECT_EQ(ch->stats().subscribers, 0);
+}
+
+TEST(LiveChannel, SubscribeFromAFrameSkipsTheOnesBefore) {
+  auto ch = make_channel();
+  for (int k = 0; k < 5; ++k) ch->push_frame(frame_with_cell(k));
+  auto sub = ch->subscribe(3);
+  const auto events = read_until(*sub, [](const auto& e) { return e.size() >= 3; });
+  ASSERT_EQ(events.size(), 3u);
+  EXPECT_EQ(events[1].id, "3");
+  EXPECT_EQ(events[2].id, "4");
+  // A page ahead of the stream (map.cd written before the push) waits for its frame.
+  auto ahead = ch->subscribe(7);
+  std::string text;
+  ahead->next(milliseconds(10), text);  // hello
+  text.clear();
+  ch->push_frame(frame_with_cell(5));
+  ch->push_frame(frame_with_cell(6));
+  EXPECT_EQ(ahead->next(milliseconds(10), text), LiveSubscription::Next::kIdle);
+  ch->push_frame(frame_with_cell(7));
+  EXPECT_EQ(ahead->next(milliseconds(10), text), LiveSubscription::Next::kData);
+  const auto late = parse_sse(text);
+  ASSERT_EQ(late.size(), 1u);
+  EXPECT_EQ(late[0].id, "7");
+}
+
+TEST(LiveChannel, RingIsBoundedInFramesAndASlowStreamIsToldToResync) {
+  LiveChannelOptions o;
+  o.max_buffered_frames = 16;
+  auto ch = make_channel(o);
+  auto slow = ch->subscribe(0);
+  for (int k = 0; k < 100; ++k) ch->push_frame(frame_with_cell(k));
+  const LiveStats s = ch->stats();
+  EXPECT_EQ(s.frames_pushed, 100);
+  EXPECT_EQ(s.frames_evicted, 84);
+  const auto events = read_until(*slow, [](const auto& e) { return e.size() >= 18; });
+  ASSERT_EQ(events.size(), 18u);  // hello, resync, frames 84..99
+  EXPECT_EQ(events[1].event, "resync");
+  EXPECT_EQ(events[1].data, "{\"oldest_seq\":84,\"next_seq\":100}");
+  EXPECT_EQ(events[2].id, "84");
+  EXPECT_EQ(events[17].id, "99");
+  EXPECT_EQ(ch->stats().resyncs, 1);
+}
+
+TEST(LiveChannel, RingIsBoundedInBytes) {
+  LiveChannelOptions o;
+  o.max_buffered_bytes = 64u << 10;
+  auto ch = make_channel(o);
+  LiveFrame big;
+  big.objects.push_back({1000, {}});
+  for (int k = 0; k < 1000; ++k) big.objects[0].cells.push_back({k, k, 0.5f});  // ~20 KB
+  for (int k = 0; k < 50; ++k) {
+    ch->push_frame(big);
+    EXPECT_LE(ch->stats().buffered_bytes, o.max_buffered_bytes);
+  }
+  EXPECT_GT(ch->stats().frames_evicted, 40);
+  // One frame larger than the whole budget is still kept (the newest is never dropped).
+  LiveFrame huge;
+  huge.objects.push_back({1000, {}});
+  for (int k = 0; k < 10000; ++k) huge.objects[0].cells.push_back({k, k, 0.5f});
+  ch->push_frame(huge);
+  EXPECT_GT(ch->stats().buffered_bytes, o.max_buffered_bytes);
+  ch->push_frame(frame_with_cell(1));
+  EXPECT_LE(ch->stats().buffered_bytes, o.max_buffered_bytes);
+}
+
+TEST(LiveChannel, ImageUpdatesAreMergedIntoOneEventWithTheLatestVersion) {
+  auto ch = make_channel();
+  auto sub = ch->subscribe(std::nullopt);
+  std::string text;
+  sub->next(milliseconds(10), text);  // hello
+  text.clear();
+  ch->set_left_image_png("png-1");
+  ch->set_disparity_png("disp-1");
+  ch->set_left_image_png("png-2");
+  EXPECT_EQ(sub->next(milliseconds(10), text), LiveSubscription::Next::kData);
+  const auto events = parse_sse(text);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].event, "images");
+  EXPECT_EQ(events[0].data, "{\"images\":3}");
+  EXPECT_EQ(*ch->left_image_png(), "png-2");
+  EXPECT_EQ(*ch->disparity_png(), "disp-1");
+  EXPECT_EQ(ch->stats().image_updates, 3);
+}
+
+TEST(LiveChannel, FovIsSentInHelloAndWhenItChanges) {
+  auto ch = make_channel();
+  ch->set_camera_fov({270.0, 60.0, 3000.0});
+  auto sub = ch->subscribe(std::nullopt);
+  std::string text;
+  sub->next(milliseconds(10), text);
+  auto events = parse_sse(text);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_NE(events[0].data.find(
+                "\"fov\":{\"mount_yaw_deg\":270.0000,\"hfov_deg\":60.0000,\"range_mm\":3000.0000}"),
+            std::string::npos)
+      << events[0].data;
+  text.clear();
+  ch->set_camera_fov({0.0, 45.0, 2000.0});
+  sub->next(milliseconds(10), text);
+  events = parse_sse(text);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].event, "fov");
+  EXPECT_EQ(events[0].data, "{\"mount_yaw_deg\":0.0000,\"hfov_deg\":45.0000,\"range_mm\":2000.0000}");
+}
+
+TEST(LiveChannel, CloseSendsWhatIsLeftThenEnd) {
+  auto ch = make_channel();
+  auto sub = ch->subscribe(std::nullopt);
+  ch->push_frame(frame_with_cell(0));
+  ch->push_frame(frame_with_cell(1));
+  ch->close();
+  EXPECT_EQ(ch->push_frame(frame_with_cell(2)), -1);
+  std::string text;
+  EXPECT_EQ(sub->next(milliseconds(10), text), LiveSubscription::Next::kFinished);
+  const auto events = parse_sse(text);
+  ASSERT_EQ(events.size(), 4u);
+  EXPECT_EQ(events[1].id, "0");
+  EXPECT_EQ(events[2].id, "1");
+  EXPECT_EQ(events[3].event, "end");
+  EXPECT_EQ(events[3].data, "{\"frames\":2}");
+  EXPECT_EQ(sub->next(milliseconds(10), text), LiveSubscription::Next::kFinished);
+}
+
+TEST(LiveChannel, IdleStreamsGetAKeepAliveComment) {
+  LiveChannelOptions o;
+  o.keepalive_ms = 100;
+  auto ch = make_channel(o);
+  auto sub = ch->subscribe(std::nullopt);
+  std::string text;
+  sub->next(milliseconds(1), text);  // hello
+  text.clear();
+  EXPECT_EQ(sub->next(milliseconds(1), text), LiveSubscription::Next::kIdle);
+  EXPECT_TRUE(text.empty());
+  std::this_thread::sleep_for(milliseconds(120));
+  EXPECT_EQ(sub->next(milliseconds(1), text), LiveSubscription::Next::kData);
+  EXPECT_EQ(text, ": keep-alive\n\n");
+}
+
+TEST(LiveChannel, ConcurrentProducerAndStreamsSeeEveryFrameInOrder) {
+  LiveChannelOptions o;
+  o.max_buffered_frames = 100000;
+  o.max_buffered_bytes = 256u << 20;
+  auto ch = make_channel(o);
+  constexpr int kFrames = 3000;
+  constexpr int kStreams = 3;
+  std::vector<std::unique_ptr<LiveSubscription>> subs;
+  for (int s = 0; s < kStreams; ++s) subs.push_back(ch->subscribe(0));
+  std::vector<int> received(kStreams, 0);
+  std::vector<bool> in_order(kStreams, true);
+  std::vector<std::thread> readers;
+  for (int s = 0; s < kStreams; ++s) {
+    readers.emplace_back([&, s] {
+      std::string text;
+      for (;;) {
+        text.clear();
+        const auto next = subs[s]->next(milliseconds(20), text, 4096);
+        for (const auto& e : parse_sse(text)) {
+          if (e.event != "frame") continue;
+          if (e.id != std::to_string(received[s])) in_order[s] = false;
+          ++received[s];
+        }
+        if (next == LiveSubscription::Next::kFinished) return;
+      }
+    });
+  }
+  for (int k = 0; k < kFrames; ++k) ch->push_frame(frame_with_cell(k));
+  ch->close();
+  for (auto& t : readers) t.join();
+  for (int s = 0; s < kStreams; ++s) {
+    EXPECT_EQ(received[s], kFrames) << "stream " << s;
+    EXPECT_TRUE(in_order[s]) << "stream " << s;
+  }
+  EXPECT_EQ(ch->stats().resyncs, 0);
+}
+
+TEST(EncodePngThumbnail, ShrinksScalesAndDecodes) {
+  Image<std::uint8_t> img(640, 480, 10);
+  for (int x = 0; x < 640; ++x) img(x, 0) = 10;
+  auto png = encode_png_thumbnail(img.view(), {.max_width_px = 160, .gain = 2.0});
+  ASSERT_TRUE(png) << png.status().message();
+  EXPECT_EQ(png->substr(1, 3), "PNG");
+  const std::vector<unsigned char> bytes(png->begin(), png->end());
+  const cv::Mat decoded = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(decoded.cols, 160);
+  ASSERT_EQ(decoded.rows, 120);
+  EXPECT_EQ(decoded.type(), CV_8UC1);
+  EXPECT_EQ(decoded.at<std::uint8_t>(60, 80), 20);
+  // A narrow image keeps its size.
+  Image<std::uint8_t> small(40, 30, 7);
+  auto same = encode_png_thumbnail(small.view(), {});
+  ASSERT_TRUE(same);
+  const std::vector<unsigned char> b2(same->begin(), same->end());
+  EXPECT_EQ(cv::imdecode(b2, cv::IMREAD_UNCHANGED).cols, 40);
+}
+
+TEST(EncodePngThumbnail, RefusesEmptyImagesAndBadOptions) {
+  EXPECT_EQ(encode_png_thumbnail(ImageView<const std::uint8_t>(), {}).status().message(),
+            "thumbnail: the image is empty");
+  Image<std::uint8_t> img(20, 20);
+  EXPECT_EQ(encode_png_thumbnail(img.view(), {.max_width_px = 8}).status().message(),
+            "thumbnail.max_width_px = 8: must be in [16, 4096]");
+  EXPECT_FALSE(encode_png_thumbnail(img.view(), {.gain = 0.0}));
+  EXPECT_FALSE(encode_png_thumbnail(img.view(), {.gain = std::nan("")}));
+}
+
+}  // namespace
+}  // namespace stereomap::viewer

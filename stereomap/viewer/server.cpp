@@ -1,0 +1,296 @@
+#include "stereomap/viewer/server.h"
+
+#include <fcntl.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <charconv>
+#include <chrono>
+#include <system_error>
+#include <vector>
+
+#include <httplib.h>
+
+#include "stereomap/viewer/assets.h"
+#include "stereomap/viewer/url_paths.h"
+
+namespace stereomap::viewer {
+namespace {
+
+// How long an event stream waits for news before it checks for a stop or a dead client. Bounds
+// how long stop() takes with pages open.
+constexpr std::chrono::milliseconds kStreamPoll{250};
+constexpr std::size_t kFileChunk = 64u << 10;
+
+void not_found(httplib::Response& res) {
+  res.status = 404;
+  res.set_content("not found\n", "text/plain; charset=utf-8");
+}
+
+// An open file that closes itself when the last response chunk is written.
+struct OpenFile {
+  int fd = -1;
+  std::vector<char> buffer;
+  ~OpenFile() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+std::optional<std::int64_t> parse_seq(const std::string& text) {
+  std::int64_t value = 0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec != std::errc() || ptr != end || value < 0) return std::nullopt;
+  return value;
+}
+
+std::string json_escape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20) {
+      static constexpr char kHex[] = "0123456789abcdef";
+      out += "\\u00";
+      out += kHex[u >> 4];
+      out += kHex[u & 15];
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+// Serves a regular file by streaming it: map.cd of a long run can be tens of MB, and during a
+// live run it grows, so the length is the one seen when the request came in.
+void serve_file(const std::filesystem::path& path, httplib::Response& res) {
+  auto file = std::make_shared<OpenFile>();
+  // O_NOFOLLOW: `path` is canonical, so a symlink here means it was swapped in after the check.
+  // O_NONBLOCK: a FIFO swapped in the same way must not hang a worker thread.
+  file->fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK);
+  struct stat st {};
+  if (file->fd < 0 || ::fstat(file->fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    not_found(res);
+    return;
+  }
+  const std::string type(content_type_for(path.filename().string()));
+  const auto size = static_cast<std::size_t>(st.st_size);
+  if (size == 0) {
+    res.set_content("", type);
+    return;
+  }
+  res.set_content_provider(
+      size, type,
+      [file](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+        file->buffer.resize(kFileChunk);
+        const std::size_t want = std::min(length, kFileChunk);
+        const ssize_t got =
+            ::pread(file->fd, file->buffer.data(), want, static_cast<off_t>(offset));
+        // A file that shrank while being sent ends the response (the client sees it short).
+        if (got <= 0) return false;
+        return sink.write(file->buffer.data(), static_cast<std::size_t>(got));
+      },
+      [file](bool) {});
+}
+
+}  // namespace
+
+Status validate(const ServerOptions& o) {
+  if (o.outdir.empty()) return Status::error("view: OUTDIR is empty");
+  if (o.port < 0 || o.port > 65535) {
+    return Status::error("port = " + std::to_string(o.port) + ": must be in [0, 65535]");
+  }
+  if (o.threads < 4 || o.threads > 256) {
+    return Status::error("threads = " + std::to_string(o.threads) + ": must be in [4, 256]");
+  }
+  if (o.max_event_streams < 1 || o.max_event_streams > o.threads - 3) {
+    return Status::error("max_event_streams = " + std::to_string(o.max_event_streams) +
+                         ": must be in [1, threads - 3 = " + std::to_string(o.threads - 3) + "]");
+  }
+  if (o.bind_address.empty()) return Status::error("bind = \"\": must be an IP address");
+  return Status::ok();
+}
+
+Expected<std::unique_ptr<Server>> Server::start(const ServerOptions& options,
+                                                std::shared_ptr<LiveChannel> live) {
+  STEREOMAP_RETURN_IF_ERROR(validate(options));
+  std::error_code ec;
+  const auto status = std::filesystem::status(options.outdir, ec);
+  if (ec || !std::filesystem::exists(status)) {
+    return Status::error(options.outdir.string() + ": no such folder (OUTDIR must be a run's " +
+                         "output folder)");
+  }
+  if (!std::filesystem::is_directory(status)) {
+    return Status::error(options.outdir.string() + ": not a folder (OUTDIR must be a run's " +
+                         "output folder)");
+  }
+  std::unique_ptr<Server> server(new Server());
+  server->options_ = options;
+  server->outdir_ = std::filesystem::canonical(options.outdir, ec);
+  if (ec) return Status::error(options.outdir.string() + ": " + ec.message());
+  server->live_ = std::move(live);
+  server->loopback_ = is_loopback_address(options.bind_address);
+  server->http_ = std::make_unique<httplib::Server>();
+  httplib::Server& http = *server->http_;
+  const int threads = options.threads;
+  http.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
+  // httplib sets SO_REUSEPORT by default, which lets a second server bind the same port and
+  // share its connections; SO_REUSEADDR alone still allows a quick restart after a stop.
+  http.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  });
+  // Browsers keep idle connections open and each holds a worker thread; two seconds frees them
+  // soon after a page stops asking.
+  http.set_keep_alive_timeout(2);
+  http.set_default_headers({
+      {"X-Content-Type-Options", "nosniff"},
+      {"Referrer-Policy", "no-referrer"},
+      {"Content-Security-Policy",
+       "default-src 'self'; img-src 'self' blob: data:; style-src 'self'; "
+       "frame-ancestors 'none'"},
+  });
+  server->install_routes();
+
+  const std::string host = options.bind_address == "localhost" ? "127.0.0.1" : options.bind_address;
+  if (options.port == 0) {
+    server->port_ = http.bind_to_any_port(host);
+  } else if (http.bind_to_port(host, options.port)) {
+    server->port_ = options.port;
+  } else {
+    server->port_ = -1;
+  }
+  if (server->port_ <= 0) {
+    return Status::error("cannot listen on " + options.bind_address + ":" +
+                         std::to_string(options.port) +
+                         " (port in use, not permitted, or not an address of this machine)");
+  }
+  Server* raw = server.get();
+  server->thread_ = std::thread([raw] { raw->http_->listen_after_bind(); });
+  // stop() is only effective once the accept loop runs, so wait for it here (it starts at once;
+  // the limit only guards against a library that never reports running).
+  for (int k = 0; k < 5000 && !http.is_running(); ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  if (!http.is_running()) {
+    server->stop();
+    return Status::error("the HTTP server did not start on " + server->url());
+  }
+  return server;
+}
+
+Server::~Server() { stop(); }
+
+std::string Server::url() const {
+  const bool v6 = options_.bind_address.find(':') != std::string::npos;
+  const std::string host = v6 ? "[" + options_.bind_address + "]" : options_.bind_address;
+  return "http://" + host + ":" + std::to_string(port_) + "/";
+}
+
+void Server::stop() {
+  if (stopping_.exchange(true)) {
+    if (thread_.joinable() && thread_.get_id() != std::this_thread::get_id()) thread_.join();
+    return;
+  }
+  if (http_) http_->stop();
+  if (thread_.joinable()) thread_.join();
+}
+
+void Server::install_routes() {
+  // Runs before httplib reads a request body, so that a POST is refused at once instead of after
+  // a read timeout.
+  http_->set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    if (req.method != "GET" && req.method != "HEAD") {
+      res.status = 405;
+      res.set_header("Allow", "GET, HEAD");
+      res.set_content("only GET and HEAD are served\n", "text/plain; charset=utf-8");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    // DNS rebinding: a page from elsewhere whose host name was re-pointed at 127.0.0.1 would
+    // send its own Host; refuse it so that only pages from this server can read the run.
+    if (loopback_ && !is_loopback_host_header(req.get_header_value("Host"))) {
+      res.status = 403;
+      res.set_content("forbidden: Host must be a loopback address\n", "text/plain; charset=utf-8");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+  http_->Get(".*", [this](const httplib::Request& req, httplib::Response& res) {
+    // Run files change while a live run writes them; the page's assets change with the binary.
+    res.set_header("Cache-Control", "no-cache");
+    // Route on the raw target, not httplib's decoded path: the decoder below refuses encoded
+    // separators, which a decoded path can no longer tell apart from real ones.
+    const std::string raw = req.target.substr(0, req.target.find('?'));
+    if (raw.rfind("/run/", 0) == 0) {
+      auto decoded = decode_url_path(std::string_view(raw).substr(5));
+      if (!decoded) return not_found(res);
+      auto file = resolve_file_under(outdir_, *decoded);
+      if (!file) return not_found(res);
+      return serve_file(*file, res);
+    }
+    if (raw == "/api/info") {
+      const std::string body = std::string("{\"live\":") + (live_ ? "true" : "false") +
+                               ",\"run\":\"" + json_escape(outdir_.filename().string()) + "\"}";
+      res.set_content(body, "application/json");
+      return;
+    }
+    if (raw.rfind("/live/", 0) == 0) {
+      if (!live_) return not_found(res);
+      if (raw == "/live/left.png" || raw == "/live/disparity.png") {
+        auto png = raw == "/live/left.png" ? live_->left_image_png() : live_->disparity_png();
+        if (!png) return not_found(res);
+        res.headers.erase("Cache-Control");
+        res.set_header("Cache-Control", "no-store");
+        res.set_content(*png, "image/png");
+        return;
+      }
+      if (raw != "/live/events") return not_found(res);
+      if (event_streams_.fetch_add(1) >= options_.max_event_streams) {
+        --event_streams_;
+        res.status = 503;
+        res.set_header("Retry-After", "5");
+        res.set_content("too many live pages open\n", "text/plain; charset=utf-8");
+        return;
+      }
+      // A reconnecting browser says where it was (Last-Event-ID, the last frame it got); a page
+      // that loaded map.cd first asks for the frames after it (?from=N).
+      std::optional<std::int64_t> first;
+      if (req.has_header("Last-Event-ID")) {
+        if (auto last = parse_seq(req.get_header_value("Last-Event-ID"))) first = *last + 1;
+      } else if (req.has_param("from")) {
+        first = parse_seq(req.get_param_value("from"));
+      }
+      std::shared_ptr<LiveSubscription> sub = live_->subscribe(first);
+      res.headers.erase("Cache-Control");
+      res.set_header("Cache-Control", "no-store");
+      // The type must be exactly text/event-stream: httplib does not compress that one, and a
+      // compressor would hold events back.
+      res.set_chunked_content_provider(
+          "text/event-stream",
+          [this, sub](std::size_t, httplib::DataSink& sink) {
+            if (stopping_) return false;
+            std::string out;
+            const LiveSubscription::Next next = sub->next(kStreamPoll, out);
+            if (!out.empty() && !sink.write(out.data(), out.size())) return false;
+            if (next == LiveSubscription::Next::kFinished) sink.done();
+            return true;
+          },
+          [this, sub](bool) { --event_streams_; });
+      return;
+    }
+    const std::string_view asset_path = raw == "/" ? std::string_view("/index.html") : raw;
+    for (const EmbeddedFile& asset : embedded_files()) {
+      if (asset.path == asset_path) {
+        res.set_content(asset.bytes.data(), asset.bytes.size(),
+                        std::string(content_type_for(asset.path)));
+        return;
+      }
+    }
+    not_found(res);
+  });
+}
+
+}  // namespace stereomap::viewer
