@@ -1,0 +1,923 @@
+// The map viewer page: loads a run folder served by `stereomap view` (or `run --serve`) and draws
+// it in the style of the thesis's figures 4.1 and 4.2: grid lines every metre, axes in hundreds
+// of mm, robot path in blue, detected cells in black, optional layers under them.
+
+import { FrameStore } from './cd.mjs';
+import { parseMapYaml, parsePgm, PlacedMap } from './rosmap.mjs';
+import { ViewTransform, DetectionRaster, gridLines, axisLabel, cellOf } from './view.mjs';
+import { LiveClient } from './live.mjs';
+
+const $ = (id) => document.getElementById(id);
+
+const COLORS = {
+  background: '#ffffff',
+  grid: '#d6d6d6',
+  axis: '#9a9a9a',
+  label: '#555555',
+  path: '#1550e8',
+  fovFill: 'rgba(255, 196, 0, 0.22)',
+  fovLine: 'rgba(190, 140, 0, 0.9)',
+};
+
+const state = {
+  info: { live: false, run: '' },
+  store: new FrameStore(),
+  raster: null,
+  resolutionMm: 100,
+  frame: -1,          // local frame shown (slider), -1 = none
+  follow: true,       // the slider stays on the newest frame as frames arrive
+  maps: {},           // overlay / sonar / gt: {placed, canvas}
+  fovFromSummary: null,
+  fovFromLive: null,
+  summary: null,
+  compare: 'overlay',
+  view: new ViewTransform(),
+  fitted: false,
+  playing: false,
+  renderQueued: false,
+  detectionCanvas: null,
+  detectionVersion: -1,
+  loading: null,      // progress of map.cd
+  live: null,
+  cdMissing: false,
+  loadGeneration: 0,
+};
+state.raster = new DetectionRaster(state.store);
+
+const readyHandlers = {};
+const ready = new Promise((resolve) => {
+  readyHandlers.resolve = resolve;
+});
+
+// ---------------------------------------------------------------------------------------------
+// Loading
+
+async function fetchOk(url, kind = 'text') {
+  const response = await fetch(url, { cache: 'no-store' });
+  if (response.status === 404) return null;
+  if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
+  return kind === 'json' ? response.json() : kind === 'buffer' ? response.arrayBuffer() : response.text();
+}
+
+function message(text, level = 'warning') {
+  const p = document.createElement('p');
+  p.className = level;
+  p.textContent = text;
+  $('messages').appendChild(p);
+}
+
+// A map_server pair: the YAML, then the PGM it names (relative to the YAML's folder).
+async function loadPlacedMap(yamlPath) {
+  const yamlText = await fetchOk(`/run/${yamlPath}`);
+  if (yamlText === null) return null;
+  const yaml = parseMapYaml(yamlText, yamlPath);
+  const folder = yamlPath.includes('/') ? yamlPath.slice(0, yamlPath.lastIndexOf('/') + 1) : '';
+  const pgmPath = folder + yaml.image;
+  const buffer = await fetchOk(`/run/${pgmPath}`, 'buffer');
+  if (buffer === null) throw new Error(`${yamlPath} names ${yaml.image}, which is not in the run folder`);
+  return new PlacedMap(yaml, parsePgm(buffer, pgmPath));
+}
+
+// Each raster layer becomes an offscreen canvas once, one pixel per map cell, coloured for its
+// role: greys for the overlay, orange for the sonar over the vision map (grey when side by side),
+// green for the ground truth's walls.
+function rasterCanvas(placed, colour) {
+  const { width, height, data } = placed.pgm;
+  const canvas = document.createElement('canvas');
+  canvas.width = width;
+  canvas.height = height;
+  const ctx = canvas.getContext('2d');
+  const image = ctx.createImageData(width, height);
+  const px = image.data;
+  for (let i = 0; i < width * height; i++) {
+    const [r, g, b, a] = colour(data[i]);
+    px[4 * i] = r;
+    px[4 * i + 1] = g;
+    px[4 * i + 2] = b;
+    px[4 * i + 3] = a;
+  }
+  ctx.putImageData(image, 0, 0);
+  return canvas;
+}
+
+const greys = (v) => [v, v, v, 255];
+
+function occupancyTint(rgb, yaml, minP) {
+  return (v) => {
+    const p = PlacedMap.probability(v, yaml.negate);
+    if (p <= minP) return [0, 0, 0, 0];
+    return [rgb[0], rgb[1], rgb[2], Math.round(255 * Math.min(1, p))];
+  };
+}
+
+async function loadLayers() {
+  const specs = [
+    ['overlay', 'map.yaml'],
+    ['sonar', 'sonar.yaml'],
+    ['gt', 'gt/map.yaml'],
+  ];
+  await Promise.all(specs.map(async ([name, path]) => {
+    try {
+      const placed = await loadPlacedMap(path);
+      if (!placed) {
+        delete state.maps[name];
+        return;
+      }
+      const entry = { placed, canvas: rasterCanvas(placed, greys) };
+      if (name === 'sonar') {
+        entry.tinted = rasterCanvas(placed, occupancyTint([230, 120, 0], placed.yaml, 0.5));
+      }
+      if (name === 'gt') {
+        entry.canvas = rasterCanvas(placed, occupancyTint([31, 157, 58], placed.yaml,
+          placed.yaml.occupied_thresh));
+      }
+      state.maps[name] = entry;
+    } catch (e) {
+      message(`${path}: ${e.message}`, 'error');
+    }
+  }));
+}
+
+async function loadSummary() {
+  try {
+    state.summary = await fetchOk('/run/summary.json', 'json');
+  } catch (e) {
+    message(`summary.json: ${e.message}`, 'error');
+    state.summary = null;
+  }
+  state.fovFromSummary = state.summary ? fovFromSettings(state.summary.settings) : null;
+  renderSummary();
+}
+
+// The camera's field of view from summary.json's settings (docs/viewer.md lists the keys read).
+export function fovFromSettings(settings) {
+  if (!settings || typeof settings !== 'object') return null;
+  const at = (path) => path.split('.').reduce((o, k) => (o && typeof o === 'object' ? o[k] : undefined), settings);
+  const num = (...paths) => {
+    for (const p of paths) {
+      const v = at(p);
+      if (typeof v === 'number' && Number.isFinite(v)) return v;
+    }
+    return undefined;
+  };
+  const yaw = num('mount.yaw_deg', 'camera.mount.yaw_deg', 'mount.yaw');
+  let hfov = num('camera.hfov_deg', 'camera.fov_deg');
+  if (hfov === undefined) {
+    const fx = num('camera.fx', 'camera.fx_px');
+    const width = num('camera.width', 'camera.image_width', 'camera.width_px');
+    if (fx > 0 && width > 0) hfov = (2 * Math.atan(width / (2 * fx)) * 180) / Math.PI;
+  }
+  if (yaw === undefined || !(hfov > 0 && hfov < 180)) return null;
+  const range = num('distance.max_range_mm', 'mapping.max_range_mm', 'grid.max_range_mm');
+  return { mount_yaw_deg: yaw, hfov_deg: hfov, range_mm: range > 0 ? range : null };
+}
+
+// Streams map.cd through the Worker; resolves when the file is read (or missing).
+function loadCd() {
+  const generation = ++state.loadGeneration;
+  state.store.clear();
+  state.raster.reset();
+  state.frame = -1;
+  state.follow = true;
+  state.cdMissing = false;
+  const started = performance.now();
+  return new Promise((resolve) => {
+    const worker = new Worker('/cd_worker.mjs', { type: 'module' });
+    state.loading = { bytes: 0, total: 0 };
+    showProgress();
+    worker.onmessage = (e) => {
+      if (generation !== state.loadGeneration) {
+        worker.terminate();
+        resolve();
+        return;
+      }
+      const m = e.data;
+      if (m.resolutionMm) state.resolutionMm = m.resolutionMm;
+      if (m.type === 'batch') {
+        state.store.appendBatch(m.batch);
+        state.loading = { bytes: m.bytes, total: m.total };
+        framesChanged();
+        showProgress();
+        return;
+      }
+      worker.terminate();
+      state.loading = null;
+      showProgress();
+      if (m.type === 'missing') {
+        state.cdMissing = true;
+      } else if (m.type === 'error') {
+        message(m.message, 'error');
+      } else if (m.type === 'done' && m.truncated) {
+        message(m.message, 'warning');
+      }
+      state.lastLoadMs = performance.now() - started;
+      framesChanged();
+      resolve();
+    };
+    worker.onerror = (e) => {
+      message(`map.cd: ${e.message || 'the reader failed'}`, 'error');
+      state.loading = null;
+      showProgress();
+      resolve();
+    };
+    worker.postMessage({ url: '/run/map.cd' });
+  });
+}
+
+function showProgress() {
+  const box = $('progress');
+  if (!state.loading) {
+    box.hidden = true;
+    return;
+  }
+  box.hidden = false;
+  const { bytes, total } = state.loading;
+  const share = total > 0 ? Math.min(1, bytes / total) : 0;
+  $('progress-bar').style.width = `${(100 * share).toFixed(1)}%`;
+  const mb = (b) => (b / 1e6).toFixed(1);
+  $('progress-text').textContent = total > 0 ?
+    `reading map.cd: ${mb(bytes)} of ${mb(total)} MB, ${state.store.frameCount} frames` :
+    `reading map.cd: ${state.store.frameCount} frames`;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Live mode
+
+function startLive(fromSeq) {
+  $('live-section').hidden = false;
+  if (!state.live) {
+    state.live = new LiveClient({
+      onHello: (hello) => {
+        state.resolutionMm = hello.resolution_mm || state.resolutionMm;
+        if (hello.fov) state.fovFromLive = hello.fov;
+        if (hello.images > 0) loadLiveImages(hello.images);
+        if (hello.closed && hello.next_seq <= state.store.endFrame) setStatus('finished');
+        updateLayerRows();
+        requestRender();
+      },
+      onFrames: (batch) => {
+        if (!state.store.appendBatch(batch)) {
+          // A gap: frames were lost between map.cd and the stream; start over from map.cd.
+          resync();
+          return;
+        }
+        framesChanged();
+      },
+      onImages: (version) => loadLiveImages(version),
+      onFov: (fov) => {
+        state.fovFromLive = fov;
+        updateLayerRows();
+        requestRender();
+      },
+      onResync: () => resync(),
+      onEnd: (end) => {
+        setStatus('finished', `run finished: ${end.frames} frames`);
+        // The run writes its final maps and summary when it ends.
+        setTimeout(async () => {
+          await Promise.all([loadLayers(), loadSummary()]);
+          updateLayerRows();
+          requestRender();
+        }, 500);
+      },
+      onState: (text) => setStatus(text),
+    });
+  }
+  state.live.start(fromSeq);
+}
+
+let resyncing = false;
+async function resync() {
+  if (resyncing) return;
+  resyncing = true;
+  state.live.stop();
+  await loadCd();
+  resyncing = false;
+  // The last frame of map.cd may have been read while it was being written: ask for it again,
+  // the store keeps only its missing objects.
+  startLive(state.cdMissing ? null : Math.max(0, state.store.endFrame - 1));
+}
+
+const liveImages = {
+  left: { el: 'live-left', url: '/live/left.png', want: 0, loading: false },
+  disparity: { el: 'live-disparity', url: '/live/disparity.png', want: 0, loading: false },
+};
+
+// Fetches the newest image when the previous one has loaded: a slow page skips versions instead
+// of queueing them.
+function loadLiveImages(version) {
+  for (const img of Object.values(liveImages)) {
+    img.want = version;
+    pumpImage(img);
+  }
+}
+
+function pumpImage(img) {
+  const el = $(img.el);
+  if (img.loading || Number(el.dataset.version || 0) >= img.want) return;
+  img.loading = true;
+  const version = img.want;
+  const done = (ok) => {
+    img.loading = false;
+    if (ok) el.dataset.version = String(version);
+    if (ok && version < img.want) setTimeout(() => pumpImage(img), 100);
+  };
+  el.onload = () => done(true);
+  el.onerror = () => done(false);  // no image yet (404) is normal early in a run
+  el.src = `${img.url}?v=${version}`;
+}
+
+function setStatus(kind, text) {
+  const badge = $('status');
+  badge.hidden = false;
+  badge.className = `badge ${kind === 'live' ? 'live' : kind === 'finished' ? 'finished' : ''}`;
+  badge.textContent = text || kind;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Frames, slider, play
+
+function framesChanged() {
+  const n = state.store.frameCount;
+  const slider = $('frame');
+  slider.max = String(Math.max(0, n - 1));
+  slider.disabled = n === 0;
+  $('play').disabled = n === 0;
+  if (state.follow || state.frame >= n) state.frame = n - 1;
+  slider.value = String(Math.max(0, state.frame));
+  if (!state.fitted && state.store.bounds) fitView();
+  updateLayerRows();
+  updateFrameLabel();
+  requestRender();
+}
+
+function setFrame(frame) {
+  const n = state.store.frameCount;
+  state.frame = Math.max(-1, Math.min(n - 1, frame));
+  state.follow = state.frame === n - 1;
+  $('frame').value = String(Math.max(0, state.frame));
+  updateFrameLabel();
+  requestRender();
+}
+
+function updateFrameLabel() {
+  const n = state.store.frameCount;
+  const label = $('frame-label');
+  if (n === 0) {
+    label.textContent = state.cdMissing && !state.info.live ? 'no map.cd' : 'no frames';
+    return;
+  }
+  const first = state.store.baseFrame;
+  label.textContent = `frame ${first + state.frame} / ${first + n - 1}`;
+}
+
+let playTimer = null;
+function togglePlay(on = !state.playing) {
+  state.playing = on;
+  $('play').innerHTML = on ? '&#10074;&#10074;' : '&#9654;';
+  $('play').setAttribute('aria-label', on ? 'pause' : 'play');
+  if (playTimer) cancelAnimationFrame(playTimer);
+  playTimer = null;
+  if (!on) return;
+  if (state.frame >= state.store.frameCount - 1) setFrame(0);
+  let last = performance.now();
+  let carry = 0;
+  const step = (now) => {
+    if (!state.playing) return;
+    const fps = Number($('speed').value);
+    carry += ((now - last) / 1000) * fps;
+    last = now;
+    const advance = Math.floor(carry);
+    carry -= advance;
+    if (advance > 0) setFrame(state.frame + advance);
+    if (state.frame >= state.store.frameCount - 1 && !state.info.live) {
+      togglePlay(false);
+      return;
+    }
+    playTimer = requestAnimationFrame(step);
+  };
+  playTimer = requestAnimationFrame(step);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Layers
+
+function currentFov() {
+  return state.fovFromLive || state.fovFromSummary;
+}
+
+function updateLayerRows() {
+  const hasCd = state.store.frameCount > 0;
+  const rows = {
+    'row-detections': hasCd,
+    'row-path': hasCd,
+    'row-overlay': !!state.maps.overlay,
+    'row-sonar': !!state.maps.sonar,
+    'row-gt': !!state.maps.gt,
+    'row-fov': hasCd && !!currentFov(),
+  };
+  let any = false;
+  for (const [id, present] of Object.entries(rows)) {
+    $(id).hidden = !present;
+    any ||= present;
+  }
+  $('no-layers').hidden = any;
+  $('compare-section').hidden = !state.maps.sonar;
+  if (!state.maps.sonar && state.compare === 'side') setCompare('overlay');
+}
+
+function layerOn(name) {
+  const row = $(`row-${name}`);
+  return !row.hidden && $(`layer-${name}`).checked;
+}
+
+function setCompare(mode) {
+  state.compare = mode;
+  $(`compare-${mode}`).checked = true;
+  const side = mode === 'side';
+  $('pane-sonar').hidden = !side;
+  $('title-main').hidden = !side;
+  // Side by side shows the sonar map in its own pane, so the overlay checkbox does not apply.
+  resizeCanvases();
+  requestRender();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Drawing
+
+function requestRender() {
+  if (state.renderQueued) return;
+  state.renderQueued = true;
+  requestAnimationFrame(() => {
+    state.renderQueued = false;
+    render();
+  });
+}
+
+function resizeCanvases() {
+  const main = $('map');
+  const rect = main.getBoundingClientRect();
+  const dpr = window.devicePixelRatio || 1;
+  for (const canvas of [$('map'), $('map-sonar')]) {
+    const r = canvas.getBoundingClientRect();
+    if (r.width === 0) continue;
+    canvas.width = Math.round(r.width * dpr);
+    canvas.height = Math.round(r.height * dpr);
+  }
+  const oldW = state.view.widthPx;
+  state.view.resize(rect.width, rect.height);
+  if (!state.fitted && state.store.bounds) fitView();
+  else if (oldW !== rect.width) requestRender();
+}
+
+// The world rectangle of everything loaded, in mm.
+function contentBounds() {
+  let b = null;
+  const add = (x0, y0, x1, y1) => {
+    if (!b) b = [x0, y0, x1, y1];
+    else b = [Math.min(b[0], x0), Math.min(b[1], y0), Math.max(b[2], x1), Math.max(b[3], y1)];
+  };
+  const res = state.resolutionMm;
+  const sb = state.store.bounds;
+  if (sb) add(sb.minX * res, sb.minY * res, (sb.maxX + 1) * res, (sb.maxY + 1) * res);
+  if (!b) {
+    for (const m of Object.values(state.maps)) {
+      const p = m.placed;
+      add(p.x0Mm, p.y0Mm, p.x0Mm + p.widthMm, p.y0Mm + p.heightMm);
+    }
+  }
+  return b;
+}
+
+function fitView() {
+  const b = contentBounds();
+  if (!b) return;
+  state.view.fit(b[0], b[1], b[2], b[3], 40);
+  state.fitted = true;
+  requestRender();
+}
+
+function render() {
+  const fov = currentFov();
+  state.raster.showUpTo(state.frame);
+  const side = state.compare === 'side' && !!state.maps.sonar;
+  drawPane($('map'), {
+    overlay: layerOn('overlay'),
+    gt: layerOn('gt'),
+    sonarTinted: !side && layerOn('sonar'),
+    detections: layerOn('detections'),
+    path: layerOn('path'),
+    fov: layerOn('fov') && fov,
+  });
+  if (side) {
+    drawPane($('map-sonar'), { sonar: true, path: layerOn('path'), fov: layerOn('fov') && fov });
+  }
+  $('scale').textContent = `${(state.view.pxPerM).toFixed(1)} px per metre`;
+}
+
+function drawPane(canvas, layers) {
+  const ctx = canvas.getContext('2d');
+  const dpr = canvas.width / Math.max(1, canvas.getBoundingClientRect().width);
+  const w = canvas.width / dpr;
+  const h = canvas.height / dpr;
+  ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+  ctx.fillStyle = COLORS.background;
+  ctx.fillRect(0, 0, w, h);
+  ctx.imageSmoothingEnabled = false;
+  if (layers.overlay && state.maps.overlay) drawPlaced(ctx, state.maps.overlay.placed, state.maps.overlay.canvas);
+  if (layers.sonar && state.maps.sonar) drawPlaced(ctx, state.maps.sonar.placed, state.maps.sonar.canvas);
+  if (layers.sonarTinted && state.maps.sonar) drawPlaced(ctx, state.maps.sonar.placed, state.maps.sonar.tinted);
+  if (layers.gt && state.maps.gt) drawPlaced(ctx, state.maps.gt.placed, state.maps.gt.canvas);
+  drawGrid(ctx, w, h);
+  if (layers.fov) drawFov(ctx, layers.fov);
+  if (layers.path) drawPath(ctx);
+  if (layers.detections) drawDetections(ctx);
+  drawAxisLabels(ctx, w, h);
+}
+
+function drawPlaced(ctx, placed, image) {
+  const [x0, y1] = state.view.toScreen(placed.x0Mm, placed.y0Mm + placed.heightMm);
+  const [x1, y0] = state.view.toScreen(placed.x0Mm + placed.widthMm, placed.y0Mm);
+  ctx.drawImage(image, x0, y1, x1 - x0, y0 - y1);
+}
+
+function drawGrid(ctx, w, h) {
+  const view = state.view;
+  const [wx0, wy0, wx1, wy1] = view.visibleWorld();
+  const gx = gridLines(wx0, wx1, view.pxPerM);
+  const gy = gridLines(wy0, wy1, view.pxPerM);
+  ctx.lineWidth = 1;
+  for (const x of gx.lines) {
+    const sx = Math.round(view.toScreen(x, 0)[0]) + 0.5;
+    ctx.strokeStyle = x === 0 ? COLORS.axis : COLORS.grid;
+    ctx.beginPath();
+    ctx.moveTo(sx, 0);
+    ctx.lineTo(sx, h);
+    ctx.stroke();
+  }
+  for (const y of gy.lines) {
+    const sy = Math.round(view.toScreen(0, y)[1]) + 0.5;
+    ctx.strokeStyle = y === 0 ? COLORS.axis : COLORS.grid;
+    ctx.beginPath();
+    ctx.moveTo(0, sy);
+    ctx.lineTo(w, sy);
+    ctx.stroke();
+  }
+  state.lastGrid = { gx, gy };
+}
+
+// Labels in hundreds of mm along the bottom and the left edge, as in the thesis's figures.
+function drawAxisLabels(ctx, w, h) {
+  const view = state.view;
+  const { gx, gy } = state.lastGrid;
+  ctx.font = '11px system-ui, sans-serif';
+  ctx.fillStyle = COLORS.label;
+  ctx.textBaseline = 'bottom';
+  ctx.textAlign = 'center';
+  const labelGap = 36;
+  let lastX = -Infinity;
+  for (const x of gx.lines) {
+    const sx = view.toScreen(x, 0)[0];
+    if (sx - lastX < labelGap || sx < 14 || sx > w - 10) continue;
+    lastX = sx;
+    ctx.fillText(axisLabel(x), sx, h - 2);
+  }
+  ctx.textAlign = 'left';
+  ctx.textBaseline = 'middle';
+  let lastY = Infinity;
+  for (const y of gy.lines) {
+    const sy = view.toScreen(0, y)[1];
+    if (lastY - sy < 18 || sy < 8 || sy > h - 16) continue;
+    lastY = sy;
+    ctx.fillText(axisLabel(y), 3, sy);
+  }
+  ctx.textAlign = 'right';
+  ctx.textBaseline = 'bottom';
+  ctx.fillText('x, y: hundreds of mm', w - 4, h - 14);
+}
+
+function cellCentre(x, y) {
+  const res = state.resolutionMm;
+  return state.view.toScreen((x + 0.5) * res, (y + 0.5) * res);
+}
+
+function drawPath(ctx) {
+  const store = state.store;
+  const last = state.frame;
+  if (last < 0) return;
+  const pose = store.framePose.data;
+  ctx.strokeStyle = COLORS.path;
+  ctx.fillStyle = COLORS.path;
+  ctx.lineWidth = 1.5;
+  ctx.beginPath();
+  let px = NaN;
+  let py = NaN;
+  for (let f = 0; f <= last; f++) {
+    const [sx, sy] = cellCentre(pose[3 * f], pose[3 * f + 1]);
+    if (f === 0) ctx.moveTo(sx, sy);
+    else if (Math.abs(sx - px) + Math.abs(sy - py) >= 0.5) ctx.lineTo(sx, sy);
+    else continue;
+    px = sx;
+    py = sy;
+  }
+  ctx.stroke();
+  // The current pose: a dot and a tick along the heading.
+  const [x, y, theta] = store.pose(last);
+  const [sx, sy] = cellCentre(x, y);
+  const a = (theta * Math.PI) / 180;
+  ctx.beginPath();
+  ctx.arc(sx, sy, 4, 0, 2 * Math.PI);
+  ctx.fill();
+  ctx.beginPath();
+  ctx.moveTo(sx, sy);
+  ctx.lineTo(sx + 12 * Math.cos(a), sy - 12 * Math.sin(a));
+  ctx.lineWidth = 2;
+  ctx.stroke();
+}
+
+function drawFov(ctx, fov) {
+  if (state.frame < 0) return;
+  const [x, y, theta] = state.store.pose(state.frame);
+  const [sx, sy] = cellCentre(x, y);
+  let range = fov.range_mm;
+  if (!(range > 0)) {
+    // No configured range: as far as this frame's farthest object, else the run's farthest.
+    const [r0, r1] = state.store.frameRecords(state.frame);
+    range = 0;
+    for (let r = r0; r < r1; r++) range = Math.max(range, state.store.recDistance.data[r]);
+    if (!(range > 0)) range = state.store.maxDistanceMm || 3000;
+  }
+  const radius = range * state.view.pxPerMm;
+  // Screen y is down, so world angles are negated.
+  const centre = ((theta + fov.mount_yaw_deg) * Math.PI) / 180;
+  const half = ((fov.hfov_deg / 2) * Math.PI) / 180;
+  ctx.beginPath();
+  ctx.moveTo(sx, sy);
+  ctx.arc(sx, sy, radius, -(centre + half), -(centre - half));
+  ctx.closePath();
+  ctx.fillStyle = COLORS.fovFill;
+  ctx.fill();
+  ctx.strokeStyle = COLORS.fovLine;
+  ctx.lineWidth = 1;
+  ctx.stroke();
+}
+
+function drawDetections(ctx) {
+  const raster = state.raster;
+  if (raster.width === 0) return;
+  if (!state.detectionCanvas || state.detectionCanvas.width !== raster.width ||
+      state.detectionCanvas.height !== raster.height) {
+    state.detectionCanvas = document.createElement('canvas');
+    state.detectionCanvas.width = raster.width;
+    state.detectionCanvas.height = raster.height;
+    state.detectionVersion = -1;
+  }
+  if (state.detectionVersion !== raster.version) {
+    const c = state.detectionCanvas.getContext('2d');
+    c.putImageData(new ImageData(raster.rgba, raster.width, raster.height), 0, 0);
+    state.detectionVersion = raster.version;
+  }
+  const res = state.resolutionMm;
+  const [x0, y0] = state.view.toScreen(raster.minX * res, (raster.minY + raster.height) * res);
+  const [x1, y1] = state.view.toScreen((raster.minX + raster.width) * res, raster.minY * res);
+  ctx.drawImage(state.detectionCanvas, x0, y0, x1 - x0, y1 - y0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Summary
+
+function renderSummary() {
+  const box = $('summary');
+  const s = state.summary;
+  if (!s) {
+    box.className = 'note';
+    box.textContent = 'No summary.json in this run.';
+    return;
+  }
+  box.className = '';
+  box.textContent = '';
+  const table = document.createElement('table');
+  const row = (name, value, unit = '') => {
+    if (value === undefined || value === null) return;
+    const tr = table.insertRow();
+    tr.insertCell().textContent = name;
+    const td = tr.insertCell();
+    td.className = 'num';
+    td.textContent = typeof value === 'number' ? formatNumber(value) : String(value);
+    tr.insertCell().textContent = unit;
+  };
+  row('frames', s.frames);
+  row('fps', s.fps, 'frames/s');
+  row('bytes per frame', s.bytes_per_frame, 'of map.cd');
+  row('objects per frame', s.objects_per_frame);
+  box.appendChild(table);
+  if (s.input) {
+    const p = document.createElement('p');
+    p.className = 'note';
+    p.textContent = `input: ${s.input}`;
+    box.appendChild(p);
+  }
+  if (s.stages && typeof s.stages === 'object' && Object.keys(s.stages).length) {
+    const t = document.createElement('table');
+    const head = t.createTHead().insertRow();
+    for (const name of ['stage', 'mean', 'p50', 'p99 ms']) {
+      const th = document.createElement('th');
+      th.textContent = name;
+      head.appendChild(th);
+    }
+    for (const [name, v] of Object.entries(s.stages)) {
+      const tr = t.insertRow();
+      tr.insertCell().textContent = name;
+      for (const key of ['mean_ms', 'p50_ms', 'p99_ms']) {
+        const td = tr.insertCell();
+        td.className = 'num';
+        td.textContent = typeof v[key] === 'number' ? formatNumber(v[key]) : '';
+      }
+    }
+    box.appendChild(t);
+  }
+}
+
+function formatNumber(v) {
+  if (Number.isInteger(v)) return String(v);
+  return Math.abs(v) >= 100 ? v.toFixed(0) : Math.abs(v) >= 10 ? v.toFixed(1) : v.toFixed(2);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Pointer: pan, zoom, pinch, tooltip
+
+const pointers = new Map();  // pointerId -> {x, y}
+let dragMoved = false;
+
+function localPoint(canvas, e) {
+  const r = canvas.getBoundingClientRect();
+  return [e.clientX - r.left, e.clientY - r.top];
+}
+
+function installPointer(canvas) {
+  canvas.addEventListener('pointerdown', (e) => {
+    canvas.setPointerCapture(e.pointerId);
+    pointers.set(e.pointerId, localPoint(canvas, e));
+    dragMoved = false;
+    canvas.classList.add('dragging');
+  });
+  canvas.addEventListener('pointermove', (e) => {
+    const p = localPoint(canvas, e);
+    if (!pointers.has(e.pointerId)) {
+      if (e.pointerType === 'mouse') showTooltip(canvas, p);
+      return;
+    }
+    const prev = pointers.get(e.pointerId);
+    if (pointers.size === 1) {
+      state.view.panBy(p[0] - prev[0], p[1] - prev[1]);
+    } else if (pointers.size === 2) {
+      // Pinch: zoom by the change of the fingers' distance about their midpoint, and pan with it.
+      const other = [...pointers.entries()].find(([id]) => id !== e.pointerId)[1];
+      const before = Math.hypot(prev[0] - other[0], prev[1] - other[1]);
+      const after = Math.hypot(p[0] - other[0], p[1] - other[1]);
+      const mid = [(p[0] + other[0]) / 2, (p[1] + other[1]) / 2];
+      if (before > 0) state.view.zoomAt(mid[0], mid[1], after / before);
+      state.view.panBy((p[0] - prev[0]) / 2, (p[1] - prev[1]) / 2);
+    }
+    if (Math.abs(p[0] - prev[0]) + Math.abs(p[1] - prev[1]) > 0) dragMoved = true;
+    pointers.set(e.pointerId, p);
+    hideTooltip();
+    requestRender();
+  });
+  const end = (e) => {
+    const was = pointers.has(e.pointerId);
+    pointers.delete(e.pointerId);
+    if (pointers.size === 0) canvas.classList.remove('dragging');
+    // A tap without movement shows the tooltip (touch has no hover).
+    if (was && !dragMoved && e.type === 'pointerup') showTooltip(canvas, localPoint(canvas, e));
+  };
+  canvas.addEventListener('pointerup', end);
+  canvas.addEventListener('pointercancel', end);
+  canvas.addEventListener('pointerleave', (e) => {
+    if (e.pointerType === 'mouse' && !pointers.size) hideTooltip();
+  });
+  canvas.addEventListener('wheel', (e) => {
+    e.preventDefault();
+    const [x, y] = localPoint(canvas, e);
+    const unit = e.deltaMode === 1 ? 16 : e.deltaMode === 2 ? 400 : 1;
+    state.view.zoomAt(x, y, Math.exp(-e.deltaY * unit * 0.0015));
+    hideTooltip();
+    requestRender();
+  }, { passive: false });
+}
+
+function describeMap(name, placed, x, y) {
+  const v = placed.valueAt(x, y);
+  if (v === undefined) return null;
+  const p = PlacedMap.probability(v, placed.yaml.negate);
+  const y_ = placed.yaml;
+  const kind = p >= y_.occupied_thresh ? 'occupied' : p <= y_.free_thresh ? 'free' : 'unknown';
+  return `${name} p ${p.toFixed(2)} (${kind})`;
+}
+
+export function tooltipText(wx, wy) {
+  const res = state.resolutionMm;
+  const [i, j] = cellOf(wx, wy, res);
+  const lines = [`cell (${i}, ${j})`, `x ${i * res}…${(i + 1) * res} mm, y ${j * res}…${(j + 1) * res} mm`];
+  if (state.store.frameCount > 0) {
+    const info = state.raster.cellInfo(i, j);
+    lines.push(info.hits ? `hits ${info.hits} · p ${info.probability.toFixed(4)}` : 'not detected (hits 0)');
+  }
+  const cx = (i + 0.5) * res;
+  const cy = (j + 0.5) * res;
+  for (const [name, label] of [['overlay', 'overlay'], ['sonar', 'sonar'], ['gt', 'ground truth']]) {
+    if (!state.maps[name]) continue;
+    const text = describeMap(label, state.maps[name].placed, cx, cy);
+    if (text) lines.push(text);
+  }
+  return lines.join('\n');
+}
+
+function showTooltip(canvas, [x, y]) {
+  const [wx, wy] = state.view.toWorld(x, y);
+  const tip = $('tooltip');
+  tip.textContent = tooltipText(wx, wy);
+  tip.hidden = false;
+  const pane = canvas.parentElement.getBoundingClientRect();
+  const maps = $('maps').getBoundingClientRect();
+  const left = pane.left - maps.left + x + 14;
+  const top = pane.top - maps.top + y + 14;
+  tip.style.left = `${Math.min(left, maps.width - tip.offsetWidth - 4)}px`;
+  tip.style.top = `${Math.min(top, maps.height - tip.offsetHeight - 4)}px`;
+}
+
+function hideTooltip() {
+  $('tooltip').hidden = true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Start
+
+function installControls() {
+  for (const name of ['detections', 'path', 'overlay', 'sonar', 'gt', 'fov']) {
+    $(`layer-${name}`).addEventListener('change', requestRender);
+  }
+  for (const mode of ['overlay', 'side']) {
+    $(`compare-${mode}`).addEventListener('change', () => setCompare(mode));
+  }
+  $('frame').addEventListener('input', () => {
+    togglePlay(false);
+    setFrame(Number($('frame').value));
+  });
+  $('play').addEventListener('click', () => togglePlay());
+  $('fit').addEventListener('click', fitView);
+  installPointer($('map'));
+  installPointer($('map-sonar'));
+  new ResizeObserver(() => resizeCanvases()).observe($('maps'));
+  window.addEventListener('keydown', (e) => {
+    if (e.target.tagName === 'INPUT' && e.target.type !== 'checkbox') return;
+    if (e.key === 'ArrowRight') setFrame(state.frame + 1);
+    else if (e.key === 'ArrowLeft') setFrame(state.frame - 1);
+    else if (e.key === ' ') {
+      e.preventDefault();
+      togglePlay();
+    }
+  });
+}
+
+// A small handle for the browser tests and for a curious user's console.
+window.stereomapViewer = {
+  ready,
+  state,
+  setView: (cxMm, cyMm, pxPerM) => {
+    state.view.set(cxMm, cyMm, pxPerM);
+    state.fitted = true;
+    render();
+  },
+  renderNow: () => render(),
+  setFrame: (f) => {
+    setFrame(f);
+    render();
+  },
+  tooltipText,
+};
+
+async function main() {
+  installControls();
+  resizeCanvases();
+  try {
+    state.info = (await fetchOk('/api/info', 'json')) || state.info;
+  } catch (e) {
+    message(`the server did not answer /api/info: ${e.message}`, 'error');
+  }
+  $('run-name').textContent = state.info.run || '';
+  document.title = `${state.info.run || 'run'} · stereomap viewer`;
+  await Promise.all([loadLayers(), loadSummary(), loadCd()]);
+  updateLayerRows();
+  updateFrameLabel();
+  if (!state.fitted) fitView();
+  if (state.info.live) {
+    setStatus('connecting');
+    startLive(state.cdMissing ? null : Math.max(0, state.store.endFrame - 1));
+  } else if (state.store.frameCount === 0 && !Object.keys(state.maps).length) {
+    message('This folder has no map.cd and no map.pgm: is it the output folder of `stereomap run`?');
+  }
+  render();
+  readyHandlers.resolve({ loadMs: state.lastLoadMs, frames: state.store.frameCount });
+}
+
+main();

@@ -1,0 +1,514 @@
+// Reader of stereomap's `.cd` plane data (docs/formats.md, contracts.md) and the store the page
+// keeps the frames in. No DOM here: the page runs CdParser in a Worker, node's tests run it
+// directly.
+//
+// A `.cd` file is a `# stereomap-cd 1 resolution_mm=R ...` header, then records of three lines:
+//   robot.x robot.y robot.theta object# distance_mm
+//   cell.x cell.y probability;cell.x cell.y probability;...
+//   <blank>
+// A frame with no object is its pose line with object# and distance -1, then the blank line.
+// Text arrives in chunks of any size; only complete records are handed on, and a record cut short
+// at the end of the file is reported as truncated, not as an error.
+
+const CH_NL = 10;
+const CH_CR = 13;
+const CH_SPACE = 32;
+const CH_TAB = 9;
+const CH_SEMI = 59;
+const CH_MINUS = 45;
+const CH_PLUS = 43;
+const CH_DOT = 46;
+const CH_0 = 48;
+const CH_9 = 57;
+
+// Growable typed arrays: the page holds millions of numbers for a long run, and plain JS arrays
+// of numbers cost several times more memory and time.
+export class GrowableArray {
+  constructor(Type, capacity = 1024) {
+    this.Type = Type;
+    this.data = new Type(capacity);
+    this.length = 0;
+  }
+  push(v) {
+    if (this.length === this.data.length) this.reserve(this.length + 1);
+    this.data[this.length++] = v;
+  }
+  reserve(n) {
+    if (n <= this.data.length) return;
+    let cap = this.data.length || 1;
+    while (cap < n) cap *= 2;
+    const next = new this.Type(cap);
+    next.set(this.data.subarray(0, this.length));
+    this.data = next;
+  }
+  appendArray(src) {
+    this.reserve(this.length + src.length);
+    this.data.set(src, this.length);
+    this.length += src.length;
+  }
+  view() {
+    return this.data.subarray(0, this.length);
+  }
+  clear() {
+    this.length = 0;
+  }
+}
+
+// A batch of complete records, the unit that travels from the Worker (or the live stream) to the
+// store. Per record: its frame index (global, 0-based), object# (-1 for an empty frame), distance
+// in mm, the robot pose (cell x, cell y, theta degrees) and its number of cells; the cells follow
+// in record order as (x, y) pairs and probabilities.
+export class BatchBuilder {
+  constructor() {
+    this.recFrame = new GrowableArray(Int32Array, 256);
+    this.recObject = new GrowableArray(Int32Array, 256);
+    this.recDistance = new GrowableArray(Int32Array, 256);
+    this.recPose = new GrowableArray(Int32Array, 768);
+    this.recCells = new GrowableArray(Int32Array, 256);
+    this.cellXY = new GrowableArray(Int32Array, 4096);
+    this.cellP = new GrowableArray(Float32Array, 2048);
+  }
+  get recordCount() {
+    return this.recFrame.length;
+  }
+  addRecord(frame, object, distance, x, y, theta) {
+    this.recFrame.push(frame);
+    this.recObject.push(object);
+    this.recDistance.push(distance);
+    this.recPose.push(x);
+    this.recPose.push(y);
+    this.recPose.push(theta);
+    this.recCells.push(0);
+  }
+  addCell(x, y, p) {
+    this.cellXY.push(x);
+    this.cellXY.push(y);
+    this.cellP.push(p);
+    this.recCells.data[this.recCells.length - 1]++;
+  }
+  // Drops the last record and its cells (a record that turned out to be truncated).
+  dropLastRecord() {
+    const n = this.recCells.data[this.recCells.length - 1];
+    this.cellXY.length -= 2 * n;
+    this.cellP.length -= n;
+    this.recFrame.length--;
+    this.recObject.length--;
+    this.recDistance.length--;
+    this.recPose.length -= 3;
+    this.recCells.length--;
+  }
+  // Takes the records collected so far, up to but excluding `keepLast` trailing records, as plain
+  // typed arrays (transferable to another thread).
+  take(keepLast = 0) {
+    const n = this.recordCount - keepLast;
+    let cellCount = 0;
+    for (let r = 0; r < n; r++) cellCount += this.recCells.data[r];
+    const batch = {
+      recFrame: this.recFrame.data.slice(0, n),
+      recObject: this.recObject.data.slice(0, n),
+      recDistance: this.recDistance.data.slice(0, n),
+      recPose: this.recPose.data.slice(0, 3 * n),
+      recCells: this.recCells.data.slice(0, n),
+      cellXY: this.cellXY.data.slice(0, 2 * cellCount),
+      cellP: this.cellP.data.slice(0, cellCount),
+    };
+    // Move what is kept to the front.
+    const move = (g, from, count) => {
+      g.data.copyWithin(0, from, from + count);
+      g.length = count;
+    };
+    move(this.recFrame, n, keepLast);
+    move(this.recObject, n, keepLast);
+    move(this.recDistance, n, keepLast);
+    move(this.recPose, 3 * n, 3 * keepLast);
+    move(this.recCells, n, keepLast);
+    move(this.cellXY, 2 * cellCount, this.cellXY.length - 2 * cellCount);
+    move(this.cellP, cellCount, this.cellP.length - cellCount);
+    return batch;
+  }
+}
+
+export function batchTransferables(batch) {
+  return [batch.recFrame.buffer, batch.recObject.buffer, batch.recDistance.buffer,
+    batch.recPose.buffer, batch.recCells.buffer, batch.cellXY.buffer, batch.cellP.buffer];
+}
+
+export class CdFormatError extends Error {}
+
+const STATE_HEADER = 0;
+const STATE_POSE = 1;   // expecting a pose line (blank lines between records are tolerated)
+const STATE_CELLS = 2;  // expecting the cells line of an object record
+const STATE_BLANK = 3;  // expecting the blank line that ends a record
+
+// Parses a line of integers separated by spaces into `out`; returns how many were read, or -1
+// when the line has anything else in it.
+function parseInts(line, out) {
+  let n = 0;
+  let i = 0;
+  const len = line.length;
+  while (i < len) {
+    let c = line.charCodeAt(i);
+    if (c === CH_SPACE || c === CH_TAB || c === CH_CR) {
+      i++;
+      continue;
+    }
+    let sign = 1;
+    if (c === CH_MINUS || c === CH_PLUS) {
+      if (c === CH_MINUS) sign = -1;
+      i++;
+      c = line.charCodeAt(i);
+    }
+    if (!(c >= CH_0 && c <= CH_9)) return -1;
+    let v = 0;
+    while (i < len) {
+      c = line.charCodeAt(i);
+      if (c < CH_0 || c > CH_9) break;
+      v = v * 10 + (c - CH_0);
+      i++;
+    }
+    if (i < len && c !== CH_SPACE && c !== CH_TAB && c !== CH_CR) return -1;
+    if (n < out.length) out[n] = sign * v;
+    n++;
+  }
+  return n;
+}
+
+// Incremental parser. push(text) as chunks arrive, then finish(). Completed records go into
+// `this.batch` (a BatchBuilder); take them with takeBatch() whenever convenient.
+export class CdParser {
+  constructor(fileName = 'map.cd') {
+    this.fileName = fileName;
+    this.resolutionMm = null;
+    this.header = null;
+    this.batch = new BatchBuilder();
+    this.state = STATE_HEADER;
+    this.lineNo = 0;
+    this.carry = '';      // the partial last line of the previous chunk
+    this.frameCount = 0;  // frames started so far (complete or not)
+    this.lastObject = 0;
+    this.lastPose = [0, 0, 0];
+    this.openRecords = 0; // records of the current frame not yet complete (0 or 1)
+    this.bytes = 0;
+    this.ints = new Int32Array(5);
+  }
+
+  // Feeds a chunk of text. Throws CdFormatError (message "map.cd line N: ...") on a line that is
+  // complete but malformed; records completed before it stay in the batch.
+  push(text) {
+    this.bytes += text.length;
+    let start = 0;
+    let data = text;
+    if (this.carry) {
+      data = this.carry + text;
+      this.carry = '';
+    }
+    const len = data.length;
+    while (start < len) {
+      const nl = data.indexOf('\n', start);
+      if (nl < 0) {
+        this.carry = data.slice(start);
+        return;
+      }
+      this.lineNo++;
+      this.line(data, start, nl);
+      start = nl + 1;
+    }
+  }
+
+  fail(problem) {
+    throw new CdFormatError(`${this.fileName} line ${this.lineNo}: ${problem}`);
+  }
+
+  line(data, start, end) {
+    if (end > start && data.charCodeAt(end - 1) === CH_CR) end--;
+    const first = start < end ? data.charCodeAt(start) : -1;
+    if (this.state === STATE_HEADER) {
+      const text = data.slice(start, end);
+      const m = /^# stereomap-cd (\d+)\b(.*)$/.exec(text);
+      if (!m) this.fail('not a stereomap .cd file (the first line must start with "# stereomap-cd 1")');
+      if (m[1] !== '1') this.fail(`format version ${m[1]} is not supported (this viewer reads version 1)`);
+      const r = /resolution_mm=(\d+)/.exec(m[2]);
+      if (!r || Number(r[1]) <= 0) this.fail('the header has no resolution_mm=<positive integer>');
+      this.resolutionMm = Number(r[1]);
+      this.header = text;
+      this.state = STATE_POSE;
+      return;
+    }
+    if (first === 35 /* # */) return;  // comment lines may appear anywhere
+    const blank = isBlank(data, start, end);
+    switch (this.state) {
+      case STATE_POSE:
+        if (blank) return;
+        this.poseLine(data.slice(start, end));
+        return;
+      case STATE_CELLS:
+        // An object whose cells line is empty: the cells line is this blank line.
+        if (!blank) this.cellsLine(data, start, end);
+        this.state = STATE_BLANK;
+        return;
+      case STATE_BLANK:
+        if (blank) {
+          this.openRecords = 0;
+          this.state = STATE_POSE;
+          return;
+        }
+        // A pose line where the blank was expected can only follow an empty cells line that was
+        // taken for the separator; accept it as the start of the next record.
+        if (parseInts(data.slice(start, end), this.ints) === 5) {
+          this.openRecords = 0;
+          this.poseLine(data.slice(start, end));
+          return;
+        }
+        this.fail('expected a blank line after the record');
+    }
+  }
+
+  poseLine(text) {
+    const ints = this.ints;
+    const n = parseInts(text, ints);
+    if (n !== 5) {
+      this.fail('expected a pose line "robot.x robot.y robot.theta object# distance_mm" (5 integers)');
+    }
+    const [x, y, theta, object, distance] = ints;
+    if (theta < 0 || theta > 359) this.fail(`robot.theta = ${theta}: must be in [0, 359]`);
+    if (object === 0 || object < -1) this.fail(`object# = ${object}: must be -1 or 1, 2, ...`);
+    // A new frame starts at object# 1 or -1, and whenever the numbering or the pose says so.
+    const lp = this.lastPose;
+    const newFrame = this.frameCount === 0 || object <= 1 || object <= this.lastObject ||
+        x !== lp[0] || y !== lp[1] || theta !== lp[2];
+    if (newFrame) this.frameCount++;
+    this.lastObject = object;
+    lp[0] = x;
+    lp[1] = y;
+    lp[2] = theta;
+    this.batch.addRecord(this.frameCount - 1, object, distance, x, y, theta);
+    this.openRecords = 1;
+    this.state = object === -1 ? STATE_BLANK : STATE_CELLS;
+  }
+
+  cellsLine(data, start, end) {
+    // "x y p;x y p;..." with an optional trailing ';'. Hand-rolled: a long run has millions of
+    // cells and splitting strings would allocate for each.
+    let i = start;
+    const batch = this.batch;
+    while (i < end) {
+      let c = data.charCodeAt(i);
+      if (c === CH_SPACE || c === CH_SEMI || c === CH_TAB) {
+        i++;
+        continue;
+      }
+      // x
+      let sign = 1;
+      if (c === CH_MINUS) {
+        sign = -1;
+        c = data.charCodeAt(++i);
+      }
+      if (!(c >= CH_0 && c <= CH_9)) this.fail(`cell ${i - start + 1}: expected "x y probability"`);
+      let x = 0;
+      while (i < end && (c = data.charCodeAt(i)) >= CH_0 && c <= CH_9) {
+        x = x * 10 + (c - CH_0);
+        i++;
+      }
+      x *= sign;
+      if (c !== CH_SPACE) this.fail(`column ${i - start + 1}: expected a space after cell.x`);
+      i++;
+      // y
+      sign = 1;
+      c = data.charCodeAt(i);
+      if (c === CH_MINUS) {
+        sign = -1;
+        c = data.charCodeAt(++i);
+      }
+      if (!(c >= CH_0 && c <= CH_9)) this.fail(`column ${i - start + 1}: expected cell.y`);
+      let y = 0;
+      while (i < end && (c = data.charCodeAt(i)) >= CH_0 && c <= CH_9) {
+        y = y * 10 + (c - CH_0);
+        i++;
+      }
+      y *= sign;
+      if (c !== CH_SPACE) this.fail(`column ${i - start + 1}: expected a space after cell.y`);
+      i++;
+      // probability: digits [. digits]
+      c = data.charCodeAt(i);
+      if (!(c >= CH_0 && c <= CH_9)) this.fail(`column ${i - start + 1}: expected a probability`);
+      let whole = 0;
+      while (i < end && (c = data.charCodeAt(i)) >= CH_0 && c <= CH_9) {
+        whole = whole * 10 + (c - CH_0);
+        i++;
+      }
+      let frac = 0;
+      let scale = 1;
+      if (i < end && c === CH_DOT) {
+        i++;
+        while (i < end && (c = data.charCodeAt(i)) >= CH_0 && c <= CH_9) {
+          frac = frac * 10 + (c - CH_0);
+          scale *= 10;
+          i++;
+        }
+      }
+      const p = whole + frac / scale;
+      if (i < end && c !== CH_SEMI && c !== CH_SPACE) {
+        this.fail(`column ${i - start + 1}: unexpected character after a probability`);
+      }
+      if (p > 1) this.fail(`column ${i - start}: probability ${p} is above 1`);
+      batch.addCell(x, y, p);
+    }
+  }
+
+  // Records complete so far, as a batch (see BatchBuilder); an incomplete last record stays.
+  takeBatch() {
+    return this.batch.take(this.openRecords);
+  }
+
+  // Ends the input. Returns {truncated, message}: truncated when the text stopped inside a
+  // record (a run that is still writing, or was killed); that record is dropped.
+  finish() {
+    const partial = this.carry.trim().length > 0;
+    if (this.state === STATE_HEADER) {
+      if (partial) this.fail('not a stereomap .cd file (the first line must start with "# stereomap-cd 1")');
+      return { truncated: false, empty: true, message: `${this.fileName} is empty` };
+    }
+    const truncated = partial || this.openRecords > 0;
+    if (this.openRecords > 0) {
+      this.batch.dropLastRecord();
+      this.openRecords = 0;
+    }
+    this.state = STATE_POSE;
+    this.carry = '';
+    return {
+      truncated,
+      empty: false,
+      message: truncated ?
+        `${this.fileName}: the last record is truncated after line ${this.lineNo} (it was left out)` : '',
+    };
+  }
+}
+
+function isBlank(data, start, end) {
+  for (let i = start; i < end; i++) {
+    const c = data.charCodeAt(i);
+    if (c !== CH_SPACE && c !== CH_TAB && c !== CH_CR) return false;
+  }
+  return true;
+}
+
+// All frames of a run, in flat typed arrays: per frame its pose and its first record; per record
+// its object#, distance and first cell; per cell x, y and probability. Frames are numbered from
+// `baseFrame` (0 for a run read from map.cd; a live page that joined late starts higher).
+export class FrameStore {
+  constructor() {
+    this.clear();
+  }
+  clear() {
+    this.baseFrame = 0;
+    this.framePose = new GrowableArray(Int32Array, 3 * 1024);
+    this.frameRecStart = new GrowableArray(Int32Array, 1024);
+    this.recObject = new GrowableArray(Int32Array, 1024);
+    this.recDistance = new GrowableArray(Int32Array, 1024);
+    this.recCellStart = new GrowableArray(Int32Array, 1024);
+    this.cellXY = new GrowableArray(Int32Array, 8192);
+    this.cellP = new GrowableArray(Float32Array, 4096);
+    this.bounds = null;  // {minX, minY, maxX, maxY} in cells over poses and cells
+    this.maxDistanceMm = 0;
+  }
+  get frameCount() {
+    return this.frameRecStart.length;
+  }
+  get cellCount() {
+    return this.cellP.length;
+  }
+  // Global index one past the last frame held.
+  get endFrame() {
+    return this.baseFrame + this.frameCount;
+  }
+  growBounds(x, y) {
+    const b = this.bounds;
+    if (!b) {
+      this.bounds = { minX: x, minY: y, maxX: x, maxY: y };
+      return;
+    }
+    if (x < b.minX) b.minX = x;
+    if (x > b.maxX) b.maxX = x;
+    if (y < b.minY) b.minY = y;
+    if (y > b.maxY) b.maxY = y;
+  }
+  // Appends a batch. Its first record must continue the last frame or start frame `endFrame`
+  // (records of earlier frames are skipped: a live page gets some twice when it joins). Returns
+  // false, appending nothing more, at a gap in the frame numbers (the caller resynchronises).
+  appendBatch(batch) {
+    let cell = 0;
+    const n = batch.recFrame.length;
+    for (let r = 0; r < n; r++) {
+      const f = batch.recFrame[r];
+      const cells = batch.recCells[r];
+      const last = this.endFrame - 1;
+      if (this.frameCount === 0 && f !== this.baseFrame && this.cellCount === 0) {
+        this.baseFrame = f;  // an empty store starts wherever the stream starts
+      }
+      if (f < this.endFrame - 1 || (f === last && batch.recObject[r] <= this.lastObjectOfLastFrame())) {
+        cell += cells;  // already held
+        continue;
+      }
+      if (f > this.endFrame) return false;
+      if (f === this.endFrame) {
+        const x = batch.recPose[3 * r];
+        const y = batch.recPose[3 * r + 1];
+        this.framePose.push(x);
+        this.framePose.push(y);
+        this.framePose.push(batch.recPose[3 * r + 2]);
+        this.frameRecStart.push(this.recObject.length);
+        this.growBounds(x, y);
+      }
+      this.recObject.push(batch.recObject[r]);
+      this.recDistance.push(batch.recDistance[r]);
+      this.recCellStart.push(this.cellP.length);
+      if (batch.recDistance[r] > this.maxDistanceMm) this.maxDistanceMm = batch.recDistance[r];
+      for (let k = 0; k < cells; k++, cell++) {
+        const x = batch.cellXY[2 * cell];
+        const y = batch.cellXY[2 * cell + 1];
+        this.cellXY.push(x);
+        this.cellXY.push(y);
+        this.cellP.push(batch.cellP[cell]);
+        this.growBounds(x, y);
+      }
+    }
+    return true;
+  }
+  lastObjectOfLastFrame() {
+    if (this.recObject.length === 0) return 0;
+    return this.recObject.data[this.recObject.length - 1];
+  }
+  // Cell index range [begin, end) of local frame f.
+  frameCells(f) {
+    const r0 = this.frameRecStart.data[f];
+    const r1 = f + 1 < this.frameCount ? this.frameRecStart.data[f + 1] : this.recObject.length;
+    const c0 = r0 < this.recCellStart.length ? this.recCellStart.data[r0] : this.cellP.length;
+    const c1 = r1 < this.recCellStart.length ? this.recCellStart.data[r1] : this.cellP.length;
+    return [c0, c1];
+  }
+  // Object records [begin, end) of local frame f.
+  frameRecords(f) {
+    const r0 = this.frameRecStart.data[f];
+    const r1 = f + 1 < this.frameCount ? this.frameRecStart.data[f + 1] : this.recObject.length;
+    return [r0, r1];
+  }
+  pose(f) {
+    const d = this.framePose.data;
+    return [d[3 * f], d[3 * f + 1], d[3 * f + 2]];
+  }
+}
+
+// Converts a live `frame` event (the JSON of viewer::format_frame_json, frame number `seq`) into a
+// batch, so that live frames and map.cd frames take the same path into the store.
+export function batchFromLiveFrame(seq, frame, builder = new BatchBuilder()) {
+  const [x, y, theta] = frame.pose;
+  if (frame.objects.length === 0) {
+    builder.addRecord(seq, -1, -1, x, y, theta);
+  }
+  frame.objects.forEach((object, k) => {
+    builder.addRecord(seq, k + 1, object.d, x, y, theta);
+    const c = object.cells;
+    for (let i = 0; i + 2 < c.length; i += 3) builder.addCell(c[i], c[i + 1], c[i + 2]);
+  });
+  return builder;
+}

@@ -1,0 +1,202 @@
+// The map's geometry, without the DOM: the screen transform (zoom and pan), the grid lines, and
+// the raster of detections replayed up to a frame. Unit-tested in node (tests/browser/unit).
+
+// World frame as in the thesis's figures: x to the right, y up, millimetres. The view is its
+// centre in world mm and a scale in screen pixels per metre.
+export class ViewTransform {
+  constructor(widthPx = 800, heightPx = 600) {
+    this.widthPx = widthPx;
+    this.heightPx = heightPx;
+    this.cxMm = 0;
+    this.cyMm = 0;
+    this.pxPerM = 40;
+  }
+  static MIN_PX_PER_M = 0.5;
+  static MAX_PX_PER_M = 4000;
+
+  resize(widthPx, heightPx) {
+    this.widthPx = widthPx;
+    this.heightPx = heightPx;
+  }
+  set(cxMm, cyMm, pxPerM) {
+    this.cxMm = cxMm;
+    this.cyMm = cyMm;
+    this.pxPerM = clamp(pxPerM, ViewTransform.MIN_PX_PER_M, ViewTransform.MAX_PX_PER_M);
+  }
+  get pxPerMm() {
+    return this.pxPerM / 1000;
+  }
+  toScreen(xMm, yMm) {
+    const s = this.pxPerMm;
+    return [this.widthPx / 2 + (xMm - this.cxMm) * s, this.heightPx / 2 - (yMm - this.cyMm) * s];
+  }
+  toWorld(sx, sy) {
+    const s = this.pxPerMm;
+    return [this.cxMm + (sx - this.widthPx / 2) / s, this.cyMm - (sy - this.heightPx / 2) / s];
+  }
+  // Zooms by `factor` keeping the world point under (sx, sy) where it is on the screen.
+  zoomAt(sx, sy, factor) {
+    const [wx, wy] = this.toWorld(sx, sy);
+    const next = clamp(this.pxPerM * factor, ViewTransform.MIN_PX_PER_M, ViewTransform.MAX_PX_PER_M);
+    this.pxPerM = next;
+    const s = this.pxPerMm;
+    this.cxMm = wx - (sx - this.widthPx / 2) / s;
+    this.cyMm = wy + (sy - this.heightPx / 2) / s;
+  }
+  // Moves the map by (dx, dy) screen pixels.
+  panBy(dx, dy) {
+    const s = this.pxPerMm;
+    this.cxMm -= dx / s;
+    this.cyMm += dy / s;
+  }
+  // Shows the world rectangle (mm) whole, with `marginPx` around it.
+  fit(minXMm, minYMm, maxXMm, maxYMm, marginPx = 30) {
+    const w = Math.max(maxXMm - minXMm, 500);
+    const h = Math.max(maxYMm - minYMm, 500);
+    const sx = (this.widthPx - 2 * marginPx) / w;
+    const sy = (this.heightPx - 2 * marginPx) / h;
+    this.set((minXMm + maxXMm) / 2, (minYMm + maxYMm) / 2, Math.max(1e-6, Math.min(sx, sy)) * 1000);
+  }
+  // World rectangle on screen: [minX, minY, maxX, maxY] in mm.
+  visibleWorld() {
+    const [x0, y1] = this.toWorld(0, 0);
+    const [x1, y0] = this.toWorld(this.widthPx, this.heightPx);
+    return [x0, y0, x1, y1];
+  }
+}
+
+export function clamp(v, lo, hi) {
+  return Math.min(hi, Math.max(lo, v));
+}
+
+// Grid lines every metre, as in the thesis's figures; when zoomed far out, every 2, 5, 10, ...
+// metres so that lines stay at least `minGapPx` apart. Returns the spacing in mm and the line
+// positions (mm) in [lo, hi].
+export function gridLines(loMm, hiMm, pxPerM, minGapPx = 12) {
+  const steps = [1, 2, 5];
+  let spacingM = 1;
+  for (let k = 0; spacingM * pxPerM < minGapPx && k < 30; k++) {
+    spacingM = steps[(k + 1) % 3] * 10 ** Math.floor((k + 1) / 3);
+  }
+  const spacing = spacingM * 1000;
+  const lines = [];
+  for (let v = Math.ceil(loMm / spacing) * spacing; v <= hiMm; v += spacing) lines.push(v);
+  return { spacingMm: spacing, lines };
+}
+
+// Axis label of a world coordinate: hundreds of mm, as the thesis labels its maps.
+export function axisLabel(mm) {
+  const v = Math.round(mm / 100);
+  return String(v === 0 ? 0 : v);
+}
+
+// Grid cell of a world point (contracts.md: cell i covers [i·res, (i+1)·res)).
+export function cellOf(xMm, yMm, resolutionMm) {
+  return [Math.floor(xMm / resolutionMm), Math.floor(yMm / resolutionMm)];
+}
+
+// Detections replayed up to a frame: per cell the number of frames that hit it and its latest
+// probability, plus an RGBA image (one pixel per cell, row 0 at the top) to draw scaled. Going
+// forward only applies the new frames; going back replays from the start (half a million cells
+// take a few milliseconds).
+export class DetectionRaster {
+  constructor(store) {
+    this.store = store;
+    this.reset();
+  }
+  reset() {
+    this.minX = 0;
+    this.minY = 0;
+    this.width = 0;
+    this.height = 0;
+    this.hits = new Uint32Array(0);
+    this.lastFrame = new Int32Array(0);
+    this.prob = new Float32Array(0);
+    this.rgba = new Uint8ClampedArray(0);
+    this.applied = 0;  // local frames [0, applied) are in the raster
+    this.version = 0;  // bumped on every change, so the page knows to redraw
+  }
+  // Makes the raster cover the store's bounds (with room to grow), keeping its contents.
+  ensureBounds() {
+    const b = this.store.bounds;
+    if (!b) return;
+    if (this.width > 0 && b.minX >= this.minX && b.minY >= this.minY &&
+        b.maxX < this.minX + this.width && b.maxY < this.minY + this.height) return;
+    // Grow with a margin so that a live map that grows cell by cell does not reallocate often.
+    const margin = 32;
+    const minX = Math.min(b.minX, this.width ? this.minX : b.minX) - margin;
+    const minY = Math.min(b.minY, this.height ? this.minY : b.minY) - margin;
+    const maxX = Math.max(b.maxX, this.width ? this.minX + this.width - 1 : b.maxX) + margin;
+    const maxY = Math.max(b.maxY, this.height ? this.minY + this.height - 1 : b.maxY) + margin;
+    const w = maxX - minX + 1;
+    const h = maxY - minY + 1;
+    const hits = new Uint32Array(w * h);
+    const lastFrame = new Int32Array(w * h).fill(-1);
+    const prob = new Float32Array(w * h);
+    const rgba = new Uint8ClampedArray(w * h * 4);
+    for (let y = 0; y < this.height; y++) {
+      for (let x = 0; x < this.width; x++) {
+        const src = y * this.width + x;
+        if (!this.hits[src] && this.lastFrame[src] < 0) continue;
+        const nx = x + this.minX - minX;
+        const ny = y + this.minY - minY;
+        const dst = ny * w + nx;
+        hits[dst] = this.hits[src];
+        lastFrame[dst] = this.lastFrame[src];
+        prob[dst] = this.prob[src];
+        const row = h - 1 - ny;
+        rgba[4 * (row * w + nx) + 3] = this.hits[src] ? 255 : 0;
+      }
+    }
+    Object.assign(this, { minX, minY, width: w, height: h, hits, lastFrame, prob, rgba });
+    this.version++;
+  }
+  index(x, y) {
+    const cx = x - this.minX;
+    const cy = y - this.minY;
+    if (cx < 0 || cy < 0 || cx >= this.width || cy >= this.height) return -1;
+    return cy * this.width + cx;
+  }
+  // Shows local frames [0, frame] (inclusive); frame = -1 shows nothing.
+  showUpTo(frame) {
+    const target = Math.min(frame + 1, this.store.frameCount);
+    if (target < this.applied) this.clearCells();
+    this.ensureBounds();
+    const store = this.store;
+    const xy = store.cellXY.data;
+    const p = store.cellP.data;
+    for (let f = this.applied; f < target; f++) {
+      const [c0, c1] = store.frameCells(f);
+      for (let c = c0; c < c1; c++) {
+        const i = this.index(xy[2 * c], xy[2 * c + 1]);
+        // A cell hit by two objects of one frame counts once: hits are frames, as in the
+        // detection grid of the mapping module.
+        if (this.lastFrame[i] !== f) {
+          this.lastFrame[i] = f;
+          if (this.hits[i]++ === 0) {
+            const cx = i % this.width;
+            const row = this.height - 1 - ((i - cx) / this.width);
+            this.rgba[4 * (row * this.width + cx) + 3] = 255;
+          }
+        }
+        this.prob[i] = p[c];
+      }
+    }
+    if (target !== this.applied) this.version++;
+    this.applied = target;
+  }
+  clearCells() {
+    this.hits.fill(0);
+    this.lastFrame.fill(-1);
+    this.prob.fill(0);
+    this.rgba.fill(0);
+    this.applied = 0;
+    this.version++;
+  }
+  // {hits, probability} of a cell at the frame shown (hits 0: never detected so far).
+  cellInfo(x, y) {
+    const i = this.index(x, y);
+    if (i < 0 || !this.hits[i]) return { hits: 0, probability: null };
+    return { hits: this.hits[i], probability: this.prob[i] };
+  }
+}
