@@ -1,0 +1,36 @@
+# Browser tests of the map viewer: Node's test runner drives Debian's Chromium through
+# playwright-core (tests/browser/package.json; `npm ci` here installs it, scripts/test.sh does
+# that when node_modules is missing). Also the node unit tests of the page's JavaScript modules.
+
+# A producer that stands in for `stereomap run --serve` until the live tests use the real run.
+add_executable(viewer_live_producer live_producer.cpp)
+target_link_libraries(viewer_live_producer PRIVATE stereomap::viewer stereomap_flags)
+
+find_program(STEREOMAP_NODE node)
+if(NOT STEREOMAP_NODE)
+  message(WARNING "node not found: the viewer's JavaScript and browser tests are not registered")
+  return()
+endif()
+
+set(browser_artifacts ${CMAKE_BINARY_DIR}/browser-artifacts)
+set(browser_env
+  STEREOMAP_BIN=$<TARGET_FILE:stereomap>
+  STEREOMAP_LIVE_PRODUCER=$<TARGET_FILE:viewer_live_producer>
+  STEREOMAP_ARTIFACTS=${browser_artifacts}
+  STEREOMAP_CHROMIUM=/usr/bin/chromium)
+
+# The page's modules on their own (no browser): .cd parsing, map files, view geometry.
+add_test(NAME viewer_js_unit
+  COMMAND ${STEREOMAP_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/unit/
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(viewer_js_unit PROPERTIES LABELS "js" TIMEOUT 120)
+
+foreach(name viewer live large)
+  add_test(NAME viewer_browser_${name}
+    COMMAND ${STEREOMAP_NODE} --test --test-concurrency=1 ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(viewer_browser_${name} PROPERTIES
+    LABELS "browser" TIMEOUT 300 ENVIRONMENT "${browser_env}"
+    # One Chromium at a time: the machine has two cores.
+    RESOURCE_LOCK chromium)
+endforeach()

@@ -1,0 +1,178 @@
+// Shared pieces of the browser tests: a run folder written by hand following contracts.md,
+// `stereomap view` started on it, Debian's Chromium driven by playwright-core, and reading
+// canvas pixels at known cells.
+
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { chromium } from 'playwright-core';
+
+export const STEREOMAP_BIN = process.env.STEREOMAP_BIN || path.resolve('../../build/bin/stereomap');
+export const LIVE_PRODUCER = process.env.STEREOMAP_LIVE_PRODUCER ||
+  path.resolve('../../build/bin/viewer_live_producer');
+export const ARTIFACTS = process.env.STEREOMAP_ARTIFACTS || path.resolve('../../build/browser-artifacts');
+export const CHROMIUM = process.env.STEREOMAP_CHROMIUM || '/usr/bin/chromium';
+
+export const CD_HEADER =
+  '# stereomap-cd 1 resolution_mm=100 units: robot x y in cells, theta in whole degrees 0-359, distance in mm\n';
+
+export function tempDir(prefix) {
+  return fs.mkdtempSync(path.join(os.tmpdir(), prefix));
+}
+
+// The .cd text of frames given as {pose: [x, y, theta], objects: [{d, cells: [[x, y, p], ...]}]}.
+export function cdText(frames) {
+  let out = CD_HEADER;
+  for (const f of frames) {
+    const pose = f.pose.join(' ');
+    if (!f.objects.length) {
+      out += `${pose} -1 -1\n\n`;
+      continue;
+    }
+    f.objects.forEach((o, k) => {
+      out += `${pose} ${k + 1} ${o.d}\n`;
+      out += o.cells.map(([x, y, p]) => `${x} ${y} ${p.toFixed(4)};`).join('') + '\n\n';
+    });
+  }
+  return out;
+}
+
+// A map_server pair: `cells(x, y)` gives the PGM value of map cell (x, y), y up from the origin
+// cell, which sits at world cell (originX, originY).
+export function writeRosMap(stem, { width, height, originX, originY, resolutionMm = 100, cells }) {
+  const header = Buffer.from(`P5\n# written by the browser test\n${width} ${height}\n255\n`, 'ascii');
+  const pixels = Buffer.alloc(width * height);
+  for (let row = 0; row < height; row++) {
+    const y = height - 1 - row;  // PGM row 0 is the top of the map
+    for (let x = 0; x < width; x++) pixels[row * width + x] = cells(x + originX, y + originY);
+  }
+  fs.writeFileSync(`${stem}.pgm`, Buffer.concat([header, pixels]));
+  const res = resolutionMm / 1000;
+  fs.writeFileSync(`${stem}.yaml`, [
+    `image: ${path.basename(stem)}.pgm`,
+    `resolution: ${res}`,
+    `origin: [${(originX * resolutionMm) / 1000}, ${(originY * resolutionMm) / 1000}, 0.0]`,
+    'negate: 0',
+    'occupied_thresh: 0.65',
+    'free_thresh: 0.196',
+    '',
+  ].join('\n'));
+}
+
+// Starts `stereomap view DIR --port 0` and resolves with {url, port, process} once it prints its
+// address.
+export function startView(dir, extraArgs = []) {
+  return startServer(STEREOMAP_BIN, ['view', dir, '--port', '0', ...extraArgs],
+    /serving .* at (http:\/\/[^ ]+)/);
+}
+
+// Starts the live producer on DIR; `send(line)` writes a command, `waitFor(regex)` waits for a
+// line of its output.
+export function startProducer(dir, ringFrames) {
+  const args = ringFrames ? [dir, String(ringFrames)] : [dir];
+  return startServer(LIVE_PRODUCER, args, /^PORT (\d+)$/m, (m) => `http://127.0.0.1:${m[1]}/`);
+}
+
+function startServer(bin, args, pattern, toUrl = (m) => m[1]) {
+  return new Promise((resolve, reject) => {
+    const child = spawn(bin, args, { stdio: ['pipe', 'pipe', 'pipe'] });
+    let out = '';
+    let err = '';
+    const waiters = [];
+    const check = () => {
+      for (let i = waiters.length - 1; i >= 0; i--) {
+        const m = waiters[i].re.exec(out);
+        if (m) {
+          waiters[i].resolve(m);
+          waiters.splice(i, 1);
+        }
+      }
+    };
+    const handle = {
+      process: child,
+      stdout: () => out,
+      stderr: () => err,
+      send: (line) => child.stdin.write(`${line}\n`),
+      waitFor: (re, timeoutMs = 10000) => new Promise((res, rej) => {
+        const timer = setTimeout(() => rej(new Error(`timed out waiting for ${re} in: ${out}`)), timeoutMs);
+        waiters.push({ re, resolve: (m) => { clearTimeout(timer); res(m); } });
+        check();
+      }),
+      exited: new Promise((res) => child.on('exit', (code, signal) => res({ code, signal }))),
+    };
+    let started = false;
+    child.stdout.on('data', (d) => {
+      out += d;
+      check();
+      const m = pattern.exec(out);
+      if (m && !started) {
+        started = true;
+        handle.url = toUrl(m);
+        handle.port = Number(new URL(handle.url).port);
+        resolve(handle);
+      }
+    });
+    child.stderr.on('data', (d) => { err += d; });
+    child.on('error', reject);
+    child.on('exit', (code) => {
+      if (!started) reject(new Error(`${bin} exited with ${code} before serving: ${err}`));
+    });
+  });
+}
+
+// Stops a server with SIGINT (as Ctrl-C does) and resolves with its exit status.
+export async function stopServer(handle) {
+  handle.process.kill('SIGINT');
+  return handle.exited;
+}
+
+export async function launchBrowser() {
+  const profile = tempDir('stereomap-chromium-');
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: CHROMIUM,
+    headless: true,
+    viewport: { width: 1200, height: 800 },
+    deviceScaleFactor: 1,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  });
+  return {
+    context,
+    close: async () => {
+      await context.close();
+      fs.rmSync(profile, { recursive: true, force: true });
+    },
+  };
+}
+
+export async function screenshot(page, name) {
+  fs.mkdirSync(ARTIFACTS, { recursive: true });
+  const file = path.join(ARTIFACTS, `${name}.png`);
+  await page.screenshot({ path: file });
+  return file;
+}
+
+// Screen position (CSS px within the canvas) of the centre of cell (i, j), computed here from
+// the view the test set, not with the page's own code: x right, y up, resolution 100 mm.
+export function cellCentreOnCanvas(view, canvasSize, i, j, resolutionMm = 100) {
+  const s = view.pxPerM / 1000;
+  const x = canvasSize.width / 2 + ((i + 0.5) * resolutionMm - view.cxMm) * s;
+  const y = canvasSize.height / 2 - ((j + 0.5) * resolutionMm - view.cyMm) * s;
+  return { x: Math.floor(x), y: Math.floor(y) };
+}
+
+// RGBA of the canvas pixel at (x, y) CSS px (the tests run at device scale 1).
+export async function pixel(page, canvasId, x, y) {
+  return page.evaluate(([id, px, py]) => {
+    const c = document.getElementById(id);
+    return Array.from(c.getContext('2d').getImageData(px, py, 1, 1).data);
+  }, [canvasId, x, y]);
+}
+
+export async function canvasSize(page, canvasId) {
+  return page.evaluate((id) => {
+    const r = document.getElementById(id).getBoundingClientRect();
+    return { width: r.width, height: r.height, left: r.left, top: r.top };
+  }, canvasId);
+}

@@ -1,0 +1,130 @@
+// Live mode: a producer (viewer_live_producer, standing in for `stereomap run --serve`) writes
+// map.cd and pushes the same frames through viewer::LiveChannel; the page must show frames that
+// arrive after it loaded, the latest images, the field of view, recover when it fell behind the
+// channel's ring, and say when the run ended.
+//
+// Producer frame k (see live_producer.cpp): robot at cell (k, 0) heading 0; cells (k, 8) and
+// (k, 9) detected, except when k % 3 == 2 (no object).
+
+import { after, before, test } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import {
+  launchBrowser, startProducer, screenshot, tempDir, cellCentreOnCanvas, pixel, canvasSize,
+} from './helpers.mjs';
+
+const BLACK = [0, 0, 0, 255];
+const WHITE = [255, 255, 255, 255];
+const FOV_TINT = [255, 242, 199, 255];
+const RING = 16;  // frames the producer's channel holds
+
+let dir;
+let producer;
+let browser;
+let page;
+
+const hasObject = (k) => k % 3 !== 2;
+
+before(async () => {
+  dir = tempDir('stereomap-live-test-');
+  producer = await startProducer(dir, RING);
+  producer.send('push 4');
+  await producer.waitFor(/^PUSHED 4$/m);
+  browser = await launchBrowser();
+  page = await browser.context.newPage();
+  page.on('pageerror', (e) => { throw e; });
+  await page.goto(producer.url);
+  await page.evaluate(() => window.stereomapViewer.ready);
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (producer) {
+    producer.process.stdin.end();
+    const { code } = await producer.exited;
+    assert.equal(code, 0, producer.stderr());
+  }
+  fs.rmSync(dir, { recursive: true, force: true });
+});
+
+// Centres the view on cell (i, 8) at 20 px per cell and reads the pixel of cell (i, j).
+async function cellPixel([i, j], centreX = i) {
+  await page.evaluate((cx) => window.stereomapViewer.setView(cx * 100, 500, 200), centreX);
+  const size = await canvasSize(page, 'map');
+  const { x, y } = cellCentreOnCanvas({ cxMm: centreX * 100, cyMm: 500, pxPerM: 200 }, size, i, j);
+  return pixel(page, 'map', x, y);
+}
+
+const frameCount = () => page.evaluate(() => window.stereomapViewer.state.store.frameCount);
+const loads = () => page.evaluate(() => window.stereomapViewer.state.loadGeneration);
+
+async function waitFrames(n) {
+  await page.waitForFunction((want) => window.stereomapViewer.state.store.frameCount === want &&
+    window.stereomapViewer.state.frame === want - 1, n, { timeout: 10000 });
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+}
+
+test('the page starts from map.cd and is live', async () => {
+  assert.equal(await frameCount(), 4);
+  await page.waitForFunction(() => document.getElementById('status').textContent === 'live');
+  assert.equal(await page.locator('#live-section').isVisible(), true);
+  for (let k = 0; k < 4; k++) {
+    assert.deepEqual(await cellPixel([k, 8], 2), hasObject(k) ? BLACK : WHITE, `frame ${k}`);
+  }
+  await screenshot(page, 'live-1-from-map-cd');
+});
+
+test('frames pushed after the page loaded appear without reloading', async () => {
+  producer.send('push 3');
+  await waitFrames(7);
+  assert.equal(await loads(), 1, 'map.cd was read once; the new frames came as events');
+  for (let k = 4; k < 7; k++) {
+    assert.deepEqual(await cellPixel([k, 9], 4), hasObject(k) ? BLACK : WHITE, `frame ${k}`);
+  }
+  assert.equal(await page.locator('#frame-label').textContent(), 'frame 6 / 6');
+  await screenshot(page, 'live-2-pushed');
+});
+
+test('the latest left image and disparity thumbnail are shown', async () => {
+  // The producer's left image is 64 + k pixels wide for frame k; frame 6 was the last.
+  await page.waitForFunction(() => document.getElementById('live-left').naturalWidth === 70);
+  await page.waitForFunction(() => document.getElementById('live-disparity').naturalWidth === 32);
+});
+
+test('the field of view set by the producer is drawn at the current pose', async () => {
+  assert.equal(await page.locator('#row-fov').isVisible(), false);
+  producer.send('fov');
+  await page.locator('#row-fov').waitFor({ state: 'visible' });
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+  // Robot at (6, 0) heading 0, camera yaw 0, 60°, 1500 mm: (8, 0) is in view, (4, 0) behind.
+  assert.deepEqual(await cellPixel([8, 0], 6), FOV_TINT);
+  assert.deepEqual(await cellPixel([6, 6], 6), WHITE);
+  await screenshot(page, 'live-3-fov');
+});
+
+test('a page that fell behind the ring reloads map.cd and goes on', async () => {
+  // Simulate a page too slow for the producer: its stream stops while 40 frames go by (the
+  // ring keeps 16), then it asks for the frame after the last it had.
+  await page.evaluate(() => window.stereomapViewer.state.live.stop());
+  producer.send('push 40');
+  await producer.waitFor(/^PUSHED 47$/m);
+  await page.evaluate(() => window.stereomapViewer.state.live.start(7));
+  await waitFrames(47);
+  assert.equal(await loads(), 2, 'the resync read map.cd again');
+  for (const k of [30, 45, 46]) {
+    assert.deepEqual(await cellPixel([k, 8]), hasObject(k) ? BLACK : WHITE, `frame ${k}`);
+  }
+  producer.send('push 2');
+  await waitFrames(49);
+  assert.equal(await loads(), 2);
+  assert.deepEqual(await cellPixel([48, 8]), BLACK);
+});
+
+test('the page says when the run has finished', async () => {
+  producer.send('close');
+  await page.waitForFunction(() => document.getElementById('status').textContent === 'run finished: 49 frames');
+  assert.equal(await frameCount(), 49);
+  await page.locator('#fit').click();
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+  await screenshot(page, 'live-4-finished');
+});

@@ -1,0 +1,273 @@
+// The viewer on a finished run: `stereomap view` serves a run folder that this test writes, and
+// Chromium shows it. Detected cells must be drawn where map.cd says, layers must toggle, the
+// slider must replay frames, the tooltip must name the cell's hits and probability.
+
+import { after, before, test } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import { spawnSync } from 'node:child_process';
+import {
+  STEREOMAP_BIN, launchBrowser, startView, stopServer, screenshot, tempDir,
+  cellCentreOnCanvas, pixel, canvasSize,
+} from './helpers.mjs';
+import {
+  FRAMES, writeRun, expectedCell, detectedCells, OVERLAY_GREY_CELL, SONAR_ONLY_CELL, GT_ONLY_CELL,
+} from './fixture.mjs';
+
+const BLACK = [0, 0, 0, 255];
+const WHITE = [255, 255, 255, 255];
+// rgba(255, 196, 0, 0.22) over white, as Chromium blends it.
+const FOV_TINT = [255, 242, 199, 255];
+// 20 px per cell: cell centres are far from the grid lines on the cell edges.
+const VIEW = { cxMm: 0, cyMm: 500, pxPerM: 200 };
+const LAST = FRAMES.length - 1;
+
+let dir;
+let server;
+let browser;
+let page;
+
+before(async () => {
+  dir = tempDir('stereomap-view-test-');
+  writeRun(dir);
+  server = await startView(dir);
+  browser = await launchBrowser();
+  page = await browser.context.newPage();
+  page.on('pageerror', (e) => { throw e; });
+  await page.goto(server.url);
+  await page.evaluate(() => window.stereomapViewer.ready);
+  await page.evaluate((v) => window.stereomapViewer.setView(v.cxMm, v.cyMm, v.pxPerM), VIEW);
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) {
+    const { code } = await stopServer(server);
+    // Ctrl-C is the normal way to stop the viewer: it exits cleanly with 0.
+    assert.equal(code, 0, `stereomap view exited with ${code}: ${server.stderr()}`);
+    assert.match(server.stdout(), /stopped/);
+  }
+  fs.rmSync(dir, { recursive: true, force: true });
+});
+
+async function cellPixel(canvasId, [i, j]) {
+  const size = await canvasSize(page, canvasId);
+  const view = await page.evaluate(() => {
+    const v = window.stereomapViewer.state.view;
+    return { cxMm: v.cxMm, cyMm: v.cyMm, pxPerM: v.pxPerM };
+  });
+  const { x, y } = cellCentreOnCanvas(view, size, i, j);
+  return pixel(page, canvasId, x, y);
+}
+
+async function setChecked(id, on) {
+  await page.locator(`#${id}`).setChecked(on);
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+}
+
+test('loads every layer of the run and reports the truncated last record', async () => {
+  for (const row of ['detections', 'path', 'overlay', 'sonar', 'gt', 'fov']) {
+    assert.equal(await page.locator(`#row-${row}`).isVisible(), true, `layer ${row} is offered`);
+  }
+  assert.equal(await page.locator('#compare-section').isVisible(), true);
+  assert.equal(await page.locator('#frame-label').textContent(), `frame ${LAST} / ${LAST}`);
+  const messages = await page.locator('#messages').textContent();
+  assert.match(messages, /map\.cd: the last record is truncated/);
+  assert.equal(await page.evaluate(() => window.stereomapViewer.state.store.frameCount), FRAMES.length);
+  await screenshot(page, 'viewer-1-loaded');
+});
+
+test('detected cells are black where map.cd puts them, other cells white', async () => {
+  const cells = detectedCells(LAST);
+  assert.ok(cells.length > 10);
+  for (const cell of cells) {
+    assert.deepEqual(await cellPixel('map', cell), BLACK, `cell ${cell} is drawn`);
+  }
+  for (const cell of [[3, 4], [-5, 4], [4, 2], [-2, 7]]) {
+    assert.deepEqual(await cellPixel('map', cell), WHITE, `cell ${cell} is empty`);
+  }
+});
+
+test('robot path is blue at the robot cells', async () => {
+  const [r, g, b] = await cellPixel('map', [0, 4]);
+  assert.ok(b > 200 && r < 100 && g < 130, `path pixel ${[r, g, b]}`);
+  await setChecked('layer-path', false);
+  assert.deepEqual(await cellPixel('map', [0, 4]), WHITE);
+  await setChecked('layer-path', true);
+});
+
+test('layers toggle: detections, overlay greys, ground truth, sonar', async () => {
+  await setChecked('layer-detections', false);
+  assert.deepEqual(await cellPixel('map', [5, 4]), WHITE);
+  await screenshot(page, 'viewer-2-detections-off');
+  await setChecked('layer-detections', true);
+  assert.deepEqual(await cellPixel('map', [5, 4]), BLACK);
+
+  await setChecked('layer-overlay', true);
+  assert.deepEqual(await cellPixel('map', OVERLAY_GREY_CELL), [100, 100, 100, 255]);
+  assert.deepEqual(await cellPixel('map', [3, 4]), [254, 254, 254, 255]);  // free
+  await screenshot(page, 'viewer-3-overlay');
+  await setChecked('layer-overlay', false);
+  assert.deepEqual(await cellPixel('map', OVERLAY_GREY_CELL), WHITE);
+
+  await setChecked('layer-gt', true);
+  const [gr, gg, gb] = await cellPixel('map', GT_ONLY_CELL);
+  assert.ok(gg > gr + 60 && gg > gb + 60, `ground truth is green: ${[gr, gg, gb]}`);
+  await screenshot(page, 'viewer-4-ground-truth');
+  await setChecked('layer-gt', false);
+  assert.deepEqual(await cellPixel('map', GT_ONLY_CELL), WHITE);
+
+  await setChecked('layer-sonar', true);
+  assert.deepEqual(await cellPixel('map', SONAR_ONLY_CELL), [230, 120, 0, 255]);
+  await screenshot(page, 'viewer-5-sonar-overlay');
+});
+
+test('side by side puts the sonar map in its own pane (fig. 4.2)', async () => {
+  await page.locator('#compare-side').check();
+  await page.waitForFunction(() => !document.getElementById('pane-sonar').hidden);
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+  assert.deepEqual(await cellPixel('map-sonar', SONAR_ONLY_CELL), BLACK);  // greys: occupied
+  assert.deepEqual(await cellPixel('map', SONAR_ONLY_CELL), WHITE);        // vision pane
+  assert.deepEqual(await cellPixel('map', [5, 4]), BLACK);
+  await screenshot(page, 'viewer-6-side-by-side');
+  await page.locator('#compare-overlay').check();
+  await setChecked('layer-sonar', false);
+});
+
+test('the slider replays the run frame by frame', async () => {
+  await page.locator('#frame').fill('2');
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+  assert.equal(await page.locator('#frame-label').textContent(), `frame 2 / ${LAST}`);
+  for (const cell of detectedCells(2)) assert.deepEqual(await cellPixel('map', cell), BLACK);
+  // (5, 4) is first hit in frame 4; at frame 2 it lies in the camera's field of view (tinted).
+  assert.deepEqual(await cellPixel('map', [5, 4]), FOV_TINT, 'frame 4 is not shown yet');
+  assert.deepEqual(await cellPixel('map', [-5, 5]), WHITE);
+  await screenshot(page, 'viewer-7-frame-2');
+  // Frame 3 detected nothing; arrow keys step.
+  await page.locator('#map').focus();
+  await page.keyboard.press('ArrowRight');
+  await page.keyboard.press('ArrowRight');
+  await page.keyboard.press('ArrowRight');
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+  assert.equal(await page.locator('#frame-label').textContent(), `frame 5 / ${LAST}`);
+  assert.deepEqual(await cellPixel('map', [-5, 5]), BLACK);
+  assert.deepEqual(await cellPixel('map', [5, 9]), WHITE, 'first hit in frame 8');
+});
+
+test('the camera field of view is drawn at the current pose', async () => {
+  // Frame 2: robot at cell (0, 2) heading 90°, camera yaw 270 (summary.json): it looks along +x,
+  // 60° wide, 1500 mm far.
+  await page.locator('#frame').fill('2');
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+  assert.deepEqual(await cellPixel('map', [3, 2]), FOV_TINT, 'in front of the camera');
+  assert.deepEqual(await cellPixel('map', [3, 5]), WHITE, 'outside the 60° wedge');
+  assert.deepEqual(await cellPixel('map', [-3, 2]), WHITE, 'behind the camera');
+  assert.deepEqual(await cellPixel('map', [17, 2]), WHITE, 'beyond the range');
+  await setChecked('layer-fov', false);
+  assert.deepEqual(await cellPixel('map', [3, 2]), WHITE);
+  await setChecked('layer-fov', true);
+});
+
+test('play runs to the last frame and stops', async () => {
+  await page.locator('#frame').fill('0');
+  await page.locator('#play').click();
+  await page.waitForFunction((last) => window.stereomapViewer.state.frame === last &&
+    !window.stereomapViewer.state.playing, LAST, { timeout: 10000 });
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+  assert.deepEqual(await cellPixel('map', [5, 9]), BLACK);
+});
+
+test('hovering a cell shows its coordinates, hit count and probability', async () => {
+  const cell = [5, 2];
+  const want = expectedCell(...cell, LAST);
+  assert.equal(want.hits, 2);
+  const size = await canvasSize(page, 'map');
+  const { x, y } = cellCentreOnCanvas(VIEW, size, ...cell);
+  await page.mouse.move(size.left + x, size.top + y);
+  const tip = page.locator('#tooltip');
+  await tip.waitFor({ state: 'visible' });
+  const text = await tip.textContent();
+  assert.match(text, /cell \(5, 2\)/);
+  assert.match(text, /x 500…600 mm, y 200…300 mm/);
+  assert.match(text, new RegExp(`hits ${want.hits} · p ${want.p.toFixed(4)}`));
+  assert.match(text, /overlay p 1\.00 \(occupied\)/);
+  await screenshot(page, 'viewer-8-tooltip');
+  // A cell never detected says so.
+  const empty = cellCentreOnCanvas(VIEW, size, 3, 4);
+  await page.mouse.move(size.left + empty.x, size.top + empty.y);
+  assert.match(await tip.textContent(), /cell \(3, 4\)[\s\S]*not detected \(hits 0\)/);
+  await page.mouse.move(5, 5);
+});
+
+test('wheel zooms about the cursor and dragging pans', async () => {
+  const size = await canvasSize(page, 'map');
+  const at = { x: size.left + 300, y: size.top + 200 };
+  const worldBefore = await page.evaluate(([x, y]) => window.stereomapViewer.state.view.toWorld(x, y), [300, 200]);
+  await page.mouse.move(at.x, at.y);
+  await page.mouse.wheel(0, -300);
+  await page.waitForFunction((p) => window.stereomapViewer.state.view.pxPerM > p, VIEW.pxPerM);
+  const after = await page.evaluate(([x, y]) => ({
+    world: window.stereomapViewer.state.view.toWorld(x, y),
+    pxPerM: window.stereomapViewer.state.view.pxPerM,
+  }), [300, 200]);
+  assert.ok(after.pxPerM > VIEW.pxPerM * 1.2);
+  assert.ok(Math.abs(after.world[0] - worldBefore[0]) < 1 && Math.abs(after.world[1] - worldBefore[1]) < 1,
+    'the point under the cursor stays put');
+  const cBefore = await page.evaluate(() => [window.stereomapViewer.state.view.cxMm, window.stereomapViewer.state.view.cyMm]);
+  await page.mouse.down();
+  await page.mouse.move(at.x + 100, at.y + 50, { steps: 5 });
+  await page.mouse.up();
+  const cAfter = await page.evaluate(() => [window.stereomapViewer.state.view.cxMm, window.stereomapViewer.state.view.cyMm]);
+  const mmPerPx = 1000 / after.pxPerM;
+  assert.ok(Math.abs((cBefore[0] - cAfter[0]) - 100 * mmPerPx) < 1, 'dragged right: the centre moves left');
+  assert.ok(Math.abs((cAfter[1] - cBefore[1]) - 50 * mmPerPx) < 1, 'dragged down: the centre moves up');
+  await screenshot(page, 'viewer-9-zoomed');
+});
+
+test('a two-finger pinch zooms (touch)', async () => {
+  const size = await canvasSize(page, 'map');
+  const before = await page.evaluate(() => window.stereomapViewer.state.view.pxPerM);
+  const cdp = await browser.context.newCDPSession(page);
+  const cx = size.left + size.width / 2;
+  const cy = size.top + size.height / 2;
+  const touch = (type, spread) => cdp.send('Input.dispatchTouchEvent', {
+    type,
+    touchPoints: type === 'touchEnd' ? [] : [
+      { x: cx - spread, y: cy, id: 1 },
+      { x: cx + spread, y: cy, id: 2 },
+    ],
+  });
+  await touch('touchStart', 40);
+  for (const spread of [50, 60, 70, 80]) await touch('touchMove', spread);
+  await touch('touchEnd', 0);
+  const after = await page.evaluate(() => window.stereomapViewer.state.view.pxPerM);
+  assert.ok(after > before * 1.5, `pinch zoomed from ${before} to ${after}`);
+  await cdp.detach();
+});
+
+test('the summary panel shows summary.json', async () => {
+  const text = await page.locator('#summary').textContent();
+  assert.match(text, /frames\s*10/);
+  assert.match(text, /fps\s*12\.5\s*frames\/s/);
+  assert.match(text, /bytes per frame\s*812/);
+  assert.match(text, /input: corridor-sim/);
+  assert.match(text, /match\s*40\.2\s*39\.9\s*55\.1/);
+  // Fit back for a full picture of the run.
+  await page.locator('#fit').click();
+  await page.locator('#layer-overlay').setChecked(true);
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+  await screenshot(page, 'viewer-10-summary-fit');
+});
+
+test('a missing OUTDIR is one clear line and exit code 2', () => {
+  const r = spawnSync(STEREOMAP_BIN, ['view', '/nonexistent/run', '--port', '0'], { encoding: 'utf8' });
+  assert.equal(r.status, 2);
+  assert.equal(r.stderr,
+    'stereomap view: /nonexistent/run: no such folder (OUTDIR must be a run\'s output folder)\n');
+});
+
+test('a port out of range is refused by the option parser', () => {
+  const r = spawnSync(STEREOMAP_BIN, ['view', dir, '--port', '70000'], { encoding: 'utf8' });
+  assert.equal(r.status, 2);
+  assert.match(r.stderr, /--port/);
+});
