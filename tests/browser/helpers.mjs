@@ -6,12 +6,14 @@ import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
+import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 
-export const STEREOMAP_BIN = process.env.STEREOMAP_BIN || path.resolve('../../build/bin/stereomap');
-export const LIVE_PRODUCER = process.env.STEREOMAP_LIVE_PRODUCER ||
-  path.resolve('../../build/bin/viewer_live_producer');
-export const ARTIFACTS = process.env.STEREOMAP_ARTIFACTS || path.resolve('../../build/browser-artifacts');
+// ctest passes the paths; by hand (`node --test` in this folder) the default build/ is used.
+const BUILD = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../../build');
+export const STEREOMAP_BIN = process.env.STEREOMAP_BIN || path.join(BUILD, 'bin/stereomap');
+export const LIVE_PRODUCER = process.env.STEREOMAP_LIVE_PRODUCER || path.join(BUILD, 'bin/viewer_live_producer');
+export const ARTIFACTS = process.env.STEREOMAP_ARTIFACTS || path.join(BUILD, 'browser-artifacts');
 export const CHROMIUM = process.env.STEREOMAP_CHROMIUM || '/usr/bin/chromium';
 
 export const CD_HEADER =

@@ -33,6 +33,7 @@ const state = {
   compare: 'overlay',
   view: new ViewTransform(),
   fitted: false,
+  userMoved: false,   // the user zoomed or panned: no more automatic fitting
   playing: false,
   renderQueued: false,
   detectionCanvas: null,
@@ -194,6 +195,7 @@ function loadCd() {
       const m = e.data;
       if (m.resolutionMm) state.resolutionMm = m.resolutionMm;
       if (m.type === 'batch') {
+        if (!state.loading.total && m.total) state.store.reserveForBytes(m.total);
         state.store.appendBatch(m.batch);
         state.loading = { bytes: m.bytes, total: m.total };
         framesChanged();
@@ -479,11 +481,9 @@ function contentBounds() {
   const res = state.resolutionMm;
   const sb = state.store.bounds;
   if (sb) add(sb.minX * res, sb.minY * res, (sb.maxX + 1) * res, (sb.maxY + 1) * res);
-  if (!b) {
-    for (const m of Object.values(state.maps)) {
-      const p = m.placed;
-      add(p.x0Mm, p.y0Mm, p.x0Mm + p.widthMm, p.y0Mm + p.heightMm);
-    }
+  for (const m of Object.values(state.maps)) {
+    const p = m.placed;
+    add(p.x0Mm, p.y0Mm, p.x0Mm + p.widthMm, p.y0Mm + p.heightMm);
   }
   return b;
 }
@@ -529,8 +529,9 @@ function drawPane(canvas, layers) {
   if (layers.gt && state.maps.gt) drawPlaced(ctx, state.maps.gt.placed, state.maps.gt.canvas);
   drawGrid(ctx, w, h);
   if (layers.fov) drawFov(ctx, layers.fov);
-  if (layers.path) drawPath(ctx);
   if (layers.detections) drawDetections(ctx);
+  // The path goes over the detections, as the thesis's blue points do.
+  if (layers.path) drawPath(ctx);
   drawAxisLabels(ctx, w, h);
 }
 
@@ -620,6 +621,18 @@ function drawPath(ctx) {
     py = sy;
   }
   ctx.stroke();
+  // A point per pose when cells are big enough to tell them apart.
+  const cellPx = state.resolutionMm * state.view.pxPerMm;
+  if (cellPx >= 4) {
+    const r = Math.min(3, cellPx / 6);
+    ctx.beginPath();
+    for (let f = 0; f <= last; f++) {
+      const [sx, sy] = cellCentre(pose[3 * f], pose[3 * f + 1]);
+      ctx.moveTo(sx + r, sy);
+      ctx.arc(sx, sy, r, 0, 2 * Math.PI);
+    }
+    ctx.fill();
+  }
   // The current pose: a dot and a tick along the heading.
   const [x, y, theta] = store.pose(last);
   const [sx, sy] = cellCentre(x, y);
@@ -767,6 +780,7 @@ function installPointer(canvas) {
       return;
     }
     const prev = pointers.get(e.pointerId);
+    state.userMoved = true;
     if (pointers.size === 1) {
       state.view.panBy(p[0] - prev[0], p[1] - prev[1]);
     } else if (pointers.size === 2) {
@@ -799,6 +813,7 @@ function installPointer(canvas) {
     e.preventDefault();
     const [x, y] = localPoint(canvas, e);
     const unit = e.deltaMode === 1 ? 16 : e.deltaMode === 2 ? 400 : 1;
+    state.userMoved = true;
     state.view.zoomAt(x, y, Math.exp(-e.deltaY * unit * 0.0015));
     hideTooltip();
     requestRender();
@@ -886,6 +901,7 @@ window.stereomapViewer = {
   setView: (cxMm, cyMm, pxPerM) => {
     state.view.set(cxMm, cyMm, pxPerM);
     state.fitted = true;
+    state.userMoved = true;
     render();
   },
   renderNow: () => render(),
@@ -909,7 +925,9 @@ async function main() {
   await Promise.all([loadLayers(), loadSummary(), loadCd()]);
   updateLayerRows();
   updateFrameLabel();
-  if (!state.fitted) fitView();
+  // The first fit happened with the first frames; now that everything is in, fit again unless
+  // the user has moved the map meanwhile.
+  if (!state.userMoved) fitView();
   if (state.info.live) {
     setStatus('connecting');
     startLive(state.cdMissing ? null : Math.max(0, state.store.endFrame - 1));

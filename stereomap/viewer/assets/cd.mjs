@@ -414,6 +414,21 @@ export class FrameStore {
   get frameCount() {
     return this.frameRecStart.length;
   }
+  // Makes room for a file of `bytes` bytes at once. Growing by doubling instead allocates and
+  // copies ever larger arrays, which for a long run takes tens of milliseconds on the page's
+  // thread each time. The ratios are generous figures for .cd text: a cell takes at least 8 bytes
+  // ("1 2 0.5;"), a record line at least 12, a frame at least one record.
+  reserveForBytes(bytes) {
+    const cells = Math.ceil(bytes / 12);
+    const records = Math.ceil(bytes / 60);
+    this.cellXY.reserve(2 * cells);
+    this.cellP.reserve(cells);
+    this.recObject.reserve(records);
+    this.recDistance.reserve(records);
+    this.recCellStart.reserve(records);
+    this.frameRecStart.reserve(records);
+    this.framePose.reserve(3 * records);
+  }
   get cellCount() {
     return this.cellP.length;
   }
@@ -436,43 +451,59 @@ export class FrameStore {
   // (records of earlier frames are skipped: a live page gets some twice when it joins). Returns
   // false, appending nothing more, at a gap in the frame numbers (the caller resynchronises).
   appendBatch(batch) {
-    let cell = 0;
     const n = batch.recFrame.length;
-    for (let r = 0; r < n; r++) {
+    if (n === 0) return true;
+    if (this.frameCount === 0 && this.recObject.length === 0) {
+      this.baseFrame = batch.recFrame[0];  // an empty store starts wherever its input starts
+    }
+    // Records already held: frames before the last one, and objects of the last frame up to
+    // the last object number held.
+    let r = 0;
+    let cell = 0;
+    for (; r < n; r++) {
       const f = batch.recFrame[r];
-      const cells = batch.recCells[r];
-      const last = this.endFrame - 1;
-      if (this.frameCount === 0 && f !== this.baseFrame && this.cellCount === 0) {
-        this.baseFrame = f;  // an empty store starts wherever the stream starts
-      }
-      if (f < this.endFrame - 1 || (f === last && batch.recObject[r] <= this.lastObjectOfLastFrame())) {
-        cell += cells;  // already held
-        continue;
-      }
-      if (f > this.endFrame) return false;
-      if (f === this.endFrame) {
-        const x = batch.recPose[3 * r];
-        const y = batch.recPose[3 * r + 1];
+      const held = f < this.endFrame - 1 ||
+        (f === this.endFrame - 1 && batch.recObject[r] <= this.lastObjectOfLastFrame());
+      if (!held) break;
+      cell += batch.recCells[r];
+    }
+    // The rest must be contiguous: each record in the current frame or the next one.
+    let end = r;
+    let expected = this.endFrame;
+    for (; end < n; end++) {
+      const f = batch.recFrame[end];
+      if (f === expected) expected++;
+      else if (f !== expected - 1) break;
+    }
+    const recStart = this.recObject.length;
+    let cellStart = this.cellP.length;
+    const firstCell = cell;
+    this.recObject.appendArray(batch.recObject.subarray(r, end));
+    this.recDistance.appendArray(batch.recDistance.subarray(r, end));
+    this.recCellStart.reserve(recStart + end - r);
+    let lastFrame = this.endFrame - 1;
+    for (let k = r; k < end; k++) {
+      const f = batch.recFrame[k];
+      if (f !== lastFrame) {
+        const x = batch.recPose[3 * k];
+        const y = batch.recPose[3 * k + 1];
         this.framePose.push(x);
         this.framePose.push(y);
-        this.framePose.push(batch.recPose[3 * r + 2]);
-        this.frameRecStart.push(this.recObject.length);
+        this.framePose.push(batch.recPose[3 * k + 2]);
+        this.frameRecStart.push(recStart + k - r);
         this.growBounds(x, y);
+        lastFrame = f;
       }
-      this.recObject.push(batch.recObject[r]);
-      this.recDistance.push(batch.recDistance[r]);
-      this.recCellStart.push(this.cellP.length);
-      if (batch.recDistance[r] > this.maxDistanceMm) this.maxDistanceMm = batch.recDistance[r];
-      for (let k = 0; k < cells; k++, cell++) {
-        const x = batch.cellXY[2 * cell];
-        const y = batch.cellXY[2 * cell + 1];
-        this.cellXY.push(x);
-        this.cellXY.push(y);
-        this.cellP.push(batch.cellP[cell]);
-        this.growBounds(x, y);
-      }
+      this.recCellStart.push(cellStart);
+      cellStart += batch.recCells[k];
+      if (batch.recDistance[k] > this.maxDistanceMm) this.maxDistanceMm = batch.recDistance[k];
     }
-    return true;
+    const cellCount = cellStart - this.cellP.length;
+    const xy = batch.cellXY.subarray(2 * firstCell, 2 * (firstCell + cellCount));
+    this.cellXY.appendArray(xy);
+    this.cellP.appendArray(batch.cellP.subarray(firstCell, firstCell + cellCount));
+    for (let i = 0; i < xy.length; i += 2) this.growBounds(xy[i], xy[i + 1]);
+    return end === n;
   }
   lastObjectOfLastFrame() {
     if (this.recObject.length === 0) return 0;
