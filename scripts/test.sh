@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets up (scripts/setup.sh) and runs every test through ctest.
-#   scripts/test.sh              Release build: unit, end-to-end and browser tests
+#   scripts/test.sh              Release build: unit, end-to-end and browser tests (installs
+#                                chromium and tests/browser's npm packages when missing)
 #   scripts/test.sh --sanitize   ASan+UBSan build: unit tests only
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,5 +11,22 @@ if [[ "${1:-}" == "--sanitize" ]]; then
     ctest --test-dir build-sanitize -L unit --output-on-failure -j "$(nproc)"
 else
   scripts/setup.sh
+  # The browser tests (tests/browser, ctest label `browser`) need Debian's Chromium and the npm
+  # package playwright-core; they are test-only, so they are installed here, not in setup.sh.
+  if ! command -v chromium >/dev/null 2>&1; then
+    echo "test: installing chromium for the browser tests" >&2
+    sudo_cmd=()
+    [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
+    "${sudo_cmd[@]}" apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends \
+      chromium >/dev/null
+  fi
+  if [[ ! -d tests/browser/node_modules ]]; then
+    if ! command -v npm >/dev/null 2>&1; then
+      echo "test: npm is missing: the browser tests need Node.js 20 and npm" >&2
+      exit 2
+    fi
+    (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error)
+  fi
   ctest --test-dir build --output-on-failure -j "$(nproc)"
 fi

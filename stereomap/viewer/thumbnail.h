@@ -20,8 +20,8 @@ struct ThumbnailOptions {
 [[nodiscard]] Status validate(const ThumbnailOptions&);
 
 /// Encodes `image` (8-bit, one channel) as PNG after shrinking and scaling it. Fails on an empty
-/// image or bad options. Costs about a millisecond at 320×240; call it on the producer's thread
-/// only as often as the page needs (a few times a second is plenty).
+/// image or bad options. Costs about 0.1 ms of CPU for a 320×240 image (docs/viewer.md); a few
+/// times a second is all a page needs.
 Expected<std::string> encode_png_thumbnail(ImageView<const std::uint8_t> image,
                                            const ThumbnailOptions& options);
 
