@@ -75,23 +75,33 @@ test('a 10,000-frame map.cd loads without freezing the page', async () => {
   await page.addInitScript(() => {
     window.__longTasks = [];
     new PerformanceObserver((list) => {
-      for (const e of list.getEntries()) window.__longTasks.push(e.duration);
+      for (const e of list.getEntries()) window.__longTasks.push([e.startTime, e.duration]);
     }).observe({ type: 'longtask', buffered: true });
     window.__paints = 0;
-    window.__maxGap = 0;
+    window.__gaps = [];
     let last = 0;
     const tick = (now) => {
       window.__paints++;
-      if (last) window.__maxGap = Math.max(window.__maxGap, now - last);
+      if (last) window.__gaps.push([last, now - last]);
       last = now;
       requestAnimationFrame(tick);
     };
     requestAnimationFrame(tick);
   });
   await page.goto(server.url);
+  // Only what happens while map.cd is read counts (the page's own start-up comes before).
   const result = await page.evaluate(async () => {
     const r = await window.stereomapViewer.ready;
-    return { ...r, readyAtMs: performance.now(), paints: window.__paints, maxGap: window.__maxGap };
+    const from = window.stereomapViewer.state.loadStartedAt;
+    const during = (list) => list.filter(([start]) => start >= from).map(([, d]) => d);
+    const gaps = during(window.__gaps);
+    return {
+      ...r,
+      readyAtMs: performance.now(),
+      paints: gaps.length,
+      maxGap: gaps.length ? Math.max(...gaps) : 0,
+      longTasks: during(window.__longTasks),
+    };
   });
   assert.equal(result.frames, FRAMES);
   const cells = await page.evaluate(() => window.stereomapViewer.state.store.cellCount);
@@ -106,7 +116,7 @@ test('a 10,000-frame map.cd loads without freezing the page', async () => {
     v.setFrame(v.state.store.frameCount - 1);
     return performance.now() - t0;
   });
-  const longTasks = await page.evaluate(() => window.__longTasks);
+  const longTasks = result.longTasks;
   const longest = longTasks.length ? Math.max(...longTasks) : 0;
 
   // The last frame's cells are drawn: centre on one of them.
@@ -134,11 +144,11 @@ test('a 10,000-frame map.cd loads without freezing the page', async () => {
   fs.mkdirSync(ARTIFACTS, { recursive: true });
   fs.writeFileSync(path.join(ARTIFACTS, 'large-load.json'), `${JSON.stringify(figures, null, 2)}\n`);
   console.log(JSON.stringify(figures));
-  // Frozen would be one task, and one gap between painted frames, as long as the whole parse
-  // (about a second for this file). Measured here: longest task and gap 100-300 ms on the shared
-  // 2-core machine (docs/viewer.md); the bound leaves room for a busy machine.
+  // A frozen page shows as one long task and one long gap between painted frames. Measured
+  // while map.cd loads (docs/viewer.md): longest task 77-177 ms, longest gap 83-217 ms, with
+  // the shared 2-core machine at load average 10. Half a second without a frame is a freeze.
   assert.ok(result.paints >= 10, `the page painted ${result.paints} times while loading`);
-  assert.ok(longest < 750, `longest main-thread task ${longest} ms`);
-  assert.ok(result.maxGap < 750, `longest gap between painted frames ${result.maxGap} ms`);
+  assert.ok(longest < 500, `longest main-thread task ${longest} ms`);
+  assert.ok(result.maxGap < 500, `longest gap between painted frames ${result.maxGap} ms`);
   await page.close();
 });

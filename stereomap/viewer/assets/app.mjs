@@ -182,6 +182,7 @@ function loadCd() {
   state.follow = true;
   state.cdMissing = false;
   const started = performance.now();
+  state.loadStartedAt = started;
   return new Promise((resolve) => {
     const worker = new Worker('/cd_worker.mjs', { type: 'module' });
     state.loading = { bytes: 0, total: 0 };
@@ -446,13 +447,21 @@ function setCompare(mode) {
 // ---------------------------------------------------------------------------------------------
 // Drawing
 
+// While map.cd loads, new frames arrive many times a second; drawing the map for each batch
+// would keep the page's thread busy, so then it is redrawn at most this often.
+const LOADING_RENDER_MS = 250;
+let lastRender = 0;
+
 function requestRender() {
   if (state.renderQueued) return;
   state.renderQueued = true;
-  requestAnimationFrame(() => {
+  const wait = state.loading ? Math.max(0, LOADING_RENDER_MS - (performance.now() - lastRender)) : 0;
+  const go = () => requestAnimationFrame(() => {
     state.renderQueued = false;
     render();
   });
+  if (wait > 0) setTimeout(go, wait);
+  else go();
 }
 
 function resizeCanvases() {
@@ -497,6 +506,7 @@ function fitView() {
 }
 
 function render() {
+  lastRender = performance.now();
   const fov = currentFov();
   state.raster.showUpTo(state.frame);
   const side = state.compare === 'side' && !!state.maps.sonar;
@@ -624,14 +634,17 @@ function drawPath(ctx) {
   // A point per pose when cells are big enough to tell them apart.
   const cellPx = state.resolutionMm * state.view.pxPerMm;
   if (cellPx >= 4) {
-    const r = Math.min(3, cellPx / 6);
-    ctx.beginPath();
+    // Squares, once per cell visited: a long run passes the same cells many times, and
+    // thousands of arcs cost a software-rendered canvas real time.
+    const r = Math.max(1, Math.min(3, cellPx / 6));
+    const seen = new Set();
     for (let f = 0; f <= last; f++) {
+      const key = pose[3 * f] * 65536 + pose[3 * f + 1];
+      if (seen.has(key)) continue;
+      seen.add(key);
       const [sx, sy] = cellCentre(pose[3 * f], pose[3 * f + 1]);
-      ctx.moveTo(sx + r, sy);
-      ctx.arc(sx, sy, r, 0, 2 * Math.PI);
+      ctx.fillRect(sx - r, sy - r, 2 * r, 2 * r);
     }
-    ctx.fill();
   }
   // The current pose: a dot and a tick along the heading.
   const [x, y, theta] = store.pose(last);
