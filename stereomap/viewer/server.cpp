@@ -191,10 +191,9 @@ std::string Server::url() const {
 }
 
 void Server::stop() {
-  if (stopping_.exchange(true)) {
-    if (thread_.joinable() && thread_.get_id() != std::this_thread::get_id()) thread_.join();
-    return;
-  }
+  // Serialised: two threads must not both join the serving thread.
+  std::lock_guard lock(stop_mutex_);
+  stopping_ = true;
   if (http_) http_->stop();
   if (thread_.joinable()) thread_.join();
 }

@@ -14,6 +14,7 @@
 #include <atomic>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 
@@ -72,6 +73,7 @@ class Server {
   std::thread thread_;
   int port_ = 0;
   bool loopback_ = true;
+  std::mutex stop_mutex_;
   std::atomic<bool> stopping_{false};
   std::atomic<int> event_streams_{0};
 };
