@@ -11,3 +11,5 @@ target_link_libraries(rectify_bench PRIVATE stereomap::stereo)
 stereomap_add_benchmark(vision_bench vision_bench.cpp)
 target_link_libraries(vision_bench PRIVATE stereomap::vision opencv_imgcodecs opencv_imgproc
   opencv_calib3d)
+stereomap_add_benchmark(viewer_bench viewer_bench.cpp)
+target_link_libraries(viewer_bench PRIVATE stereomap::viewer nlohmann_json::nlohmann_json)

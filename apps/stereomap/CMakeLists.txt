@@ -4,9 +4,11 @@ add_executable(stereomap
   cmd_calibrate.cpp
   cmd_planes.cpp
   cmd_rectify.cpp
+  cmd_view.cpp
 )
 target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::io
-  stereomap::stereo stereomap::vision nlohmann_json::nlohmann_json stereomap_flags)
+  stereomap::stereo stereomap::vision stereomap::viewer nlohmann_json::nlohmann_json
+  stereomap_flags)
 target_include_directories(stereomap PRIVATE ${PROJECT_SOURCE_DIR})
 
 if(STEREOMAP_BUILD_TESTS)
