@@ -1,0 +1,5 @@
+stereomap_add_module(stereo
+  SOURCES matcher.cpp birchfield_tomasi.cpp metrics.cpp
+  DEPS stereomap::core opencv_core opencv_imgproc opencv_calib3d
+  TESTS matcher_test.cpp birchfield_tomasi_test.cpp metrics_test.cpp
+  TEST_DEPS opencv_imgcodecs)

@@ -1,0 +1,465 @@
+#include "stereomap/stereo/birchfield_tomasi.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cstring>
+
+namespace stereomap::stereo {
+namespace {
+
+// Rows matched together, one per lane. Eight 32-bit lanes fill one AVX2 register or two SSE2 /
+// NEON registers; the lane loops below are written so that the compiler vectorises them.
+constexpr int kLanes = 8;
+
+// The cost of a cell that no path reaches. Real path costs stay within ±65535·(255 + 1000)
+// < 2^27 (width ≤ 65535, occlusion_penalty ≤ 1000, match_reward ≤ 255), so this never wins a
+// comparison against a reachable cell and never overflows when a move's cost is added.
+constexpr std::int32_t kUnreachable = 1 << 30;
+
+// How a cell was reached (stored per cell for the backtrack and for the occlusion gates).
+constexpr std::uint8_t kMatch = 0;  // (x-1, d)   -> (x, d)
+constexpr std::uint8_t kUp = 1;     // (x, d+1)   -> (x, d)  right pixel x-d-1 left unmatched
+constexpr std::uint8_t kDiag = 2;   // (x-1, d-1) -> (x, d)  left pixel shares a right pixel
+
+inline int range3(int a, int b, int c) {
+  return std::max({a, b, c}) - std::min({a, b, c});
+}
+
+// One-sided dissimilarity of intensity `v` against a neighbourhood range [lo, hi].
+inline int outside(int v, int lo, int hi) { return std::max({0, v - hi, lo - v}); }
+
+}  // namespace
+
+void bt_interpolated_range(const std::uint8_t* row, int width, std::uint8_t* lo,
+                           std::uint8_t* hi) {
+  for (int k = 0; k < width; ++k) {
+    const int v = row[k];
+    const int before = k > 0 ? (row[k - 1] + v) >> 1 : v;
+    const int after = k + 1 < width ? (v + row[k + 1]) >> 1 : v;
+    lo[k] = static_cast<std::uint8_t>(std::min({v, before, after}));
+    hi[k] = static_cast<std::uint8_t>(std::max({v, before, after}));
+  }
+}
+
+int bt_dissimilarity(const std::uint8_t* left_row, const std::uint8_t* right_row, int width,
+                     int x, int d, DissimilarityMode mode) {
+  assert(d >= 0 && d <= x && x < width);
+  auto range_at = [width](const std::uint8_t* row, int k, int& lo, int& hi) {
+    const int v = row[k];
+    const int before = k > 0 ? (row[k - 1] + v) >> 1 : v;
+    const int after = k + 1 < width ? (v + row[k + 1]) >> 1 : v;
+    lo = std::min({v, before, after});
+    hi = std::max({v, before, after});
+  };
+  const int k = x - d;
+  int lo = 0;
+  int hi = 0;
+  range_at(right_row, k, lo, hi);
+  const int left_against_right = outside(left_row[x], lo, hi);
+  if (mode == DissimilarityMode::kOneSided) return left_against_right;
+  range_at(left_row, x, lo, hi);
+  return std::min(left_against_right, outside(right_row[k], lo, hi));
+}
+
+void bt_variation_flags(const std::uint8_t* left_row, const std::uint8_t* right_row, int width,
+                        std::uint8_t* left_varies, std::uint8_t* right_varies) {
+  for (int x = 0; x < width; ++x) {
+    bool left_open = false;
+    if (x >= width - 3) {
+      left_open = true;
+    } else if (x >= 3) {
+      left_open = range3(left_row[x - 3], left_row[x - 2], left_row[x - 1]) >=
+                  kBtVariationThreshold;
+    }
+    bool right_open = false;
+    if (x <= 2) {
+      right_open = true;
+    } else if (x + 3 < width) {
+      right_open = range3(right_row[x + 1], right_row[x + 2], right_row[x + 3]) >=
+                   kBtVariationThreshold;
+    }
+    left_varies[x] = left_open ? 1 : 0;
+    right_varies[x] = right_open ? 1 : 0;
+  }
+}
+
+BirchfieldTomasi::BirchfieldTomasi(int max_disparity, const BirchfieldTomasiOptions& options)
+    : max_disparity_(max_disparity), options_(options) {
+  assert(max_disparity >= 1 && max_disparity <= 255);
+}
+
+void BirchfieldTomasi::compute(GrayView left, GrayView right, DisparityView out) {
+  match_rows(left, right, out);
+  if (options_.post_processing == BtPostProcessing::kPropagate) refine(left, out);
+}
+
+void BirchfieldTomasi::prepare(int width, int height) {
+  if (width == width_ && height == height_) return;
+  width_ = width;
+  height_ = height;
+  const auto w = static_cast<std::size_t>(width);
+  const std::size_t lanes = w * kLanes;
+  const bool symmetric = options_.dissimilarity == DissimilarityMode::kSymmetric;
+  left_.assign(lanes, 0);
+  right_lo_.assign(lanes, 0);
+  right_hi_.assign(lanes, 0);
+  left_gate_.assign(lanes, 0);
+  right_gate_.assign(lanes, 0);
+  right_.assign(symmetric ? lanes : 0, 0);
+  left_lo_.assign(symmetric ? lanes : 0, 0);
+  left_hi_.assign(symmetric ? lanes : 0, 0);
+  const auto slots = static_cast<std::size_t>(max_disparity_ + 3);
+  column_a_.assign(slots * kLanes, kUnreachable);
+  column_b_.assign(slots * kLanes, kUnreachable);
+  // Zeroed once: the d = -1 and d = D + 1 slots are never written and must read as kMatch.
+  steps_.assign(w * slots * kLanes, kMatch);
+  row_a_.assign(w, 0);
+  row_b_.assign(w, 0);
+  row_c_.assign(w, 0);
+  row_d_.assign(w, 0);
+  vertical_edge_.resize(width, height);
+  horizontal_barrier_.resize(width, height);
+  run_.resize(width, height);
+  run_before_.resize(width, height);
+  skip_.assign(w, 0);
+}
+
+void BirchfieldTomasi::load_group(GrayView left, GrayView right, int y0) {
+  const int width = width_;
+  const bool symmetric = options_.dissimilarity == DissimilarityMode::kSymmetric;
+  for (int lane = 0; lane < kLanes; ++lane) {
+    // Lanes past the last row repeat it; their results are discarded.
+    const int y = std::min(y0 + lane, height_ - 1);
+    const std::uint8_t* l = left.row(y);
+    const std::uint8_t* r = right.row(y);
+    bt_interpolated_range(r, width, row_a_.data(), row_b_.data());
+    bt_variation_flags(l, r, width, row_c_.data(), row_d_.data());
+    for (int x = 0; x < width; ++x) {
+      const std::size_t i = static_cast<std::size_t>(x) * kLanes + lane;
+      left_[i] = l[x];
+      right_lo_[i] = row_a_[x];
+      right_hi_[i] = row_b_[x];
+      left_gate_[i] = -static_cast<std::int32_t>(row_c_[x]);
+      right_gate_[i] = -static_cast<std::int32_t>(row_d_[x]);
+    }
+    if (symmetric) {
+      bt_interpolated_range(l, width, row_a_.data(), row_b_.data());
+      for (int x = 0; x < width; ++x) {
+        const std::size_t i = static_cast<std::size_t>(x) * kLanes + lane;
+        right_[i] = r[x];
+        left_lo_[i] = row_a_[x];
+        left_hi_[i] = row_b_[x];
+      }
+    }
+  }
+}
+
+// The dynamic programme of Birchfield & Tomasi (1998, §3) in the form OpenCV 1.x used: over
+// cells (x, d), 0 ≤ d ≤ min(x, D), the cost of the best path from (0, 0) is
+//   C(x, d) = dis(x, d) + min{ C(x-1, d) - reward,                      match
+//                              C(x, d+1) + penalty   if left_varies(x),   up
+//                              C(x-1, d-1) + penalty if right_varies(x-d) diag }
+// where an up move may not follow a diag move nor a diag move an up move (the gates keep the
+// search at O(W·D) per row), and ties keep the earlier candidate in the order listed.
+// Up moves read C(x, d+1) of the same column, so d runs downwards; the lanes (eight rows) are
+// independent, which is what makes the inner loop a plain SIMD body without branches.
+template <DissimilarityMode kMode>
+void BirchfieldTomasi::run_group(int width) {
+  const int max_d = max_disparity_;
+  const std::size_t slots = static_cast<std::size_t>(max_d) + 3;
+  const std::int32_t penalty = options_.occlusion_penalty;
+  const std::int32_t reward = options_.match_reward;
+
+  // Column buffers hold d = -1 .. D + 1; index 0 of `prev`/`cur` is d = 0. The d = -1 slot
+  // stays unreachable for good.
+  std::int32_t* prev = column_a_.data() + kLanes;
+  std::int32_t* cur = column_b_.data() + kLanes;
+  std::fill(column_a_.begin(), column_a_.end(), kUnreachable);
+  std::fill(column_b_.begin(), column_b_.end(), kUnreachable);
+
+  const std::int32_t* left = left_.data();
+  const std::int32_t* right = right_.data();
+  const std::int32_t* left_lo = left_lo_.data();
+  const std::int32_t* left_hi = left_hi_.data();
+  const std::int32_t* right_lo = right_lo_.data();
+  const std::int32_t* right_hi = right_hi_.data();
+
+  auto dissimilarity = [&](int x, int k, int lane) -> std::int32_t {
+    const std::int32_t lv = left[x * kLanes + lane];
+    std::int32_t c = std::max(std::max(lv - right_hi[k * kLanes + lane],
+                                       right_lo[k * kLanes + lane] - lv),
+                              0);
+    if constexpr (kMode == DissimilarityMode::kSymmetric) {
+      const std::int32_t rv = right[k * kLanes + lane];
+      const std::int32_t c2 = std::max(std::max(rv - left_hi[x * kLanes + lane],
+                                                left_lo[x * kLanes + lane] - rv),
+                                       0);
+      c = std::min(c, c2);
+    }
+    return c;
+  };
+
+  // x = 0: only (0, 0) exists; its step slot is already kMatch.
+  for (int lane = 0; lane < kLanes; ++lane) prev[lane] = dissimilarity(0, 0, lane);
+
+  for (int x = 1; x < width; ++x) {
+    const int top = std::min(x, max_d);
+    std::uint8_t* steps_here = steps_.data() + static_cast<std::size_t>(x) * slots * kLanes +
+                               kLanes;
+    const std::uint8_t* steps_before = steps_here - slots * kLanes;
+    const std::int32_t* left_gate = left_gate_.data() + static_cast<std::size_t>(x) * kLanes;
+    for (int lane = 0; lane < kLanes; ++lane) cur[(top + 1) * kLanes + lane] = kUnreachable;
+
+    // up_open[lane]: may the cell above (x, d+1) hand an up move down to (x, d)?
+    std::int32_t up_open[kLanes] = {};
+    for (int d = top; d >= 0; --d) {
+      const int k = x - d;
+      const std::int32_t* from_match = prev + d * kLanes;
+      const std::int32_t* from_diag = prev + (d - 1) * kLanes;
+      const std::int32_t* from_up = cur + (d + 1) * kLanes;
+      const std::uint8_t* diag_source_step = steps_before + (d - 1) * kLanes;
+      const std::int32_t* right_gate = right_gate_.data() + static_cast<std::size_t>(k) * kLanes;
+      std::int32_t* out = cur + d * kLanes;
+      std::uint8_t* step_out = steps_here + d * kLanes;
+      for (int lane = 0; lane < kLanes; ++lane) {
+        const std::int32_t match = from_match[lane] - reward;
+        const std::int32_t up = up_open[lane] != 0 ? from_up[lane] + penalty : kUnreachable;
+        const bool diag_open = right_gate[lane] != 0 && diag_source_step[lane] != kUp;
+        const std::int32_t diag = diag_open ? from_diag[lane] + penalty : kUnreachable;
+        std::int32_t best = match;
+        std::int32_t step = kMatch;
+        if (up < best) {
+          best = up;
+          step = kUp;
+        }
+        if (diag < best) {
+          best = diag;
+          step = kDiag;
+        }
+        out[lane] = best + dissimilarity(x, k, lane);
+        step_out[lane] = static_cast<std::uint8_t>(step);
+        up_open[lane] = (left_gate[lane] != 0 && step != kDiag) ? 1 : 0;
+      }
+    }
+    std::swap(prev, cur);
+  }
+  // The last column is left in `column_a_` or `column_b_`; remember which for the backtrack.
+  last_column_ = prev;
+}
+
+// Walks the stored moves back from the cheapest end cell (ties: the smaller d). Each pixel gets
+// the disparity at which the path reaches it from the right; after an up run that is the
+// smallest of the run, and the pixels of a diag run (left pixels sharing one right pixel) all
+// get the disparity at the run's left end: occluded pixels take the farther surface.
+void BirchfieldTomasi::backtrack_group(int y0, DisparityView out) {
+  const int width = width_;
+  const int max_d = max_disparity_;
+  const std::size_t slots = static_cast<std::size_t>(max_d) + 3;
+  const int top = std::min(width - 1, max_d);
+  for (int lane = 0; lane < kLanes && y0 + lane < height_; ++lane) {
+    std::uint8_t* row = out.row(y0 + lane);
+    int d = 0;
+    std::int32_t best = last_column_[lane];
+    for (int dd = 1; dd <= top; ++dd) {
+      if (last_column_[dd * kLanes + lane] < best) {
+        best = last_column_[dd * kLanes + lane];
+        d = dd;
+      }
+    }
+    auto step_at = [&](int x, int dd) {
+      return steps_[(static_cast<std::size_t>(x) * slots + static_cast<std::size_t>(dd + 1)) *
+                        kLanes +
+                    lane];
+    };
+    int x = width - 1;
+    row[x] = static_cast<std::uint8_t>(d);
+    while (x > 0) {
+      const std::uint8_t step = step_at(x, d);
+      if (step == kUp) {
+        ++d;  // same pixel; it keeps the smaller disparity already written
+      } else if (step == kMatch) {
+        --x;
+        row[x] = static_cast<std::uint8_t>(d);
+      } else {
+        const int run_end = x;
+        while (step_at(x, d) == kDiag) {
+          --x;
+          --d;
+        }
+        for (int i = x; i < run_end; ++i) row[i] = static_cast<std::uint8_t>(d);
+      }
+    }
+  }
+}
+
+void BirchfieldTomasi::match_rows(GrayView left, GrayView right, DisparityView out) {
+  assert(left.width() == right.width() && left.height() == right.height());
+  assert(out.width() == left.width() && out.height() == left.height());
+  assert(left.width() > max_disparity_);
+  prepare(left.width(), left.height());
+  for (int y0 = 0; y0 < height_; y0 += kLanes) {
+    load_group(left, right, y0);
+    if (options_.dissimilarity == DissimilarityMode::kSymmetric) {
+      run_group<DissimilarityMode::kSymmetric>(width_);
+    } else {
+      run_group<DissimilarityMode::kOneSided>(width_);
+    }
+    backtrack_group(y0, out);
+  }
+}
+
+namespace {
+
+struct PropagationRule {
+  int propagate_min_run;
+  int resist_min_run;
+  int overrun_step_min_run;
+};
+
+// Propagation of reliable runs along one line (a column or a row), in place and in scan order,
+// as OpenCV 1.x did it (Birchfield & Tomasi 1998, §5): a source pixel (run ≥ propagate_min_run,
+// no barrier, d > 0) overwrites its neighbours both ways until a barrier, a smaller disparity
+// with run ≥ resist_min_run, or, for a source whose run is shorter than overrun_step_min_run,
+// a disparity of exactly d + 1. The scan resumes where the forward sweep stopped. `run` holds
+// the run lengths from before this line's propagation.
+void propagate_line(std::uint8_t* disp, std::ptrdiff_t disp_step, const std::uint16_t* run,
+                    std::ptrdiff_t run_step, const std::uint8_t* barrier,
+                    std::ptrdiff_t barrier_step, int n, const PropagationRule& rule) {
+  auto D = [&](int i) -> std::uint8_t& { return disp[i * disp_step]; };
+  auto R = [&](int i) -> int { return run[i * run_step]; };
+  auto B = [&](int i) -> bool { return barrier[i * barrier_step] != 0; };
+  int p = 0;
+  while (p < n) {
+    const int d = D(p);
+    if (d == 0 || R(p) < rule.propagate_min_run || B(p)) {
+      ++p;
+      continue;
+    }
+    const bool may_overrun_step = R(p) >= rule.overrun_step_min_run;
+    auto stops = [&](int i) {
+      const int di = D(i);
+      return B(i) || (di < d && R(i) >= rule.resist_min_run) ||
+             (!may_overrun_step && di == d + 1);
+    };
+    const auto value = static_cast<std::uint8_t>(d);
+    for (int i = p - 1; i >= 0 && !stops(i); --i) D(i) = value;
+    int i = p + 1;
+    for (; i < n && !stops(i); ++i) D(i) = value;
+    p = i;
+  }
+}
+
+// Lengths of the runs of equal disparity along columns (vertical) into `run`, saturated at
+// 65535 (thresholds are at most 65535, so the comparisons do not change).
+void vertical_runs(ConstDisparityView disp, ImageView<std::uint16_t> before,
+                   ImageView<std::uint16_t> run) {
+  const int w = disp.width();
+  const int h = disp.height();
+  std::uint16_t* b0 = before.row(0);
+  for (int x = 0; x < w; ++x) b0[x] = 1;
+  for (int y = 1; y < h; ++y) {
+    const std::uint8_t* d = disp.row(y);
+    const std::uint8_t* du = disp.row(y - 1);
+    const std::uint16_t* bu = before.row(y - 1);
+    std::uint16_t* b = before.row(y);
+    for (int x = 0; x < w; ++x) {
+      const int grown = std::min(bu[x] + 1, 65535);
+      b[x] = d[x] == du[x] ? static_cast<std::uint16_t>(grown) : std::uint16_t{1};
+    }
+  }
+  std::memcpy(run.row(h - 1), before.row(h - 1), sizeof(std::uint16_t) * w);
+  for (int y = h - 2; y >= 0; --y) {
+    const std::uint8_t* d = disp.row(y);
+    const std::uint8_t* dd = disp.row(y + 1);
+    const std::uint16_t* rd = run.row(y + 1);
+    const std::uint16_t* b = before.row(y);
+    std::uint16_t* r = run.row(y);
+    for (int x = 0; x < w; ++x) r[x] = d[x] == dd[x] ? rd[x] : b[x];
+  }
+}
+
+// The same along rows.
+void horizontal_runs(ConstDisparityView disp, ImageView<std::uint16_t> run) {
+  const int w = disp.width();
+  for (int y = 0; y < disp.height(); ++y) {
+    const std::uint8_t* d = disp.row(y);
+    std::uint16_t* r = run.row(y);
+    int start = 0;
+    for (int x = 1; x <= w; ++x) {
+      if (x == w || d[x] != d[x - 1]) {
+        const auto len = static_cast<std::uint16_t>(std::min(x - start, 65535));
+        for (int i = start; i < x; ++i) r[i] = len;
+        start = x;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void BirchfieldTomasi::refine(GrayView left, DisparityView disparity) {
+  const int w = disparity.width();
+  const int h = disparity.height();
+  prepare(w, h);
+
+  // 1. One-pixel vertical outliers: a pixel whose upper and lower neighbours agree takes their
+  //    value, top to bottom (so a filled pixel counts as the upper neighbour of the next).
+  for (int y = 1; y + 1 < h; ++y) {
+    const std::uint8_t* up = disparity.row(y - 1);
+    const std::uint8_t* down = disparity.row(y + 1);
+    std::uint8_t* d = disparity.row(y);
+    for (int x = 0; x < w; ++x) d[x] = up[x] == down[x] ? up[x] : d[x];
+  }
+
+  // 2. Vertical intensity edges of the left image: where three pixels of a column span
+  //    kBtVariationThreshold, all three are marked and the scan skips the next pixel; then a
+  //    mark survives only if both horizontal neighbours were marked too (border columns keep
+  //    theirs), which keeps edges that run across the image.
+  vertical_edge_.fill(0);
+  std::fill(skip_.begin(), skip_.end(), 0);
+  for (int y = 1; y + 1 < h; ++y) {
+    const std::uint8_t* lu = left.row(y - 1);
+    const std::uint8_t* l = left.row(y);
+    const std::uint8_t* ld = left.row(y + 1);
+    std::uint8_t* eu = vertical_edge_.row(y - 1);
+    std::uint8_t* e = vertical_edge_.row(y);
+    std::uint8_t* ed = vertical_edge_.row(y + 1);
+    for (int x = 0; x < w; ++x) {
+      if (skip_[x] != 0) {
+        skip_[x] = 0;
+        continue;
+      }
+      if (range3(lu[x], l[x], ld[x]) >= kBtVariationThreshold) {
+        eu[x] = e[x] = ed[x] = 1;
+        skip_[x] = 1;
+      }
+    }
+  }
+  for (int y = 0; y < h; ++y) {
+    std::uint8_t* e = vertical_edge_.row(y);
+    std::memcpy(row_a_.data(), e, static_cast<std::size_t>(w));
+    for (int x = 1; x + 1 < w; ++x) {
+      e[x] = static_cast<std::uint8_t>(row_a_[x - 1] & row_a_[x] & row_a_[x + 1]);
+    }
+  }
+
+  const PropagationRule rule{options_.propagate_min_run, options_.resist_min_run,
+                             options_.overrun_step_min_run};
+
+  // 3. Along columns, with the vertical edges as barriers.
+  vertical_runs(disparity, run_before_.view(), run_.view());
+  for (int x = 0; x < w; ++x) {
+    propagate_line(disparity.row(0) + x, disparity.stride(), run_.row(0) + x, w,
+                   vertical_edge_.row(0) + x, w, h, rule);
+  }
+
+  // 4. Along rows, with the horizontal variation of the left image as barriers.
+  horizontal_runs(disparity, run_.view());
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* l = left.row(y);
+    bt_variation_flags(l, l, w, horizontal_barrier_.row(y), row_d_.data());
+    propagate_line(disparity.row(y), 1, run_.row(y), 1, horizontal_barrier_.row(y), 1, w, rule);
+  }
+}
+
+}  // namespace stereomap::stereo

@@ -1,0 +1,279 @@
+#include "stereomap/stereo/matcher.h"
+
+#include <algorithm>
+#include <string>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "stereomap/core/cv_interop.h"
+#include "stereomap/stereo/birchfield_tomasi.h"
+
+namespace stereomap::stereo {
+namespace {
+
+// Run lengths are stored in 16 bits and path costs must stay far from int32 limits; this bound
+// is far above any camera a robot carries.
+constexpr int kMaxImageSide = 65535;
+
+Status check_range(const std::string& field, int value, int lo, int hi) {
+  if (value < lo || value > hi) {
+    return Status::error("matcher." + field + " = " + std::to_string(value) + ": must be in [" +
+                         std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+  return Status::ok();
+}
+
+Status check_odd(const std::string& field, int value, int lo, int hi) {
+  STEREOMAP_RETURN_IF_ERROR(check_range(field, value, lo, hi));
+  if (value % 2 == 0) {
+    return Status::error("matcher." + field + " = " + std::to_string(value) + ": must be odd");
+  }
+  return Status::ok();
+}
+
+std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
+// StereoBM / StereoSGBM write CV_16S disparities with 4 fractional bits and a negative value
+// where they have none; we round to whole levels and keep levels 1..D.
+void to_levels(const cv::Mat& fixed16, int max_disparity, DisparityView out) {
+  for (int y = 0; y < out.height(); ++y) {
+    const auto* s = fixed16.ptr<std::int16_t>(y);
+    std::uint8_t* d = out.row(y);
+    for (int x = 0; x < out.width(); ++x) {
+      const int v = s[x];
+      const int level = v < 0 ? 0 : (v + 8) >> 4;
+      d[x] = level <= max_disparity ? static_cast<std::uint8_t>(level) : std::uint8_t{0};
+    }
+  }
+}
+
+class BirchfieldTomasiMatcher final : public Matcher {
+ public:
+  explicit BirchfieldTomasiMatcher(const MatcherOptions& options)
+      : Matcher(options), bt_(options.max_disparity, options.bt) {}
+
+  Status compute(GrayView left, GrayView right, DisparityView out) override {
+    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out));
+    bt_.compute(left, right, out);
+    return Status::ok();
+  }
+
+ private:
+  BirchfieldTomasi bt_;
+};
+
+class OpenCvBMMatcher final : public Matcher {
+ public:
+  explicit OpenCvBMMatcher(const MatcherOptions& options) : Matcher(options) {
+    const auto& o = options.bm;
+    bm_ = cv::StereoBM::create(opencv_num_disparities(options.max_disparity), o.block_size);
+    bm_->setPreFilterCap(o.pre_filter_cap);
+    bm_->setTextureThreshold(o.texture_threshold);
+    bm_->setUniquenessRatio(o.uniqueness_ratio);
+    bm_->setSpeckleWindowSize(o.speckle_window_size);
+    bm_->setSpeckleRange(o.speckle_range);
+    bm_->setDisp12MaxDiff(o.disp12_max_diff);
+    bm_->setMinDisparity(0);
+  }
+
+  Status compute(GrayView left, GrayView right, DisparityView out) override {
+    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out));
+    const int block = options().bm.block_size;
+    if (block > left.width() || block > left.height()) {
+      return Status::error("matcher.bm.block_size = " + std::to_string(block) +
+                           ": must not exceed the image size " +
+                           size_text(left.width(), left.height()));
+    }
+    try {
+      bm_->compute(as_mat(left), as_mat(right), fixed16_);
+    } catch (const cv::Exception& e) {
+      return Status::error(std::string("opencv-bm: ") + e.what());
+    }
+    to_levels(fixed16_, options().max_disparity, out);
+    return Status::ok();
+  }
+
+ private:
+  cv::Ptr<cv::StereoBM> bm_;
+  cv::Mat fixed16_;
+};
+
+class OpenCvSGBMMatcher final : public Matcher {
+ public:
+  explicit OpenCvSGBMMatcher(const MatcherOptions& options) : Matcher(options) {
+    const auto& o = options.sgbm;
+    int mode = cv::StereoSGBM::MODE_SGBM;
+    if (o.mode == SgbmMode::kEightPaths) mode = cv::StereoSGBM::MODE_HH;
+    if (o.mode == SgbmMode::kThreeWay) mode = cv::StereoSGBM::MODE_SGBM_3WAY;
+    sgbm_ = cv::StereoSGBM::create(0, opencv_num_disparities(options.max_disparity),
+                                   o.block_size, o.p1, o.p2, o.disp12_max_diff,
+                                   o.pre_filter_cap, o.uniqueness_ratio, o.speckle_window_size,
+                                   o.speckle_range, mode);
+  }
+
+  Status compute(GrayView left, GrayView right, DisparityView out) override {
+    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out));
+    try {
+      sgbm_->compute(as_mat(left), as_mat(right), fixed16_);
+    } catch (const cv::Exception& e) {
+      return Status::error(std::string("opencv-sgbm: ") + e.what());
+    }
+    to_levels(fixed16_, options().max_disparity, out);
+    return Status::ok();
+  }
+
+ private:
+  cv::Ptr<cv::StereoSGBM> sgbm_;
+  cv::Mat fixed16_;
+};
+
+}  // namespace
+
+Status validate(const MatcherOptions& o) {
+  STEREOMAP_RETURN_IF_ERROR(check_range("max_disparity", o.max_disparity, 1, 255));
+  const auto& bt = o.bt;
+  STEREOMAP_RETURN_IF_ERROR(check_range("bt.occlusion_penalty", bt.occlusion_penalty, 0, 1000));
+  STEREOMAP_RETURN_IF_ERROR(check_range("bt.match_reward", bt.match_reward, 0, 255));
+  STEREOMAP_RETURN_IF_ERROR(check_range("bt.resist_min_run", bt.resist_min_run, 1, 65535));
+  STEREOMAP_RETURN_IF_ERROR(
+      check_range("bt.propagate_min_run", bt.propagate_min_run, 1, 65535));
+  STEREOMAP_RETURN_IF_ERROR(
+      check_range("bt.overrun_step_min_run", bt.overrun_step_min_run, 1, 65535));
+  const auto& bm = o.bm;
+  STEREOMAP_RETURN_IF_ERROR(check_odd("bm.block_size", bm.block_size, 5, 255));
+  STEREOMAP_RETURN_IF_ERROR(check_range("bm.pre_filter_cap", bm.pre_filter_cap, 1, 63));
+  STEREOMAP_RETURN_IF_ERROR(
+      check_range("bm.texture_threshold", bm.texture_threshold, 0, 100000));
+  STEREOMAP_RETURN_IF_ERROR(check_range("bm.uniqueness_ratio", bm.uniqueness_ratio, 0, 100));
+  STEREOMAP_RETURN_IF_ERROR(
+      check_range("bm.speckle_window_size", bm.speckle_window_size, 0, 10000));
+  STEREOMAP_RETURN_IF_ERROR(check_range("bm.speckle_range", bm.speckle_range, 0, 255));
+  STEREOMAP_RETURN_IF_ERROR(check_range("bm.disp12_max_diff", bm.disp12_max_diff, -1, 255));
+  const auto& sg = o.sgbm;
+  STEREOMAP_RETURN_IF_ERROR(check_odd("sgbm.block_size", sg.block_size, 1, 31));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgbm.p1", sg.p1, 0, 100000));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgbm.p2", sg.p2, 1, 100000));
+  if (sg.p2 <= sg.p1) {
+    return Status::error("matcher.sgbm.p2 = " + std::to_string(sg.p2) +
+                         ": must be greater than matcher.sgbm.p1 = " + std::to_string(sg.p1));
+  }
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgbm.pre_filter_cap", sg.pre_filter_cap, 1, 63));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgbm.uniqueness_ratio", sg.uniqueness_ratio, 0, 100));
+  STEREOMAP_RETURN_IF_ERROR(
+      check_range("sgbm.speckle_window_size", sg.speckle_window_size, 0, 10000));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgbm.speckle_range", sg.speckle_range, 0, 255));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgbm.disp12_max_diff", sg.disp12_max_diff, -1, 255));
+  return Status::ok();
+}
+
+std::string_view to_string(MatcherKind kind) {
+  switch (kind) {
+    case MatcherKind::kBirchfieldTomasi: return "bt";
+    case MatcherKind::kOpenCvBM: return "opencv-bm";
+    case MatcherKind::kOpenCvSGBM: return "opencv-sgbm";
+  }
+  return "?";
+}
+
+Expected<MatcherKind> parse_matcher_kind(std::string_view name) {
+  for (auto kind : {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM,
+                    MatcherKind::kOpenCvSGBM}) {
+    if (name == to_string(kind)) return kind;
+  }
+  return Status::error("matcher.kind = '" + std::string(name) +
+                       "': must be one of bt, opencv-bm, opencv-sgbm");
+}
+
+std::vector<std::string> matcher_preset_names() { return {"birchfield", "thesis"}; }
+
+Expected<MatcherOptions> apply_matcher_preset(std::string_view name, MatcherOptions base) {
+  base.kind = MatcherKind::kBirchfieldTomasi;
+  base.bt.dissimilarity = DissimilarityMode::kOneSided;
+  base.bt.post_processing = BtPostProcessing::kPropagate;
+  auto set = [&base](int penalty, int reward, int resist, int propagate, int overrun) {
+    base.bt.occlusion_penalty = penalty;
+    base.bt.match_reward = reward;
+    base.bt.resist_min_run = resist;
+    base.bt.propagate_min_run = propagate;
+    base.bt.overrun_step_min_run = overrun;
+  };
+  if (name == "birchfield") {
+    // OpenCV 1.x's defaults CV_IDP_BIRCHFIELD_PARAM1..5.
+    set(25, 5, 12, 15, 25);
+    return base;
+  }
+  if (name == "thesis") {
+    // cvFindStereoCorrespondence(L, R, CV_DISPARITY_BIRCHFIELD, out, 20, 5, 12, 15, 25, 15):
+    // the thesis's S_CONST (Table 4.1, appendix C.2), used at 320x240.
+    base.max_disparity = 20;
+    set(5, 12, 15, 25, 15);
+    return base;
+  }
+  return Status::error("matcher preset '" + std::string(name) +
+                       "': unknown; known presets are birchfield, thesis");
+}
+
+int opencv_num_disparities(int max_disparity) { return (max_disparity + 15) / 16 * 16; }
+
+Status Matcher::check_inputs(GrayView left, GrayView right, DisparityView out) const {
+  if (left.empty()) return Status::error("left image is empty");
+  if (right.empty()) return Status::error("right image is empty");
+  if (left.width() != right.width() || left.height() != right.height()) {
+    return Status::error("left image is " + size_text(left.width(), left.height()) +
+                         " but right image is " + size_text(right.width(), right.height()) +
+                         ": sizes must be equal");
+  }
+  if (out.width() != left.width() || out.height() != left.height()) {
+    return Status::error("disparity output is " + size_text(out.width(), out.height()) +
+                         " but the images are " + size_text(left.width(), left.height()) +
+                         ": sizes must be equal");
+  }
+  if (left.width() > kMaxImageSide || left.height() > kMaxImageSide) {
+    return Status::error("image size " + size_text(left.width(), left.height()) +
+                         ": width and height must be at most " + std::to_string(kMaxImageSide));
+  }
+  if (options_.max_disparity >= left.width()) {
+    return Status::error("matcher.max_disparity = " + std::to_string(options_.max_disparity) +
+                         ": must be below the image width " + std::to_string(left.width()));
+  }
+  return Status::ok();
+}
+
+Expected<std::unique_ptr<Matcher>> create_matcher(const MatcherOptions& options) {
+  STEREOMAP_RETURN_IF_ERROR(validate(options));
+  std::unique_ptr<Matcher> m;
+  switch (options.kind) {
+    case MatcherKind::kBirchfieldTomasi:
+      m = std::make_unique<BirchfieldTomasiMatcher>(options);
+      break;
+    case MatcherKind::kOpenCvBM:
+      m = std::make_unique<OpenCvBMMatcher>(options);
+      break;
+    case MatcherKind::kOpenCvSGBM:
+      m = std::make_unique<OpenCvSGBMMatcher>(options);
+      break;
+  }
+  if (!m) return Status::error("matcher.kind: unknown value");
+  return m;
+}
+
+Expected<cv::Mat> to_gray8(const cv::Mat& image, std::string_view what) {
+  const std::string name(what);
+  if (image.empty()) return Status::error(name + ": image is empty");
+  if (image.depth() != CV_8U) {
+    return Status::error(name + ": " + std::to_string(image.elemSize1() * 8) +
+                         "-bit image: must be 8-bit");
+  }
+  cv::Mat gray;
+  switch (image.channels()) {
+    case 1: return image;
+    case 3: cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY); return gray;
+    case 4: cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY); return gray;
+    default:
+      return Status::error(name + ": " + std::to_string(image.channels()) +
+                           " channels: must be 1, 3 or 4");
+  }
+}
+
+}  // namespace stereomap::stereo

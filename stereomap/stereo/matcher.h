@@ -1,0 +1,157 @@
+#pragma once
+// Stereo matchers behind one interface: our Birchfield–Tomasi dynamic programming (the matcher
+// the thesis used, through OpenCV 1.x's cvFindStereoCorrespondence) and OpenCV 4's StereoBM and
+// StereoSGBM as peers. Every matcher writes integer disparity levels 0..D, 0 = no estimate.
+
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "stereomap/core/image.h"
+#include "stereomap/core/status.h"
+
+namespace stereomap::stereo {
+
+/// Which algorithm computes the disparity.
+enum class MatcherKind {
+  kBirchfieldTomasi,  ///< pixel-to-pixel dynamic programming (Birchfield & Tomasi 1998), "bt"
+  kOpenCvBM,          ///< OpenCV's block matcher cv::StereoBM, "opencv-bm"
+  kOpenCvSGBM,        ///< OpenCV's semi-global matcher cv::StereoSGBM, "opencv-sgbm"
+};
+
+/// How the sampling-insensitive dissimilarity of Birchfield & Tomasi is formed.
+enum class DissimilarityMode {
+  /// Left pixel against the linearly interpolated right row only, as OpenCV 1.x computed it
+  /// (the thesis's parameters were tuned on this).
+  kOneSided,
+  /// The paper's form: the smaller of left-against-interpolated-right and
+  /// right-against-interpolated-left.
+  kSymmetric,
+};
+
+/// Whether the Birchfield–Tomasi result is refined between rows.
+enum class BtPostProcessing {
+  kNone,       ///< the per-row dynamic programming result as is
+  kPropagate,  ///< outlier fill and propagation of reliable runs along columns, then rows
+};
+
+/// The five parameters of cvFindStereoCorrespondence(..., param1..param5), named by what they
+/// do; the historical names are given on each field. Defaults: the `birchfield` preset.
+struct BirchfieldTomasiOptions {
+  /// param1: cost added for each unit occlusion move (a one-level disparity change), in
+  /// intensity levels; larger values give fewer, surer discontinuities. Range [0, 1000].
+  int occlusion_penalty = 25;
+  /// param2: cost subtracted for each match move, in intensity levels; roughly the largest
+  /// dissimilarity still expected between two pixels that match. Range [0, 255].
+  int match_reward = 5;
+  /// param3, "highly reliable region": a pixel of smaller disparity whose run of equal disparity
+  /// (vertical, then horizontal) is at least this long stops a propagation. Pixels, [1, 65535].
+  int resist_min_run = 12;
+  /// param4, "moderately reliable region": a pixel whose run is at least this long, off an
+  /// intensity edge and with disparity > 0, propagates its disparity. Pixels, [1, 65535].
+  int propagate_min_run = 15;
+  /// param5, "slightly reliable region": a propagating pixel whose run is shorter than this
+  /// stops at a pixel whose disparity is exactly one level higher (it may not overrun a
+  /// one-level step). Pixels, [1, 65535].
+  int overrun_step_min_run = 25;
+  DissimilarityMode dissimilarity = DissimilarityMode::kOneSided;
+  BtPostProcessing post_processing = BtPostProcessing::kPropagate;
+};
+
+/// Settings handed to cv::StereoBM (minDisparity is 0). Defaults follow OpenCV's stereo_match
+/// sample.
+struct OpenCvBMOptions {
+  int block_size = 9;            ///< SAD window side in pixels; odd, [5, 255]
+  int pre_filter_cap = 31;       ///< clip of the prefiltered image, [1, 63]
+  int texture_threshold = 10;    ///< minimum window texture for an estimate, [0, 100000]
+  int uniqueness_ratio = 15;     ///< best must beat the second best by this percent, [0, 100]
+  int speckle_window_size = 100; ///< largest speckle (pixels) that is removed; 0 off, [0, 10000]
+  int speckle_range = 32;        ///< disparity spread within a speckle, in levels, [0, 255]
+  int disp12_max_diff = 1;       ///< left-right check tolerance in levels; -1 off, [-1, 255]
+};
+
+/// cv::StereoSGBM's path modes.
+enum class SgbmMode {
+  kFivePaths,   ///< cv::StereoSGBM::MODE_SGBM (single pass, 5 directions)
+  kEightPaths,  ///< cv::StereoSGBM::MODE_HH (full 8 directions, two passes, more memory)
+  kThreeWay,    ///< cv::StereoSGBM::MODE_SGBM_3WAY
+};
+
+/// Settings handed to cv::StereoSGBM (minDisparity is 0). Defaults follow OpenCV's stereo_match
+/// sample for a gray image with block size 3 (P1 = 8·3², P2 = 32·3²).
+struct OpenCvSGBMOptions {
+  int block_size = 3;            ///< matching window side in pixels; odd, [1, 31]
+  int p1 = 72;                   ///< penalty for a ±1 disparity change, [0, 100000]
+  int p2 = 288;                  ///< penalty for larger changes; must exceed p1, [1, 100000]
+  int pre_filter_cap = 63;       ///< clip of the x-derivative prefilter, [1, 63]
+  int uniqueness_ratio = 10;     ///< best must beat the second best by this percent, [0, 100]
+  int speckle_window_size = 100; ///< largest speckle (pixels) that is removed; 0 off, [0, 10000]
+  int speckle_range = 32;        ///< disparity spread within a speckle, in levels, [0, 255]
+  int disp12_max_diff = 1;       ///< left-right check tolerance in levels; -1 off, [-1, 255]
+  SgbmMode mode = SgbmMode::kFivePaths;
+};
+
+/// Everything a matcher needs. Defaults: the `birchfield` preset with D = 64.
+struct MatcherOptions {
+  MatcherKind kind = MatcherKind::kBirchfieldTomasi;
+  /// D: the largest disparity searched, in pixels; levels 0..D are written. [1, 255] and below
+  /// the image width. The OpenCV matchers search D rounded up to a multiple of 16 (their rule)
+  /// and drop results above D.
+  int max_disparity = 64;
+  BirchfieldTomasiOptions bt;
+  OpenCvBMOptions bm;
+  OpenCvSGBMOptions sgbm;
+};
+
+/// Checks every field; the message names the field, its value and the rule, e.g.
+/// "matcher.max_disparity = 0: must be in [1, 255]".
+[[nodiscard]] Status validate(const MatcherOptions& options);
+
+/// The names accepted by parse_matcher_kind: "bt", "opencv-bm", "opencv-sgbm".
+std::string_view to_string(MatcherKind kind);
+Expected<MatcherKind> parse_matcher_kind(std::string_view name);
+
+/// Preset names: "birchfield" (OpenCV 1.x's defaults 25, 5, 12, 15, 25; D unchanged) and
+/// "thesis" (the thesis's constant signature S_CONST, Table 4.1: D = 20, 5, 12, 15, 25).
+std::vector<std::string> matcher_preset_names();
+/// Applies preset `name` to `base` (kind becomes bt; other settings are kept). Unknown names
+/// are an error that lists the known ones.
+Expected<MatcherOptions> apply_matcher_preset(std::string_view name, MatcherOptions base = {});
+
+/// The number of disparities an OpenCV matcher searches for `max_disparity` (a multiple of 16).
+int opencv_num_disparities(int max_disparity);
+
+/// A stereo matcher that owns its scratch memory: buffers are sized on the first image size and
+/// reused while the size stays the same.
+class Matcher {
+ public:
+  virtual ~Matcher() = default;
+  Matcher(const Matcher&) = delete;
+  Matcher& operator=(const Matcher&) = delete;
+
+  /// Matches a rectified pair (8-bit gray, equal sizes, width > D) and writes one level 0..D
+  /// per pixel of `out` (same size), 0 = no estimate. Bad sizes are an error, never a crash.
+  virtual Status compute(GrayView left, GrayView right, DisparityView out) = 0;
+
+  [[nodiscard]] const MatcherOptions& options() const { return options_; }
+
+ protected:
+  explicit Matcher(MatcherOptions options) : options_(std::move(options)) {}
+  /// The size checks every compute() starts with (sizes equal, non-empty, D < width).
+  [[nodiscard]] Status check_inputs(GrayView left, GrayView right, DisparityView out) const;
+
+ private:
+  MatcherOptions options_;
+};
+
+/// Validates `options` and makes the matcher it names.
+Expected<std::unique_ptr<Matcher>> create_matcher(const MatcherOptions& options);
+
+/// An 8-bit single-channel copy or view of `image`: gray is passed through, 3- or 4-channel
+/// 8-bit (BGR/BGRA) is converted; other depths are an error naming `what`.
+Expected<cv::Mat> to_gray8(const cv::Mat& image, std::string_view what);
+
+}  // namespace stereomap::stereo
