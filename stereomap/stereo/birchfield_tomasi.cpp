@@ -7,13 +7,16 @@
 namespace stereomap::stereo {
 namespace {
 
-// Rows matched together, one per lane. Eight 32-bit lanes fill one AVX2 register or two SSE2 /
-// NEON registers; the lane loops below are written so that the compiler vectorises them.
-constexpr int kLanes = 8;
+// Rows matched together, one per 32-bit lane: two AVX2 or four SSE2 / NEON registers per value.
+// The lane loops below are written so that the compiler vectorises them. Measured (docs/
+// performance.md): 16 lanes beat 8 by 25-40 %; 32 gained 6-20 % with AVX2 but lost 5-10 % with
+// SSE2 (register spills) and pads more rows, so 16 it is.
+constexpr int kLanes = 16;
 
-// The cost of a cell that no path reaches. Real path costs stay within ±65535·(255 + 1000)
-// < 2^27 (width ≤ 65535, occlusion_penalty ≤ 1000, match_reward ≤ 255), so this never wins a
-// comparison against a reachable cell and never overflows when a move's cost is added.
+// The key of a cell that no path reaches. Real path costs stay within ±65535·(255 + 1000)
+// < 2^27 (width ≤ 65535, occlusion_penalty ≤ 1000, match_reward ≤ 255), so real keys (4·cost
+// + move) stay below 2^29: this never wins a comparison against a reachable cell, and adding
+// the moves of a whole row to it cannot overflow.
 constexpr std::int32_t kUnreachable = 1 << 30;
 
 // How a cell was reached (stored per cell for the backtrack and for the occlusion gates).
@@ -32,13 +35,27 @@ inline int outside(int v, int lo, int hi) { return std::max({0, v - hi, lo - v})
 
 void bt_interpolated_range(const std::uint8_t* row, int width, std::uint8_t* lo,
                            std::uint8_t* hi) {
-  for (int k = 0; k < width; ++k) {
+  auto one = [&](int k) {
     const int v = row[k];
     const int before = k > 0 ? (row[k - 1] + v) >> 1 : v;
     const int after = k + 1 < width ? (v + row[k + 1]) >> 1 : v;
     lo[k] = static_cast<std::uint8_t>(std::min({v, before, after}));
     hi[k] = static_cast<std::uint8_t>(std::max({v, before, after}));
+  };
+  if (width < 3) {
+    for (int k = 0; k < width; ++k) one(k);
+    return;
   }
+  one(0);
+  // Interior without the border tests, so that it vectorises.
+  for (int k = 1; k + 1 < width; ++k) {
+    const int v = row[k];
+    const int before = (row[k - 1] + v) >> 1;
+    const int after = (v + row[k + 1]) >> 1;
+    lo[k] = static_cast<std::uint8_t>(std::min(std::min(v, before), after));
+    hi[k] = static_cast<std::uint8_t>(std::max(std::max(v, before), after));
+  }
+  one(width - 1);
 }
 
 int bt_dissimilarity(const std::uint8_t* left_row, const std::uint8_t* right_row, int width,
@@ -63,7 +80,7 @@ int bt_dissimilarity(const std::uint8_t* left_row, const std::uint8_t* right_row
 
 void bt_variation_flags(const std::uint8_t* left_row, const std::uint8_t* right_row, int width,
                         std::uint8_t* left_varies, std::uint8_t* right_varies) {
-  for (int x = 0; x < width; ++x) {
+  auto one = [&](int x) {
     bool left_open = false;
     if (x >= width - 3) {
       left_open = true;
@@ -80,7 +97,21 @@ void bt_variation_flags(const std::uint8_t* left_row, const std::uint8_t* right_
     }
     left_varies[x] = left_open ? 1 : 0;
     right_varies[x] = right_open ? 1 : 0;
+  };
+  // Border pixels by the rules above; the interior [3, width - 4] without tests, vectorised.
+  const int interior_end = width - 3;
+  for (int x = 0; x < std::min(3, width); ++x) one(x);
+  for (int x = 3; x < interior_end; ++x) {
+    const std::uint8_t* l = left_row + x - 3;
+    const std::uint8_t* r = right_row + x + 1;
+    const std::uint8_t lmax = std::max(std::max(l[0], l[1]), l[2]);
+    const std::uint8_t lmin = std::min(std::min(l[0], l[1]), l[2]);
+    const std::uint8_t rmax = std::max(std::max(r[0], r[1]), r[2]);
+    const std::uint8_t rmin = std::min(std::min(r[0], r[1]), r[2]);
+    left_varies[x] = static_cast<std::uint8_t>(lmax - lmin) >= kBtVariationThreshold ? 1 : 0;
+    right_varies[x] = static_cast<std::uint8_t>(rmax - rmin) >= kBtVariationThreshold ? 1 : 0;
   }
+  for (int x = std::max(3, interior_end); x < width; ++x) one(x);
 }
 
 BirchfieldTomasi::BirchfieldTomasi(int max_disparity, const BirchfieldTomasiOptions& options)
@@ -121,7 +152,7 @@ void BirchfieldTomasi::prepare(int width, int height) {
   horizontal_barrier_.resize(width, height);
   run_.resize(width, height);
   run_before_.resize(width, height);
-  skip_.assign(w, 0);
+  fired_.assign(w, 0);
 }
 
 void BirchfieldTomasi::load_group(GrayView left, GrayView right, int y0) {
@@ -161,90 +192,155 @@ void BirchfieldTomasi::load_group(GrayView left, GrayView right, int y0) {
 //                              C(x-1, d-1) + penalty if right_varies(x-d) diag }
 // where an up move may not follow a diag move nor a diag move an up move (the gates keep the
 // search at O(W·D) per row), and ties keep the earlier candidate in the order listed.
-// Up moves read C(x, d+1) of the same column, so d runs downwards; the lanes (eight rows) are
-// independent, which is what makes the inner loop a plain SIMD body without branches.
-template <DissimilarityMode kMode>
-void BirchfieldTomasi::run_group(int width) {
-  const int max_d = max_disparity_;
-  const std::size_t slots = static_cast<std::size_t>(max_d) + 3;
-  const std::int32_t penalty = options_.occlusion_penalty;
-  const std::int32_t reward = options_.match_reward;
+//
+// Index tricks: a cell is stored as the key 4·C + move, so the move's code (match 0 < up 1 <
+// diag 2) breaks ties inside a plain min, adding 4·dis keeps the move bits, and the gates read
+// the source's move from the same word. Up moves read C(x, d+1) of the same column, so d runs
+// downwards. The lanes (kLanes rows) are independent: the lane loop is a branch-free SIMD body.
+namespace {
 
+// Everything one group's programme reads and writes (interleaved arrays, see the header).
+struct DpGroup {
+  int width;
+  int max_d;
+  std::int32_t penalty4;  // 4·occlusion_penalty
+  std::int32_t reward4;   // 4·match_reward
+  const std::int32_t* left;
+  const std::int32_t* left_lo;  // symmetric mode only
+  const std::int32_t* left_hi;
+  const std::int32_t* right;    // symmetric mode only
+  const std::int32_t* right_lo;
+  const std::int32_t* right_hi;
+  const std::int32_t* left_gate;
+  const std::int32_t* right_gate;
+  std::int32_t* column_a;  // (D + 3)·kLanes each
+  std::int32_t* column_b;
+  std::uint8_t* steps;     // width·(D + 3)·kLanes
+};
+
+template <DissimilarityMode kMode>
+[[gnu::always_inline]] inline std::int32_t dissimilarity(
+    const std::int32_t* __restrict left, const std::int32_t* __restrict left_lo,
+    const std::int32_t* __restrict left_hi, const std::int32_t* __restrict right,
+    const std::int32_t* __restrict right_lo, const std::int32_t* __restrict right_hi,
+    int lane) {
+  const std::int32_t lv = left[lane];
+  std::int32_t c = std::max(std::max(lv - right_hi[lane], right_lo[lane] - lv), 0);
+  if constexpr (kMode == DissimilarityMode::kSymmetric) {
+    const std::int32_t rv = right[lane];
+    c = std::min(c, std::max(std::max(rv - left_hi[lane], left_lo[lane] - rv), 0));
+  }
+  return c;
+}
+
+// One cell (x, d) for all lanes.
+template <DissimilarityMode kMode>
+[[gnu::always_inline]] inline void dp_cell(
+    const std::int32_t* __restrict left, const std::int32_t* __restrict left_lo,
+    const std::int32_t* __restrict left_hi, const std::int32_t* __restrict left_gate,
+    const std::int32_t* __restrict from_match, const std::int32_t* __restrict from_diag,
+    const std::int32_t* __restrict from_up, const std::int32_t* __restrict right,
+    const std::int32_t* __restrict right_lo, const std::int32_t* __restrict right_hi,
+    const std::int32_t* __restrict right_gate, std::int32_t reward4, std::int32_t penalty4,
+    std::int32_t* __restrict out) {
+  for (int lane = 0; lane < kLanes; ++lane) {
+    const std::int32_t m = (from_match[lane] & ~3) - reward4;
+    const std::int32_t us = from_up[lane];
+    const std::int32_t up_open = left_gate[lane] & -static_cast<std::int32_t>((us & 3) != kDiag);
+    const std::int32_t u = up_open != 0 ? (us & ~3) + penalty4 + kUp : kUnreachable;
+    const std::int32_t gs = from_diag[lane];
+    const std::int32_t diag_open =
+        right_gate[lane] & -static_cast<std::int32_t>((gs & 3) != kUp);
+    const std::int32_t g = diag_open != 0 ? (gs & ~3) + penalty4 + kDiag : kUnreachable;
+    const std::int32_t best = std::min(std::min(m, u), g);
+    out[lane] = best +
+                4 * dissimilarity<kMode>(left, left_lo, left_hi, right, right_lo, right_hi, lane);
+  }
+}
+
+// Runs the programme over one group; returns the last column (keys at x = width - 1).
+template <DissimilarityMode kMode>
+[[gnu::always_inline]] inline const std::int32_t* dp_group(const DpGroup& g) {
+  constexpr std::size_t K = kLanes;
+  const std::size_t slots = static_cast<std::size_t>(g.max_d) + 3;
   // Column buffers hold d = -1 .. D + 1; index 0 of `prev`/`cur` is d = 0. The d = -1 slot
   // stays unreachable for good.
-  std::int32_t* prev = column_a_.data() + kLanes;
-  std::int32_t* cur = column_b_.data() + kLanes;
-  std::fill(column_a_.begin(), column_a_.end(), kUnreachable);
-  std::fill(column_b_.begin(), column_b_.end(), kUnreachable);
+  std::int32_t* prev = g.column_a + K;
+  std::int32_t* cur = g.column_b + K;
+  std::fill(g.column_a, g.column_a + slots * K, kUnreachable);
+  std::fill(g.column_b, g.column_b + slots * K, kUnreachable);
+  const bool symmetric = kMode == DissimilarityMode::kSymmetric;
+  const std::int32_t* right = symmetric ? g.right : g.right_lo;  // unused when one-sided
 
-  const std::int32_t* left = left_.data();
-  const std::int32_t* right = right_.data();
-  const std::int32_t* left_lo = left_lo_.data();
-  const std::int32_t* left_hi = left_hi_.data();
-  const std::int32_t* right_lo = right_lo_.data();
-  const std::int32_t* right_hi = right_hi_.data();
-
-  auto dissimilarity = [&](int x, int k, int lane) -> std::int32_t {
-    const std::int32_t lv = left[x * kLanes + lane];
-    std::int32_t c = std::max(std::max(lv - right_hi[k * kLanes + lane],
-                                       right_lo[k * kLanes + lane] - lv),
-                              0);
-    if constexpr (kMode == DissimilarityMode::kSymmetric) {
-      const std::int32_t rv = right[k * kLanes + lane];
-      const std::int32_t c2 = std::max(std::max(rv - left_hi[x * kLanes + lane],
-                                                left_lo[x * kLanes + lane] - rv),
-                                       0);
-      c = std::min(c, c2);
-    }
-    return c;
-  };
-
-  // x = 0: only (0, 0) exists; its step slot is already kMatch.
-  for (int lane = 0; lane < kLanes; ++lane) prev[lane] = dissimilarity(0, 0, lane);
-
-  for (int x = 1; x < width; ++x) {
-    const int top = std::min(x, max_d);
-    std::uint8_t* steps_here = steps_.data() + static_cast<std::size_t>(x) * slots * kLanes +
-                               kLanes;
-    const std::uint8_t* steps_before = steps_here - slots * kLanes;
-    const std::int32_t* left_gate = left_gate_.data() + static_cast<std::size_t>(x) * kLanes;
-    for (int lane = 0; lane < kLanes; ++lane) cur[(top + 1) * kLanes + lane] = kUnreachable;
-
-    // up_open[lane]: may the cell above (x, d+1) hand an up move down to (x, d)?
-    std::int32_t up_open[kLanes] = {};
+  // x = 0: only (0, 0) exists, reached by no move (kMatch); its step slot is already kMatch.
+  for (std::size_t lane = 0; lane < K; ++lane) {
+    prev[lane] = 4 * dissimilarity<kMode>(g.left, g.left_lo, g.left_hi, right, g.right_lo,
+                                          g.right_hi, static_cast<int>(lane)) +
+                 kMatch;
+  }
+  for (int x = 1; x < g.width; ++x) {
+    const int top = std::min(x, g.max_d);
+    const std::size_t xo = static_cast<std::size_t>(x) * K;
+    const std::int32_t* left = g.left + xo;
+    const std::int32_t* left_lo = symmetric ? g.left_lo + xo : nullptr;
+    const std::int32_t* left_hi = symmetric ? g.left_hi + xo : nullptr;
+    const std::int32_t* left_gate = g.left_gate + xo;
+    std::uint8_t* steps_here = g.steps + static_cast<std::size_t>(x) * slots * K + K;
+    for (std::size_t lane = 0; lane < K; ++lane) cur[(top + 1) * K + lane] = kUnreachable;
     for (int d = top; d >= 0; --d) {
-      const int k = x - d;
-      const std::int32_t* from_match = prev + d * kLanes;
-      const std::int32_t* from_diag = prev + (d - 1) * kLanes;
-      const std::int32_t* from_up = cur + (d + 1) * kLanes;
-      const std::uint8_t* diag_source_step = steps_before + (d - 1) * kLanes;
-      const std::int32_t* right_gate = right_gate_.data() + static_cast<std::size_t>(k) * kLanes;
-      std::int32_t* out = cur + d * kLanes;
-      std::uint8_t* step_out = steps_here + d * kLanes;
-      for (int lane = 0; lane < kLanes; ++lane) {
-        const std::int32_t match = from_match[lane] - reward;
-        const std::int32_t up = up_open[lane] != 0 ? from_up[lane] + penalty : kUnreachable;
-        const bool diag_open = right_gate[lane] != 0 && diag_source_step[lane] != kUp;
-        const std::int32_t diag = diag_open ? from_diag[lane] + penalty : kUnreachable;
-        std::int32_t best = match;
-        std::int32_t step = kMatch;
-        if (up < best) {
-          best = up;
-          step = kUp;
-        }
-        if (diag < best) {
-          best = diag;
-          step = kDiag;
-        }
-        out[lane] = best + dissimilarity(x, k, lane);
-        step_out[lane] = static_cast<std::uint8_t>(step);
-        up_open[lane] = (left_gate[lane] != 0 && step != kDiag) ? 1 : 0;
-      }
+      const std::size_t ko = static_cast<std::size_t>(x - d) * K;
+      const std::size_t dd = static_cast<std::size_t>(d) * K;
+      dp_cell<kMode>(left, left_lo, left_hi, left_gate, prev + dd, prev + dd - K, cur + dd + K,
+                     symmetric ? right + ko : nullptr, g.right_lo + ko, g.right_hi + ko,
+                     g.right_gate + ko, g.reward4, g.penalty4, cur + dd);
     }
+    // The moves of the column, kept for the backtrack (a separate pass: the narrowing to bytes
+    // vectorises over the whole column but not inside the lane body).
+    const std::size_t n = static_cast<std::size_t>(top + 1) * K;
+    for (std::size_t i = 0; i < n; ++i) steps_here[i] = static_cast<std::uint8_t>(cur[i] & 3);
     std::swap(prev, cur);
   }
-  // The last column is left in `column_a_` or `column_b_`; remember which for the backtrack.
-  last_column_ = prev;
+  return prev;
+}
+
+// The same plain loops compiled twice on x86-64 GCC/Clang: for the baseline (SSE2) and for
+// AVX2, picked at load time by the CPU (ifunc). Elsewhere (e.g. NEON) the baseline only.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && \
+    !defined(STEREOMAP_NO_TARGET_CLONES)
+#define STEREOMAP_TARGET_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define STEREOMAP_TARGET_CLONES
+#endif
+
+STEREOMAP_TARGET_CLONES const std::int32_t* dp_group_one_sided(const DpGroup& g) {
+  return dp_group<DissimilarityMode::kOneSided>(g);
+}
+
+STEREOMAP_TARGET_CLONES const std::int32_t* dp_group_symmetric(const DpGroup& g) {
+  return dp_group<DissimilarityMode::kSymmetric>(g);
+}
+
+}  // namespace
+
+void BirchfieldTomasi::run_group(int width) {
+  const DpGroup g{width,
+                  max_disparity_,
+                  4 * options_.occlusion_penalty,
+                  4 * options_.match_reward,
+                  left_.data(),
+                  left_lo_.data(),
+                  left_hi_.data(),
+                  right_.data(),
+                  right_lo_.data(),
+                  right_hi_.data(),
+                  left_gate_.data(),
+                  right_gate_.data(),
+                  column_a_.data(),
+                  column_b_.data(),
+                  steps_.data()};
+  last_column_ = options_.dissimilarity == DissimilarityMode::kSymmetric
+                     ? dp_group_symmetric(g)
+                     : dp_group_one_sided(g);
 }
 
 // Walks the stored moves back from the cheapest end cell (ties: the smaller d). Each pixel gets
@@ -259,10 +355,12 @@ void BirchfieldTomasi::backtrack_group(int y0, DisparityView out) {
   for (int lane = 0; lane < kLanes && y0 + lane < height_; ++lane) {
     std::uint8_t* row = out.row(y0 + lane);
     int d = 0;
-    std::int32_t best = last_column_[lane];
+    // Keys are 4·C + move: compare the costs only.
+    std::int32_t best = last_column_[lane] >> 2;
     for (int dd = 1; dd <= top; ++dd) {
-      if (last_column_[dd * kLanes + lane] < best) {
-        best = last_column_[dd * kLanes + lane];
+      const std::int32_t c = last_column_[dd * kLanes + lane] >> 2;
+      if (c < best) {
+        best = c;
         d = dd;
       }
     }
@@ -299,11 +397,7 @@ void BirchfieldTomasi::match_rows(GrayView left, GrayView right, DisparityView o
   prepare(left.width(), left.height());
   for (int y0 = 0; y0 < height_; y0 += kLanes) {
     load_group(left, right, y0);
-    if (options_.dissimilarity == DissimilarityMode::kSymmetric) {
-      run_group<DissimilarityMode::kSymmetric>(width_);
-    } else {
-      run_group<DissimilarityMode::kOneSided>(width_);
-    }
+    run_group(width_);
     backtrack_group(y0, out);
   }
 }
@@ -395,6 +489,37 @@ void horizontal_runs(ConstDisparityView disp, ImageView<std::uint16_t> run) {
   }
 }
 
+// Row kernels of the post-processing. The rows they touch are distinct, which __restrict
+// tells the compiler so that each loop vectorises.
+void fill_outliers_row(const std::uint8_t* __restrict up, const std::uint8_t* __restrict down,
+                       std::uint8_t* __restrict d, int w) {
+  for (int x = 0; x < w; ++x) d[x] = up[x] == down[x] ? up[x] : d[x];
+}
+
+void vertical_edge_row(const std::uint8_t* __restrict lu, const std::uint8_t* __restrict l,
+                       const std::uint8_t* __restrict ld, std::uint8_t* __restrict eu,
+                       std::uint8_t* __restrict e, std::uint8_t* __restrict ed,
+                       std::uint8_t* __restrict fired, int w) {
+  for (int x = 0; x < w; ++x) {
+    const std::uint8_t hi = std::max(std::max(lu[x], l[x]), ld[x]);
+    const std::uint8_t lo = std::min(std::min(lu[x], l[x]), ld[x]);
+    const std::uint8_t test =
+        static_cast<std::uint8_t>(hi - lo) >= kBtVariationThreshold ? 1 : 0;
+    const auto f = static_cast<std::uint8_t>(test & (fired[x] ^ 1));
+    fired[x] = f;
+    eu[x] |= f;
+    e[x] |= f;
+    ed[x] = f;  // row y + 1 is first written by the test at y
+  }
+}
+
+void keep_horizontal_edges_row(const std::uint8_t* __restrict marks, std::uint8_t* __restrict e,
+                               int w) {
+  for (int x = 1; x + 1 < w; ++x) {
+    e[x] = static_cast<std::uint8_t>(marks[x - 1] & marks[x] & marks[x + 1]);
+  }
+}
+
 }  // namespace
 
 void BirchfieldTomasi::refine(GrayView left, DisparityView disparity) {
@@ -405,42 +530,23 @@ void BirchfieldTomasi::refine(GrayView left, DisparityView disparity) {
   // 1. One-pixel vertical outliers: a pixel whose upper and lower neighbours agree takes their
   //    value, top to bottom (so a filled pixel counts as the upper neighbour of the next).
   for (int y = 1; y + 1 < h; ++y) {
-    const std::uint8_t* up = disparity.row(y - 1);
-    const std::uint8_t* down = disparity.row(y + 1);
-    std::uint8_t* d = disparity.row(y);
-    for (int x = 0; x < w; ++x) d[x] = up[x] == down[x] ? up[x] : d[x];
+    fill_outliers_row(disparity.row(y - 1), disparity.row(y + 1), disparity.row(y), w);
   }
 
   // 2. Vertical intensity edges of the left image: where three pixels of a column span
   //    kBtVariationThreshold, all three are marked and the scan skips the next pixel; then a
   //    mark survives only if both horizontal neighbours were marked too (border columns keep
-  //    theirs), which keeps edges that run across the image.
+  //    theirs), which keeps edges that run across the image. Row by row, a column's test at y
+  //    fires when the range test passes and the test at y - 1 did not fire.
   vertical_edge_.fill(0);
-  std::fill(skip_.begin(), skip_.end(), 0);
+  std::fill(fired_.begin(), fired_.end(), 0);
   for (int y = 1; y + 1 < h; ++y) {
-    const std::uint8_t* lu = left.row(y - 1);
-    const std::uint8_t* l = left.row(y);
-    const std::uint8_t* ld = left.row(y + 1);
-    std::uint8_t* eu = vertical_edge_.row(y - 1);
-    std::uint8_t* e = vertical_edge_.row(y);
-    std::uint8_t* ed = vertical_edge_.row(y + 1);
-    for (int x = 0; x < w; ++x) {
-      if (skip_[x] != 0) {
-        skip_[x] = 0;
-        continue;
-      }
-      if (range3(lu[x], l[x], ld[x]) >= kBtVariationThreshold) {
-        eu[x] = e[x] = ed[x] = 1;
-        skip_[x] = 1;
-      }
-    }
+    vertical_edge_row(left.row(y - 1), left.row(y), left.row(y + 1), vertical_edge_.row(y - 1),
+                      vertical_edge_.row(y), vertical_edge_.row(y + 1), fired_.data(), w);
   }
   for (int y = 0; y < h; ++y) {
-    std::uint8_t* e = vertical_edge_.row(y);
-    std::memcpy(row_a_.data(), e, static_cast<std::size_t>(w));
-    for (int x = 1; x + 1 < w; ++x) {
-      e[x] = static_cast<std::uint8_t>(row_a_[x - 1] & row_a_[x] & row_a_[x + 1]);
-    }
+    std::memcpy(row_a_.data(), vertical_edge_.row(y), static_cast<std::size_t>(w));
+    keep_horizontal_edges_row(row_a_.data(), vertical_edge_.row(y), w);
   }
 
   const PropagationRule rule{options_.propagate_min_run, options_.resist_min_run,

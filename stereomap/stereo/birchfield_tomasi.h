@@ -59,7 +59,6 @@ class BirchfieldTomasi {
  private:
   void prepare(int width, int height);
   void load_group(GrayView left, GrayView right, int y0);
-  template <DissimilarityMode kMode>
   void run_group(int width);
   void backtrack_group(int y0, DisparityView out);
 
@@ -92,7 +91,7 @@ class BirchfieldTomasi {
   Image<std::uint8_t> horizontal_barrier_;
   Image<std::uint16_t> run_;
   Image<std::uint16_t> run_before_;
-  std::vector<std::uint8_t> skip_;
+  std::vector<std::uint8_t> fired_;
 };
 
 }  // namespace stereomap::stereo

@@ -1,0 +1,113 @@
+// BM_Disparity: our Birchfield–Tomasi matcher against OpenCV's StereoBM and StereoSGBM in the
+// same run, single-threaded, on the Aloe pair (opencv-doc) resized to the benchmark size.
+// Items processed = disparity evaluations: W·H·(D+1) for bt, W·H·numDisparities for OpenCV.
+//   build/bin/stereo_bench --benchmark_min_time=0.2 --benchmark_repetitions=3
+
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <map>
+#include <string>
+#include <utility>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "stereomap/core/cv_interop.h"
+#include "stereomap/stereo/matcher.h"
+
+namespace {
+
+using stereomap::stereo::MatcherKind;
+
+struct Pair {
+  cv::Mat left;
+  cv::Mat right;
+};
+
+// The Aloe pair resized to width×height, made once per size.
+const Pair& aloe(int width, int height) {
+  static std::map<std::pair<int, int>, Pair> cache;
+  auto it = cache.find({width, height});
+  if (it != cache.end()) return it->second;
+  const std::string dir = STEREOMAP_OPENCV_DATA;
+  cv::Mat l = cv::imread(dir + "/aloeL.jpg", cv::IMREAD_GRAYSCALE);
+  cv::Mat r = cv::imread(dir + "/aloeR.jpg", cv::IMREAD_GRAYSCALE);
+  Pair p;
+  if (!l.empty() && !r.empty()) {
+    cv::resize(l, p.left, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+    cv::resize(r, p.right, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  }
+  return cache.emplace(std::make_pair(width, height), std::move(p)).first->second;
+}
+
+void BM_Disparity(benchmark::State& state, MatcherKind kind, int width, int height,
+                  int max_disparity) {
+  const Pair& pair = aloe(width, height);
+  if (pair.left.empty()) {
+    state.SkipWithError("Aloe pair not found (install opencv-doc)");
+    return;
+  }
+  stereomap::stereo::MatcherOptions options;
+  options.kind = kind;
+  options.max_disparity = max_disparity;
+  auto matcher = stereomap::stereo::create_matcher(options);
+  if (!matcher) {
+    state.SkipWithError(matcher.status().message().c_str());
+    return;
+  }
+  stereomap::Disparity out(width, height);
+  const auto left = stereomap::as_view<std::uint8_t>(pair.left);
+  const auto right = stereomap::as_view<std::uint8_t>(pair.right);
+  for (auto _ : state) {
+    stereomap::Status st = (*matcher)->compute(left, right, out.view());
+    if (!st) {
+      state.SkipWithError(st.message().c_str());
+      break;
+    }
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  const long levels = kind == MatcherKind::kBirchfieldTomasi
+                          ? max_disparity + 1
+                          : stereomap::stereo::opencv_num_disparities(max_disparity);
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(width) * height * levels);
+  state.counters["levels"] = static_cast<double>(levels);
+}
+
+void register_all() {
+  struct Case {
+    const char* name;
+    MatcherKind kind;
+    int width;
+    int height;
+    int max_disparity;
+  };
+  // The thesis's size with its D = 20 (OpenCV needs a multiple of 16: 32), and VGA with D = 64.
+  const Case cases[] = {
+      {"bt/320x240/D20", MatcherKind::kBirchfieldTomasi, 320, 240, 20},
+      {"opencv_bm/320x240/D32", MatcherKind::kOpenCvBM, 320, 240, 32},
+      {"opencv_sgbm/320x240/D32", MatcherKind::kOpenCvSGBM, 320, 240, 32},
+      {"bt/640x480/D64", MatcherKind::kBirchfieldTomasi, 640, 480, 64},
+      {"opencv_bm/640x480/D64", MatcherKind::kOpenCvBM, 640, 480, 64},
+      {"opencv_sgbm/640x480/D64", MatcherKind::kOpenCvSGBM, 640, 480, 64},
+  };
+  for (const auto& c : cases) {
+    benchmark::RegisterBenchmark((std::string("BM_Disparity/") + c.name).c_str(), BM_Disparity,
+                                 c.kind, c.width, c.height, c.max_disparity)
+        ->Unit(benchmark::kMillisecond);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cv::setNumThreads(1);  // single-threaded comparison: one core, as on a small robot computer
+  register_all();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
