@@ -1,0 +1,40 @@
+# End-to-end tests of the `stereomap` binary (label `cli`); unit tests sit beside the code.
+set(STEREOMAP_TEST_DATA /usr/share/doc/opencv-doc/examples/data)
+# Patterns may not contain ";" (a CMake list separator): use "." for it.
+set(expect_error ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh)
+
+# stereomap_cli_error(NAME PATTERN ARGS...): `stereomap ARGS` exits 2 with one matching line.
+function(stereomap_cli_error name pattern)
+  add_test(NAME cli.${name}
+    COMMAND bash ${expect_error} 2 ${pattern} $<TARGET_FILE:stereomap> ${ARGN})
+  set_tests_properties(cli.${name} PROPERTIES LABELS cli)
+endfunction()
+
+stereomap_cli_error(disparity_missing_file
+  "^stereomap disparity: /nonexistent/left.png: no such file$"
+  disparity /nonexistent/left.png ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused.png)
+stereomap_cli_error(disparity_sizes_differ
+  "^stereomap disparity: .*/aloeL.jpg is 1282x1110 but .*/left01.jpg is 640x480: sizes must be equal$"
+  disparity ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/left01.jpg -o unused.png)
+stereomap_cli_error(disparity_bad_max_disparity
+  "^stereomap disparity: --max-disparity = 300: must be in \\[1, 255\\]$"
+  disparity ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused.png
+  --max-disparity 300)
+stereomap_cli_error(disparity_unknown_preset
+  "^stereomap disparity: --preset 'fast': unknown. known presets are birchfield, thesis$"
+  disparity ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused.png
+  --preset fast)
+stereomap_cli_error(disparity_missing_output
+  "--output is required"
+  disparity ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg)
+stereomap_cli_error(eval_missing_file
+  "^stereomap eval-disparity: /nonexistent/out.png: no such file$"
+  eval-disparity /nonexistent/out.png --gt ${STEREOMAP_TEST_DATA}/aloeGT.png)
+stereomap_cli_error(eval_sizes_differ
+  "^stereomap eval-disparity: .*/aloeGT.png is 1282x1110 but .*/left01.jpg is 640x480: sizes must be equal"
+  eval-disparity ${STEREOMAP_TEST_DATA}/left01.jpg --gt ${STEREOMAP_TEST_DATA}/aloeGT.png)
+
+add_test(NAME cli.disparity_writes_16bit_png
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disparity_png.sh $<TARGET_FILE:stereomap>
+    ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli)
+set_tests_properties(cli.disparity_writes_16bit_png PROPERTIES LABELS cli)
