@@ -92,6 +92,10 @@ void register_all() {
       {"bt/640x480/D64", MatcherKind::kBirchfieldTomasi, 640, 480, 64},
       {"opencv_bm/640x480/D64", MatcherKind::kOpenCvBM, 640, 480, 64},
       {"opencv_sgbm/640x480/D64", MatcherKind::kOpenCvSGBM, 640, 480, 64},
+      // Aloe at one-third size, the setting of docs/accuracy.md.
+      {"bt/427x370/D70", MatcherKind::kBirchfieldTomasi, 427, 370, 70},
+      {"opencv_bm/427x370/D70", MatcherKind::kOpenCvBM, 427, 370, 70},
+      {"opencv_sgbm/427x370/D70", MatcherKind::kOpenCvSGBM, 427, 370, 70},
   };
   for (const auto& c : cases) {
     benchmark::RegisterBenchmark((std::string("BM_Disparity/") + c.name).c_str(), BM_Disparity,

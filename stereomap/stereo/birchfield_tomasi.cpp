@@ -9,7 +9,7 @@ namespace {
 
 // Rows matched together, one per 32-bit lane: two AVX2 or four SSE2 / NEON registers per value.
 // The lane loops below are written so that the compiler vectorises them. Measured (docs/
-// performance.md): 16 lanes beat 8 by 25-40 %; 32 gained 6-20 % with AVX2 but lost 5-10 % with
+// performance.md): 16 lanes beat 8 by 25-40 %; 32 gained 6-17 % with AVX2 but lost 5-12 % with
 // SSE2 (register spills) and pads more rows, so 16 it is.
 constexpr int kLanes = 16;
 

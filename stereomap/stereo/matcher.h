@@ -125,7 +125,7 @@ Expected<MatcherOptions> apply_matcher_preset(std::string_view name, MatcherOpti
 int opencv_num_disparities(int max_disparity);
 
 /// A stereo matcher that owns its scratch memory: buffers are sized on the first image size and
-/// reused while the size stays the same.
+/// reused while the size stays the same. Not thread-safe: use one matcher per thread.
 class Matcher {
  public:
   virtual ~Matcher() = default;
