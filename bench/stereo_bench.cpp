@@ -7,12 +7,11 @@
 
 #include <cstdio>
 #include <map>
-#include <string>
-#include <utility>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
+#include <utility>
 
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/stereo/matcher.h"

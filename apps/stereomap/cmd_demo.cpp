@@ -5,9 +5,8 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <string>
-
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "apps/stereomap/command.h"
 #include "stereomap/core/cv_interop.h"
@@ -41,9 +40,8 @@ Status run_demo() {
   if (!matcher) return matcher.status();
   Disparity disparity(images[0].cols, images[0].rows);
   const auto start = std::chrono::steady_clock::now();
-  STEREOMAP_RETURN_IF_ERROR((*matcher)->compute(as_view<std::uint8_t>(images[0]),
-                                                as_view<std::uint8_t>(images[1]),
-                                                disparity.view()));
+  STEREOMAP_RETURN_IF_ERROR((*matcher)->compute(
+      as_view<std::uint8_t>(images[0]), as_view<std::uint8_t>(images[1]), disparity.view()));
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
@@ -63,13 +61,15 @@ Status run_demo() {
   auto m = stereo::evaluate_disparity(disparity.view(), as_view<float>(gt));
   if (!m) return m.status();
 
-  std::printf("stereomap demo: Birchfield-Tomasi (birchfield preset, D = %d) on Aloe at %dx%d "
-              "in %.1f ms\n",
-              kMaxDisparity, disparity.width(), disparity.height(), ms);
-  std::printf("  against aloeGT.png / 3: bad-2 %.2f %% (missing = bad), %.2f %% of estimated "
-              "pixels; density %.2f %%; mean abs error %.2f px\n",
-              m->bad[1].percent_with_missing, m->bad[1].percent_of_estimated,
-              m->density_percent, m->mean_abs_error_px);
+  std::printf(
+      "stereomap demo: Birchfield-Tomasi (birchfield preset, D = %d) on Aloe at %dx%d "
+      "in %.1f ms\n",
+      kMaxDisparity, disparity.width(), disparity.height(), ms);
+  std::printf(
+      "  against aloeGT.png / 3: bad-2 %.2f %% (missing = bad), %.2f %% of estimated "
+      "pixels; density %.2f %%; mean abs error %.2f px\n",
+      m->bad[1].percent_with_missing, m->bad[1].percent_of_estimated, m->density_percent,
+      m->mean_abs_error_px);
   std::printf("  wrote %s (16-bit, disparity x 256) and %s (view)\n", disparity_png.c_str(),
               view_png.c_str());
   std::printf("  check it: stereomap eval-disparity %s --gt %s --gt-scale 3\n",

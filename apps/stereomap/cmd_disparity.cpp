@@ -4,9 +4,8 @@
 #include <chrono>
 #include <cstdio>
 #include <memory>
-#include <string>
-
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "apps/stereomap/command.h"
 #include "stereomap/core/cv_interop.h"
@@ -36,7 +35,9 @@ std::string size_of(const cv::Mat& m) {
 
 // "0.5" or a fraction such as "1/3" (so that a third is exactly a third), in (0, 1].
 Expected<double> parse_scale(const std::string& text) {
-  auto bad = [&text] { return Status::error("--scale = '" + text + "': must be a number or a fraction in (0, 1]"); };
+  auto bad = [&text] {
+    return Status::error("--scale = '" + text + "': must be a number or a fraction in (0, 1]");
+  };
   double value = 0;
   try {
     std::size_t used = 0;
@@ -142,16 +143,16 @@ Status run(const DisparityArgs& a, const CLI::App& sub) {
     cv::resize(*left, l, cv::Size(), *scale, *scale, cv::INTER_AREA);
     cv::resize(*right, r, cv::Size(), *scale, *scale, cv::INTER_AREA);
     if (l.empty() || l.cols < 2) {
-      return Status::error("--scale = " + a.scale + ": leaves " + a.left +
-                           " too small (" + size_of(l) + ")");
+      return Status::error("--scale = " + a.scale + ": leaves " + a.left + " too small (" +
+                           size_of(l) + ")");
     }
     *left = l;
     *right = r;
   }
   if (options->max_disparity >= left->cols) {
     return Status::error("--max-disparity = " + std::to_string(options->max_disparity) +
-                         ": must be below the image width " + std::to_string(left->cols) +
-                         " of " + a.left);
+                         ": must be below the image width " + std::to_string(left->cols) + " of " +
+                         a.left);
   }
   auto matcher = stereo::create_matcher(*options);
   if (!matcher) return matcher.status();

@@ -5,11 +5,10 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
-#include <sstream>
-#include <string>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <string>
 
 #include "apps/stereomap/command.h"
 #include "stereomap/core/cv_interop.h"
@@ -108,9 +107,8 @@ Status run(const EvalArgs& a) {
   std::printf("  mean absolute error       %.3f px  (estimated pixels)\n", m.mean_abs_error_px);
   std::printf("                  missing = bad   estimated only\n");
   for (const auto& b : m.bad) {
-    std::printf("  bad-%d (> %g px)   %7.2f %%        %7.2f %%\n",
-                static_cast<int>(b.threshold_px), b.threshold_px, b.percent_with_missing,
-                b.percent_of_estimated);
+    std::printf("  bad-%d (> %g px)   %7.2f %%        %7.2f %%\n", static_cast<int>(b.threshold_px),
+                b.threshold_px, b.percent_with_missing, b.percent_of_estimated);
   }
   return Status::ok();
 }

@@ -24,17 +24,14 @@ constexpr std::uint8_t kMatch = 0;  // (x-1, d)   -> (x, d)
 constexpr std::uint8_t kUp = 1;     // (x, d+1)   -> (x, d)  right pixel x-d-1 left unmatched
 constexpr std::uint8_t kDiag = 2;   // (x-1, d-1) -> (x, d)  left pixel shares a right pixel
 
-inline int range3(int a, int b, int c) {
-  return std::max({a, b, c}) - std::min({a, b, c});
-}
+inline int range3(int a, int b, int c) { return std::max({a, b, c}) - std::min({a, b, c}); }
 
 // One-sided dissimilarity of intensity `v` against a neighbourhood range [lo, hi].
 inline int outside(int v, int lo, int hi) { return std::max({0, v - hi, lo - v}); }
 
 }  // namespace
 
-void bt_interpolated_range(const std::uint8_t* row, int width, std::uint8_t* lo,
-                           std::uint8_t* hi) {
+void bt_interpolated_range(const std::uint8_t* row, int width, std::uint8_t* lo, std::uint8_t* hi) {
   auto one = [&](int k) {
     const int v = row[k];
     const int before = k > 0 ? (row[k - 1] + v) >> 1 : v;
@@ -58,8 +55,8 @@ void bt_interpolated_range(const std::uint8_t* row, int width, std::uint8_t* lo,
   one(width - 1);
 }
 
-int bt_dissimilarity(const std::uint8_t* left_row, const std::uint8_t* right_row, int width,
-                     int x, int d, DissimilarityMode mode) {
+int bt_dissimilarity(const std::uint8_t* left_row, const std::uint8_t* right_row, int width, int x,
+                     int d, DissimilarityMode mode) {
   assert(d >= 0 && d <= x && x < width);
   auto range_at = [width](const std::uint8_t* row, int k, int& lo, int& hi) {
     const int v = row[k];
@@ -85,15 +82,15 @@ void bt_variation_flags(const std::uint8_t* left_row, const std::uint8_t* right_
     if (x >= width - 3) {
       left_open = true;
     } else if (x >= 3) {
-      left_open = range3(left_row[x - 3], left_row[x - 2], left_row[x - 1]) >=
-                  kBtVariationThreshold;
+      left_open =
+          range3(left_row[x - 3], left_row[x - 2], left_row[x - 1]) >= kBtVariationThreshold;
     }
     bool right_open = false;
     if (x <= 2) {
       right_open = true;
     } else if (x + 3 < width) {
-      right_open = range3(right_row[x + 1], right_row[x + 2], right_row[x + 3]) >=
-                   kBtVariationThreshold;
+      right_open =
+          range3(right_row[x + 1], right_row[x + 2], right_row[x + 3]) >= kBtVariationThreshold;
     }
     left_varies[x] = left_open ? 1 : 0;
     right_varies[x] = right_open ? 1 : 0;
@@ -208,22 +205,21 @@ struct DpGroup {
   const std::int32_t* left;
   const std::int32_t* left_lo;  // symmetric mode only
   const std::int32_t* left_hi;
-  const std::int32_t* right;    // symmetric mode only
+  const std::int32_t* right;  // symmetric mode only
   const std::int32_t* right_lo;
   const std::int32_t* right_hi;
   const std::int32_t* left_gate;
   const std::int32_t* right_gate;
   std::int32_t* column_a;  // (D + 3)·kLanes each
   std::int32_t* column_b;
-  std::uint8_t* steps;     // width·(D + 3)·kLanes
+  std::uint8_t* steps;  // width·(D + 3)·kLanes
 };
 
 template <DissimilarityMode kMode>
 [[gnu::always_inline]] inline std::int32_t dissimilarity(
     const std::int32_t* __restrict left, const std::int32_t* __restrict left_lo,
     const std::int32_t* __restrict left_hi, const std::int32_t* __restrict right,
-    const std::int32_t* __restrict right_lo, const std::int32_t* __restrict right_hi,
-    int lane) {
+    const std::int32_t* __restrict right_lo, const std::int32_t* __restrict right_hi, int lane) {
   const std::int32_t lv = left[lane];
   std::int32_t c = std::max(std::max(lv - right_hi[lane], right_lo[lane] - lv), 0);
   if constexpr (kMode == DissimilarityMode::kSymmetric) {
@@ -249,12 +245,11 @@ template <DissimilarityMode kMode>
     const std::int32_t up_open = left_gate[lane] & -static_cast<std::int32_t>((us & 3) != kDiag);
     const std::int32_t u = up_open != 0 ? (us & ~3) + penalty4 + kUp : kUnreachable;
     const std::int32_t gs = from_diag[lane];
-    const std::int32_t diag_open =
-        right_gate[lane] & -static_cast<std::int32_t>((gs & 3) != kUp);
+    const std::int32_t diag_open = right_gate[lane] & -static_cast<std::int32_t>((gs & 3) != kUp);
     const std::int32_t g = diag_open != 0 ? (gs & ~3) + penalty4 + kDiag : kUnreachable;
     const std::int32_t best = std::min(std::min(m, u), g);
-    out[lane] = best +
-                4 * dissimilarity<kMode>(left, left_lo, left_hi, right, right_lo, right_hi, lane);
+    out[lane] =
+        best + 4 * dissimilarity<kMode>(left, left_lo, left_hi, right, right_lo, right_hi, lane);
   }
 }
 
@@ -338,9 +333,8 @@ void BirchfieldTomasi::run_group(int width) {
                   column_a_.data(),
                   column_b_.data(),
                   steps_.data()};
-  last_column_ = options_.dissimilarity == DissimilarityMode::kSymmetric
-                     ? dp_group_symmetric(g)
-                     : dp_group_one_sided(g);
+  last_column_ = options_.dissimilarity == DissimilarityMode::kSymmetric ? dp_group_symmetric(g)
+                                                                         : dp_group_one_sided(g);
 }
 
 // Walks the stored moves back from the cheapest end cell (ties: the smaller d). Each pixel gets
@@ -432,8 +426,7 @@ void propagate_line(std::uint8_t* disp, std::ptrdiff_t disp_step, const std::uin
     const bool may_overrun_step = R(p) >= rule.overrun_step_min_run;
     auto stops = [&](int i) {
       const int di = D(i);
-      return B(i) || (di < d && R(i) >= rule.resist_min_run) ||
-             (!may_overrun_step && di == d + 1);
+      return B(i) || (di < d && R(i) >= rule.resist_min_run) || (!may_overrun_step && di == d + 1);
     };
     const auto value = static_cast<std::uint8_t>(d);
     for (int i = p - 1; i >= 0 && !stops(i); --i) D(i) = value;
@@ -503,8 +496,7 @@ void vertical_edge_row(const std::uint8_t* __restrict lu, const std::uint8_t* __
   for (int x = 0; x < w; ++x) {
     const std::uint8_t hi = std::max(std::max(lu[x], l[x]), ld[x]);
     const std::uint8_t lo = std::min(std::min(lu[x], l[x]), ld[x]);
-    const std::uint8_t test =
-        static_cast<std::uint8_t>(hi - lo) >= kBtVariationThreshold ? 1 : 0;
+    const std::uint8_t test = static_cast<std::uint8_t>(hi - lo) >= kBtVariationThreshold ? 1 : 0;
     const auto f = static_cast<std::uint8_t>(test & (fired[x] ^ 1));
     fired[x] = f;
     eu[x] |= f;

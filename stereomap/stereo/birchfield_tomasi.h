@@ -20,14 +20,13 @@ inline constexpr int kBtVariationThreshold = 5;
 /// For each pixel k of a row: the smallest and largest of row[k] and the two half-way values
 /// (row[k−1] + row[k]) / 2 and (row[k] + row[k+1]) / 2, halves rounded down. At the row ends the
 /// missing neighbour is the pixel itself. `lo` and `hi` hold `width` values.
-void bt_interpolated_range(const std::uint8_t* row, int width, std::uint8_t* lo,
-                           std::uint8_t* hi);
+void bt_interpolated_range(const std::uint8_t* row, int width, std::uint8_t* lo, std::uint8_t* hi);
 
 /// The sampling-insensitive dissimilarity of left pixel x and right pixel x − d (0 ≤ d ≤ x), in
 /// intensity levels: max(0, L(x) − Rmax(x−d), Rmin(x−d) − L(x)); in symmetric mode the smaller
 /// of that and the same with the roles of the rows swapped. Plain and slow: for tests.
-int bt_dissimilarity(const std::uint8_t* left_row, const std::uint8_t* right_row, int width,
-                     int x, int d, DissimilarityMode mode);
+int bt_dissimilarity(const std::uint8_t* left_row, const std::uint8_t* right_row, int width, int x,
+                     int d, DissimilarityMode mode);
 
 /// The occlusion gates of one row, 1 = open. `left_varies[x]`: the three left pixels before x
 /// (x−3..x−1) span at least kBtVariationThreshold; it gates the move (x, d+1) → (x, d) and is
@@ -69,19 +68,19 @@ class BirchfieldTomasi {
 
   // Rows are matched kLanes at a time, one row per SIMD lane, so all arrays below are
   // interleaved: element [i * kLanes + lane].
-  std::vector<std::int32_t> left_;        // L(x)
-  std::vector<std::int32_t> right_;       // R(k) (symmetric mode)
-  std::vector<std::int32_t> left_lo_;     // Lmin(x), Lmax(x) (symmetric mode)
+  std::vector<std::int32_t> left_;     // L(x)
+  std::vector<std::int32_t> right_;    // R(k) (symmetric mode)
+  std::vector<std::int32_t> left_lo_;  // Lmin(x), Lmax(x) (symmetric mode)
   std::vector<std::int32_t> left_hi_;
-  std::vector<std::int32_t> right_lo_;    // Rmin(k), Rmax(k)
+  std::vector<std::int32_t> right_lo_;  // Rmin(k), Rmax(k)
   std::vector<std::int32_t> right_hi_;
   std::vector<std::int32_t> left_gate_;   // -1 where left_varies, else 0
   std::vector<std::int32_t> right_gate_;  // -1 where right_varies, else 0
   std::vector<std::int32_t> column_a_;    // path costs of one column, d = -1 .. D + 1
   std::vector<std::int32_t> column_b_;
-  std::vector<std::uint8_t> steps_;       // [x][d + 1][lane]: move that reached the cell
+  std::vector<std::uint8_t> steps_;            // [x][d + 1][lane]: move that reached the cell
   const std::int32_t* last_column_ = nullptr;  // path costs at x = width - 1 after run_group
-  std::vector<std::uint8_t> row_a_;       // one row of scratch values
+  std::vector<std::uint8_t> row_a_;            // one row of scratch values
   std::vector<std::uint8_t> row_b_;
   std::vector<std::uint8_t> row_c_;
   std::vector<std::uint8_t> row_d_;

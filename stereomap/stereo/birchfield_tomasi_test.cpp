@@ -4,11 +4,10 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <random>
-#include <vector>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <random>
+#include <vector>
 
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/stereo/matcher.h"
@@ -71,8 +70,8 @@ void reference_row(const std::uint8_t* l, const std::uint8_t* r, int w, int max_
           cell[x][d + 1].move != kRefDiag) {
         offer(cell[x][d + 1].cost + o.occlusion_penalty, kRefUp);
       }
-      if (valid(x - 1, d - 1) && cell[x - 1][d - 1].reachable &&
-          ref_right_varies(r, w, x - d) && cell[x - 1][d - 1].move != kRefUp) {
+      if (valid(x - 1, d - 1) && cell[x - 1][d - 1].reachable && ref_right_varies(r, w, x - d) &&
+          cell[x - 1][d - 1].move != kRefUp) {
         offer(cell[x - 1][d - 1].cost + o.occlusion_penalty, kRefDiag);
       }
       if (have) {
@@ -93,9 +92,16 @@ void reference_row(const std::uint8_t* l, const std::uint8_t* r, int w, int max_
     path.emplace_back(x, d);
     if (x == 0) break;
     switch (cell[x][d].move) {
-      case kRefMatch: --x; break;
-      case kRefUp: ++d; break;
-      case kRefDiag: --x; --d; break;
+      case kRefMatch:
+        --x;
+        break;
+      case kRefUp:
+        ++d;
+        break;
+      case kRefDiag:
+        --x;
+        --d;
+        break;
     }
   }
   std::reverse(path.begin(), path.end());
@@ -205,8 +211,7 @@ Disparity reference_bt(const Gray& left, const Gray& right, int max_d,
   return out;
 }
 
-Disparity run_bt(const Gray& left, const Gray& right, int max_d,
-                 const BirchfieldTomasiOptions& o) {
+Disparity run_bt(const Gray& left, const Gray& right, int max_d, const BirchfieldTomasiOptions& o) {
   BirchfieldTomasi bt(max_d, o);
   Disparity out(left.width(), left.height(), 0);
   bt.compute(left.view(), right.view(), out.view());
@@ -243,7 +248,8 @@ Gray patch_image(int w, int h, std::mt19937& rng) {
     }
   }
   for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) g(x, y) = static_cast<std::uint8_t>(std::clamp(g(x, y) + faint(rng), 0, 255));
+    for (int x = 0; x < w; ++x)
+      g(x, y) = static_cast<std::uint8_t>(std::clamp(g(x, y) + faint(rng), 0, 255));
   }
   return g;
 }
@@ -290,7 +296,9 @@ TEST(BtDissimilarity, InterpolatedRangeIncludingBorders) {
 TEST(BtDissimilarity, OneSidedMatchesHandValues) {
   const std::uint8_t l[] = {10, 20, 30, 40, 50};
   const std::uint8_t r[] = {12, 40, 20, 20, 100};
-  auto dis = [&](int x, int d) { return bt_dissimilarity(l, r, 5, x, d, DissimilarityMode::kOneSided); };
+  auto dis = [&](int x, int d) {
+    return bt_dissimilarity(l, r, 5, x, d, DissimilarityMode::kOneSided);
+  };
   EXPECT_EQ(dis(0, 0), 2);   // 10 below [12, 26]
   EXPECT_EQ(dis(1, 0), 6);   // 20 below [26, 40]
   EXPECT_EQ(dis(1, 1), 0);   // 20 inside [12, 26]
@@ -303,7 +311,9 @@ TEST(BtDissimilarity, OneSidedMatchesHandValues) {
 TEST(BtDissimilarity, SymmetricTakesTheSmallerDirection) {
   const std::uint8_t l[] = {10, 20, 30, 40, 50};
   const std::uint8_t r[] = {12, 40, 20, 20, 100};
-  auto dis = [&](int x, int d) { return bt_dissimilarity(l, r, 5, x, d, DissimilarityMode::kSymmetric); };
+  auto dis = [&](int x, int d) {
+    return bt_dissimilarity(l, r, 5, x, d, DissimilarityMode::kSymmetric);
+  };
   // Left border: R(0)=12 lies inside L's range at 0, [10, 15], though 10 is outside [12, 26].
   EXPECT_EQ(dis(0, 0), 0);
   EXPECT_EQ(dis(2, 2), 4);   // min(30 - 26, 25 - 12)
@@ -386,8 +396,7 @@ TEST(BtKernel, EqualsReferenceOnRandomOddSizes) {
           o.dissimilarity = mode;
           o.post_processing = post;
           const std::string what = std::to_string(c.width) + "x" + std::to_string(c.height) +
-                                   " D=" + std::to_string(c.max_d) + " case " +
-                                   std::to_string(n++);
+                                   " D=" + std::to_string(c.max_d) + " case " + std::to_string(n++);
           const Gray noise = noise_image(c.width, c.height, rng);
           expect_equal_to_reference(noise, shifted_view(noise, c.shift, 8, rng), c.max_d, o,
                                     what + " noise");
@@ -504,8 +513,10 @@ TEST(BtScenes, RandomDotStereogramHasAtLeast95PercentExact) {
   const int w = 200;
   const int h = 120;
   const int max_d = 16;
-  const std::vector<Layer> layers = {
-      {0, w + max_d, 0, h, 2}, {30, 110, 20, 90, 6}, {90, 170, 50, 110, 10}, {120, 160, 10, 45, 14}};
+  const std::vector<Layer> layers = {{0, w + max_d, 0, h, 2},
+                                     {30, 110, 20, 90, 6},
+                                     {90, 170, 50, 110, 10},
+                                     {120, 160, 10, 45, 14}};
   std::mt19937 rng(99);
   std::vector<Gray> tex;
   for (std::size_t i = 0; i < layers.size(); ++i) tex.push_back(noise_image(w + max_d, h, rng));
@@ -558,7 +569,8 @@ TEST(BtScenes, RandomDotStereogramHasAtLeast95PercentExact) {
 
 Disparity column(const std::vector<int>& values) {
   Disparity d(1, static_cast<int>(values.size()));
-  for (std::size_t i = 0; i < values.size(); ++i) d(0, static_cast<int>(i)) = static_cast<std::uint8_t>(values[i]);
+  for (std::size_t i = 0; i < values.size(); ++i)
+    d(0, static_cast<int>(i)) = static_cast<std::uint8_t>(values[i]);
   return d;
 }
 
@@ -601,15 +613,13 @@ TEST(BtRefine, ReliableRunOverrunsShortSmallerRunsAndAllLargerOnes) {
 
 TEST(BtRefine, LongSmallerRunResists) {
   const auto o = short_runs();
-  EXPECT_EQ(refine_column({2, 2, 2, 7, 7, 7, 7, 7}, o),
-            (std::vector<int>{2, 2, 2, 7, 7, 7, 7, 7}));
+  EXPECT_EQ(refine_column({2, 2, 2, 7, 7, 7, 7, 7}, o), (std::vector<int>{2, 2, 2, 7, 7, 7, 7, 7}));
 }
 
 TEST(BtRefine, ShortSourceStopsAtAOneLevelStepLongSourceOverrunsIt) {
   const auto o = short_runs();  // overrun_step_min_run = 6
   EXPECT_EQ(refine_column({8, 8, 7, 7, 7, 7, 7}, o), (std::vector<int>{8, 8, 7, 7, 7, 7, 7}));
-  EXPECT_EQ(refine_column({8, 8, 7, 7, 7, 7, 7, 7}, o),
-            (std::vector<int>{7, 7, 7, 7, 7, 7, 7, 7}));
+  EXPECT_EQ(refine_column({8, 8, 7, 7, 7, 7, 7, 7}, o), (std::vector<int>{7, 7, 7, 7, 7, 7, 7, 7}));
 }
 
 TEST(BtRefine, ZeroDisparityDoesNotPropagate) {
@@ -649,8 +659,8 @@ TEST(BtRefine, RowStageStopsAtHorizontalIntensityVariation) {
   // at the 2 2 2 (smaller, run 3 = resist_min_run); the 9s stop there too and at the last three
   // columns, which are barriers (left_varies is open near the right border).
   const Gray flat(w, 1, 50);
-  EXPECT_EQ(refine_row(flat), (std::vector<int>{4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 2, 2, 2, 9, 9,
-                                                9, 9, 9, 9}));
+  EXPECT_EQ(refine_row(flat),
+            (std::vector<int>{4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 2, 2, 2, 9, 9, 9, 9, 9, 9}));
   // A dark pixel at column 2 opens left_varies at columns 3..5: column 5 is no source any more,
   // and the propagation from column 6 stops at it, so the left part is kept.
   Gray textured = flat;
@@ -665,7 +675,7 @@ TEST(BtRefine, RowStageStopsAtHorizontalIntensityVariation) {
 // Measured with this build (docs/accuracy.md, `stereomap demo`): bt with the birchfield preset
 // and D = 70 on aloeL/aloeR resized to 427x370 (INTER_AREA) against aloeGT.png / 3.
 constexpr double kAloeBad2WithMissingPercent = 22.33;
-constexpr double kAloeBad2Slack = 0.5;             // percentage points
+constexpr double kAloeBad2Slack = 0.5;  // percentage points
 
 TEST(BtAloe, Bad2AtOneThirdSizeDoesNotRegress) {
   const std::string dir = STEREOMAP_OPENCV_DATA;
@@ -685,7 +695,8 @@ TEST(BtAloe, Bad2AtOneThirdSizeDoesNotRegress) {
   auto matcher = create_matcher(mo);
   ASSERT_TRUE(matcher.has_value()) << matcher.status().message();
   Disparity d(ls.cols, ls.rows);
-  ASSERT_TRUE((*matcher)->compute(as_view<std::uint8_t>(ls), as_view<std::uint8_t>(rs), d.view()).is_ok());
+  ASSERT_TRUE(
+      (*matcher)->compute(as_view<std::uint8_t>(ls), as_view<std::uint8_t>(rs), d.view()).is_ok());
   auto m = evaluate_disparity(d.view(), as_view<float>(gtf));
   ASSERT_TRUE(m.has_value()) << m.status().message();
   const double bad2 = m->bad[1].percent_with_missing;

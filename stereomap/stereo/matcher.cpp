@@ -1,10 +1,9 @@
 #include "stereomap/stereo/matcher.h"
 
 #include <algorithm>
-#include <string>
-
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/stereo/birchfield_tomasi.h"
@@ -106,10 +105,10 @@ class OpenCvSGBMMatcher final : public Matcher {
     int mode = cv::StereoSGBM::MODE_SGBM;
     if (o.mode == SgbmMode::kEightPaths) mode = cv::StereoSGBM::MODE_HH;
     if (o.mode == SgbmMode::kThreeWay) mode = cv::StereoSGBM::MODE_SGBM_3WAY;
-    sgbm_ = cv::StereoSGBM::create(0, opencv_num_disparities(options.max_disparity),
-                                   o.block_size, o.p1, o.p2, o.disp12_max_diff,
-                                   o.pre_filter_cap, o.uniqueness_ratio, o.speckle_window_size,
-                                   o.speckle_range, mode);
+    sgbm_ =
+        cv::StereoSGBM::create(0, opencv_num_disparities(options.max_disparity), o.block_size, o.p1,
+                               o.p2, o.disp12_max_diff, o.pre_filter_cap, o.uniqueness_ratio,
+                               o.speckle_window_size, o.speckle_range, mode);
   }
 
   Status compute(GrayView left, GrayView right, DisparityView out) override {
@@ -136,15 +135,13 @@ Status validate(const MatcherOptions& o) {
   STEREOMAP_RETURN_IF_ERROR(check_range("bt.occlusion_penalty", bt.occlusion_penalty, 0, 1000));
   STEREOMAP_RETURN_IF_ERROR(check_range("bt.match_reward", bt.match_reward, 0, 255));
   STEREOMAP_RETURN_IF_ERROR(check_range("bt.resist_min_run", bt.resist_min_run, 1, 65535));
-  STEREOMAP_RETURN_IF_ERROR(
-      check_range("bt.propagate_min_run", bt.propagate_min_run, 1, 65535));
+  STEREOMAP_RETURN_IF_ERROR(check_range("bt.propagate_min_run", bt.propagate_min_run, 1, 65535));
   STEREOMAP_RETURN_IF_ERROR(
       check_range("bt.overrun_step_min_run", bt.overrun_step_min_run, 1, 65535));
   const auto& bm = o.bm;
   STEREOMAP_RETURN_IF_ERROR(check_odd("bm.block_size", bm.block_size, 5, 255));
   STEREOMAP_RETURN_IF_ERROR(check_range("bm.pre_filter_cap", bm.pre_filter_cap, 1, 63));
-  STEREOMAP_RETURN_IF_ERROR(
-      check_range("bm.texture_threshold", bm.texture_threshold, 0, 100000));
+  STEREOMAP_RETURN_IF_ERROR(check_range("bm.texture_threshold", bm.texture_threshold, 0, 100000));
   STEREOMAP_RETURN_IF_ERROR(check_range("bm.uniqueness_ratio", bm.uniqueness_ratio, 0, 100));
   STEREOMAP_RETURN_IF_ERROR(
       check_range("bm.speckle_window_size", bm.speckle_window_size, 0, 10000));
@@ -169,16 +166,19 @@ Status validate(const MatcherOptions& o) {
 
 std::string_view to_string(MatcherKind kind) {
   switch (kind) {
-    case MatcherKind::kBirchfieldTomasi: return "bt";
-    case MatcherKind::kOpenCvBM: return "opencv-bm";
-    case MatcherKind::kOpenCvSGBM: return "opencv-sgbm";
+    case MatcherKind::kBirchfieldTomasi:
+      return "bt";
+    case MatcherKind::kOpenCvBM:
+      return "opencv-bm";
+    case MatcherKind::kOpenCvSGBM:
+      return "opencv-sgbm";
   }
   return "?";
 }
 
 Expected<MatcherKind> parse_matcher_kind(std::string_view name) {
-  for (auto kind : {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM,
-                    MatcherKind::kOpenCvSGBM}) {
+  for (auto kind :
+       {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM}) {
     if (name == to_string(kind)) return kind;
   }
   return Status::error("matcher.kind = '" + std::string(name) +
@@ -267,9 +267,14 @@ Expected<cv::Mat> to_gray8(const cv::Mat& image, std::string_view what) {
   }
   cv::Mat gray;
   switch (image.channels()) {
-    case 1: return image;
-    case 3: cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY); return gray;
-    case 4: cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY); return gray;
+    case 1:
+      return image;
+    case 3:
+      cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+      return gray;
+    case 4:
+      cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
+      return gray;
     default:
       return Status::error(name + ": " + std::to_string(image.channels()) +
                            " channels: must be 1, 3 or 4");

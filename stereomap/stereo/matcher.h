@@ -4,11 +4,10 @@
 // StereoSGBM as peers. Every matcher writes integer disparity levels 0..D, 0 = no estimate.
 
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "stereomap/core/image.h"
 #include "stereomap/core/status.h"
@@ -64,13 +63,13 @@ struct BirchfieldTomasiOptions {
 /// Settings handed to cv::StereoBM (minDisparity is 0). Defaults follow OpenCV's stereo_match
 /// sample.
 struct OpenCvBMOptions {
-  int block_size = 9;            ///< SAD window side in pixels; odd, [5, 255]
-  int pre_filter_cap = 31;       ///< clip of the prefiltered image, [1, 63]
-  int texture_threshold = 10;    ///< minimum window texture for an estimate, [0, 100000]
-  int uniqueness_ratio = 15;     ///< best must beat the second best by this percent, [0, 100]
-  int speckle_window_size = 100; ///< largest speckle (pixels) that is removed; 0 off, [0, 10000]
-  int speckle_range = 32;        ///< disparity spread within a speckle, in levels, [0, 255]
-  int disp12_max_diff = 1;       ///< left-right check tolerance in levels; -1 off, [-1, 255]
+  int block_size = 9;             ///< SAD window side in pixels; odd, [5, 255]
+  int pre_filter_cap = 31;        ///< clip of the prefiltered image, [1, 63]
+  int texture_threshold = 10;     ///< minimum window texture for an estimate, [0, 100000]
+  int uniqueness_ratio = 15;      ///< best must beat the second best by this percent, [0, 100]
+  int speckle_window_size = 100;  ///< largest speckle (pixels) that is removed; 0 off, [0, 10000]
+  int speckle_range = 32;         ///< disparity spread within a speckle, in levels, [0, 255]
+  int disp12_max_diff = 1;        ///< left-right check tolerance in levels; -1 off, [-1, 255]
 };
 
 /// cv::StereoSGBM's path modes.
@@ -83,14 +82,14 @@ enum class SgbmMode {
 /// Settings handed to cv::StereoSGBM (minDisparity is 0). Defaults follow OpenCV's stereo_match
 /// sample for a gray image with block size 3 (P1 = 8·3², P2 = 32·3²).
 struct OpenCvSGBMOptions {
-  int block_size = 3;            ///< matching window side in pixels; odd, [1, 31]
-  int p1 = 72;                   ///< penalty for a ±1 disparity change, [0, 100000]
-  int p2 = 288;                  ///< penalty for larger changes; must exceed p1, [1, 100000]
-  int pre_filter_cap = 63;       ///< clip of the x-derivative prefilter, [1, 63]
-  int uniqueness_ratio = 10;     ///< best must beat the second best by this percent, [0, 100]
-  int speckle_window_size = 100; ///< largest speckle (pixels) that is removed; 0 off, [0, 10000]
-  int speckle_range = 32;        ///< disparity spread within a speckle, in levels, [0, 255]
-  int disp12_max_diff = 1;       ///< left-right check tolerance in levels; -1 off, [-1, 255]
+  int block_size = 3;             ///< matching window side in pixels; odd, [1, 31]
+  int p1 = 72;                    ///< penalty for a ±1 disparity change, [0, 100000]
+  int p2 = 288;                   ///< penalty for larger changes; must exceed p1, [1, 100000]
+  int pre_filter_cap = 63;        ///< clip of the x-derivative prefilter, [1, 63]
+  int uniqueness_ratio = 10;      ///< best must beat the second best by this percent, [0, 100]
+  int speckle_window_size = 100;  ///< largest speckle (pixels) that is removed; 0 off, [0, 10000]
+  int speckle_range = 32;         ///< disparity spread within a speckle, in levels, [0, 255]
+  int disp12_max_diff = 1;        ///< left-right check tolerance in levels; -1 off, [-1, 255]
   SgbmMode mode = SgbmMode::kFivePaths;
 };
 

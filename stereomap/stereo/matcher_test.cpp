@@ -3,11 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <opencv2/imgproc.hpp>
 
 #include "stereomap/core/cv_interop.h"
 
@@ -50,8 +49,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadOption{"OcclusionPenaltyNegative",
                   [](MatcherOptions& o) { o.bt.occlusion_penalty = -1; },
                   "matcher.bt.occlusion_penalty = -1: must be in [0, 1000]"},
-        BadOption{"OcclusionPenaltyHuge",
-                  [](MatcherOptions& o) { o.bt.occlusion_penalty = 1001; },
+        BadOption{"OcclusionPenaltyHuge", [](MatcherOptions& o) { o.bt.occlusion_penalty = 1001; },
                   "matcher.bt.occlusion_penalty = 1001: must be in [0, 1000]"},
         BadOption{"MatchRewardNegative", [](MatcherOptions& o) { o.bt.match_reward = -3; },
                   "matcher.bt.match_reward = -3: must be in [0, 255]"},
@@ -96,8 +94,7 @@ INSTANTIATE_TEST_SUITE_P(
                   "matcher.sgbm.p2 = 300: must be greater than matcher.sgbm.p1 = 300"},
         BadOption{"SgbmPreFilterCap", [](MatcherOptions& o) { o.sgbm.pre_filter_cap = 0; },
                   "matcher.sgbm.pre_filter_cap = 0: must be in [1, 63]"},
-        BadOption{"SgbmUniquenessRatio",
-                  [](MatcherOptions& o) { o.sgbm.uniqueness_ratio = -1; },
+        BadOption{"SgbmUniquenessRatio", [](MatcherOptions& o) { o.sgbm.uniqueness_ratio = -1; },
                   "matcher.sgbm.uniqueness_ratio = -1: must be in [0, 100]"},
         BadOption{"SgbmSpeckleWindow",
                   [](MatcherOptions& o) { o.sgbm.speckle_window_size = 10001; },
@@ -173,13 +170,16 @@ TEST_P(ComputeRejects, ImageTooWide) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllMatchers, ComputeRejects,
-                         ::testing::Values(MatcherKind::kBirchfieldTomasi,
-                                           MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM),
+                         ::testing::Values(MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM,
+                                           MatcherKind::kOpenCvSGBM),
                          [](const ::testing::TestParamInfo<MatcherKind>& p) {
                            switch (p.param) {
-                             case MatcherKind::kBirchfieldTomasi: return std::string("bt");
-                             case MatcherKind::kOpenCvBM: return std::string("opencv_bm");
-                             case MatcherKind::kOpenCvSGBM: return std::string("opencv_sgbm");
+                             case MatcherKind::kBirchfieldTomasi:
+                               return std::string("bt");
+                             case MatcherKind::kOpenCvBM:
+                               return std::string("opencv_bm");
+                             case MatcherKind::kOpenCvSGBM:
+                               return std::string("opencv_sgbm");
                            }
                            return std::string("unknown");
                          });
@@ -203,14 +203,16 @@ TEST(OpenCvBM, BlockLargerThanImageIsAnError) {
 // ---------------------------------------------------------------------------------------------
 
 TEST(MatcherKindNames, RoundTripAndUnknown) {
-  for (auto k : {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM}) {
+  for (auto k :
+       {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM}) {
     auto parsed = parse_matcher_kind(to_string(k));
     ASSERT_TRUE(parsed.has_value());
     EXPECT_EQ(*parsed, k);
   }
   auto bad = parse_matcher_kind("sad");
   ASSERT_FALSE(bad.has_value());
-  EXPECT_EQ(bad.status().message(), "matcher.kind = 'sad': must be one of bt, opencv-bm, opencv-sgbm");
+  EXPECT_EQ(bad.status().message(),
+            "matcher.kind = 'sad': must be one of bt, opencv-bm, opencv-sgbm");
 }
 
 TEST(MatcherPresets, BirchfieldKeepsDAndSetsOpenCvDefaults) {
@@ -326,7 +328,8 @@ TEST(OpenCvMatchers, RecoverAPlaneAsIntegerLevels) {
   Gray l;
   Gray r;
   plane_pair(160, 80, 7, l, r);
-  for (auto kind : {MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM, MatcherKind::kBirchfieldTomasi}) {
+  for (auto kind :
+       {MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM, MatcherKind::kBirchfieldTomasi}) {
     MatcherOptions o;
     o.kind = kind;
     o.max_disparity = 20;
@@ -362,7 +365,8 @@ TEST(Matchers, ReuseAcrossImageSizes) {
   Gray l1, r1, l2, r2;
   plane_pair(160, 80, 7, l1, r1);
   plane_pair(121, 37, 5, l2, r2);
-  for (auto kind : {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM}) {
+  for (auto kind :
+       {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM}) {
     MatcherOptions o;
     o.kind = kind;
     o.max_disparity = 16;

@@ -20,10 +20,10 @@ struct BadPixelRate {
 /// Figures of one disparity image. Pixels with ground truth: truth > 0 and finite, inside the
 /// mask when one is given; an estimate is missing where it is ≤ 0 or not finite.
 struct DisparityMetrics {
-  long gt_pixels = 0;         ///< pixels with ground truth (inside the mask)
-  long estimated_pixels = 0;  ///< of those, the ones with an estimate
-  double density_percent = 0; ///< estimated_pixels / gt_pixels, in %
-  double mean_abs_error_px = 0;  ///< over estimated pixels with ground truth
+  long gt_pixels = 0;                 ///< pixels with ground truth (inside the mask)
+  long estimated_pixels = 0;          ///< of those, the ones with an estimate
+  double density_percent = 0;         ///< estimated_pixels / gt_pixels, in %
+  double mean_abs_error_px = 0;       ///< over estimated pixels with ground truth
   std::array<BadPixelRate, 3> bad{};  ///< thresholds 1, 2 and 4 px (bad-1, bad-2, bad-4)
 };
 
