@@ -97,8 +97,9 @@ struct OpenCvSGBMOptions {
 struct MatcherOptions {
   MatcherKind kind = MatcherKind::kBirchfieldTomasi;
   /// D: the largest disparity searched, in pixels; levels 0..D are written. [1, 255] and below
-  /// the image width. The OpenCV matchers search D rounded up to a multiple of 16 (their rule)
-  /// and drop results above D.
+  /// the image width. The OpenCV matchers get numDisparities = D rounded up to a multiple of 16
+  /// (their rule) and search levels 0..numDisparities-1, so with D a multiple of 16 level D
+  /// itself is not searched; results above D are dropped.
   int max_disparity = 64;
   BirchfieldTomasiOptions bt;
   OpenCvBMOptions bm;
