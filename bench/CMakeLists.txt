@@ -13,3 +13,5 @@ target_link_libraries(vision_bench PRIVATE stereomap::vision opencv_imgcodecs op
   opencv_calib3d)
 stereomap_add_benchmark(viewer_bench viewer_bench.cpp)
 target_link_libraries(viewer_bench PRIVATE stereomap::viewer nlohmann_json::nlohmann_json)
+stereomap_add_benchmark(stereo_bench stereo_bench.cpp)
+target_link_libraries(stereo_bench PRIVATE stereomap::stereo opencv_imgcodecs)

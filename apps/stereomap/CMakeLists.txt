@@ -2,6 +2,9 @@
 add_executable(stereomap
   main.cpp
   cmd_calibrate.cpp
+  cmd_demo.cpp
+  cmd_disparity.cpp
+  cmd_eval_disparity.cpp
   cmd_planes.cpp
   cmd_rectify.cpp
   cmd_view.cpp
@@ -10,6 +13,9 @@ target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::
   stereomap::stereo stereomap::vision stereomap::viewer nlohmann_json::nlohmann_json
   stereomap_flags)
 target_include_directories(stereomap PRIVATE ${PROJECT_SOURCE_DIR})
+# The demo's input: the Aloe pair shipped with opencv-doc.
+target_compile_definitions(stereomap PRIVATE
+  STEREOMAP_OPENCV_DATA="/usr/share/doc/opencv-doc/examples/data")
 
 if(STEREOMAP_BUILD_TESTS)
   # End-to-end checks of the calibrate and rectify commands (exit codes, one-line errors).
