@@ -1,0 +1,132 @@
+#include "stereomap/mapping/occupancy.h"
+
+#include <algorithm>
+#include <sstream>
+#include <string>
+
+namespace stereomap::mapping {
+
+namespace {
+
+Status prob_error(const char* field, double v, const char* rule) {
+  std::ostringstream s;
+  s << "occupancy." << field << " = " << v << ": must be in " << rule;
+  return Status::error(s.str());
+}
+
+Status same_geometry(const GridGeometry& a, const GridGeometry& b) {
+  if (std::abs(a.resolution_mm - b.resolution_mm) > 1e-9 * a.resolution_mm) {
+    std::ostringstream s;
+    s << "cannot merge grids of " << b.resolution_mm << " mm cells into " << a.resolution_mm
+      << " mm cells";
+    return Status::error(s.str());
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Status validate(const OccupancyOptions& o) {
+  if (!(o.hit_probability > 0.5 && o.hit_probability < 1)) {
+    return prob_error("hit_probability", o.hit_probability, "(0.5, 1)");
+  }
+  if (!(o.miss_probability > 0 && o.miss_probability < 0.5)) {
+    return prob_error("miss_probability", o.miss_probability, "(0, 0.5)");
+  }
+  if (!(o.min_probability > 0 && o.min_probability <= o.miss_probability)) {
+    return prob_error("min_probability", o.min_probability, "(0, miss_probability]");
+  }
+  if (!(o.max_probability >= o.hit_probability && o.max_probability < 1)) {
+    return prob_error("max_probability", o.max_probability, "[hit_probability, 1)");
+  }
+  return Status::ok();
+}
+
+Expected<OccupancyGrid> OccupancyGrid::create(const GridGeometry& geometry,
+                                              const OccupancyOptions& options) {
+  STEREOMAP_RETURN_IF_ERROR(validate(geometry));
+  STEREOMAP_RETURN_IF_ERROR(validate(options));
+  OccupancyGrid g;
+  g.geometry_ = geometry;
+  g.options_ = options;
+  g.hit_ = static_cast<float>(logit(options.hit_probability));
+  g.miss_ = static_cast<float>(logit(options.miss_probability));
+  g.min_ = static_cast<float>(logit(options.min_probability));
+  g.max_ = static_cast<float>(logit(options.max_probability));
+  return g;
+}
+
+GridUpdateStats OccupancyGrid::update(const FrameCells& frame) {
+  GridUpdateStats stats;
+  // FrameCells holds each cell once and no miss is also a hit, so every cell changes once.
+  auto apply = [&](CellIndex c, float delta) {
+    float& l = cells_.at(c);
+    if (std::isnan(l)) {
+      l = 0.0f;
+      ++stats.newly_known;
+    }
+    l = std::clamp(l + delta, min_, max_);
+  };
+  for (CellIndex c : frame.hits) apply(c, hit_);
+  for (CellIndex c : frame.misses) apply(c, miss_);
+  stats.hits = static_cast<int>(frame.hits.size());
+  stats.misses = static_cast<int>(frame.misses.size());
+  return stats;
+}
+
+void OccupancyGrid::set_log_odds(CellIndex c, double log_odds) {
+  float& l = cells_.at(c);
+  l = std::isnan(log_odds) ? std::numeric_limits<float>::quiet_NaN()
+                           : std::clamp(static_cast<float>(log_odds), min_, max_);
+}
+
+Status OccupancyGrid::merge(const OccupancyGrid& other) {
+  STEREOMAP_RETURN_IF_ERROR(same_geometry(geometry_, other.geometry_));
+  if (&other == this) {
+    // Merging a grid with itself doubles its evidence; done on a copy to keep iteration sane.
+    const OccupancyGrid copy = other;
+    return merge(copy);
+  }
+  other.cells_.for_each_cell([&](CellIndex c, float l) {
+    if (std::isnan(l)) return;
+    float& mine = cells_.at(c);
+    mine = std::clamp((std::isnan(mine) ? 0.0f : mine) + l, min_, max_);
+  });
+  return Status::ok();
+}
+
+Expected<DetectionGrid> DetectionGrid::create(const GridGeometry& geometry) {
+  STEREOMAP_RETURN_IF_ERROR(validate(geometry));
+  DetectionGrid g;
+  g.geometry_ = geometry;
+  return g;
+}
+
+GridUpdateStats DetectionGrid::update(const FrameCells& frame) {
+  GridUpdateStats stats;
+  for (CellIndex c : frame.hits) {
+    std::uint32_t& n = cells_.at(c);
+    if (n == 0) ++stats.newly_known;
+    if (n != std::numeric_limits<std::uint32_t>::max()) ++n;
+  }
+  stats.hits = static_cast<int>(frame.hits.size());
+  return stats;
+}
+
+Status DetectionGrid::merge(const DetectionGrid& other) {
+  STEREOMAP_RETURN_IF_ERROR(same_geometry(geometry_, other.geometry_));
+  if (&other == this) {
+    const DetectionGrid copy = other;
+    return merge(copy);
+  }
+  other.cells_.for_each_cell([&](CellIndex c, std::uint32_t n) {
+    if (n == 0) return;
+    std::uint32_t& mine = cells_.at(c);
+    const std::uint64_t sum = static_cast<std::uint64_t>(mine) + n;
+    mine = static_cast<std::uint32_t>(
+        std::min<std::uint64_t>(sum, std::numeric_limits<std::uint32_t>::max()));
+  });
+  return Status::ok();
+}
+
+}  // namespace stereomap::mapping
