@@ -5,3 +5,6 @@ function(stereomap_add_benchmark name)
   target_compile_definitions(${name} PRIVATE
     STEREOMAP_OPENCV_DATA="/usr/share/doc/opencv-doc/examples/data")
 endfunction()
+
+stereomap_add_benchmark(mapping_bench mapping_bench.cpp)
+target_link_libraries(mapping_bench PRIVATE stereomap::mapping stereomap::io opencv_imgproc)
