@@ -1,6 +1,7 @@
 # io depends on mapping (for the .cd/.sd records and grid export), never the reverse.
 stereomap_add_module(io
   SOURCES images.cpp calib.cpp ros_map.cpp plane_data.cpp sonar_data.cpp map_export.cpp
+          map_merge.cpp
   DEPS stereomap::core stereomap::mapping opencv_core opencv_imgproc opencv_imgcodecs yaml-cpp
   TESTS images_test.cpp calib_test.cpp ros_map_test.cpp plane_data_test.cpp sonar_data_test.cpp
-        map_export_test.cpp)
+        map_export_test.cpp map_merge_test.cpp)
