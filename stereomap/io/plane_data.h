@@ -80,6 +80,7 @@ class PlaneDataWriter {
   /// Flushes and closes; the destructor does the same, silently.
   Status close();
 
+  /// Frames written so far.
   [[nodiscard]] std::size_t frames() const { return frames_; }
   /// Bytes of frame records written (the header line excluded).
   [[nodiscard]] std::size_t record_bytes() const { return record_bytes_; }
@@ -87,6 +88,7 @@ class PlaneDataWriter {
   [[nodiscard]] double bytes_per_frame() const {
     return frames_ ? static_cast<double>(record_bytes_) / static_cast<double>(frames_) : 0.0;
   }
+  /// The file being written.
   [[nodiscard]] const std::filesystem::path& path() const { return path_; }
 
  private:

@@ -46,7 +46,9 @@ class SonarDataWriter {
       const std::filesystem::path& path, const std::vector<mapping::SonarSensor>& sensors);
   /// Appends one frame; its range count must match the sensors'.
   Status write(const SdFrame& frame);
+  /// Flushes and closes; the destructor does the same, silently.
   Status close();
+  /// Frames written so far.
   [[nodiscard]] std::size_t frames() const { return frames_; }
 
  private:

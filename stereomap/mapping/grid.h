@@ -40,8 +40,11 @@ struct CellBox {
   int max_y = -1;
 
   [[nodiscard]] bool empty() const { return min_x > max_x || min_y > max_y; }
+  /// Number of columns (0 when empty).
   [[nodiscard]] int width() const { return empty() ? 0 : max_x - min_x + 1; }
+  /// Number of rows (0 when empty).
   [[nodiscard]] int height() const { return empty() ? 0 : max_y - min_y + 1; }
+  /// Whether cell `c` lies inside (never for an empty box).
   [[nodiscard]] bool contains(CellIndex c) const {
     return c.x >= min_x && c.x <= max_x && c.y >= min_y && c.y <= max_y;
   }
@@ -158,7 +161,9 @@ class SparseGrid {
 
   /// The box of every cell ever passed to at() (empty for a new grid).
   [[nodiscard]] const CellBox& bounds() const { return bounds_; }
+  /// Tiles allocated so far (memory is tile_count() · kTileSize² · sizeof(T)).
   [[nodiscard]] std::size_t tile_count() const { return tiles_.size(); }
+  /// The value of cells never written.
   [[nodiscard]] const T& background() const { return background_; }
 
   /// Copies the cells of `box` into `out` (box.width() × box.height()); out(x, y) is cell
@@ -194,6 +199,7 @@ class SparseGrid {
     }
   }
 
+  /// Frees every tile: the grid reads as background everywhere again.
   void clear() {
     tiles_.clear();
     bounds_ = {};
@@ -248,7 +254,9 @@ class CellSet {
   void clear();
   /// Adds `c`; returns true when it was not in the set yet.
   bool insert(CellIndex c);
+  /// Whether `c` was inserted since the last clear().
   [[nodiscard]] bool contains(CellIndex c) const;
+  /// Cells inserted since the last clear().
   [[nodiscard]] std::size_t size() const { return size_; }
 
  private:

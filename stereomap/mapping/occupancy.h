@@ -53,6 +53,7 @@ class OccupancyGrid {
   /// starting from 0 for unknown cells, then clamps.
   GridUpdateStats update(const FrameCells& cells);
 
+  /// Whether the cell was ever observed.
   [[nodiscard]] bool known(CellIndex c) const { return !std::isnan(cells_.get(c)); }
   /// The cell's log-odds; NaN when unknown.
   [[nodiscard]] float log_odds(CellIndex c) const { return cells_.get(c); }
@@ -75,7 +76,9 @@ class OccupancyGrid {
   void copy_log_odds(const CellBox& box, ImageView<float> out) const {
     cells_.copy_box(box, out);
   }
+  /// The cell size.
   [[nodiscard]] const GridGeometry& geometry() const { return geometry_; }
+  /// The sensor model and clamps this grid was made with.
   [[nodiscard]] const OccupancyOptions& options() const { return options_; }
   /// Memory held by the cells, bytes (tiles × tile size).
   [[nodiscard]] std::size_t memory_bytes() const {
@@ -98,6 +101,7 @@ class DetectionGrid {
 
   /// Adds one to every hit cell of the frame; misses are ignored.
   GridUpdateStats update(const FrameCells& cells);
+  /// Frames that hit cell `c` (0 when never hit).
   [[nodiscard]] std::uint32_t hits(CellIndex c) const { return cells_.get(c); }
   /// Sets a cell's count (readers, tests); 0 leaves the cell in bounds() but undetected.
   void set_hits(CellIndex c, std::uint32_t count) { cells_.at(c) = count; }
@@ -106,9 +110,11 @@ class DetectionGrid {
 
   /// The box of every cell ever hit (or set).
   [[nodiscard]] const CellBox& bounds() const { return cells_.bounds(); }
+  /// Copies the counts of `box` into `out` (box-sized; row 0 = bottom of the box).
   void copy_hits(const CellBox& box, ImageView<std::uint32_t> out) const {
     cells_.copy_box(box, out);
   }
+  /// The cell size.
   [[nodiscard]] const GridGeometry& geometry() const { return geometry_; }
 
  private:

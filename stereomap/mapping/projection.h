@@ -98,6 +98,7 @@ class Projector {
   Status project(std::span<const Plane> planes, const DistanceModel& distance,
                  const Pose2D& robot, ProjectedFrame& out);
 
+  /// The options, rig and mount this projector was made with.
   [[nodiscard]] const ProjectionOptions& options() const { return options_; }
   [[nodiscard]] const StereoRig& rig() const { return rig_; }
   [[nodiscard]] const Mount& mount() const { return mount_; }
