@@ -1,0 +1,194 @@
+#include "stereomap/io/plane_data.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+
+namespace stereomap::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+class PlaneData : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("stereomap_cd_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  static std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+  }
+  fs::path dir_;
+};
+
+std::vector<CdFrame> sample_frames() {
+  std::vector<CdFrame> frames;
+  CdFrame a{3, -2, 270, {}};
+  a.objects.push_back({1, 1133, {{4, 5, 0.7}, {4, 6, 1.0}}});
+  a.objects.push_back({2, 1194, {{-1, 9, 0.8123}}});
+  frames.push_back(a);
+  frames.push_back({3, -1, 271, {}});  // saw nothing
+  CdFrame c{-7, 0, 0, {}};
+  c.objects.push_back({1, 2500, {{-12, 3, 0.12}, {-12, 4, 0.5}, {-13, 5, 0.97}}});
+  frames.push_back(c);
+  return frames;
+}
+
+TEST_F(PlaneData, BytesAreExactlyTheContractsFormat) {
+  auto w = PlaneDataWriter::create(dir_ / "map.cd", 100);
+  ASSERT_TRUE(w.has_value()) << w.status().message();
+  for (const CdFrame& f : sample_frames()) ASSERT_TRUE(w->write(f).is_ok());
+  ASSERT_TRUE(w->close().is_ok());
+  const std::string header =
+      "# stereomap-cd 1 resolution_mm=100 units: robot x y in cells, theta in whole degrees "
+      "0-359, distance in mm\n";
+  const std::string records =
+      "3 -2 270 1 1133\n4 5 0.7000;4 6 1.0000;\n\n"
+      "3 -2 270 2 1194\n-1 9 0.8123;\n\n"
+      "3 -1 271 -1 -1\n\n"
+      "-7 0 0 1 2500\n-12 3 0.1200;-12 4 0.5000;-13 5 0.9700;\n\n";
+  EXPECT_EQ(slurp(dir_ / "map.cd"), header + records);
+  EXPECT_EQ(w->frames(), 3u);
+  EXPECT_EQ(w->record_bytes(), records.size());
+  EXPECT_DOUBLE_EQ(w->bytes_per_frame(), static_cast<double>(records.size()) / 3.0);
+}
+
+TEST_F(PlaneData, RoundTrip) {
+  auto w = PlaneDataWriter::create(dir_ / "map.cd", 50);
+  ASSERT_TRUE(w.has_value());
+  const auto frames = sample_frames();
+  for (const CdFrame& f : frames) ASSERT_TRUE(w->write(f).is_ok());
+  auto r = read_plane_data(dir_ / "map.cd");
+  ASSERT_TRUE(r.has_value()) << r.status().message();
+  EXPECT_FALSE(r->truncated);
+  EXPECT_EQ(r->resolution_mm, 50.0);
+  EXPECT_EQ(r->frames, frames);  // the probabilities above have at most 4 decimals
+}
+
+TEST_F(PlaneData, EveryTruncationReadsAPrefixAndIsReported) {
+  // Cut the file at every byte: the reader never fails, returns a prefix of the records, and
+  // reports truncation unless the cut falls exactly between records.
+  {
+    auto w = PlaneDataWriter::create(dir_ / "full.cd", 100);
+    for (const CdFrame& f : sample_frames()) ASSERT_TRUE(w->write(f).is_ok());
+  }
+  const std::string full = slurp(dir_ / "full.cd");
+  const std::size_t header = full.find('\n') + 1;
+  std::vector<std::size_t> boundaries{header};
+  for (const CdFrame& f : sample_frames()) {
+    for (std::size_t k = 0; k < std::max<std::size_t>(1, f.objects.size()); ++k) {
+      CdFrame one = f;
+      if (!f.objects.empty()) one.objects = {f.objects[k]};
+      boundaries.push_back(boundaries.back() + format_cd_frame(one).size());
+    }
+  }
+  ASSERT_EQ(boundaries.back(), full.size());
+  const auto all = read_plane_data(dir_ / "full.cd");
+  for (std::size_t cut = header; cut <= full.size(); ++cut) {
+    std::ofstream(dir_ / "cut.cd", std::ios::binary) << full.substr(0, cut);
+    auto r = read_plane_data(dir_ / "cut.cd");
+    ASSERT_TRUE(r.has_value()) << "cut at " << cut << ": " << r.status().message();
+    const bool on_boundary =
+        std::find(boundaries.begin(), boundaries.end(), cut) != boundaries.end();
+    EXPECT_EQ(r->truncated, !on_boundary) << "cut at " << cut;
+    if (r->truncated) {
+      EXPECT_NE(r->truncation.find("cut.cd:"), std::string::npos);
+    }
+    // A prefix: every frame but the last equal, the last one a prefix of its objects.
+    ASSERT_LE(r->frames.size(), all->frames.size());
+    for (std::size_t i = 0; i < r->frames.size(); ++i) {
+      const CdFrame& got = r->frames[i];
+      const CdFrame& want = all->frames[i];
+      EXPECT_EQ(got.robot_x, want.robot_x);
+      ASSERT_LE(got.objects.size(), want.objects.size());
+      if (i + 1 < r->frames.size()) {
+        EXPECT_EQ(got, want);
+      }
+      for (std::size_t k = 0; k < got.objects.size(); ++k) EXPECT_EQ(got.objects[k], want.objects[k]);
+    }
+  }
+}
+
+TEST_F(PlaneData, CorruptionBeforeTheEndIsAnErrorWithItsLine) {
+  const std::string header = "# stereomap-cd 1 resolution_mm=100 units: whatever\n";
+  struct Case { std::string body; std::string expect; };
+  const Case cases[] = {
+      {"1 2 3 1\n4 5 1.0000;\n\n", ":2: expected 'robot.x"},
+      {"1 2 3 1 100\n4 x 1.0000;\n\n", ":3: expected 'cell.x cell.y probability;'"},
+      {"1 2 3 1 100\n4 5 1.5;\n\n", ":3: probability must be in [0, 1]"},
+      {"1 2 400 1 100\n4 5 1.0;\n\n", ":2: robot.theta must be in 0..359"},
+      {"1 2 3 1 100\n4 5 1.0;\nnot blank\n", ":4: expected a blank line"},
+      {"1 2 3 2 100\n4 5 1.0;\n\n", ":2: object# 2 does not follow"},
+      {"1 2 3 -1 5\n\n", ":2: a record with object# -1 must have distance -1"},
+      {"1 2 3 1 100\n4 5 1.0;\n\n9 2 3 2 100\n4 5 1.0;\n\n", ":5: robot pose differs"},
+  };
+  for (const Case& c : cases) {
+    std::ofstream(dir_ / "bad.cd", std::ios::binary) << header << c.body;
+    auto r = read_plane_data(dir_ / "bad.cd");
+    ASSERT_FALSE(r.has_value()) << c.body;
+    EXPECT_NE(r.status().message().find("bad.cd" + c.expect), std::string::npos)
+        << r.status().message();
+  }
+  std::ofstream(dir_ / "nohdr.cd") << "1 2 3 -1 -1\n\n";
+  EXPECT_NE(read_plane_data(dir_ / "nohdr.cd").status().message().find("not a stereomap .cd"),
+            std::string::npos);
+  EXPECT_NE(read_plane_data(dir_ / "absent.cd").status().message().find("absent.cd"),
+            std::string::npos);
+  // Extra '#' lines and a cells line without the trailing ';' are accepted.
+  std::ofstream(dir_ / "ok.cd") << header << "# comment\n1 2 3 1 100\n4 5 1.0; 6 7 0.5\n\n";
+  auto ok = read_plane_data(dir_ / "ok.cd");
+  ASSERT_TRUE(ok.has_value()) << ok.status().message();
+  EXPECT_EQ(ok->frames[0].objects[0].cells.size(), 2u);
+}
+
+TEST_F(PlaneData, WriterErrorsNameThePath) {
+  auto w = PlaneDataWriter::create(dir_ / "missing_dir" / "map.cd", 100);
+  ASSERT_FALSE(w.has_value());
+  EXPECT_NE(w.status().message().find("missing_dir/map.cd"), std::string::npos);
+  EXPECT_FALSE(PlaneDataWriter::create(dir_ / "x.cd", 0).has_value());
+}
+
+TEST(CdFrames, PoseCellsHeadingsAndOverlayProbabilities) {
+  const mapping::GridGeometry g{100};
+  EXPECT_EQ(cd_frame_at({-1, 250, deg_to_rad(-90)}, g), (CdFrame{-1, 2, 270, {}}));
+  EXPECT_EQ(cd_frame_at({0, 0, deg_to_rad(359.6)}, g).robot_theta_deg, 0);
+  EXPECT_EQ(cd_frame_at({0, 0, deg_to_rad(180)}, g).robot_theta_deg, 180);
+  EXPECT_EQ(cd_frame_at({0, 0, deg_to_rad(-180)}, g).robot_theta_deg, 180);
+
+  // Two segments; the second lies outside the raster window and is left out.
+  auto raster = mapping::FrameRasterizer::create(g, mapping::RasterOptions{1000});
+  const std::vector<mapping::WorldSegment> segs{{{450, -50}, {450, 150}, 1133.4, 0},
+                                                {{50000, 0}, {50000, 100}, 49000, 1}};
+  mapping::FrameCells cells;
+  raster->rasterize({50, 50}, segs, {}, cells);
+  auto occ = mapping::OccupancyGrid::create(g);
+  occ->update(cells);
+  const CdFrame f = make_cd_frame({50, 50, 0}, segs, cells, &*occ, g);
+  ASSERT_EQ(f.objects.size(), 1u);
+  EXPECT_EQ(f.objects[0].object, 1);
+  EXPECT_EQ(f.objects[0].distance_mm, 1133);
+  ASSERT_EQ(f.objects[0].cells.size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    const CdCell& c = f.objects[0].cells[static_cast<std::size_t>(k)];
+    EXPECT_EQ(c.x, 4);
+    EXPECT_EQ(c.y, k - 1);
+    EXPECT_NEAR(c.probability, 0.7, 1e-6);  // after this frame's update
+  }
+  const CdFrame plain = make_cd_frame({50, 50, 0}, segs, cells, nullptr, g);
+  EXPECT_EQ(plain.objects[0].cells[0].probability, 1.0);
+  // Nothing in the window: the frame is the -1 record.
+  mapping::FrameCells none;
+  raster->rasterize({50, 50}, std::span(segs).subspan(1), {}, none);
+  EXPECT_TRUE(make_cd_frame({50, 50, 0}, std::span(segs).subspan(1), none, nullptr, g)
+                  .objects.empty());
+}
+
+}  // namespace
+}  // namespace stereomap::io
