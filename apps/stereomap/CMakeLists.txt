@@ -5,12 +5,15 @@ add_executable(stereomap
   cmd_demo.cpp
   cmd_disparity.cpp
   cmd_eval_disparity.cpp
+  cmd_fit_distance.cpp
+  cmd_merge.cpp
   cmd_planes.cpp
   cmd_rectify.cpp
   cmd_view.cpp
 )
 target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::io
-  stereomap::stereo stereomap::vision stereomap::viewer nlohmann_json::nlohmann_json
+  stereomap::stereo stereomap::vision stereomap::mapping stereomap::viewer
+  nlohmann_json::nlohmann_json
   stereomap_flags)
 target_include_directories(stereomap PRIVATE ${PROJECT_SOURCE_DIR})
 # The demo's input: the Aloe pair shipped with opencv-doc.

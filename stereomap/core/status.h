@@ -51,6 +51,7 @@ class [[nodiscard]] Expected {
   [[nodiscard]] T&& value() && { return std::get<T>(std::move(state_)); }
   T& operator*() & { return value(); }
   const T& operator*() const& { return value(); }
+  T&& operator*() && { return std::move(*this).value(); }
   T* operator->() { return &value(); }
   const T* operator->() const { return &value(); }
   /// The error; an ok Status when a value is held. A reference, so that
