@@ -1,0 +1,526 @@
+#include "stereomap/sim/renderer.h"
+
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <limits>
+
+namespace stereomap::sim {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr float kInvPi = 0.318309886f;
+// Footprint points closer than this to the camera's vertical plane are clipped away when the
+// angular bins are built (their tangent is unbounded).
+constexpr double kClipForwardMm = 1e-3;
+
+using View = Renderer::View;
+
+// One ray: P(t) = (o + t·d, h + t·dz). With the pixel's normalised coordinates (xn, yn) the
+// camera-frame direction is (xn, yn, 1); un-tilting by φ gives forward cosφ + yn·sinφ and up
+// sinφ − yn·cosφ, so t is the depth Z. Every render path builds its rays here, which is what
+// makes them agree bit for bit: for a level camera fwd is exactly 1 and d depends on xn only.
+struct SampleRay {
+  Ray2 r;
+  double fwd;
+  double dz;
+  double inv_dz;
+};
+
+inline SampleRay make_ray(const View& v, double xn, double yn) {
+  SampleRay s;
+  s.fwd = v.cphi + yn * v.sphi;
+  s.dz = v.sphi - yn * v.cphi;
+  s.r.o = v.o;
+  s.r.d = {s.fwd * v.F.x + xn * v.R.x, s.fwd * v.F.y + xn * v.R.y};
+  s.inv_dz = s.dz != 0.0 ? 1.0 / s.dz : kInf;
+  return s;
+}
+
+struct Best {
+  double t = kInf;
+  HitKind kind = HitKind::kNone;
+  int prism = INT_MAX;  // floor and ceiling lose ties to prisms (a wall's foot wins)
+  int edge = 0;
+};
+
+inline void floor_or_ceiling(const World& w, const View& v, const SampleRay& s, Best& b) {
+  if (s.dz < 0.0) {
+    b.t = (0.0 - v.h) * s.inv_dz;
+    b.kind = HitKind::kFloor;
+  } else if (s.dz > 0.0 && w.has_ceiling) {
+    b.t = (w.ceiling_height_mm - v.h) * s.inv_dz;
+    b.kind = HitKind::kCeiling;
+  }
+}
+
+inline bool consider(const World& w, int pi, const FootprintCrossing& c, const View& v,
+                     const SampleRay& s, Best& b) {
+  double t = 0;
+  HitKind kind = HitKind::kNone;
+  if (World::enter(w.prisms[static_cast<std::size_t>(pi)], c, v.h, s.dz, s.inv_dz, t, kind) &&
+      (t < b.t || (t == b.t && pi < b.prism))) {
+    b = {t, kind, pi, c.edge};
+    return true;
+  }
+  return false;
+}
+
+// What shading a vertical face needs beyond the ray's height: for a level camera all of it is
+// the same down an image column, so the column path computes it once per (column, face).
+using SideInfo = Renderer::SideInfo;
+
+// Footprint of one sub-sample on a vertical face from the derivatives of the hit point with
+// respect to xn and yn (the face's normal n and tangent w, the ray d = fwd·F + xn·R):
+//   ∂t/∂xn = −t (n·R)/(n·d),   ∂t/∂yn = −t sinφ (n·F)/(n·d)
+//   ∂u/∂xn = t (w·R − (n·R)(w·d)/(n·d)),   ∂u/∂yn = t sinφ (w·F − (n·F)(w·d)/(n·d))
+//   ∂z/∂yn = −t (cosφ + dz sinφ (n·F)/(n·d)),   ∂z/∂xn = dz ∂t/∂xn
+SideInfo side_info(const World& w, const View& v, const SampleRay& s, const Best& b,
+                   double dxn, double dyn) {
+  const Prism& p = w.prisms[static_cast<std::size_t>(b.prism)];
+  const Surface& S = w.surfaces[static_cast<std::size_t>(w.surface_of(p, HitKind::kSide, b.edge))];
+  SideInfo info;
+  info.surface = &S;
+  info.wall = p.wall;
+  const Point2 hit{s.r.o.x + b.t * s.r.d.x, s.r.o.y + b.t * s.r.d.y};
+  info.u = S.u_origin + (hit.x - S.origin.x) * S.tangent.x + (hit.y - S.origin.y) * S.tangent.y;
+  const Point2 n = S.normal, tg = S.tangent;
+  const double nd = n.x * s.r.d.x + n.y * s.r.d.y;
+  const double wd = tg.x * s.r.d.x + tg.y * s.r.d.y;
+  const double nR = n.x * v.R.x + n.y * v.R.y, wR = tg.x * v.R.x + tg.y * v.R.y;
+  const double nF = n.x * v.F.x + n.y * v.F.y, wF = tg.x * v.F.x + tg.y * v.F.y;
+  const double q = nF / nd;
+  info.du = std::abs(b.t * (wR - nR * wd / nd)) * dxn +
+            std::abs(b.t * v.sphi * (wF - q * wd)) * dyn;
+  info.dz_a = b.t * std::abs(v.cphi + s.dz * v.sphi * q) * dyn;
+  info.dz_b = b.t * std::abs(nR / nd) * dxn;
+  info.light = S.light.u_column(info.u);
+  if (p.wall >= 0) {
+    for (const WallPatch& wp : w.wall_patches(p.wall)) {
+      if (!(info.u >= wp.u0 && info.u < wp.u1)) continue;
+      if (info.nbands == SideInfo::kMaxBands) {
+        info.overflow = true;
+        break;
+      }
+      info.bands[info.nbands++] = {wp.z0, wp.z1, wp.material};
+    }
+  }
+  info.ready = true;
+  return info;
+}
+
+// Radiance (cd/m²) seen along ray `s` that hit `b`.
+inline float shade(const World& w, const View& v, const SampleRay& s, const Best& b,
+                   SideInfo* memo, double dxn, double dyn) {
+  if (b.kind == HitKind::kNone) return 0.0f;
+  if (b.kind == HitKind::kSide) {
+    SideInfo local;
+    SideInfo& info = memo != nullptr ? *memo : local;
+    if (!info.ready) info = side_info(w, v, s, b, dxn, dyn);
+    const double z = v.h + b.t * s.dz;
+    const Surface& S = *info.surface;
+    // The same rule as World::wall_material, over the patches that cover this u.
+    int mat = S.material;
+    if (info.overflow) {
+      mat = w.wall_material(info.wall, S.material, info.u, z);
+    } else {
+      for (int k = 0; k < info.nbands; ++k) {
+        if (z >= info.bands[k].z0 && z < info.bands[k].z1) mat = info.bands[k].material;
+      }
+    }
+    const Texture& tex = w.textures[static_cast<std::size_t>(mat)];
+    const double dz_fp = info.dz_a + std::abs(s.dz) * info.dz_b;
+    if (info.cached_material != mat) {
+      info.tex_column = tex.u_column(info.u, tex.level_u(info.du));
+      info.cached_material = mat;
+    }
+    const float albedo = tex.sample_v(info.tex_column, z, tex.level_v(dz_fp));
+    return albedo * S.light.sample_v(info.light, z) * kInvPi;
+  }
+  // Horizontal faces: the floor, the ceiling, box tops and undersides, textured in world x, y.
+  const Point2 p{s.r.o.x + b.t * s.r.d.x, s.r.o.y + b.t * s.r.d.y};
+  const Surface* S = nullptr;
+  int mat = 0;
+  if (b.kind == HitKind::kFloor) {
+    S = &w.floor;
+    mat = w.floor_material(p.x, p.y);
+  } else if (b.kind == HitKind::kCeiling) {
+    const float e = w.emitted(p.x, p.y);
+    if (e > 0.0f) return e;
+    S = &w.ceiling;
+    mat = S->material;
+  } else {
+    const Prism& pr = w.prisms[static_cast<std::size_t>(b.prism)];
+    S = &w.surfaces[static_cast<std::size_t>(w.surface_of(pr, b.kind, b.edge))];
+    mat = S->material;
+  }
+  // ∂p/∂xn = t·R (t does not depend on xn for a horizontal plane);
+  // ∂p/∂yn = (∂t/∂yn)·d + t·sinφ·F with ∂t/∂yn = t·cosφ / dz.
+  const double dtdy = b.t * v.cphi * s.inv_dz;
+  const double ex = std::abs(b.t * v.R.x) * dxn +
+                    std::abs(dtdy * s.r.d.x + b.t * v.sphi * v.F.x) * dyn;
+  const double ey = std::abs(b.t * v.R.y) * dxn +
+                    std::abs(dtdy * s.r.d.y + b.t * v.sphi * v.F.y) * dyn;
+  const Texture& tex = w.textures[static_cast<std::size_t>(mat)];
+  const float albedo = tex.sample(p.x, p.y, tex.level_u(ex), tex.level_v(ey));
+  return albedo * S->light.sample(p.x, p.y) * kInvPi;
+}
+
+inline int bin_of(const View& v, double tan) {
+  const double f = fast_floor((tan - v.tan_lo) * v.inv_bin);
+  if (!(f >= 0.0)) return 0;
+  return f >= v.nbins ? v.nbins - 1 : static_cast<int>(f);
+}
+
+}  // namespace
+
+Status validate(const RenderOptions& o, const CameraRig& c) {
+  if (o.path == RenderPath::kColumns && c.tilt_deg != 0.0) {
+    return Status::error("render.path = columns: needs a level camera (camera.tilt_deg = 0)");
+  }
+  return Status::ok();
+}
+
+Expected<Renderer> Renderer::create(std::shared_ptr<const World> world, const CameraRig& camera,
+                                    const RenderOptions& options) {
+  if (!world) return Status::error("renderer: no world");
+  STEREOMAP_RETURN_IF_ERROR(validate(options, camera));
+  Renderer r;
+  r.world_ = std::move(world);
+  r.camera_ = camera;
+  r.options_ = options;
+  r.path_ = options.path == RenderPath::kAuto
+                ? (camera.tilt_deg == 0.0 ? RenderPath::kColumns : RenderPath::kPerSample)
+                : options.path;
+  const StereoRig rig = camera.rig();
+  r.fx_ = rig.intrinsics.fx;
+  r.fy_ = rig.intrinsics.fy;
+  r.cx_ = rig.intrinsics.cx;
+  r.cy_ = rig.intrinsics.cy;
+  const int n = camera.supersample;
+  // Sub-pixel k of pixel x sits at x − 1/2 + (k + 1/2)/n: n×n evenly spread rays per pixel.
+  for (int x = 0; x < camera.width; ++x) {
+    for (int k = 0; k < n; ++k) {
+      r.sub_x_.push_back((x - 0.5 + (k + 0.5) / n - r.cx_) / r.fx_);
+      r.pixel_of_sub_x_.push_back(x);
+    }
+    r.identity_x_.push_back(x);
+    r.centre_x_.push_back((x - r.cx_) / r.fx_);
+  }
+  for (int y = 0; y < camera.height; ++y) {
+    for (int k = 0; k < n; ++k) {
+      r.sub_y_.push_back((y - 0.5 + (k + 0.5) / n - r.cy_) / r.fy_);
+      r.pixel_of_sub_y_.push_back(y);
+    }
+    r.identity_y_.push_back(y);
+    r.centre_y_.push_back((y - r.cy_) / r.fy_);
+  }
+  return r;
+}
+
+void Renderer::setup_view(View& v, Point2 origin) const {
+  const World& w = *world_;
+  v.o = origin;
+  v.h = camera_.mount_height_mm;
+  const double tilt = deg_to_rad(camera_.tilt_deg);
+  v.cphi = std::cos(tilt);
+  v.sphi = std::sin(tilt);
+  // The range of lateral/forward ratios of all rays: at the extreme xn and forward components.
+  const double xlo = std::min(sub_x_.front(), centre_x_.front());
+  const double xhi = std::max(sub_x_.back(), centre_x_.back());
+  const double ylo = std::min(sub_y_.front(), centre_y_.front());
+  const double yhi = std::max(sub_y_.back(), centre_y_.back());
+  const double f1 = v.cphi + ylo * v.sphi, f2 = v.cphi + yhi * v.sphi;
+  const double t1 = std::min({xlo / f1, xlo / f2}), t2 = std::max({xhi / f1, xhi / f2});
+  const double margin = 1e-6 * (1.0 + std::max(std::abs(t1), std::abs(t2)));
+  v.tan_lo = t1 - margin;
+  const double tan_hi = t2 + margin;
+  v.nbins = static_cast<int>(sub_x_.size());
+  v.inv_bin = v.nbins / (tan_hi - v.tan_lo);
+  v.fwd_min.assign(w.prisms.size(), kInf);
+  v.counts.assign(static_cast<std::size_t>(v.nbins) + 1, 0);
+  struct Span { int b0, b1; };
+  std::vector<Span> spans(w.prisms.size(), {1, 0});
+  for (std::size_t pi = 0; pi < w.prisms.size(); ++pi) {
+    const Prism& p = w.prisms[pi];
+    const Point2* vert = w.vertices.data() + p.first_vertex;
+    const int nv = p.vertex_count;
+    double lo = kInf, hi = -kInf, fmin = kInf;
+    auto add = [&](double f, double l) {
+      lo = std::min(lo, l / f);
+      hi = std::max(hi, l / f);
+      fmin = std::min(fmin, f);
+    };
+    bool inside = p.shape == Prism::Shape::kConvex;
+    const int edges = p.shape == Prism::Shape::kSegment ? 1 : nv;
+    for (int k = 0; k < edges; ++k) {
+      const Point2 a = vert[k] - origin, b = vert[(k + 1) % nv] - origin;
+      const double fa = a.x * v.F.x + a.y * v.F.y, la = a.x * v.R.x + a.y * v.R.y;
+      const double fb = b.x * v.F.x + b.y * v.F.y, lb = b.x * v.R.x + b.y * v.R.y;
+      if (p.shape == Prism::Shape::kConvex && (a.x * (b.y - a.y) - a.y * (b.x - a.x)) <= 0) {
+        inside = false;  // the origin is not left of this counter-clockwise edge
+      }
+      // Clip the edge to the half-plane in front of the camera.
+      if (fa >= kClipForwardMm) add(fa, la);
+      if (p.shape == Prism::Shape::kSegment && fb >= kClipForwardMm) add(fb, lb);
+      if ((fa < kClipForwardMm) != (fb < kClipForwardMm)) {
+        const double s = (kClipForwardMm - fa) / (fb - fa);
+        add(kClipForwardMm, la + s * (lb - la));
+      }
+    }
+    if (inside) {
+      lo = -kInf;
+      hi = kInf;
+      fmin = -kInf;
+    }
+    if (!(lo <= hi)) continue;  // entirely behind the camera
+    const double slack = 1e-9 * (1.0 + std::max(std::abs(lo), std::abs(hi)));
+    const int b0 = bin_of(v, lo - slack);
+    const int b1 = bin_of(v, hi + slack);
+    if (hi + slack < v.tan_lo || lo - slack > tan_hi) continue;
+    spans[pi] = {b0, b1};
+    // A lower bound on the forward distance of any point of the footprint, kept a micrometre
+    // low so rounding can never make it exceed a true hit's.
+    v.fwd_min[pi] = fmin - 1e-3 * (1.0 + std::abs(fmin));
+    for (int b = b0; b <= b1; ++b) ++v.counts[static_cast<std::size_t>(b)];
+  }
+  v.bin_start.assign(static_cast<std::size_t>(v.nbins) + 1, 0);
+  for (int b = 0; b < v.nbins; ++b) {
+    v.bin_start[static_cast<std::size_t>(b) + 1] =
+        v.bin_start[static_cast<std::size_t>(b)] + v.counts[static_cast<std::size_t>(b)];
+  }
+  v.bin_items.assign(static_cast<std::size_t>(v.bin_start.back()), 0);
+  std::fill(v.counts.begin(), v.counts.end(), 0);
+  for (std::size_t pi = 0; pi < w.prisms.size(); ++pi) {
+    for (int b = spans[pi].b0; b <= spans[pi].b1; ++b) {
+      const auto bb = static_cast<std::size_t>(b);
+      v.bin_items[static_cast<std::size_t>(v.bin_start[bb] + v.counts[bb]++)] = static_cast<int>(pi);
+    }
+  }
+  for (int b = 0; b < v.nbins; ++b) {
+    auto first = v.bin_items.begin() + v.bin_start[static_cast<std::size_t>(b)];
+    auto last = v.bin_items.begin() + v.bin_start[static_cast<std::size_t>(b) + 1];
+    std::sort(first, last, [&](int a, int c) {
+      const double fa = v.fwd_min[static_cast<std::size_t>(a)];
+      const double fc = v.fwd_min[static_cast<std::size_t>(c)];
+      return fa < fc || (fa == fc && a < c);
+    });
+  }
+}
+
+namespace {
+enum class TraceMode { kShade, kTruth };
+}
+
+void Renderer::trace(const View& v, const std::vector<double>& xs, const std::vector<double>& ys,
+                     int mode_int, StereoRender& out, Image<float>* radiance,
+                     Image<float>* disparity, Image<float>* depth,
+                     std::vector<PixelHit>* hits) {
+  (void)out;
+  const World& w = *world_;
+  const auto mode = static_cast<TraceMode>(mode_int);
+  const int n = mode == TraceMode::kShade ? camera_.supersample : 1;
+  // The footprint used for texture filtering is the spacing of the sub-pixel rays.
+  const double dxn = 1.0 / (fx_ * camera_.supersample);
+  const double dyn = 1.0 / (fy_ * camera_.supersample);
+  const float weight = 1.0f / static_cast<float>(n * n);
+  const double fb = fx_ * camera_.baseline_mm;
+  const int width = camera_.width;
+
+  // Pixel of each ray, looked up: an integer division per ray would cost as much as shading.
+  const std::vector<int>& px = n == 1 ? identity_x_ : pixel_of_sub_x_;
+  const std::vector<int>& py = n == 1 ? identity_y_ : pixel_of_sub_y_;
+  auto emit = [&](std::size_t ci, std::size_t ri, const SampleRay& s, const Best& b,
+                  SideInfo* memo) {
+    const int x = px[ci], y = py[ri];
+    if (mode == TraceMode::kShade) {
+      radiance->row(y)[x] += weight * shade(w, v, s, b, memo, dxn, dyn);
+      return;
+    }
+    const bool hit = b.kind != HitKind::kNone;
+    disparity->row(y)[x] = hit ? static_cast<float>(fb / b.t) : 0.0f;
+    if (depth != nullptr) depth->row(y)[x] = hit ? static_cast<float>(b.t) : 0.0f;
+    if (hits != nullptr) {
+      PixelHit& ph = (*hits)[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                             static_cast<std::size_t>(x)];
+      ph.kind = b.kind;
+      ph.x_mm = static_cast<float>(s.r.o.x + b.t * s.r.d.x);
+      ph.y_mm = static_cast<float>(s.r.o.y + b.t * s.r.d.y);
+      ph.in_map = b.prism != INT_MAX && w.prisms[static_cast<std::size_t>(b.prism)].in_map;
+      if (!hit) ph.x_mm = ph.y_mm = 0.0f;
+    }
+  };
+
+  if (path_ == RenderPath::kColumns) {
+    // Pass 1: each column's 2D ray crosses the floor plan once; keep its crossings sorted by
+    // entry. Pass 2 walks the image row by row (so texture and buffer accesses run along rows),
+    // each ray testing only its column's list.
+    column_start_.assign(xs.size() + 1, 0);
+    column_hits_.clear();
+    for (std::size_t ci = 0; ci < xs.size(); ++ci) {
+      const double xn = xs[ci];
+      const SampleRay s0 = make_ray(v, xn, 0.0);
+      const int bin = bin_of(v, xn / s0.fwd);
+      const std::size_t first = column_hits_.size();
+      for (int k = v.bin_start[static_cast<std::size_t>(bin)];
+           k < v.bin_start[static_cast<std::size_t>(bin) + 1]; ++k) {
+        const int pi = v.bin_items[static_cast<std::size_t>(k)];
+        const FootprintCrossing c = w.cross(w.prisms[static_cast<std::size_t>(pi)], s0.r);
+        if (c.hit) column_hits_.push_back({c, pi});
+      }
+      std::sort(column_hits_.begin() + static_cast<std::ptrdiff_t>(first), column_hits_.end(),
+                [](const ColumnHit& a, const ColumnHit& b) {
+                  return a.c.t_in < b.c.t_in || (a.c.t_in == b.c.t_in && a.prism < b.prism);
+                });
+      column_start_[ci + 1] = static_cast<int>(column_hits_.size());
+    }
+    memos_.assign(column_hits_.size(), SideInfo{});
+    for (std::size_t ri = 0; ri < ys.size(); ++ri) {
+      for (std::size_t ci = 0; ci < xs.size(); ++ci) {
+        const SampleRay s = make_ray(v, xs[ci], ys[ri]);
+        Best b;
+        floor_or_ceiling(w, v, s, b);
+        int best_k = -1;
+        // Sorted by entry into the footprint, which bounds the entry into the prism from
+        // below: once a footprint starts beyond the best hit so far, nothing later can win.
+        for (int k = column_start_[ci]; k < column_start_[ci + 1]; ++k) {
+          const ColumnHit& h = column_hits_[static_cast<std::size_t>(k)];
+          if (h.c.t_in > b.t) break;
+          if (consider(w, h.prism, h.c, v, s, b)) best_k = k;
+        }
+        SideInfo* memo = (b.kind == HitKind::kSide && best_k >= 0)
+                             ? &memos_[static_cast<std::size_t>(best_k)]
+                             : nullptr;
+        emit(ci, ri, s, b, memo);
+      }
+    }
+    return;
+  }
+
+  const bool brute = path_ == RenderPath::kBruteForce;
+  for (std::size_t ri = 0; ri < ys.size(); ++ri) {
+    for (std::size_t ci = 0; ci < xs.size(); ++ci) {
+      const SampleRay s = make_ray(v, xs[ci], ys[ri]);
+      Best b;
+      floor_or_ceiling(w, v, s, b);
+      if (brute) {
+        for (std::size_t pi = 0; pi < w.prisms.size(); ++pi) {
+          const FootprintCrossing c = w.cross(w.prisms[pi], s.r);
+          if (c.hit) consider(w, static_cast<int>(pi), c, v, s, b);
+        }
+      } else {
+        const int bin = bin_of(v, xs[ci] / s.fwd);
+        for (int k = v.bin_start[static_cast<std::size_t>(bin)];
+             k < v.bin_start[static_cast<std::size_t>(bin) + 1]; ++k) {
+          const int pi = v.bin_items[static_cast<std::size_t>(k)];
+          // t·fwd is the forward distance of the point at t: no hit nearer than fwd_min/fwd.
+          if (v.fwd_min[static_cast<std::size_t>(pi)] > b.t * s.fwd) break;
+          const FootprintCrossing c = w.cross(w.prisms[static_cast<std::size_t>(pi)], s.r);
+          if (c.hit) consider(w, pi, c, v, s, b);
+        }
+      }
+      emit(ci, ri, s, b, nullptr);
+    }
+  }
+}
+
+void Renderer::apply_sensor(const Image<float>& radiance, double exposure_ms, double gain,
+                            std::uint64_t seed, RngStream stream, std::int64_t frame,
+                            Image<std::uint8_t>& out) const {
+  const Sensor& sn = camera_.sensor;
+  const auto k = static_cast<float>(sn.sensitivity_e_per_nit_ms * exposure_ms);
+  const auto full = static_cast<float>(sn.full_well_e);
+  const auto read = static_cast<float>(sn.read_noise_e);
+  const auto dn_per_e = static_cast<float>(gain * 255.0 / sn.full_well_e);
+  const auto black = static_cast<float>(sn.black_level_dn);
+  const bool noisy = sn.noise == NoiseMode::kOn;
+  // One hash of (seed, stream, frame) per frame, then SplitMix64 steps per pixel: a pure
+  // function of the pixel index, so noise never depends on evaluation order.
+  const std::uint64_t base = counter_hash(seed, static_cast<std::uint64_t>(stream),
+                                          static_cast<std::uint64_t>(frame), 0);
+  const int w = radiance.width(), h = radiance.height();
+  for (int y = 0; y < h; ++y) {
+    const float* L = radiance.row(y);
+    std::uint8_t* o = out.row(y);
+    const std::uint64_t row_base = base + static_cast<std::uint64_t>(y) * static_cast<std::uint64_t>(w) * 0x9e3779b97f4a7c15ULL;
+    for (int x = 0; x < w; ++x) {
+      float e = L[x] * k;  // mean photo-electrons
+      if (noisy) {
+        const std::uint64_t bits = mix64(row_base + static_cast<std::uint64_t>(x) * 0x9e3779b97f4a7c15ULL);
+        // Shot noise: Poisson, here Gaussian with variance equal to the mean (the mean is tens
+        // of electrons at least wherever it matters); then the well clips; then read noise.
+        e += std::sqrt(e) * normal_(static_cast<std::uint32_t>(bits));
+        e = std::clamp(e, 0.0f, full);
+        e += read * normal_(static_cast<std::uint32_t>(bits >> 32));
+      } else {
+        e = std::min(e, full);
+      }
+      const float dn = black + dn_per_e * e;
+      // Round to nearest after clamping (dn >= 0 here, so +0.5 and truncation round).
+      o[x] = static_cast<std::uint8_t>(std::clamp(dn, 0.0f, 255.0f) + 0.5f);
+    }
+  }
+}
+
+void Renderer::render(const Pose2D& robot_pose, std::uint64_t seed, std::int64_t frame,
+                      StereoRender& out) {
+  const Pose2D cam = robot_pose.compose(camera_.mount().planar());
+  const Point2 F{std::cos(cam.theta_rad), std::sin(cam.theta_rad)};
+  const Point2 R{F.y, -F.x};  // the camera's +x (right) on the floor plan
+  left_.F = right_.F = F;
+  left_.R = right_.R = R;
+  const Point2 lo{cam.x_mm, cam.y_mm};
+  const Point2 ro = lo + camera_.baseline_mm * R;
+  setup_view(left_, lo);
+  setup_view(right_, ro);
+  out.left_camera = cam;
+
+  const int W = camera_.width, H = camera_.height;
+  for (Image<float>* img : {&out.left_radiance, &out.right_radiance, &out.disparity, &out.depth_mm}) {
+    if (img->width() != W || img->height() != H) img->resize(W, H);
+  }
+  for (Image<std::uint8_t>* img : {&out.left, &out.right}) {
+    if (img->width() != W || img->height() != H) img->resize(W, H);
+  }
+  out.left_hits.resize(static_cast<std::size_t>(W) * static_cast<std::size_t>(H));
+  out.left_radiance.fill(0.0f);
+  out.right_radiance.fill(0.0f);
+  trace(left_, sub_x_, sub_y_, static_cast<int>(TraceMode::kShade), out, &out.left_radiance,
+        nullptr, nullptr, nullptr);
+  trace(right_, sub_x_, sub_y_, static_cast<int>(TraceMode::kShade), out, &out.right_radiance,
+        nullptr, nullptr, nullptr);
+  trace(left_, centre_x_, centre_y_, static_cast<int>(TraceMode::kTruth), out, nullptr,
+        &out.disparity, &out.depth_mm, &out.left_hits);
+  if (options_.right_truth == RightTruth::kOn) {
+    if (out.right_disparity.width() != W || out.right_disparity.height() != H) {
+      out.right_disparity.resize(W, H);
+    }
+    trace(right_, centre_x_, centre_y_, static_cast<int>(TraceMode::kTruth), out, nullptr,
+          &out.right_disparity, nullptr, nullptr);
+  }
+
+  // Exposure: like the camera's auto exposure, meter the mean of the left view, lengthen the
+  // exposure up to its limit, then raise the gain. In dim scenes that leaves few electrons per
+  // pixel and the noise shows; that is the point.
+  const Sensor& sn = camera_.sensor;
+  double t_ms = sn.exposure_ms, gain = sn.gain;
+  if (sn.exposure == ExposureMode::kAuto) {
+    double sum = 0;
+    for (int y = 0; y < H; ++y) {
+      const float* r = out.left_radiance.row(y);
+      for (int x = 0; x < W; ++x) sum += r[x];
+    }
+    const double mean_nit = sum / (static_cast<double>(W) * H);
+    const double target_e = (sn.target_level_dn - sn.black_level_dn) * sn.full_well_e / 255.0;
+    const double e_per_ms = mean_nit * sn.sensitivity_e_per_nit_ms;
+    t_ms = e_per_ms > 0 ? std::min(sn.max_exposure_ms, target_e / e_per_ms) : sn.max_exposure_ms;
+    gain = e_per_ms > 0 ? std::clamp(target_e / (e_per_ms * t_ms), 1.0, sn.max_gain) : sn.max_gain;
+  }
+  out.exposure_ms = t_ms;
+  out.gain = gain;
+  apply_sensor(out.left_radiance, t_ms, gain, seed, RngStream::kLeftNoise, frame, out.left);
+  apply_sensor(out.right_radiance, t_ms, gain, seed, RngStream::kRightNoise, frame, out.right);
+}
+
+}  // namespace stereomap::sim
