@@ -1,0 +1,435 @@
+#include "stereomap/io/dataset.h"
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <sstream>
+
+#include "stereomap/core/files.h"
+#include "stereomap/io/images.h"
+
+namespace stereomap::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kPosesHeader =
+    "frame,time_s,x_mm,y_mm,theta_deg,true_x_mm,true_y_mm,true_theta_deg";
+
+std::string fixed(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+std::vector<std::string> split(const std::string& line, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : line) {
+    if (c == sep) {
+      out.push_back(cur);
+      cur.clear();
+    } else if (c != '\r') {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+// Parses a whole field as a number; "nan", "inf" and trailing junk are rejected.
+bool parse_number(const std::string& s, double& out) {
+  if (s.empty()) return false;
+  const char* b = s.data();
+  const char* e = s.data() + s.size();
+  auto [p, ec] = std::from_chars(b, e, out);
+  return ec == std::errc() && p == e && std::isfinite(out);
+}
+
+// A CSV file split into lines, knowing whether the last one was cut short (no newline).
+struct CsvText {
+  std::vector<std::string> lines;
+  std::vector<int> numbers;  // 1-based line numbers in the file
+  bool last_unterminated = false;
+};
+
+Expected<CsvText> read_csv(const fs::path& path) {
+  auto text = read_file(path);
+  if (!text) return text.status();
+  CsvText csv;
+  std::string cur;
+  int line = 1;
+  for (char c : *text) {
+    if (c == '\n') {
+      csv.lines.push_back(cur);
+      csv.numbers.push_back(line);
+      cur.clear();
+      ++line;
+    } else {
+      cur += c;
+    }
+  }
+  if (!cur.empty()) {
+    csv.lines.push_back(cur);
+    csv.numbers.push_back(line);
+    csv.last_unterminated = true;
+  }
+  return csv;
+}
+
+}  // namespace
+
+std::string frame_stem(int index) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%06d", index);
+  return buf;
+}
+
+Expected<DatasetWriter> DatasetWriter::create(const fs::path& dir, const Calibration& calib,
+                                              const std::optional<SonarSetup>& sonar,
+                                              OverwriteMode mode) {
+  std::error_code ec;
+  if (fs::exists(dir / "poses.csv", ec) && mode == OverwriteMode::kRefuse) {
+    return Status::error(dir.string() + ": already holds a data set (poses.csv); choose another "
+                         "folder or allow overwriting");
+  }
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
+    return Status::error(dir.string() + ": exists and is not a folder");
+  }
+  for (const char* sub : {"left", "right", "gt/disparity", "gt/depth"}) {
+    fs::create_directories(dir / sub, ec);
+    if (ec) return Status::error((dir / sub).string() + ": cannot create: " + ec.message());
+  }
+  Calibration c = calib;
+  c.rectified = true;
+  STEREOMAP_RETURN_IF_ERROR(write_calibration(dir / "calib.yaml", c));
+  DatasetWriter w;
+  w.dir_ = dir;
+  w.calib_ = c;
+  w.sonar_ = sonar;
+  w.poses_ = std::make_unique<std::ofstream>(dir / "poses.csv", std::ios::trunc);
+  if (!*w.poses_) {
+    return Status::error((dir / "poses.csv").string() + ": cannot open for writing: " +
+                         std::strerror(errno));
+  }
+  *w.poses_ << kPosesHeader << "\n" << std::flush;
+  if (sonar) {
+    w.sonar_csv_ = std::make_unique<std::ofstream>(dir / "sonar.csv", std::ios::trunc);
+    if (!*w.sonar_csv_) {
+      return Status::error((dir / "sonar.csv").string() + ": cannot open for writing");
+    }
+    auto& o = *w.sonar_csv_;
+    o << "# stereomap-sonar 1 cone_deg=" << sonar->cone_deg
+      << " min_range_mm=" << sonar->min_range_mm << " max_range_mm=" << sonar->max_range_mm
+      << " no_echo=-1\n";
+    for (std::size_t i = 0; i < sonar->transducers.size(); ++i) {
+      const SonarTransducer& t = sonar->transducers[i];
+      o << "# transducer " << i << " x_mm=" << t.x_mm << " y_mm=" << t.y_mm
+        << " yaw_deg=" << t.yaw_deg << "\n";
+    }
+    o << "frame,time_s";
+    for (std::size_t i = 0; i < sonar->transducers.size(); ++i) o << ",s" << i << "_mm";
+    o << "\n" << std::flush;
+  } else {
+    fs::remove(dir / "sonar.csv", ec);
+  }
+  return w;
+}
+
+Status DatasetWriter::write_frame(const DatasetFrame& f, const cv::Mat& left,
+                                  const cv::Mat& right, const cv::Mat& gt_disparity,
+                                  const cv::Mat& gt_depth_mm,
+                                  const std::vector<double>* sonar_ranges_mm) {
+  for (const cv::Mat* m : {&left, &right}) {
+    if (m->type() != CV_8UC1 || m->cols != calib_.image_width || m->rows != calib_.image_height) {
+      return Status::error("frame " + std::to_string(f.index) + ": images must be 8-bit gray " +
+                           std::to_string(calib_.image_width) + "x" +
+                           std::to_string(calib_.image_height));
+    }
+  }
+  const std::string stem = frame_stem(f.index) + ".png";
+  STEREOMAP_RETURN_IF_ERROR(write_image(dir_ / "left" / stem, left));
+  STEREOMAP_RETURN_IF_ERROR(write_image(dir_ / "right" / stem, right));
+  if (!gt_disparity.empty()) {
+    STEREOMAP_RETURN_IF_ERROR(write_disparity_png(dir_ / "gt" / "disparity" / stem, gt_disparity));
+  }
+  if (!gt_depth_mm.empty()) {
+    // Depth as 16-bit millimetres (0 = nothing hit, saturates at 65.535 m).
+    cv::Mat d16;
+    gt_depth_mm.convertTo(d16, CV_16U, 1.0, 0.0);
+    STEREOMAP_RETURN_IF_ERROR(write_image(dir_ / "gt" / "depth" / stem, d16));
+  }
+  // The CSV lines go last, so every line on disk has its images.
+  std::string line = std::to_string(f.index) + "," + fixed(f.time_s, 4) + "," +
+                     fixed(f.odometry.x_mm, 3) + "," + fixed(f.odometry.y_mm, 3) + "," +
+                     fixed(rad_to_deg(f.odometry.theta_rad), 4);
+  if (f.truth) {
+    line += "," + fixed(f.truth->x_mm, 3) + "," + fixed(f.truth->y_mm, 3) + "," +
+            fixed(rad_to_deg(f.truth->theta_rad), 4);
+  } else {
+    line += ",,,";
+  }
+  *poses_ << line << "\n" << std::flush;
+  if (!*poses_) return Status::error((dir_ / "poses.csv").string() + ": write failed");
+  if (sonar_csv_) {
+    if (sonar_ranges_mm == nullptr || sonar_ranges_mm->size() != sonar_->transducers.size()) {
+      return Status::error("frame " + std::to_string(f.index) + ": needs " +
+                           std::to_string(sonar_->transducers.size()) + " sonar readings");
+    }
+    std::string s = std::to_string(f.index) + "," + fixed(f.time_s, 4);
+    for (double r : *sonar_ranges_mm) s += "," + (r < 0 ? std::string("-1") : fixed(r, 1));
+    *sonar_csv_ << s << "\n" << std::flush;
+    if (!*sonar_csv_) return Status::error((dir_ / "sonar.csv").string() + ": write failed");
+  }
+  ++frames_;
+  return Status::ok();
+}
+
+Status DatasetWriter::write_extra(const fs::path& relative, const std::string& bytes) {
+  std::error_code ec;
+  fs::create_directories((dir_ / relative).parent_path(), ec);
+  return write_file_atomically(dir_ / relative, bytes);
+}
+
+fs::path Dataset::image_path(const std::string& side, int index) const {
+  return dir_ / side / (frame_stem(index) + ".png");
+}
+
+Expected<Dataset> Dataset::open(const fs::path& dir, const DatasetReadOptions& options) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return Status::error(dir.string() + ": no such folder");
+  Dataset d;
+  d.dir_ = dir;
+  auto calib = read_calibration(dir / "calib.yaml");
+  if (!calib) return calib.status();
+  d.calib_ = *calib;
+
+  // poses.csv: columns by header name, so files without the truth columns work too.
+  const fs::path poses_path = dir / "poses.csv";
+  auto csv = read_csv(poses_path);
+  if (!csv) return csv.status();
+  const std::string pname = poses_path.string();
+  if (csv->lines.empty()) return Status::error(pname + ": empty (needs a header line)");
+  const std::vector<std::string> header = split(csv->lines[0], ',');
+  std::map<std::string, std::size_t> col;
+  for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+  for (const char* need : {"frame", "time_s", "x_mm", "y_mm", "theta_deg"}) {
+    if (!col.count(need)) {
+      return Status::error(pname + ":1: header lacks column " + need + " (expected " +
+                           kPosesHeader + ")");
+    }
+  }
+  const bool truth_cols = col.count("true_x_mm") && col.count("true_y_mm") &&
+                          col.count("true_theta_deg");
+  for (std::size_t li = 1; li < csv->lines.size(); ++li) {
+    const std::string& line = csv->lines[li];
+    const std::string where = pname + ":" + std::to_string(csv->numbers[li]);
+    if (line.empty()) continue;
+    const std::vector<std::string> f = split(line, ',');
+    const bool last = li + 1 == csv->lines.size();
+    auto bad = [&](const std::string& why) -> Status {
+      return Status::error(where + ": " + why);
+    };
+    Status problem;
+    if (f.size() != header.size()) {
+      problem = bad("has " + std::to_string(f.size()) + " fields, the header has " +
+                    std::to_string(header.size()));
+    }
+    DatasetFrame fr;
+    double v[5] = {0, 0, 0, 0, 0};
+    const char* names[5] = {"frame", "time_s", "x_mm", "y_mm", "theta_deg"};
+    for (int k = 0; k < 5 && problem.is_ok(); ++k) {
+      const std::string& s = f[col[names[k]]];
+      if (!parse_number(s, v[k])) {
+        problem = bad(std::string(names[k]) + " = \"" + s + "\": not a finite number");
+      }
+    }
+    if (problem.is_ok() && (v[0] != std::floor(v[0]) || v[0] < 0 || v[0] > 99999999)) {
+      problem = bad("frame = " + f[col["frame"]] + ": must be a whole number >= 0");
+    }
+    if (problem.is_ok()) {
+      fr.index = static_cast<int>(v[0]);
+      fr.time_s = v[1];
+      fr.odometry = {v[2], v[3], deg_to_rad(v[4])};
+      if (truth_cols) {
+        const std::string &a = f[col["true_x_mm"]], &b = f[col["true_y_mm"]],
+                          &c = f[col["true_theta_deg"]];
+        if (!(a.empty() && b.empty() && c.empty())) {
+          double t[3];
+          const std::string* fs3[3] = {&a, &b, &c};
+          const char* tn[3] = {"true_x_mm", "true_y_mm", "true_theta_deg"};
+          for (int k = 0; k < 3 && problem.is_ok(); ++k) {
+            if (!parse_number(*fs3[k], t[k])) {
+              problem = bad(std::string(tn[k]) + " = \"" + *fs3[k] + "\": not a finite number");
+            }
+          }
+          if (problem.is_ok()) fr.truth = Pose2D{t[0], t[1], deg_to_rad(t[2])};
+        }
+      }
+      if (problem.is_ok() && !d.frames_.empty()) {
+        if (fr.index <= d.frames_.back().index) {
+          problem = bad("frame " + std::to_string(fr.index) + " does not follow frame " +
+                        std::to_string(d.frames_.back().index));
+        } else if (fr.time_s < d.frames_.back().time_s) {
+          problem = bad("time_s goes backwards");
+        }
+      }
+    }
+    if (!problem.is_ok()) {
+      // A kill while the writer appended leaves a last line without its newline: keep what
+      // came before it and say so, unless asked to be strict.
+      if (last && csv->last_unterminated &&
+          options.truncated_tail == TruncatedTail::kDropAndNote) {
+        d.notes_.push_back(where + ": last line is cut short; ignored (" + problem.message() +
+                           ")");
+        break;
+      }
+      return problem;
+    }
+    d.has_truth_ = d.frames_.empty() ? fr.truth.has_value() : (d.has_truth_ && fr.truth);
+    d.frames_.push_back(fr);
+  }
+  if (d.frames_.empty()) return Status::error(pname + ": no frames");
+
+  // sonar.csv, optional.
+  const fs::path sonar_path = dir / "sonar.csv";
+  if (fs::exists(sonar_path, ec)) {
+    auto sc = read_csv(sonar_path);
+    if (!sc) return sc.status();
+    const std::string sname = sonar_path.string();
+    SonarSetup setup;
+    bool have_header = false;
+    std::size_t columns = 0;
+    for (std::size_t li = 0; li < sc->lines.size(); ++li) {
+      const std::string& line = sc->lines[li];
+      const std::string where = sname + ":" + std::to_string(sc->numbers[li]);
+      if (line.empty()) continue;
+      if (line[0] == '#') {
+        std::istringstream in(line.substr(1));
+        std::string word;
+        in >> word;
+        std::map<std::string, double> kv;
+        std::string tok;
+        int id = -1;
+        if (word == "transducer") in >> id;
+        while (in >> tok) {
+          const auto eq = tok.find('=');
+          double val = 0;
+          if (eq != std::string::npos && parse_number(tok.substr(eq + 1), val)) {
+            kv[tok.substr(0, eq)] = val;
+          }
+        }
+        if (word == "stereomap-sonar") {
+          if (kv.count("cone_deg")) setup.cone_deg = kv["cone_deg"];
+          if (kv.count("min_range_mm")) setup.min_range_mm = kv["min_range_mm"];
+          if (kv.count("max_range_mm")) setup.max_range_mm = kv["max_range_mm"];
+        } else if (word == "transducer") {
+          if (id != static_cast<int>(setup.transducers.size()) || !kv.count("x_mm") ||
+              !kv.count("y_mm") || !kv.count("yaw_deg")) {
+            return Status::error(where + ": transducer line must be \"# transducer " +
+                                 std::to_string(setup.transducers.size()) +
+                                 " x_mm=.. y_mm=.. yaw_deg=..\"");
+          }
+          setup.transducers.push_back({kv["x_mm"], kv["y_mm"], kv["yaw_deg"]});
+        }
+        continue;
+      }
+      const std::vector<std::string> f = split(line, ',');
+      if (!have_header) {
+        if (f.size() < 3 || f[0] != "frame" || f[1] != "time_s") {
+          return Status::error(where + ": header must be frame,time_s,s0_mm,...");
+        }
+        columns = f.size();
+        if (columns - 2 != setup.transducers.size()) {
+          return Status::error(where + ": " + std::to_string(columns - 2) +
+                               " range columns but " + std::to_string(setup.transducers.size()) +
+                               " transducer lines");
+        }
+        have_header = true;
+        continue;
+      }
+      const bool last = li + 1 == sc->lines.size();
+      Status problem;
+      SonarFrame sf;
+      if (f.size() != columns) {
+        problem = Status::error(where + ": has " + std::to_string(f.size()) +
+                                " fields, the header has " + std::to_string(columns));
+      }
+      double fi = 0;
+      if (problem.is_ok() && (!parse_number(f[0], fi) || !parse_number(f[1], sf.time_s))) {
+        problem = Status::error(where + ": frame and time_s must be finite numbers");
+      }
+      for (std::size_t k = 2; k < f.size() && problem.is_ok(); ++k) {
+        double r = 0;
+        if (!parse_number(f[k], r) || (r < 0 && r != kNoEcho)) {
+          problem = Status::error(where + ": s" + std::to_string(k - 2) + "_mm = \"" + f[k] +
+                                  "\": must be a range in mm or -1 (no echo)");
+        }
+        sf.ranges_mm.push_back(r);
+      }
+      if (!problem.is_ok()) {
+        if (last && sc->last_unterminated &&
+            options.truncated_tail == TruncatedTail::kDropAndNote) {
+          d.notes_.push_back(where + ": last line is cut short; ignored");
+          break;
+        }
+        return problem;
+      }
+      sf.index = static_cast<int>(fi);
+      d.sonar_.push_back(std::move(sf));
+    }
+    if (!have_header) return Status::error(sname + ": no header line");
+    d.sonar_setup_ = setup;
+  }
+  return d;
+}
+
+Expected<StereoPair> Dataset::read_pair(int i) const {
+  if (i < 0 || i >= size()) {
+    return Status::error(dir_.string() + ": frame " + std::to_string(i) + " out of range [0, " +
+                         std::to_string(size()) + ")");
+  }
+  const int index = frames_[static_cast<std::size_t>(i)].index;
+  StereoPair p;
+  for (auto [side, dst] : {std::pair{"left", &p.left}, std::pair{"right", &p.right}}) {
+    const fs::path path = image_path(side, index);
+    auto img = read_gray(path);
+    if (!img) return img.status();
+    if (img->cols != calib_.image_width || img->rows != calib_.image_height) {
+      return Status::error(path.string() + ": is " + std::to_string(img->cols) + "x" +
+                           std::to_string(img->rows) + ", calib.yaml says " +
+                           std::to_string(calib_.image_width) + "x" +
+                           std::to_string(calib_.image_height));
+    }
+    *dst = *img;
+  }
+  return p;
+}
+
+bool Dataset::has_gt_disparity() const {
+  std::error_code ec;
+  return !frames_.empty() && fs::exists(image_path("gt/disparity", frames_.front().index), ec);
+}
+
+Expected<cv::Mat> Dataset::read_gt_disparity(int i) const {
+  if (i < 0 || i >= size()) return Status::error("frame " + std::to_string(i) + " out of range");
+  return read_disparity(image_path("gt/disparity", frames_[static_cast<std::size_t>(i)].index));
+}
+
+std::optional<fs::path> Dataset::gt_map_yaml() const {
+  std::error_code ec;
+  const fs::path p = dir_ / "gt" / "map.yaml";
+  return fs::exists(p, ec) ? std::optional<fs::path>(p) : std::nullopt;
+}
+
+std::optional<fs::path> Dataset::gt_visible_yaml() const {
+  std::error_code ec;
+  const fs::path p = dir_ / "gt" / "visible.yaml";
+  return fs::exists(p, ec) ? std::optional<fs::path>(p) : std::nullopt;
+}
+
+}  // namespace stereomap::io

@@ -1,0 +1,6 @@
+stereomap_add_module(sim
+  SOURCES scene.cpp builtin_scenes.cpp rng.cpp texture.cpp world.cpp renderer.cpp
+          trajectory.cpp sonar.cpp ground_truth.cpp simulate.cpp
+  DEPS stereomap::core stereomap::io nlohmann_json::nlohmann_json
+  TESTS scene_test.cpp renderer_test.cpp sensors_test.cpp ground_truth_test.cpp
+        simulate_test.cpp)
