@@ -30,10 +30,13 @@ GroundTruth GroundTruth::create(const World& world, const Scene& scene) {
     if (i >= 0 && j >= 0 && i < g.w_ && j < g.h_) g.full_(i, j) = kOccupied;
     return true;
   };
+  // Thickened across the segment only, so a wall ending at a doorway does not creep into it.
   auto mark_segment = [&](Point2 a, Point2 b) {
-    for (double dx : {-kDilateMm, kDilateMm})
-      for (double dy : {-kDilateMm, kDilateMm})
-        walk_cells({a.x + dx, a.y + dy}, {b.x + dx, b.y + dy}, origin, g.res_, mark);
+    const double len = std::hypot(b.x - a.x, b.y - a.y);
+    const Point2 n{-(b.y - a.y) / len * kDilateMm, (b.x - a.x) / len * kDilateMm};
+    walk_cells(a, b, origin, g.res_, mark);
+    walk_cells(a + n, b + n, origin, g.res_, mark);
+    walk_cells(a - n, b - n, origin, g.res_, mark);
   };
   for (const Prism& p : world.prisms) {
     if (!p.in_map) continue;

@@ -483,8 +483,13 @@ bool inside_convex(Point2 p, const std::vector<Point2>& poly) {
   return true;
 }
 
+// "field = value: rule" when the reason starts with the value, else "field: reason".
+std::string field_message(const std::string& path, const std::string& reason) {
+  return path + (reason.rfind("= ", 0) == 0 ? " " : ": ") + reason;
+}
+
 Status field_error(const std::string& path, const std::string& reason) {
-  return Status::error(path + ": " + reason);
+  return Status::error(field_message(path, reason));
 }
 
 Status check_material(const Scene& s, const std::string& name, const std::string& path) {
@@ -818,7 +823,7 @@ Expected<Scene> parse_scene(const std::string& text, const std::string& source) 
   try {
     scene = parse(root);
   } catch (const FieldError& e) {
-    return Status::error(source + ": " + e.path + ": " + e.reason);
+    return Status::error(source + ": " + field_message(e.path, e.reason));
   }
   Status st = validate(scene);
   if (!st) return Status::error(source + ": " + st.message());

@@ -179,7 +179,7 @@ enum class SpecularMode { kOn, kOff };
 /// The Pioneer sonar ring: first echo within each transducer's cone.
 struct SonarRing {
   bool enabled = true;
-  std::vector<Transducer> transducers;  ///< default: the P2-AT8's 16
+  std::vector<Transducer> transducers = pioneer_p2at8();  ///< default: the P2-AT8's 16
   double height_mm = 250.0;       ///< above the floor; (0, 5000]
   double cone_deg = 30.0;         ///< full opening angle; (0, 120]
   double min_range_mm = 150.0;    ///< [0, max_range_mm)

@@ -1,0 +1,153 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "stereomap/core/files.h"
+#include "stereomap/io/dataset.h"
+
+namespace stereomap::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+Calibration calib() {
+  Calibration c;
+  c.image_width = 8;
+  c.image_height = 6;
+  c.rectified = true;
+  c.rectified_intrinsics = {250, 250, 3.5, 2.5, 8, 6};
+  c.baseline_mm = 90;
+  c.mount = Mount{0, 216, 0, 470, 0};
+  return c;
+}
+
+SonarSetup ring() {
+  SonarSetup s;
+  s.transducers = {{100, 50, 90}, {120, 0, 0}};
+  return s;
+}
+
+// Writes a 3-frame data set and returns its folder.
+fs::path write_set(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("stereomap_dataset_test_" + name);
+  fs::remove_all(dir);
+  auto w = DatasetWriter::create(dir, calib(), ring(), OverwriteMode::kRefuse);
+  EXPECT_TRUE(w.has_value()) << w.status().message();
+  for (int i = 0; i < 3; ++i) {
+    cv::Mat l(6, 8, CV_8UC1, cv::Scalar(10 * i)), r(6, 8, CV_8UC1, cv::Scalar(5 * i));
+    cv::Mat d(6, 8, CV_32F, cv::Scalar(2.5 + i)), z(6, 8, CV_32F, cv::Scalar(1000.0f));
+    const std::vector<double> sonar = {1000.0 + i, kNoEcho};
+    DatasetFrame f{i, 0.1 * i, {10.0 * i, 1.0, 0.01 * i}, Pose2D{10.0 * i + 1, 1.5, 0.02 * i}};
+    EXPECT_TRUE(w->write_frame(f, l, r, d, z, &sonar).is_ok());
+  }
+  return dir;
+}
+
+void replace_file(const fs::path& p, const std::string& text) {
+  std::ofstream(p, std::ios::trunc) << text;
+}
+
+TEST(Dataset, WriterAndReaderRoundTrip) {
+  const fs::path dir = write_set("roundtrip");
+  auto ds = Dataset::open(dir);
+  ASSERT_TRUE(ds.has_value()) << ds.status().message();
+  ASSERT_EQ(ds->size(), 3);
+  EXPECT_TRUE(ds->notes().empty());
+  EXPECT_TRUE(ds->has_truth());
+  EXPECT_NEAR(ds->frames()[2].odometry.x_mm, 20.0, 1e-9);
+  EXPECT_NEAR(ds->frames()[2].odometry.theta_rad, 0.02, 1e-6);
+  EXPECT_NEAR(ds->frames()[2].truth->x_mm, 21.0, 1e-9);
+  EXPECT_NEAR(ds->frames()[1].time_s, 0.1, 1e-9);
+  ASSERT_TRUE(ds->sonar_setup().has_value());
+  ASSERT_EQ(ds->sonar_setup()->transducers.size(), 2u);
+  EXPECT_DOUBLE_EQ(ds->sonar_setup()->transducers[0].yaw_deg, 90);
+  ASSERT_EQ(ds->sonar().size(), 3u);
+  EXPECT_DOUBLE_EQ(ds->sonar()[2].ranges_mm[0], 1002.0);
+  EXPECT_DOUBLE_EQ(ds->sonar()[2].ranges_mm[1], kNoEcho);
+  auto p = ds->read_pair(2);
+  ASSERT_TRUE(p.has_value()) << p.status().message();
+  EXPECT_EQ(p->left.at<std::uint8_t>(0, 0), 20);
+  EXPECT_EQ(p->right.at<std::uint8_t>(5, 7), 10);
+  auto d = ds->read_gt_disparity(1);
+  ASSERT_TRUE(d.has_value());
+  EXPECT_FLOAT_EQ(d->at<float>(3, 3), 3.5f);
+  ASSERT_TRUE(ds->calibration().mount.has_value());
+  EXPECT_DOUBLE_EQ(ds->calibration().mount->offset_x_mm, 216);
+  // A second writer refuses to overwrite.
+  auto again = DatasetWriter::create(dir, calib(), std::nullopt, OverwriteMode::kRefuse);
+  EXPECT_FALSE(again.has_value());
+  fs::remove_all(dir);
+}
+
+TEST(Dataset, ErrorsNameTheFileAndLine) {
+  const fs::path dir = write_set("errors");
+  const fs::path poses = dir / "poses.csv";
+  const std::string good = *read_file(poses);
+  const std::string header = good.substr(0, good.find('\n') + 1);
+  const std::string p = poses.string();
+  struct Case {
+    std::string body;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"0,0.0,1,2,3,,,\n1,0.1,nan,2,3,,,\n",
+       p + ":3: x_mm = \"nan\": not a finite number"},
+      {"0,0.0,1,2\n1,0.1,1,2,3,,,\n", p + ":2: has 4 fields, the header has 8"},
+      {"0,0.0,1,2,3,,,\n0,0.1,1,2,3,,,\n", p + ":3: frame 0 does not follow frame 0"},
+      {"0,0.0,1,2,3,4,x,6\n", p + ":2: true_y_mm = \"x\": not a finite number"},
+      {"", p + ": no frames"},
+  };
+  for (const Case& c : cases) {
+    replace_file(poses, header + c.body);
+    auto ds = Dataset::open(dir);
+    ASSERT_FALSE(ds.has_value()) << c.body;
+    EXPECT_EQ(ds.status().message(), c.message);
+  }
+  replace_file(poses, "frame,time,x_mm\n0,0,0\n");
+  auto bad_header = Dataset::open(dir);
+  ASSERT_FALSE(bad_header.has_value());
+  EXPECT_NE(bad_header.status().message().find(p + ":1: header lacks column time_s"),
+            std::string::npos);
+
+  // A last line cut short (a run killed mid-write) is dropped with a note, or an error when
+  // asked to be strict.
+  replace_file(poses, good + "3,0.3,30.0");
+  auto tail = Dataset::open(dir);
+  ASSERT_TRUE(tail.has_value()) << tail.status().message();
+  EXPECT_EQ(tail->size(), 3);
+  ASSERT_EQ(tail->notes().size(), 1u);
+  EXPECT_EQ(tail->notes()[0].rfind(p + ":5: last line is cut short; ignored", 0), 0u);
+  auto strict = Dataset::open(dir, {TruncatedTail::kError});
+  ASSERT_FALSE(strict.has_value());
+  EXPECT_EQ(strict.status().message(), p + ":5: has 3 fields, the header has 8");
+
+  // A missing image is reported by the frame that needs it.
+  replace_file(poses, good);
+  fs::remove(dir / "right" / "000001.png");
+  auto ds = Dataset::open(dir);
+  ASSERT_TRUE(ds.has_value());
+  EXPECT_TRUE(ds->read_pair(0).has_value());
+  auto missing = ds->read_pair(1);
+  ASSERT_FALSE(missing.has_value());
+  EXPECT_EQ(missing.status().message(), (dir / "right" / "000001.png").string() + ": no such file");
+  EXPECT_FALSE(ds->read_pair(3).has_value());
+
+  // Sonar values and calib.yaml are checked too.
+  const std::string sonar = *read_file(dir / "sonar.csv");
+  replace_file(dir / "sonar.csv", sonar + "3,0.3,12,abc\n");
+  auto bad_sonar = Dataset::open(dir);
+  ASSERT_FALSE(bad_sonar.has_value());
+  EXPECT_EQ(bad_sonar.status().message(),
+            (dir / "sonar.csv").string() +
+                ":8: s1_mm = \"abc\": must be a range in mm or -1 (no echo)");
+  replace_file(dir / "sonar.csv", sonar);
+  fs::remove(dir / "calib.yaml");
+  auto no_calib = Dataset::open(dir);
+  ASSERT_FALSE(no_calib.has_value());
+  EXPECT_NE(no_calib.status().message().find("calib.yaml"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace stereomap::io
