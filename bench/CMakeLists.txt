@@ -5,3 +5,6 @@ function(stereomap_add_benchmark name)
   target_compile_definitions(${name} PRIVATE
     STEREOMAP_OPENCV_DATA="/usr/share/doc/opencv-doc/examples/data")
 endfunction()
+
+stereomap_add_benchmark(sim_bench sim_bench.cpp)
+target_link_libraries(sim_bench PRIVATE stereomap::sim)

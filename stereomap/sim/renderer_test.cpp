@@ -94,7 +94,9 @@ TEST(Renderer, FrontoParallelWallHasDisparityFBOverZ) {
       }
     EXPECT_GT(wall_pixels, 320 * 240 / 2);
     // The images really are shifted by that disparity: rows 20..100 are all wall.
-    EXPECT_NEAR(measured_shift(f, 20, 100, 40), expected, 0.1) << "Z = " << Z;
+    const double shift = measured_shift(f, 20, 100, 40);
+    std::printf("wall at %.0f mm: fx·B/Z %.4f px, image shift %.4f px\n", Z, expected, shift);
+    EXPECT_NEAR(shift, expected, 0.1) << "Z = " << Z;
   }
 }
 
@@ -136,6 +138,7 @@ TEST(Renderer, TexturesKeepTheirWorldSizeWithDistance) {
     const double expected = r.rig().intrinsics.fx * 215.0 / Zs[k];
     periods[k] = row_period(f.left_radiance, 40, 80, static_cast<int>(expected * 0.7),
                             static_cast<int>(expected * 1.3));
+    std::printf("bricks at %.0f mm: period %.2f px, f·215/Z %.2f px\n", Zs[k], periods[k], expected);
     EXPECT_NEAR(periods[k], expected, 0.03 * expected) << "Z = " << Zs[k];
   }
   EXPECT_NEAR(periods[0] / periods[1], 2.0, 0.06);

@@ -30,7 +30,7 @@ constexpr double to_unit(std::uint64_t h) {
 }
 
 /// Standard normal deviates from 32 random bits by a 4096-entry inverse-CDF table with linear
-/// interpolation on the low bits: exact quantiles at the knots, tails cut at about ±3.9σ.
+/// interpolation on the low bits: exact quantiles at the knots, tails cut at about ±3.7σ.
 /// Cheap enough for one or two per pixel per frame.
 class NormalTable {
  public:
