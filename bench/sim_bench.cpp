@@ -67,13 +67,13 @@ void BM_RenderPair_CorridorRight(benchmark::State& state) {
 BENCHMARK(BM_RenderPair_CorridorRight)->Unit(benchmark::kMillisecond);
 
 void BM_RenderPair_ClassroomTilted(benchmark::State& state) {
-  static Fixture f = make("classroom", 90, 20, 320, 240, RenderPath::kPerSample);
+  static Fixture f = make("classroom", 270, 20, 320, 240, RenderPath::kPerSample);
   run(state, f);
 }
 BENCHMARK(BM_RenderPair_ClassroomTilted)->Unit(benchmark::kMillisecond);
 
 void BM_RenderPair_ClassroomLevel(benchmark::State& state) {
-  static Fixture f = make("classroom", 90, 0, 320, 240, RenderPath::kColumns);
+  static Fixture f = make("classroom", 270, 0, 320, 240, RenderPath::kColumns);
   run(state, f);
 }
 BENCHMARK(BM_RenderPair_ClassroomLevel)->Unit(benchmark::kMillisecond);

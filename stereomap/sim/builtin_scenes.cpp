@@ -70,14 +70,17 @@ Fixture fixture(Point2 c, Point2 size, double cd) {
 // baseboards, a medium patterned carpet, fluorescent lights, trash cans and recycling bins, a
 // patterned sheet on one wall near the start, a more textured partition on the other, and two
 // open doorways. The hallway runs along +y (as in the thesis's figures, units of 100 mm) with the
-// robot driving up its centre line; the thesis's first run faced the camera right (pose 270).
+// robot driving up its centre line. The thesis's first run (its "pose 270") mapped the left wall
+// (fig. 4.1a: its poses count clockwise); stereomap's mount yaw counts counter-clockwise, so
+// the camera faces left: yaw 90.
 Scene corridor() {
   Scene s;
   s.name = "corridor";
   s.description =
       "Thesis experiment 1 (sec. 4.2): 66 ft x 5 ft hallway, white low-texture walls, dark "
       "baseboards, patterned carpet, trash cans and recycling bins, a patterned sheet and a "
-      "textured partition near the start, two open doorways; camera facing right (pose 270).";
+      "textured partition near the start, two open doorways; camera facing the left wall (the "
+      "thesis's run a, its pose 270).";
   s.materials = {
       mat("white_paint", MaterialKind::kPaint, 0.82, 0.02),
       mat("baseboard", MaterialKind::kBaseboard, 0.06),
@@ -124,7 +127,7 @@ Scene corridor() {
   s.lighting.fixtures.push_back(fixture({-half - depth / 2, 13000}, {600, 1200}, 1500));
   s.lighting.fixtures.push_back(fixture({half + depth / 2, 8700}, {600, 1200}, 1500));
   s.path.waypoints_mm = {{0, 0}, {0, 17500}};
-  s.camera.mount_yaw_deg = 270;
+  s.camera.mount_yaw_deg = 90;
   s.sonar.transducers = SonarRing::pioneer_p2at8();
   return s;
 }
@@ -195,15 +198,16 @@ Scene lobby() {
 
 // Thesis §4.4: room 322 of Bldg 641, 110 ft × 45 ft, patterned carpet, white low-texture walls,
 // dark baseboards, fluorescent lights, a false wall of tables about 4 ft in front of the walls
-// lining nearly the whole room; driven counter-clockwise with the camera facing left (pose 90)
-// and tilted up 20 degrees.
+// lining nearly the whole room; driven counter-clockwise with the thesis's pose 90, which is to the
+// right in its clockwise convention (fig. 4.1c): the camera faces out, at the tables 1.5 m away
+// and the wall 4 ft behind them (stereomap yaw 270), tilted up 20 degrees.
 Scene classroom() {
   Scene s;
   s.name = "classroom";
   s.description =
       "Thesis experiment 3 (sec. 4.4): a 110 ft x 45 ft classroom with a false wall of tables "
-      "about 4 ft in front of the walls; driven counter-clockwise, camera left (pose 90), tilted "
-      "up 20 degrees.";
+      "about 4 ft in front of the walls; driven counter-clockwise, camera facing out at the "
+      "tables (the thesis's pose 90), tilted up 20 degrees.";
   s.materials = {
       mat("white_paint", MaterialKind::kPaint, 0.8, 0.02),
       mat("baseboard", MaterialKind::kBaseboard, 0.06),
@@ -261,7 +265,7 @@ Scene classroom() {
   // Counter-clockwise loop 1.5 m inside the tables' front edges.
   const double m = front + 1500;
   s.path.waypoints_mm = {{m, m}, {L - m, m}, {L - m, Wd - m}, {m, Wd - m}, {m, m}};
-  s.camera.mount_yaw_deg = 90;
+  s.camera.mount_yaw_deg = 270;
   s.camera.tilt_deg = 20;
   s.sonar.transducers = SonarRing::pioneer_p2at8();
   return s;

@@ -70,7 +70,8 @@ GroundTruth GroundTruth::create(const World& world, const Scene& scene) {
       }
     }
   }
-  // Free space: flood fill from the path's waypoints through cells no wall or box touches.
+  // Free space: flood fill from the path's waypoints through cells no wall or box touches, kept
+  // within the extent of the walls (a doorway to nowhere must not make the outside free).
   std::vector<std::pair<int, int>> stack;
   for (Point2 p : scene.path.waypoints_mm) {
     const int i = static_cast<int>(std::floor((p.x - origin.x) / g.res_));
@@ -88,6 +89,11 @@ GroundTruth GroundTruth::create(const World& world, const Scene& scene) {
     for (int k = 0; k < 4; ++k) {
       if (ni[k] < 0 || nj[k] < 0 || ni[k] >= g.w_ || nj[k] >= g.h_) continue;
       if (g.full_(ni[k], nj[k]) != kUnknown) continue;
+      const double cx = origin.x + (ni[k] + 0.5) * g.res_, cy = origin.y + (nj[k] + 0.5) * g.res_;
+      if (cx < world.bounds_min.x || cx > world.bounds_max.x || cy < world.bounds_min.y ||
+          cy > world.bounds_max.y) {
+        continue;
+      }
       g.full_(ni[k], nj[k]) = kFree;
       stack.emplace_back(ni[k], nj[k]);
     }

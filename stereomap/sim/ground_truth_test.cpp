@@ -48,8 +48,9 @@ TEST(GroundTruth, WallsAndDoorwaysRasteriseAsDrawn) {
   }
   for (int j = 1; j <= 5; ++j)
     for (int i = 1; i <= 8; ++i) EXPECT_EQ(cell(i, j), 1) << i << "," << j;
-  // The doorway lets the flood fill out: free space continues above the room.
-  EXPECT_EQ(cell(5, 8), 1);
+  // Free space stops at the walls' extent: through the doorway to nowhere is unknown.
+  EXPECT_EQ(cell(5, 8), 0);
+  EXPECT_EQ(cell(-3, 3), 0);
 }
 
 TEST(GroundTruth, VisibleIsASubsetOfTheFullMap) {

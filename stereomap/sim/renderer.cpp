@@ -309,17 +309,10 @@ void Renderer::setup_view(View& v, Point2 origin) const {
   }
 }
 
-namespace {
-enum class TraceMode { kShade, kTruth };
-}
-
 void Renderer::trace(const View& v, const std::vector<double>& xs, const std::vector<double>& ys,
-                     int mode_int, StereoRender& out, Image<float>* radiance,
-                     Image<float>* disparity, Image<float>* depth,
-                     std::vector<PixelHit>* hits) {
-  (void)out;
+                     TraceMode mode, Image<float>* radiance, Image<float>* disparity,
+                     Image<float>* depth, std::vector<PixelHit>* hits) {
   const World& w = *world_;
-  const auto mode = static_cast<TraceMode>(mode_int);
   const int n = mode == TraceMode::kShade ? camera_.supersample : 1;
   // The footprint used for texture filtering is the spacing of the sub-pixel rays.
   const double dxn = 1.0 / (fx_ * camera_.supersample);
@@ -486,17 +479,17 @@ void Renderer::render(const Pose2D& robot_pose, std::uint64_t seed, std::int64_t
   out.left_hits.resize(static_cast<std::size_t>(W) * static_cast<std::size_t>(H));
   out.left_radiance.fill(0.0f);
   out.right_radiance.fill(0.0f);
-  trace(left_, sub_x_, sub_y_, static_cast<int>(TraceMode::kShade), out, &out.left_radiance,
+  trace(left_, sub_x_, sub_y_, TraceMode::kShade, &out.left_radiance,
         nullptr, nullptr, nullptr);
-  trace(right_, sub_x_, sub_y_, static_cast<int>(TraceMode::kShade), out, &out.right_radiance,
+  trace(right_, sub_x_, sub_y_, TraceMode::kShade, &out.right_radiance,
         nullptr, nullptr, nullptr);
-  trace(left_, centre_x_, centre_y_, static_cast<int>(TraceMode::kTruth), out, nullptr,
+  trace(left_, centre_x_, centre_y_, TraceMode::kTruth, nullptr,
         &out.disparity, &out.depth_mm, &out.left_hits);
   if (options_.right_truth == RightTruth::kOn) {
     if (out.right_disparity.width() != W || out.right_disparity.height() != H) {
       out.right_disparity.resize(W, H);
     }
-    trace(right_, centre_x_, centre_y_, static_cast<int>(TraceMode::kTruth), out, nullptr,
+    trace(right_, centre_x_, centre_y_, TraceMode::kTruth, nullptr,
           &out.right_disparity, nullptr, nullptr);
   }
 

@@ -118,8 +118,11 @@ class Renderer {
  private:
   Renderer() = default;
   void setup_view(View& v, Point2 origin) const;
+  // kShade: n×n rays per pixel into `radiance`; kTruth: one ray per pixel centre into
+  // `disparity`, `depth` and `hits` (each may be null).
+  enum class TraceMode { kShade, kTruth };
   void trace(const View& v, const std::vector<double>& xs, const std::vector<double>& ys,
-             int mode, StereoRender& out, Image<float>* radiance, Image<float>* disparity,
+             TraceMode mode, Image<float>* radiance, Image<float>* disparity,
              Image<float>* depth, std::vector<PixelHit>* hits);
   void apply_sensor(const Image<float>& radiance, double exposure_ms, double gain,
                     std::uint64_t seed, RngStream stream, std::int64_t frame,

@@ -561,7 +561,6 @@ Status validate(const Scene& s) {
       return field_error(p + ".scale_mm", "= " + fmt(m.scale_mm) + ": must be 0 or in [1, 5000]");
     }
   }
-  const double ceiling = s.ceiling.present ? s.ceiling.height_mm : 20000.0;
   for (std::size_t i = 0; i < s.walls.size(); ++i) {
     const Wall& w = s.walls[i];
     const std::string p = index("walls", i);
@@ -674,7 +673,6 @@ Status validate(const Scene& s) {
     }
     if (!(f.intensity_cd >= 0)) return field_error(fp + ".intensity_cd", "must be >= 0");
   }
-  (void)ceiling;
 
   // The camera.
   const CameraRig& c = s.camera;

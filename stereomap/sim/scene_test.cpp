@@ -37,7 +37,8 @@ TEST(BuiltinScenes, DimensionsFollowTheThesis) {
   ASSERT_TRUE(room.has_value());
   EXPECT_NEAR(polyline_length(room->walls[0].points), 2 * (110 + 45) * 304.8, 1e-6);
   EXPECT_DOUBLE_EQ(room->camera.tilt_deg, 20.0);
-  EXPECT_DOUBLE_EQ(room->camera.mount_yaw_deg, 90.0);
+  EXPECT_DOUBLE_EQ(room->camera.mount_yaw_deg, 270.0);  // the thesis's pose 90: to the right
+  EXPECT_DOUBLE_EQ(corridor->camera.mount_yaw_deg, 90.0);  // its pose 270: the left wall
 }
 
 // A small valid scene as JSON, to be broken one field at a time.

@@ -68,7 +68,7 @@ TEST(Simulate, WritesADataSetTheReaderOpens) {
   EXPECT_TRUE(ds->has_truth());
   EXPECT_TRUE(ds->calibration().rectified);
   ASSERT_TRUE(ds->calibration().mount.has_value());
-  EXPECT_NEAR(ds->calibration().mount->yaw_rad, deg_to_rad(270), 1e-9);
+  EXPECT_NEAR(ds->calibration().mount->yaw_rad, deg_to_rad(90), 1e-9);
   EXPECT_DOUBLE_EQ(ds->calibration().rig().intrinsics.fx, 50.0);  // 6 mm / (7.68 mm / 64)
   EXPECT_NEAR(ds->frames()[2].truth->y_mm, 60.0, 1e-3);
   ASSERT_TRUE(ds->sonar_setup().has_value());
@@ -79,7 +79,7 @@ TEST(Simulate, WritesADataSetTheReaderOpens) {
   EXPECT_EQ(pair->left.cols, 64);
   auto disp = ds->read_gt_disparity(0);
   ASSERT_TRUE(disp.has_value());
-  // Facing the right wall 762 mm away: f·B/Z = 50·90/762 px (stored to 1/256 px).
+  // Facing the left wall 762 mm away: f·B/Z = 50·90/762 px (stored to 1/256 px).
   EXPECT_NEAR(disp->at<float>(10, 32), 50.0 * 90 / 762, 1.0 / 256);
   EXPECT_TRUE(ds->gt_map_yaml().has_value());
   EXPECT_TRUE(ds->gt_visible_yaml().has_value());

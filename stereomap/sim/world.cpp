@@ -267,9 +267,7 @@ float World::emitted(double x, double y) const {
   return 0.0f;
 }
 
-float World::irradiance(const Scene& scene, Point2 p, double z, Point2 n2, double nz,
-                        int skip_prism) const {
-  (void)skip_prism;
+float World::irradiance(const Scene& scene, Point2 p, double z, Point2 n2, double nz) const {
   const double level = scene.lighting.level;
   double e = scene.lighting.ambient_lux * level;
   for (const Fixture& f : scene.lighting.fixtures) {
@@ -307,14 +305,14 @@ LightMap World::bake_face(const Scene& scene, Point2 origin, Point2 tangent, Poi
     for (int i = 0; i < m.nu; ++i) {
       const double u = std::clamp(i * su, 0.5, length - 0.5);
       const Point2 p = origin + u * tangent + kLightOffsetMm * normal;
-      m.lux[static_cast<std::size_t>(j * m.nu + i)] = irradiance(scene, p, z, normal, 0.0, -1);
+      m.lux[static_cast<std::size_t>(j * m.nu + i)] = irradiance(scene, p, z, normal, 0.0);
     }
   }
   return m;
 }
 
 LightMap World::bake_horizontal(const Scene& scene, Point2 lo, Point2 hi, double z,
-                                double normal_z, int skip_prism) const {
+                                double normal_z) const {
   LightMap m;
   m.nu = std::max(2, static_cast<int>(std::ceil((hi.x - lo.x) / light_step_mm)) + 1);
   m.nv = std::max(2, static_cast<int>(std::ceil((hi.y - lo.y) / light_step_mm)) + 1);
@@ -328,7 +326,7 @@ LightMap World::bake_horizontal(const Scene& scene, Point2 lo, Point2 hi, double
     for (int i = 0; i < m.nu; ++i) {
       const Point2 p{lo.x + i * su, lo.y + j * sv};
       m.lux[static_cast<std::size_t>(j * m.nu + i)] =
-          normal_z > 0 ? irradiance(scene, p, z + kLightOffsetMm, {0, 0}, 1.0, skip_prism)
+          normal_z > 0 ? irradiance(scene, p, z + kLightOffsetMm, {0, 0}, 1.0)
                        : static_cast<float>(scene.lighting.ambient_lux * scene.lighting.level);
     }
   }
@@ -361,13 +359,13 @@ void World::bake_light(const Scene& scene) {
         hy = std::max(hy, a.y);
       }
       surfaces[static_cast<std::size_t>(p.first_surface + p.vertex_count)].light =
-          bake_horizontal(scene, {lx, ly}, {hx, hy}, p.z_top, 1.0, static_cast<int>(pi));
+          bake_horizontal(scene, {lx, ly}, {hx, hy}, p.z_top, 1.0);
       Surface& under = surfaces[static_cast<std::size_t>(p.first_surface + p.vertex_count + 1)];
       under.light = LightMap{};
       under.light.lux = {ambient};  // lights are above: the underside gets only indirect light
     }
   }
-  floor.light = bake_horizontal(scene, bounds_min, bounds_max, 0.0, 1.0, -1);
+  floor.light = bake_horizontal(scene, bounds_min, bounds_max, 0.0, 1.0);
   ceiling.light = LightMap{};
   ceiling.light.lux = {ambient};  // fixtures point down: the ceiling gets only indirect light
 }

@@ -160,6 +160,7 @@ class World {
   }
 
   /// Whether the 3D segment from `a` (height za) to `b` (height zb) is blocked by any prism.
+  /// Used while baking light; not safe to call from several threads at once (scratch stamps).
   [[nodiscard]] bool occluded(Point2 a, double za, Point2 b, double zb) const;
 
   /// Material of the floor at (x, y) (regions, later ones win).
@@ -204,9 +205,9 @@ class World {
   [[nodiscard]] LightMap bake_face(const Scene& scene, Point2 origin, Point2 tangent,
                                    Point2 normal, double length, double z0, double z1) const;
   [[nodiscard]] LightMap bake_horizontal(const Scene& scene, Point2 lo, Point2 hi, double z,
-                                         double normal_z, int skip_prism) const;
-  [[nodiscard]] float irradiance(const Scene& scene, Point2 p, double z, Point2 n2, double nz,
-                                 int skip_prism) const;
+                                         double normal_z) const;
+  [[nodiscard]] float irradiance(const Scene& scene, Point2 p, double z, Point2 n2,
+                                 double nz) const;
 
   int floor_material_ = 0;
   std::vector<FloorPatch> floor_patches_;
