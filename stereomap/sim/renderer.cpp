@@ -369,11 +369,18 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
       column_start_[ci + 1] = static_cast<int>(column_hits_.size());
     }
     memos_.assign(column_hits_.size(), SideInfo{});
+    // For a level camera a ray's 2D part depends on its column only and its slope on its row
+    // only: build each once. (make_ray gives these same values: fwd is exactly 1.)
+    column_rays_.resize(xs.size());
+    for (std::size_t ci = 0; ci < xs.size(); ++ci) column_rays_[ci] = make_ray(v, xs[ci], 0.0).r;
     for (std::size_t ri = 0; ri < ys.size(); ++ri) {
+      const SampleRay row = make_ray(v, 0.0, ys[ri]);
+      Best row_best;
+      floor_or_ceiling(w, v, row, row_best);
       for (std::size_t ci = 0; ci < xs.size(); ++ci) {
-        const SampleRay s = make_ray(v, xs[ci], ys[ri]);
-        Best b;
-        floor_or_ceiling(w, v, s, b);
+        SampleRay s = row;
+        s.r = column_rays_[ci];
+        Best b = row_best;
         int best_k = -1;
         // Sorted by entry into the footprint, which bounds the entry into the prism from
         // below: once a footprint starts beyond the best hit so far, nothing later can win.

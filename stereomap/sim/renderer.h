@@ -141,6 +141,7 @@ class Renderer {
   std::vector<ColumnHit> column_hits_;
   std::vector<int> column_start_;
   std::vector<SideInfo> memos_;
+  std::vector<Ray2> column_rays_;
 };
 
 }  // namespace stereomap::sim
