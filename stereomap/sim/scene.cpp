@@ -835,36 +835,81 @@ Expected<Scene> load_scene(const std::filesystem::path& path) {
 }
 
 namespace {
-json point_json(Point2 p) { return json::array({p.x, p.y}); }
-json points_json(const std::vector<Point2>& pts) {
-  json a = json::array();
+using ojson = nlohmann::ordered_json;
+ojson point_json(Point2 p) { return ojson::array({p.x, p.y}); }
+ojson points_json(const std::vector<Point2>& pts) {
+  ojson a = ojson::array();
   for (Point2 p : pts) a.push_back(point_json(p));
   return a;
+}
+
+// Puts short innermost lists ([x, y] points) on one line, so scene files stay readable.
+std::string compact_lists(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (in_string) {
+      out += text[i];
+      if (text[i] == '\\' && i + 1 < text.size()) {
+        out += text[++i];
+      } else if (text[i] == '"') {
+        in_string = false;
+      }
+      continue;
+    }
+    if (text[i] == '"') in_string = true;
+    if (text[i] == '[') {
+      // Only lists of plain numbers: no nested list, object or string before the ']'.
+      const std::size_t close = text.find_first_of("[]{\"", i + 1);
+      if (close != std::string::npos && text[close] == ']') {
+        std::string inner;
+        bool space = false;
+        for (std::size_t k = i + 1; k < close; ++k) {
+          const char c = text[k];
+          if (c == ' ' || c == '\n') {
+            space = true;
+            continue;
+          }
+          if (space && !inner.empty() && inner.back() == ',') inner += ' ';
+          space = false;
+          inner += c;
+        }
+        if (inner.size() < 60) {
+          out += '[' + inner + ']';
+          i = close;
+          continue;
+        }
+      }
+    }
+    out += text[i];
+  }
+  return out;
 }
 }  // namespace
 
 std::string scene_to_json(const Scene& s) {
-  json j;
+  ojson j;
   j["format"] = kFormat;
   j["name"] = s.name;
   j["description"] = s.description;
-  json mats = json::array();
+  ojson mats = ojson::array();
   for (const Material& m : s.materials) {
     mats.push_back({{"name", m.name}, {"kind", name_of(m.kind, kKindNames)},
                     {"albedo", m.albedo}, {"contrast", m.contrast}, {"scale_mm", m.scale_mm},
                     {"seed", m.seed}});
   }
   j["materials"] = mats;
-  json walls = json::array();
+  ojson walls = ojson::array();
   for (const Wall& w : s.walls) {
-    json o = {{"points", points_json(w.points)}, {"height_mm", w.height_mm},
+    ojson o = {{"points", points_json(w.points)}, {"height_mm", w.height_mm},
               {"material", w.material}};
     if (w.baseboard_height_mm > 0) {
       o["baseboard_height_mm"] = w.baseboard_height_mm;
       o["baseboard_material"] = w.baseboard_material;
     }
     if (!w.decals.empty()) {
-      json ds = json::array();
+      ojson ds = ojson::array();
       for (const Decal& d : w.decals) {
         ds.push_back({{"material", d.material}, {"from_mm", d.from_mm}, {"to_mm", d.to_mm},
                       {"bottom_mm", d.bottom_mm}, {"top_mm", d.top_mm}});
@@ -872,7 +917,7 @@ std::string scene_to_json(const Scene& s) {
       o["decals"] = ds;
     }
     if (!w.doorways.empty()) {
-      json ds = json::array();
+      ojson ds = ojson::array();
       for (const Doorway& d : w.doorways) {
         ds.push_back({{"from_mm", d.from_mm}, {"to_mm", d.to_mm}, {"height_mm", d.height_mm}});
       }
@@ -881,15 +926,15 @@ std::string scene_to_json(const Scene& s) {
     walls.push_back(o);
   }
   j["walls"] = walls;
-  json boxes = json::array();
+  ojson boxes = ojson::array();
   for (const Box& b : s.boxes) {
-    json o = {{"footprint", points_json(b.footprint)}, {"bottom_mm", b.bottom_mm},
+    ojson o = {{"footprint", points_json(b.footprint)}, {"bottom_mm", b.bottom_mm},
               {"top_mm", b.top_mm}, {"material", b.material}};
     if (!b.top_material.empty()) o["top_material"] = b.top_material;
     boxes.push_back(o);
   }
   j["boxes"] = boxes;
-  json regions = json::array();
+  ojson regions = ojson::array();
   for (const FloorRegion& r : s.floor.regions) {
     regions.push_back({{"min_mm", point_json(r.min_mm)}, {"max_mm", point_json(r.max_mm)},
                        {"material", r.material}});
@@ -898,14 +943,14 @@ std::string scene_to_json(const Scene& s) {
   if (s.ceiling.present) {
     j["ceiling"] = {{"height_mm", s.ceiling.height_mm}, {"material", s.ceiling.material}};
   }
-  json fixtures = json::array();
+  ojson fixtures = ojson::array();
   for (const Fixture& f : s.lighting.fixtures) {
     fixtures.push_back({{"center_mm", point_json(f.center_mm)}, {"size_mm", point_json(f.size_mm)},
                         {"intensity_cd", f.intensity_cd}, {"height_mm", f.height_mm}});
   }
   j["lighting"] = {{"ambient_lux", s.lighting.ambient_lux}, {"level", s.lighting.level},
                    {"fixtures", fixtures}};
-  json path = {{"waypoints_mm", points_json(s.path.waypoints_mm)},
+  ojson path = {{"waypoints_mm", points_json(s.path.waypoints_mm)},
                {"speed_mm_s", s.path.speed_mm_s},
                {"turn_rate_deg_s", s.path.turn_rate_deg_s},
                {"frame_rate_hz", s.path.frame_rate_hz},
@@ -938,7 +983,7 @@ std::string scene_to_json(const Scene& s) {
         {"read_noise_e", n.read_noise_e},
         {"black_level_dn", n.black_level_dn},
         {"noise", name_of(n.noise, kNoiseNames)}}}};
-  json ts = json::array();
+  ojson ts = ojson::array();
   for (const Transducer& t : s.sonar.transducers) {
     ts.push_back({{"x_mm", t.x_mm}, {"y_mm", t.y_mm}, {"yaw_deg", t.yaw_deg}});
   }
@@ -957,7 +1002,7 @@ std::string scene_to_json(const Scene& s) {
                    {"heading_var_deg2_per_deg", s.odometry.heading_var_deg2_per_deg}};
   j["ground_truth"] = {{"resolution_mm", s.ground_truth.resolution_mm},
                        {"visible_range_mm", s.ground_truth.visible_range_mm}};
-  return j.dump(2) + "\n";
+  return compact_lists(j.dump(2)) + "\n";
 }
 
 }  // namespace stereomap::sim

@@ -24,6 +24,17 @@ TEST(BuiltinScenes, AllValidateAndRoundTripThroughJson) {
   EXPECT_FALSE(builtin_scene("atrium").has_value());
 }
 
+TEST(SceneFile, WritingKeepsStringsAndPutsPointsOnOneLine) {
+  auto s = builtin_scene("corridor");
+  ASSERT_TRUE(s.has_value());
+  s->description = "a [tricky]  \"description\", [1, 2]";
+  const std::string text = scene_to_json(*s);
+  EXPECT_NE(text.find("[-762.0, -1000.0]"), std::string::npos);  // a point on one line
+  auto back = parse_scene(text, "copy.json");
+  ASSERT_TRUE(back.has_value()) << back.status().message();
+  EXPECT_EQ(back->description, s->description);
+}
+
 TEST(BuiltinScenes, DimensionsFollowTheThesis) {
   auto corridor = builtin_scene("corridor");
   ASSERT_TRUE(corridor.has_value());
