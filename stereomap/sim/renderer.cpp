@@ -110,33 +110,41 @@ SideInfo side_info(const World& w, const View& v, const SampleRay& s, const Best
   return info;
 }
 
+// A vertical face's radiance from its height-independent part `info`.
+inline float shade_side(const World& w, const View& v, const SampleRay& s, const Best& b,
+                        SideInfo& info) {
+  const double z = v.h + b.t * s.dz;
+  const Surface& S = *info.surface;
+  // The same rule as World::wall_material, over the patches that cover this u.
+  int mat = S.material;
+  if (info.overflow) {
+    mat = w.wall_material(info.wall, S.material, info.u, z);
+  } else {
+    for (int k = 0; k < info.nbands; ++k) {
+      if (z >= info.bands[k].z0 && z < info.bands[k].z1) mat = info.bands[k].material;
+    }
+  }
+  const Texture& tex = w.textures[static_cast<std::size_t>(mat)];
+  const double dz_fp = info.dz_a + std::abs(s.dz) * info.dz_b;
+  if (info.cached_material != mat) {
+    info.tex_column = tex.u_column(info.u, tex.level_u(info.du));
+    info.cached_material = mat;
+  }
+  const float albedo = tex.sample_v(info.tex_column, z, tex.level_v(dz_fp));
+  return albedo * S.light.sample_v(info.light, z) * kInvPi;
+}
+
 // Radiance (cd/m²) seen along ray `s` that hit `b`.
 inline float shade(const World& w, const View& v, const SampleRay& s, const Best& b,
                    SideInfo* memo, double dxn, double dyn) {
   if (b.kind == HitKind::kNone) return 0.0f;
   if (b.kind == HitKind::kSide) {
-    SideInfo local;
-    SideInfo& info = memo != nullptr ? *memo : local;
-    if (!info.ready) info = side_info(w, v, s, b, dxn, dyn);
-    const double z = v.h + b.t * s.dz;
-    const Surface& S = *info.surface;
-    // The same rule as World::wall_material, over the patches that cover this u.
-    int mat = S.material;
-    if (info.overflow) {
-      mat = w.wall_material(info.wall, S.material, info.u, z);
-    } else {
-      for (int k = 0; k < info.nbands; ++k) {
-        if (z >= info.bands[k].z0 && z < info.bands[k].z1) mat = info.bands[k].material;
-      }
+    if (memo == nullptr) {
+      SideInfo local = side_info(w, v, s, b, dxn, dyn);
+      return shade_side(w, v, s, b, local);
     }
-    const Texture& tex = w.textures[static_cast<std::size_t>(mat)];
-    const double dz_fp = info.dz_a + std::abs(s.dz) * info.dz_b;
-    if (info.cached_material != mat) {
-      info.tex_column = tex.u_column(info.u, tex.level_u(info.du));
-      info.cached_material = mat;
-    }
-    const float albedo = tex.sample_v(info.tex_column, z, tex.level_v(dz_fp));
-    return albedo * S.light.sample_v(info.light, z) * kInvPi;
+    if (!memo->ready) *memo = side_info(w, v, s, b, dxn, dyn);
+    return shade_side(w, v, s, b, *memo);
   }
   // Horizontal faces: the floor, the ceiling, box tops and undersides, textured in world x, y.
   const Point2 p{s.r.o.x + b.t * s.r.d.x, s.r.o.y + b.t * s.r.d.y};
