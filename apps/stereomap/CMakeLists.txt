@@ -9,11 +9,12 @@ add_executable(stereomap
   cmd_merge.cpp
   cmd_planes.cpp
   cmd_rectify.cpp
+  cmd_run.cpp
   cmd_simulate.cpp
   cmd_view.cpp
 )
 target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::io
-  stereomap::stereo stereomap::vision stereomap::mapping stereomap::sim stereomap::viewer
+  stereomap::stereo stereomap::vision stereomap::mapping stereomap::pipeline stereomap::sim stereomap::viewer
   nlohmann_json::nlohmann_json stereomap_flags)
 target_include_directories(stereomap PRIVATE ${PROJECT_SOURCE_DIR})
 # The demo's input: the Aloe pair shipped with opencv-doc.

@@ -31,6 +31,10 @@ struct CommandSpec {
 
 std::vector<CommandSpec>& command_registry();
 
+/// A command that succeeded in part (e.g. `run` stopped by Ctrl-C after writing what it had)
+/// sets the exit code main returns for an ok Status; 0 when left alone.
+int& exit_code_for_success();
+
 struct CommandRegistrar {
   explicit CommandRegistrar(CommandSpec spec) { command_registry().push_back(std::move(spec)); }
 };

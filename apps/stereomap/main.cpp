@@ -17,6 +17,11 @@ std::vector<CommandSpec>& command_registry() {
   return registry;
 }
 
+int& exit_code_for_success() {
+  static int code = kExitOk;
+  return code;
+}
+
 namespace {
 
 // One line, no help dump: CLI11's messages already name the option and the rule.
@@ -73,7 +78,7 @@ int run_main(int argc, char** argv) {
       std::cerr << "stereomap " << sub->get_name() << ": " << msg << "\n";
       return kExitError;
     }
-    return kExitOk;
+    return exit_code_for_success();
   }
   return kExitError;
 }

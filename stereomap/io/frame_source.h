@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -21,6 +22,7 @@ struct StereoFrame {
   cv::Mat right;          ///< 8-bit gray, same size as left
   std::optional<Pose2D> odometry;  ///< robot pose from odometry; none for a static camera
   std::optional<Pose2D> truth;     ///< true robot pose, when the input knows it (simulator)
+  std::vector<double> sonar_mm;    ///< sonar ring ranges (0 = no echo); empty without sonar
   std::string name;       ///< what to call the frame in messages, e.g. "left/000012.png"
 };
 

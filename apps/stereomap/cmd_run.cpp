@@ -1,0 +1,233 @@
+// `stereomap run INPUT -o OUTDIR [--config FILE] [--preset NAME] [options]`: frames in, a map
+// out. The pipeline, the input readers and the run loop live in stereomap/pipeline; this file
+// parses options, handles Ctrl-C and the live viewer, and prints the summary.
+
+#include <signal.h>
+
+#include <atomic>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "apps/stereomap/command.h"
+#include "stereomap/core/cv_interop.h"
+#include "stereomap/pipeline/inputs.h"
+#include "stereomap/pipeline/runner.h"
+#include "stereomap/viewer/live_channel.h"
+#include "stereomap/viewer/server.h"
+#include "stereomap/viewer/thumbnail.h"
+#include "stereomap/viewer/url_paths.h"
+
+namespace stereomap::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};  // set by SIGINT/SIGTERM; the run loop checks it per frame
+
+extern "C" void on_stop_signal(int) { g_stop.store(true); }
+
+struct RunArgs {
+  std::vector<std::string> inputs;
+  std::string outdir;
+  std::string config;
+  std::string preset;
+  std::string calib;
+  std::string poses;
+  std::string matcher;
+  int max_disparity = 0;
+  std::optional<double> mount_yaw_deg;
+  long max_frames = -1;
+  bool strict = false;
+  bool realtime = false;
+  std::string debug_dir;
+  std::vector<long> debug_frames;
+  bool serve = false;
+  int port = 8080;
+  std::string bind = "127.0.0.1";
+  bool quiet = false;
+};
+
+Expected<pipeline::PipelineConfig> build_config(const RunArgs& a) {
+  pipeline::PipelineConfig config;
+  if (!a.config.empty()) {
+    auto c = pipeline::load_config(a.config);
+    if (!c) return c.status();
+    config = *c;
+    if (!a.preset.empty() && a.preset != config.preset) {
+      return Status::error("--preset " + a.preset + ": the config file says preset " +
+                           config.preset + "; give one or the other");
+    }
+  } else {
+    auto c = pipeline::preset(a.preset.empty() ? "default" : a.preset);
+    if (!c) return Status::error("--preset: " + c.status().message());
+    config = *c;
+  }
+  if (!a.matcher.empty()) {
+    auto k = stereo::parse_matcher_kind(a.matcher);
+    if (!k) return Status::error("--matcher: " + k.status().message());
+    config.matcher.kind = *k;
+  }
+  if (a.max_disparity > 0) config.matcher.max_disparity = a.max_disparity;
+  if (a.mount_yaw_deg) config.mount_yaw_deg = a.mount_yaw_deg;
+  STEREOMAP_RETURN_IF_ERROR(pipeline::validate(config));
+  return config;
+}
+
+void print_summary(const pipeline::RunSummary& s, const std::string& outdir) {
+  std::printf("frames %ld (skipped %ld)%s, %.1f fps, %.2f objects/frame, %.0f bytes/frame in map.cd\n",
+              s.frames, s.skipped, s.interrupted ? ", interrupted" : "", s.fps,
+              s.objects_per_frame, s.bytes_per_frame);
+  const auto frame = s.stages.find("frame");
+  if (frame != s.stages.end()) {
+    std::printf("per frame: mean %.2f ms, p50 %.2f ms, p99 %.2f ms (", frame->second.mean_ms,
+                frame->second.p50_ms, frame->second.p99_ms);
+    bool first = true;
+    for (const char* stage : {"match", "floor", "hss", "meld", "labels", "planes", "project",
+                              "rasterize", "grid"}) {
+      auto it = s.stages.find(stage);
+      if (it == s.stages.end()) continue;
+      std::printf("%s%s %.2f", first ? "" : ", ", stage, it->second.mean_ms);
+      first = false;
+    }
+    std::printf(")\n");
+  }
+  std::printf("wrote %s/{map.cd,map.pgm,map.yaml,detections.pgm,map.png,summary.json}%s\n",
+              outdir.c_str(), s.sonar ? " and sonar.sd, sonar.pgm" : "");
+}
+
+Status run_command(const RunArgs& a) {
+  auto config = build_config(a);
+  if (!config) return config.status();
+  pipeline::InputSpec spec;
+  spec.paths = a.inputs;
+  if (!a.calib.empty()) spec.calib = a.calib;
+  if (!a.poses.empty()) spec.poses_csv = a.poses;
+  auto input = pipeline::open_input(spec, *config);
+  if (!input) return input.status();
+  for (const auto& note : input->notes) std::cerr << "stereomap run: note: " << note << "\n";
+  auto pipe = pipeline::Pipeline::create(*config, input->rig, input->mount);
+  if (!pipe) return pipe.status();
+
+  pipeline::RunOptions options;
+  options.outdir = a.outdir;
+  options.bad_frames = a.strict ? pipeline::BadFramePolicy::kStop : pipeline::BadFramePolicy::kSkip;
+  options.realtime = a.realtime;
+  options.max_frames = a.max_frames;
+  options.ground_truth = input->ground_truth;
+  options.sonar_ring = input->sonar_ring;
+  options.input_name = input->name;
+  options.stop = &g_stop;
+  options.progress = !a.quiet;
+  if (!a.debug_dir.empty()) {
+    options.debug_dir = a.debug_dir;
+    if (!a.debug_frames.empty()) options.debug_frames = {a.debug_frames.begin(), a.debug_frames.end()};
+  }
+  options.on_warning = [](const std::string& msg) {
+    std::cerr << "stereomap run: skipped " << msg << "\n";
+  };
+
+  // Live viewer: a channel the loop pushes each written frame to, and a server on OUTDIR.
+  std::shared_ptr<viewer::LiveChannel> live;
+  std::unique_ptr<viewer::Server> server;
+  if (a.serve) {
+    std::error_code ec;
+    std::filesystem::create_directories(a.outdir, ec);
+    viewer::LiveChannelOptions lo;
+    lo.resolution_mm = static_cast<int>(config->grid.resolution_mm);
+    auto ch = viewer::LiveChannel::create(lo);
+    if (!ch) return ch.status();
+    live = *ch;
+    const StereoRig& rig = input->rig;
+    live->set_camera_fov({rad_to_deg(input->mount.yaw_rad),
+                          rad_to_deg(2 * std::atan(rig.intrinsics.width / (2 * rig.intrinsics.fx))),
+                          config->projection.max_range_mm});
+    viewer::ServerOptions so;
+    so.outdir = a.outdir;
+    so.port = a.port;
+    so.bind_address = a.bind;
+    if (!viewer::is_loopback_address(a.bind)) {
+      std::cerr << "stereomap run: warning: --bind " << a.bind
+                << " serves the map to other machines on the network\n";
+    }
+    auto s = viewer::Server::start(so, live);
+    if (!s) return s.status();
+    server = std::move(*s);
+    std::cerr << "stereomap run: live map at " << server->url() << "\n";
+    const int max_d = config->matcher.max_disparity;
+    options.on_frame = [live, max_d](const io::StereoFrame& frame,
+                                     const pipeline::FrameResult& r, const io::CdFrame& cd) {
+      viewer::LiveFrame lf;
+      lf.robot_x = cd.robot_x;
+      lf.robot_y = cd.robot_y;
+      lf.theta_deg = cd.robot_theta_deg;
+      for (const auto& obj : cd.objects) {
+        viewer::LiveObject object;
+        object.distance_mm = obj.distance_mm;
+        for (const auto& c : obj.cells) {
+          object.cells.push_back({c.x, c.y, static_cast<float>(c.probability)});
+        }
+        lf.objects.push_back(std::move(object));
+      }
+      live->push_frame(lf);
+      // Thumbnails a few times a second are all a page needs.
+      if (frame.index % 3 == 0) {
+        if (auto png = viewer::encode_png_thumbnail(as_view<std::uint8_t>(frame.left), {}); png) {
+          live->set_left_image_png(std::move(*png));
+        }
+        if (auto png = viewer::encode_png_thumbnail(r.disparity.view(), {320, 255.0 / max_d}); png) {
+          live->set_disparity_png(std::move(*png));
+        }
+      }
+    };
+  }
+
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  auto summary = pipeline::run(*pipe, *input->source, options);
+  if (live) live->close();
+  if (server) server->stop();
+  if (!summary) return summary.status();
+  if (!a.quiet) print_summary(*summary, a.outdir);
+  if (summary->interrupted) exit_code_for_success() = kExitInterrupted;
+  return Status::ok();
+}
+
+const CommandSpec kRun{
+    "run", "Map a data set, KITTI sequence, stereo pair or video into OUTDIR",
+    [](CLI::App& sub) -> Runner {
+      auto a = std::make_shared<RunArgs>();
+      sub.add_option("input", a->inputs,
+                     "Data set folder, KITTI folder, video file, camera:N, or LEFT RIGHT images")
+          ->required()
+          ->expected(1, 2);
+      sub.add_option("-o,--output", a->outdir, "Output folder (made if missing)")->required();
+      sub.add_option("--config", a->config, "YAML config (docs/configuration.md)");
+      sub.add_option("--preset", a->preset,
+                     "default | thesis-corridor | thesis-lowlight | thesis-open-area");
+      sub.add_option("--calib", a->calib, "calib.yaml for a stereo pair or a video");
+      sub.add_option("--poses", a->poses, "Odometry CSV (poses.csv layout) for a video");
+      sub.add_option("--matcher", a->matcher, "bt | opencv-bm | opencv-sgbm (overrides the config)");
+      sub.add_option("--max-disparity", a->max_disparity, "D, [1, 255] (overrides the config)");
+      sub.add_option("--mount-yaw-deg", a->mount_yaw_deg,
+                     "Camera yaw on the robot: 0 forward, 90 left, 270 right (overrides the input)");
+      sub.add_option("--max-frames", a->max_frames, "Stop after N frames");
+      sub.add_flag("--strict", a->strict, "Stop at the first bad frame instead of skipping it");
+      sub.add_flag("--realtime", a->realtime, "Pace frames at the input's rate");
+      sub.add_option("--debug-dir", a->debug_dir, "Write the stage pictures of --debug-frames here");
+      sub.add_option("--debug-frames", a->debug_frames, "Frame indexes for --debug-dir (default 0)")
+          ->delimiter(',');
+      sub.add_flag("--serve", a->serve, "Serve the live map viewer while mapping");
+      sub.add_option("--port", a->port, "Port for --serve (default 8080; 0 = any free)")
+          ->check(CLI::Range(0, 65535));
+      sub.add_option("--bind", a->bind, "Address for --serve (default 127.0.0.1)");
+      sub.add_flag("-q,--quiet", a->quiet, "No progress line and no summary");
+      return [a] { return run_command(*a); };
+    }};
+STEREOMAP_REGISTER_COMMAND(kRun);
+
+}  // namespace
+}  // namespace stereomap::cli

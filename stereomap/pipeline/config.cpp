@@ -1,0 +1,386 @@
+#include "stereomap/pipeline/config.h"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+namespace stereomap::pipeline {
+
+namespace {
+
+PipelineConfig thesis_base(const std::string& name, const std::string& vision_preset_name) {
+  PipelineConfig c;
+  c.preset = name;
+  c.matcher = *stereo::apply_matcher_preset("thesis");
+  c.vision = *vision::vision_preset(vision_preset_name);
+  c.distance = DistanceSource::kThesisTable;
+  c.projection.scaling = mapping::LateralScaling::kThesis;
+  // The thesis drew every detection and carved no free space.
+  c.projection.free_range_mm = 0.0;
+  c.overlay = false;
+  return c;
+}
+
+// --- YAML reading: every key is checked against the ones this field knows. ---
+
+class Reader {
+ public:
+  Reader(const std::string& file) : file_(file) {}
+
+  Status fail(const std::string& field, const std::string& what) const {
+    return Status::error(file_ + ": " + field + ": " + what);
+  }
+
+  /// Fails on keys of `node` that are not in `known`.
+  Status only(const YAML::Node& node, const std::string& path,
+              std::initializer_list<const char*> known) const {
+    if (!node.IsMap()) return fail(path.empty() ? "(top level)" : path, "must be a mapping");
+    std::set<std::string> k(known.begin(), known.end());
+    for (const auto& kv : node) {
+      const std::string key = kv.first.as<std::string>();
+      if (!k.count(key)) {
+        std::string list;
+        for (const char* s : known) list += (list.empty() ? "" : ", ") + std::string(s);
+        return fail(path.empty() ? key : path + "." + key, "unknown key (known: " + list + ")");
+      }
+    }
+    return Status::ok();
+  }
+
+  template <typename T>
+  Status get(const YAML::Node& node, const char* key, const std::string& path, T& dst) const {
+    const YAML::Node v = node[key];
+    if (!v) return Status::ok();
+    const std::string field = path.empty() ? key : path + "." + key;
+    try {
+      dst = v.as<T>();
+    } catch (const YAML::Exception&) {
+      return fail(field, "has the wrong type (" + describe<T>() + " expected)");
+    }
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(dst)) return fail(field, "must be a finite number");
+    }
+    return Status::ok();
+  }
+
+  Status get_opt(const YAML::Node& node, const char* key, const std::string& path,
+                 std::optional<double>& dst) const {
+    if (!node[key]) return Status::ok();
+    double v = 0;
+    STEREOMAP_RETURN_IF_ERROR(get(node, key, path, v));
+    dst = v;
+    return Status::ok();
+  }
+
+ private:
+  template <typename T>
+  static std::string describe() {
+    if constexpr (std::is_same_v<T, bool>) return "true or false";
+    else if constexpr (std::is_integral_v<T>) return "an integer";
+    else if constexpr (std::is_floating_point_v<T>) return "a number";
+    else return "text";
+  }
+  std::string file_;
+};
+
+Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
+  STEREOMAP_RETURN_IF_ERROR(r.only(root, "", {"preset", "matcher", "floor", "hss", "meld",
+                                              "planes", "distance", "projection", "grid",
+                                              "overlay", "sonar", "mount", "camera",
+                                              "checkpoint_every_frames"}));
+  if (const YAML::Node m = root["matcher"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(m, "matcher", {"kind", "preset", "max_disparity",
+                                                    "occlusion_penalty", "match_reward",
+                                                    "resist_min_run", "propagate_min_run",
+                                                    "overrun_step_min_run", "dissimilarity"}));
+    std::string preset_name;
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "preset", "matcher", preset_name));
+    if (!preset_name.empty()) {
+      auto p = stereo::apply_matcher_preset(preset_name, c.matcher);
+      if (!p) return r.fail("matcher.preset", p.status().message());
+      c.matcher = *p;
+    }
+    std::string kind;
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "kind", "matcher", kind));
+    if (!kind.empty()) {
+      auto k = stereo::parse_matcher_kind(kind);
+      if (!k) return r.fail("matcher.kind", k.status().message());
+      c.matcher.kind = *k;
+    }
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "max_disparity", "matcher", c.matcher.max_disparity));
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "occlusion_penalty", "matcher", c.matcher.bt.occlusion_penalty));
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "match_reward", "matcher", c.matcher.bt.match_reward));
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "resist_min_run", "matcher", c.matcher.bt.resist_min_run));
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "propagate_min_run", "matcher", c.matcher.bt.propagate_min_run));
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "overrun_step_min_run", "matcher", c.matcher.bt.overrun_step_min_run));
+    std::string dis;
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "dissimilarity", "matcher", dis));
+    if (dis == "one-sided") c.matcher.bt.dissimilarity = stereo::DissimilarityMode::kOneSided;
+    else if (dis == "symmetric") c.matcher.bt.dissimilarity = stereo::DissimilarityMode::kSymmetric;
+    else if (!dis.empty()) return r.fail("matcher.dissimilarity", "'" + dis + "': must be one-sided or symmetric");
+  }
+  if (const YAML::Node f = root["floor"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(f, "floor", {"mode", "tolerance_levels",
+                                                  "min_obstacle_height_mm", "ceiling_height_mm"}));
+    std::string mode;
+    STEREOMAP_RETURN_IF_ERROR(r.get(f, "mode", "floor", mode));
+    if (mode == "off") c.vision.floor.mode = vision::FloorMode::kOff;
+    else if (mode == "floor") c.vision.floor.mode = vision::FloorMode::kFloor;
+    else if (mode == "floor-and-ceiling") c.vision.floor.mode = vision::FloorMode::kFloorAndCeiling;
+    else if (!mode.empty()) return r.fail("floor.mode", "'" + mode + "': must be off, floor or floor-and-ceiling");
+    STEREOMAP_RETURN_IF_ERROR(r.get(f, "tolerance_levels", "floor", c.vision.floor.tolerance_levels));
+    STEREOMAP_RETURN_IF_ERROR(r.get(f, "min_obstacle_height_mm", "floor", c.vision.floor.min_obstacle_height_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get(f, "ceiling_height_mm", "floor", c.vision.floor.ceiling_height_mm));
+  }
+  STEREOMAP_RETURN_IF_ERROR(r.get(root, "hss", "", c.vision.spikes.max_run));
+  if (const YAML::Node m = root["meld"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(m, "meld", {"mask", "proximity", "variance"}));
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "mask", "meld", c.vision.meld.mask_level));
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "proximity", "meld", c.vision.meld.proximity_px));
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "variance", "meld", c.vision.meld.variance_levels));
+    // Labelling starts where masking stops: levels below the mask are gone anyway.
+    c.vision.labels.min_level = c.vision.meld.mask_level;
+  }
+  if (const YAML::Node p = root["planes"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(p, "planes", {"min_pixels", "hull"}));
+    STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_pixels", "planes", c.vision.planes.min_pixels));
+    bool hull = c.vision.planes.shape == vision::PlaneShape::kRectangleAndHull;
+    STEREOMAP_RETURN_IF_ERROR(r.get(p, "hull", "planes", hull));
+    c.vision.planes.shape =
+        hull ? vision::PlaneShape::kRectangleAndHull : vision::PlaneShape::kRectangle;
+  }
+  if (const YAML::Node d = root["distance"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(d, "distance", {"model", "offset_px", "table_mm"}));
+    std::string model;
+    STEREOMAP_RETURN_IF_ERROR(r.get(d, "model", "distance", model));
+    if (model == "pinhole") c.distance = DistanceSource::kPinhole;
+    else if (model == "thesis") c.distance = DistanceSource::kThesisTable;
+    else if (model == "table") c.distance = DistanceSource::kUserTable;
+    else if (!model.empty()) return r.fail("distance.model", "'" + model + "': must be pinhole, thesis or table");
+    STEREOMAP_RETURN_IF_ERROR(r.get(d, "offset_px", "distance", c.disparity_offset_px));
+    if (d["table_mm"]) {
+      STEREOMAP_RETURN_IF_ERROR(r.get(d, "table_mm", "distance", c.distance_table_mm));
+    }
+  }
+  if (const YAML::Node p = root["projection"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(p, "projection", {"scaling", "min_range_mm", "max_range_mm",
+                                                       "free_range_mm", "free_ray_spacing_mm"}));
+    std::string scaling;
+    STEREOMAP_RETURN_IF_ERROR(r.get(p, "scaling", "projection", scaling));
+    if (scaling == "pinhole") c.projection.scaling = mapping::LateralScaling::kPinhole;
+    else if (scaling == "thesis") c.projection.scaling = mapping::LateralScaling::kThesis;
+    else if (!scaling.empty()) return r.fail("projection.scaling", "'" + scaling + "': must be pinhole or thesis");
+    STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_range_mm", "projection", c.projection.min_range_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get(p, "max_range_mm", "projection", c.projection.max_range_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get(p, "free_range_mm", "projection", c.projection.free_range_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get(p, "free_ray_spacing_mm", "projection", c.projection.free_ray_spacing_mm));
+  }
+  if (const YAML::Node g = root["grid"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(g, "grid", {"resolution_mm"}));
+    STEREOMAP_RETURN_IF_ERROR(r.get(g, "resolution_mm", "grid", c.grid.resolution_mm));
+  }
+  if (const YAML::Node o = root["overlay"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(o, "overlay", {"enabled", "hit_probability",
+                                                    "miss_probability", "min_probability",
+                                                    "max_probability"}));
+    STEREOMAP_RETURN_IF_ERROR(r.get(o, "enabled", "overlay", c.overlay));
+    STEREOMAP_RETURN_IF_ERROR(r.get(o, "hit_probability", "overlay", c.occupancy.hit_probability));
+    STEREOMAP_RETURN_IF_ERROR(r.get(o, "miss_probability", "overlay", c.occupancy.miss_probability));
+    STEREOMAP_RETURN_IF_ERROR(r.get(o, "min_probability", "overlay", c.occupancy.min_probability));
+    STEREOMAP_RETURN_IF_ERROR(r.get(o, "max_probability", "overlay", c.occupancy.max_probability));
+  }
+  if (const YAML::Node s = root["sonar"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(s, "sonar", {"cone_deg", "min_range_mm", "max_range_mm",
+                                                  "range_tolerance_mm"}));
+    STEREOMAP_RETURN_IF_ERROR(r.get(s, "cone_deg", "sonar", c.sonar.cone_deg));
+    STEREOMAP_RETURN_IF_ERROR(r.get(s, "min_range_mm", "sonar", c.sonar.min_range_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get(s, "max_range_mm", "sonar", c.sonar.max_range_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get(s, "range_tolerance_mm", "sonar", c.sonar.range_tolerance_mm));
+  }
+  if (const YAML::Node m = root["mount"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(m, "mount", {"yaw_deg", "offset_x_mm", "offset_y_mm",
+                                                  "height_mm", "tilt_deg"}));
+    STEREOMAP_RETURN_IF_ERROR(r.get_opt(m, "yaw_deg", "mount", c.mount_yaw_deg));
+    STEREOMAP_RETURN_IF_ERROR(r.get_opt(m, "offset_x_mm", "mount", c.mount_offset_x_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get_opt(m, "offset_y_mm", "mount", c.mount_offset_y_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get_opt(m, "height_mm", "mount", c.mount_height_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get_opt(m, "tilt_deg", "mount", c.mount_tilt_deg));
+  }
+  if (const YAML::Node cam = root["camera"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(cam, "camera", {"fx", "fy", "cx", "cy", "baseline_mm"}));
+    for (const char* key : {"fx", "cx", "cy", "baseline_mm"}) {
+      if (!cam[key]) return r.fail(std::string("camera.") + key, "missing (camera needs fx, cx, cy, baseline_mm)");
+    }
+    c.camera.use = true;
+    STEREOMAP_RETURN_IF_ERROR(r.get(cam, "fx", "camera", c.camera.fx));
+    c.camera.fy = c.camera.fx;
+    STEREOMAP_RETURN_IF_ERROR(r.get(cam, "fy", "camera", c.camera.fy));
+    STEREOMAP_RETURN_IF_ERROR(r.get(cam, "cx", "camera", c.camera.cx));
+    STEREOMAP_RETURN_IF_ERROR(r.get(cam, "cy", "camera", c.camera.cy));
+    STEREOMAP_RETURN_IF_ERROR(r.get(cam, "baseline_mm", "camera", c.camera.baseline_mm));
+  }
+  STEREOMAP_RETURN_IF_ERROR(r.get(root, "checkpoint_every_frames", "", c.checkpoint_every_frames));
+  return Status::ok();
+}
+
+}  // namespace
+
+std::vector<std::string> preset_names() {
+  return {"default", "thesis-corridor", "thesis-lowlight", "thesis-open-area"};
+}
+
+Expected<PipelineConfig> preset(const std::string& name) {
+  if (name == "default") {
+    PipelineConfig c;
+    c.preset = name;
+    // Birchfield's own parameters with enough disparity range to see 0.5 m with the default
+    // rig (fx·B = 22 500 px·mm): d = 22 500 / Z.
+    c.matcher = *stereo::apply_matcher_preset("birchfield");
+    c.matcher.max_disparity = 48;
+    c.vision = *vision::vision_preset("default");
+    // Keep what is nearer than about 4.5 m (level 5 with the default rig); the thesis's mask
+    // 17 on a 20-level image kept about 4 ft.
+    c.vision.meld.mask_level = 5;
+    c.vision.labels.min_level = 5;
+    c.vision.planes.min_pixels = 20;
+    c.distance = DistanceSource::kPinhole;
+    c.projection.max_range_mm = 5000.0;
+    c.projection.free_range_mm = 1500.0;
+    c.overlay = true;
+    return c;
+  }
+  if (name == "thesis-corridor") return thesis_base(name, "corridor");
+  if (name == "thesis-lowlight") return thesis_base(name, "lowlight");
+  if (name == "thesis-open-area") return thesis_base(name, "open-area");
+  std::string list;
+  for (const auto& n : preset_names()) list += (list.empty() ? "" : ", ") + n;
+  return Status::error("preset '" + name + "': unknown; known presets are " + list);
+}
+
+Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::string& name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    return Status::error(name + ": not valid YAML (line " + std::to_string(e.mark.line + 1) + ")");
+  }
+  if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  Reader r(name);
+  std::string preset_name = "default";
+  if (root.IsMap() && root["preset"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.get(root, "preset", "", preset_name));
+  }
+  auto c = preset(preset_name);
+  if (!c) return r.fail("preset", c.status().message());
+  STEREOMAP_RETURN_IF_ERROR(apply_yaml(root, r, *c));
+  Status st = validate(*c);
+  if (!st) return Status::error(name + ": " + st.message());
+  return c;
+}
+
+Expected<PipelineConfig> load_config(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) return Status::error(path.string() + ": cannot open");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path.string());
+}
+
+Status validate(const PipelineConfig& c) {
+  STEREOMAP_RETURN_IF_ERROR(stereo::validate(c.matcher));
+  STEREOMAP_RETURN_IF_ERROR(vision::validate(c.vision));
+  STEREOMAP_RETURN_IF_ERROR(mapping::validate(c.projection));
+  STEREOMAP_RETURN_IF_ERROR(mapping::validate(c.grid));
+  STEREOMAP_RETURN_IF_ERROR(mapping::validate(c.occupancy));
+  STEREOMAP_RETURN_IF_ERROR(mapping::validate(c.sonar));
+  if (!(std::abs(c.disparity_offset_px) <= 50)) {
+    return Status::error("distance.offset_px = " + std::to_string(c.disparity_offset_px) +
+                         ": must be in [-50, 50]");
+  }
+  if (c.distance == DistanceSource::kUserTable) {
+    if (c.distance_table_mm.empty()) {
+      return Status::error("distance.table_mm: needed when distance.model is table");
+    }
+    mapping::DistanceModelOptions d;
+    d.kind = mapping::DistanceModelKind::kTable;
+    d.table_mm = c.distance_table_mm;
+    STEREOMAP_RETURN_IF_ERROR(mapping::validate(d));
+  }
+  if (c.checkpoint_every_frames < 1 || c.checkpoint_every_frames > 100000) {
+    return Status::error("checkpoint_every_frames = " + std::to_string(c.checkpoint_every_frames) +
+                         ": must be in [1, 100000]");
+  }
+  if (c.camera.use && (!(c.camera.fx > 0) || !(c.camera.fy > 0) || !(c.camera.baseline_mm > 0))) {
+    return Status::error("camera: fx, fy and baseline_mm must be > 0");
+  }
+  if (c.mount_height_mm && !(*c.mount_height_mm >= 0)) {
+    return Status::error("mount.height_mm: must be >= 0");
+  }
+  return Status::ok();
+}
+
+Mount effective_mount(const PipelineConfig& c, const Mount& from_input) {
+  Mount m = from_input;
+  if (c.mount_yaw_deg) m.yaw_rad = deg_to_rad(*c.mount_yaw_deg);
+  if (c.mount_offset_x_mm) m.offset_x_mm = *c.mount_offset_x_mm;
+  if (c.mount_offset_y_mm) m.offset_y_mm = *c.mount_offset_y_mm;
+  if (c.mount_height_mm) m.height_mm = *c.mount_height_mm;
+  if (c.mount_tilt_deg) m.tilt_rad = deg_to_rad(*c.mount_tilt_deg);
+  return m;
+}
+
+nlohmann::json to_json(const PipelineConfig& c, const StereoRig& rig, const Mount& mount) {
+  using nlohmann::json;
+  const auto& bt = c.matcher.bt;
+  json j;
+  j["preset"] = c.preset;
+  j["matcher"] = {{"kind", std::string(stereo::to_string(c.matcher.kind))},
+                  {"max_disparity", c.matcher.max_disparity},
+                  {"occlusion_penalty", bt.occlusion_penalty},
+                  {"match_reward", bt.match_reward},
+                  {"resist_min_run", bt.resist_min_run},
+                  {"propagate_min_run", bt.propagate_min_run},
+                  {"overrun_step_min_run", bt.overrun_step_min_run}};
+  const char* floor_mode = c.vision.floor.mode == vision::FloorMode::kOff     ? "off"
+                           : c.vision.floor.mode == vision::FloorMode::kFloor ? "floor"
+                                                                              : "floor-and-ceiling";
+  j["floor"] = {{"mode", floor_mode},
+                {"tolerance_levels", c.vision.floor.tolerance_levels},
+                {"min_obstacle_height_mm", c.vision.floor.min_obstacle_height_mm}};
+  j["hss"] = c.vision.spikes.max_run;
+  j["meld"] = {{"mask", c.vision.meld.mask_level},
+               {"proximity", c.vision.meld.proximity_px},
+               {"variance", c.vision.meld.variance_levels}};
+  j["planes"] = {{"min_pixels", c.vision.planes.min_pixels},
+                 {"hull", c.vision.planes.shape == vision::PlaneShape::kRectangleAndHull}};
+  j["distance"] = {{"model", c.distance == DistanceSource::kPinhole       ? "pinhole"
+                             : c.distance == DistanceSource::kThesisTable ? "thesis"
+                                                                          : "table"},
+                   {"offset_px", c.disparity_offset_px},
+                   {"max_range_mm", c.projection.max_range_mm}};
+  j["projection"] = {{"scaling", c.projection.scaling == mapping::LateralScaling::kPinhole
+                                     ? "pinhole"
+                                     : "thesis"},
+                     {"min_range_mm", c.projection.min_range_mm},
+                     {"max_range_mm", c.projection.max_range_mm},
+                     {"free_range_mm", c.projection.free_range_mm}};
+  j["grid"] = {{"resolution_mm", c.grid.resolution_mm}};
+  j["overlay"] = {{"enabled", c.overlay},
+                  {"hit_probability", c.occupancy.hit_probability},
+                  {"miss_probability", c.occupancy.miss_probability},
+                  {"min_probability", c.occupancy.min_probability},
+                  {"max_probability", c.occupancy.max_probability}};
+  const Intrinsics& in = rig.intrinsics;
+  j["camera"] = {{"fx", in.fx}, {"fy", in.fy}, {"cx", in.cx}, {"cy", in.cy},
+                 {"width", in.width}, {"height", in.height}, {"baseline_mm", rig.baseline_mm},
+                 {"hfov_deg", in.fx > 0 ? rad_to_deg(2 * std::atan(in.width / (2 * in.fx))) : 0.0}};
+  j["mount"] = {{"yaw_deg", rad_to_deg(mount.yaw_rad)}, {"offset_x_mm", mount.offset_x_mm},
+                {"offset_y_mm", mount.offset_y_mm}, {"height_mm", mount.height_mm},
+                {"tilt_deg", rad_to_deg(mount.tilt_rad)}};
+  return j;
+}
+
+}  // namespace stereomap::pipeline

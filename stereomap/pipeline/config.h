@@ -1,0 +1,83 @@
+#pragma once
+// Everything `stereomap run` needs to know, in one struct: matcher, vision stages, distance
+// model, projection, grid and overlay settings. Presets by name; a YAML file overrides a preset
+// field by field (docs/configuration.md lists every key with its unit, range and default).
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "stereomap/core/geometry.h"
+#include "stereomap/core/status.h"
+#include "stereomap/mapping/distance.h"
+#include "stereomap/mapping/grid.h"
+#include "stereomap/mapping/occupancy.h"
+#include "stereomap/mapping/projection.h"
+#include "stereomap/mapping/sonar.h"
+#include "stereomap/stereo/matcher.h"
+#include "stereomap/vision/vision_stages.h"
+
+namespace stereomap::pipeline {
+
+/// Which distance model turns disparity levels into ranges.
+enum class DistanceSource {
+  kPinhole,      ///< Z = fx·B / (d + offset), fx and B from the calibration
+  kThesisTable,  ///< the thesis's empirical Table 3.3 (feet per level, converted to mm)
+  kUserTable,    ///< `distance.table_mm` from the config
+};
+
+/// Camera numbers for inputs that carry no calibration (a single pair, a video). Overrides the
+/// input's own calibration when `use` is set.
+struct CameraOverride {
+  bool use = false;
+  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< pixels of the rectified images
+  double baseline_mm = 0;
+};
+
+struct PipelineConfig {
+  std::string preset = "default";  ///< the preset the fields started from
+  stereo::MatcherOptions matcher;
+  vision::VisionOptions vision;
+  DistanceSource distance = DistanceSource::kPinhole;
+  double disparity_offset_px = 0.0;   ///< d0 of the pinhole model; [-50, 50]
+  std::vector<double> distance_table_mm;  ///< kUserTable: range of level 1, 2, …
+  mapping::ProjectionOptions projection;
+  mapping::GridGeometry grid;
+  /// The probabilistic overlay (thesis §5.2.1). Off: `.cd` probabilities are 1.0000 and
+  /// map.pgm holds the detections only, as the thesis's maps.
+  bool overlay = true;
+  mapping::OccupancyOptions occupancy;
+  mapping::SonarOptions sonar;
+  /// Overrides of the input's mount (each field separately; nullopt = from the input).
+  std::optional<double> mount_yaw_deg, mount_offset_x_mm, mount_offset_y_mm, mount_height_mm,
+      mount_tilt_deg;
+  CameraOverride camera;
+  /// Rewrite the whole-run maps every this many frames, so a killed run still leaves a map of
+  /// what it processed; [1, 100000].
+  int checkpoint_every_frames = 50;
+};
+
+/// "default" (our improvements: floor removal, pinhole distances, overlay), "thesis-corridor",
+/// "thesis-lowlight", "thesis-open-area" (Tables 4.1–4.4).
+std::vector<std::string> preset_names();
+Expected<PipelineConfig> preset(const std::string& name);
+
+/// Reads a YAML config: `preset:` (default "default") gives the starting values and every
+/// other key overrides one field. Unknown keys are errors (a typo must not be ignored).
+Expected<PipelineConfig> load_config(const std::filesystem::path& path);
+/// The same from YAML text (`name` is used in messages).
+Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::string& name);
+
+/// Checks every field through the stages' own validate().
+Status validate(const PipelineConfig& config);
+
+/// The mount after applying the config's overrides to the input's mount.
+Mount effective_mount(const PipelineConfig& config, const Mount& from_input);
+
+/// The settings as JSON for summary.json (mm and degrees).
+nlohmann::json to_json(const PipelineConfig& config, const StereoRig& rig, const Mount& mount);
+
+}  // namespace stereomap::pipeline

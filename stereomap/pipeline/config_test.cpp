@@ -1,0 +1,111 @@
+#include <gtest/gtest.h>
+
+#include "stereomap/pipeline/config.h"
+
+namespace stereomap::pipeline {
+namespace {
+
+TEST(Config, PresetsMatchTheThesisTables) {
+  auto corridor = preset("thesis-corridor");
+  ASSERT_TRUE(corridor.has_value());
+  // Table 4.1 (S_CONST) and Table 4.2.
+  EXPECT_EQ(corridor->matcher.max_disparity, 20);
+  EXPECT_EQ(corridor->matcher.bt.occlusion_penalty, 5);
+  EXPECT_EQ(corridor->matcher.bt.match_reward, 12);
+  EXPECT_EQ(corridor->vision.spikes.max_run, 10);
+  EXPECT_EQ(corridor->vision.meld.mask_level, 17);
+  EXPECT_EQ(corridor->vision.meld.proximity_px, 5);
+  EXPECT_EQ(corridor->vision.meld.variance_levels, 1);
+  EXPECT_EQ(corridor->vision.floor.mode, vision::FloorMode::kOff);
+  EXPECT_EQ(corridor->distance, DistanceSource::kThesisTable);
+  EXPECT_FALSE(corridor->overlay);
+  auto low = preset("thesis-lowlight");
+  EXPECT_EQ(low->vision.spikes.max_run, 5);   // Table 4.3
+  EXPECT_EQ(low->vision.meld.mask_level, 10);
+  auto open = preset("thesis-open-area");
+  EXPECT_EQ(open->vision.meld.mask_level, 9);  // Table 4.4
+  auto def = preset("default");
+  EXPECT_NE(def->vision.floor.mode, vision::FloorMode::kOff);
+  EXPECT_TRUE(def->overlay);
+  EXPECT_EQ(def->distance, DistanceSource::kPinhole);
+  for (const auto& name : preset_names()) EXPECT_TRUE(validate(*preset(name)).is_ok()) << name;
+  auto unknown = preset("fast");
+  ASSERT_FALSE(unknown.has_value());
+  EXPECT_NE(unknown.status().message().find("thesis-corridor"), std::string::npos);
+}
+
+TEST(Config, YamlOverridesPresetFields) {
+  auto c = parse_config(R"(
+preset: thesis-open-area
+matcher: {max_disparity: 32, occlusion_penalty: 7}
+hss: 4
+meld: {mask: 12}
+floor: {mode: floor, min_obstacle_height_mm: 80}
+distance: {model: pinhole, offset_px: 1.5}
+grid: {resolution_mm: 50}
+overlay: {enabled: true, hit_probability: 0.8}
+mount: {yaw_deg: 90, tilt_deg: 20}
+)",
+                        "test.yaml");
+  ASSERT_TRUE(c.has_value()) << c.status().message();
+  EXPECT_EQ(c->preset, "thesis-open-area");
+  EXPECT_EQ(c->matcher.max_disparity, 32);
+  EXPECT_EQ(c->matcher.bt.occlusion_penalty, 7);
+  EXPECT_EQ(c->matcher.bt.match_reward, 12);  // from the preset
+  EXPECT_EQ(c->vision.spikes.max_run, 4);
+  EXPECT_EQ(c->vision.meld.mask_level, 12);
+  EXPECT_EQ(c->vision.labels.min_level, 12);
+  EXPECT_EQ(c->vision.floor.mode, vision::FloorMode::kFloor);
+  EXPECT_DOUBLE_EQ(c->vision.floor.min_obstacle_height_mm, 80);
+  EXPECT_EQ(c->distance, DistanceSource::kPinhole);
+  EXPECT_DOUBLE_EQ(c->disparity_offset_px, 1.5);
+  EXPECT_DOUBLE_EQ(c->grid.resolution_mm, 50);
+  EXPECT_TRUE(c->overlay);
+  EXPECT_DOUBLE_EQ(c->occupancy.hit_probability, 0.8);
+  Mount m = effective_mount(*c, Mount{0, 216, 0, 470, 0});
+  EXPECT_NEAR(m.yaw_rad, deg_to_rad(90), 1e-12);
+  EXPECT_NEAR(m.tilt_rad, deg_to_rad(20), 1e-12);
+  EXPECT_DOUBLE_EQ(m.height_mm, 470);  // not overridden
+  EXPECT_TRUE(parse_config("", "empty.yaml").has_value());
+}
+
+void expect_error(const std::string& yaml, const std::string& needle) {
+  auto c = parse_config(yaml, "bad.yaml");
+  ASSERT_FALSE(c.has_value()) << yaml;
+  EXPECT_NE(c.status().message().find(needle), std::string::npos) << c.status().message();
+  EXPECT_EQ(c.status().message().rfind("bad.yaml", 0), 0u) << c.status().message();
+}
+
+TEST(Config, ErrorsNameTheFieldAndTheRule) {
+  expect_error("matcher: {max_disparty: 20}\n", "matcher.max_disparty: unknown key");
+  expect_error("hsss: 3\n", "hsss: unknown key");
+  expect_error("preset: fastest\n", "preset: preset 'fastest': unknown");
+  expect_error("matcher: {max_disparity: 0}\n", "matcher.max_disparity = 0");
+  expect_error("matcher: {max_disparity: many}\n", "matcher.max_disparity: has the wrong type");
+  expect_error("matcher: {kind: sgm}\n", "matcher.kind");
+  expect_error("hss: -1\n", "max_run");
+  expect_error("floor: {mode: sometimes}\n", "floor.mode");
+  expect_error("distance: {model: table}\n", "distance.table_mm: needed");
+  expect_error("distance: {offset_px: .nan}\n", "distance.offset_px: must be a finite number");
+  expect_error("grid: {resolution_mm: 0}\n", "resolution_mm");
+  expect_error("overlay: {hit_probability: 1.5}\n", "hit_probability");
+  expect_error("camera: {fx: 250}\n", "camera.cx: missing");
+  expect_error("checkpoint_every_frames: 0\n", "checkpoint_every_frames = 0");
+  expect_error("matcher: [1, 2]\n", "matcher: must be a mapping");
+  expect_error("matcher: {max_disparity: 20\n", "not valid YAML");
+  EXPECT_FALSE(load_config("/nonexistent/config.yaml").has_value());
+}
+
+TEST(Config, SettingsJsonCarriesWhatTheViewerReads) {
+  auto c = preset("default");
+  StereoRig rig{{250, 250, 159.5, 119.5, 320, 240}, 90};
+  auto j = to_json(*c, rig, Mount{deg_to_rad(90), 216, 0, 470, 0});
+  EXPECT_NEAR(j["mount"]["yaw_deg"].get<double>(), 90, 1e-9);
+  EXPECT_EQ(j["camera"]["width"].get<int>(), 320);
+  EXPECT_NEAR(j["camera"]["hfov_deg"].get<double>(), 65.24, 0.01);
+  EXPECT_GT(j["distance"]["max_range_mm"].get<double>(), 0);
+  EXPECT_EQ(j["preset"], "default");
+}
+
+}  // namespace
+}  // namespace stereomap::pipeline

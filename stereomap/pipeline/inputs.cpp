@@ -1,0 +1,259 @@
+#include "stereomap/pipeline/inputs.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "stereomap/io/calib.h"
+#include "stereomap/io/dataset.h"
+#include "stereomap/io/images.h"
+#include "stereomap/io/kitti.h"
+#include "stereomap/io/video_source.h"
+#include "stereomap/stereo/rectify.h"
+
+namespace stereomap::pipeline {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// KITTI's cameras sit 1.65 m above the road (its setup description); used when the config
+// does not say.
+constexpr double kKittiCameraHeightMm = 1650.0;
+
+class DatasetSource final : public io::FrameSource {
+ public:
+  explicit DatasetSource(io::Dataset ds) : ds_(std::move(ds)) {
+    for (std::size_t i = 0; i < ds_.sonar().size(); ++i) sonar_by_index_[ds_.sonar()[i].index] = i;
+  }
+  Expected<std::optional<io::StereoFrame>> next() override {
+    if (next_ >= ds_.size()) return std::optional<io::StereoFrame>{};
+    const int i = next_++;
+    const io::DatasetFrame& meta = ds_.frames()[static_cast<std::size_t>(i)];
+    io::StereoFrame f;
+    f.index = meta.index;
+    f.time_s = meta.time_s;
+    f.odometry = meta.odometry;
+    f.truth = meta.truth;
+    f.name = "left/" + io::frame_stem(meta.index) + ".png";
+    auto pair = ds_.read_pair(i);
+    if (!pair) return pair.status();
+    f.left = pair->left;
+    f.right = pair->right;
+    if (auto it = sonar_by_index_.find(meta.index); it != sonar_by_index_.end()) {
+      for (double r : ds_.sonar()[it->second].ranges_mm) {
+        f.sonar_mm.push_back(r == io::kNoEcho ? 0.0 : r);  // the grids' "no echo" is 0
+      }
+    }
+    return std::optional<io::StereoFrame>(std::move(f));
+  }
+  [[nodiscard]] long size() const override { return ds_.size(); }
+  [[nodiscard]] double rate_hz() const override {
+    const auto& fr = ds_.frames();
+    if (fr.size() < 2) return 0.0;
+    const double span = fr.back().time_s - fr.front().time_s;
+    return span > 0 ? static_cast<double>(fr.size() - 1) / span : 0.0;
+  }
+
+ private:
+  io::Dataset ds_;
+  int next_ = 0;
+  std::map<int, std::size_t> sonar_by_index_;
+};
+
+// Rectifies each pair of a raw camera with maps made once.
+class RectifyingSource final : public io::FrameSource {
+ public:
+  RectifyingSource(std::unique_ptr<io::FrameSource> inner, stereo::Rectifier rectifier)
+      : inner_(std::move(inner)), rectifier_(std::move(rectifier)) {}
+  Expected<std::optional<io::StereoFrame>> next() override {
+    auto f = inner_->next();
+    if (!f || !f->has_value()) return f;
+    io::StereoFrame& frame = **f;
+    stereo::RectifiedPair out;
+    Status st = rectifier_.rectify(frame.left, frame.right, out);
+    if (!st) return st.with_context(frame.name);
+    frame.left = out.left;
+    frame.right = out.right;
+    return f;
+  }
+  [[nodiscard]] long size() const override { return inner_->size(); }
+  [[nodiscard]] double rate_hz() const override { return inner_->rate_hz(); }
+
+ private:
+  std::unique_ptr<io::FrameSource> inner_;
+  stereo::Rectifier rectifier_;
+};
+
+bool is_dataset_dir(const fs::path& dir) {
+  std::error_code ec;
+  return fs::is_regular_file(dir / "calib.yaml", ec) && fs::is_regular_file(dir / "poses.csv", ec);
+}
+
+// The camera for inputs that carry no calibration of their own: --calib or the config.
+Expected<std::pair<StereoRig, std::optional<stereo::Rectifier>>> camera_for(
+    const InputSpec& spec, const PipelineConfig& config, int width, int height,
+    std::optional<Mount>& mount_out) {
+  if (config.camera.use) {
+    StereoRig rig{{config.camera.fx, config.camera.fy, config.camera.cx, config.camera.cy,
+                   width, height},
+                  config.camera.baseline_mm};
+    return std::pair{rig, std::optional<stereo::Rectifier>{}};
+  }
+  if (!spec.calib) {
+    return Status::error("this input has no calibration: give --calib calib.yaml or a camera: "
+                         "section in the config");
+  }
+  auto calib = io::read_calibration(*spec.calib);
+  if (!calib) return calib.status();
+  if (calib->image_width != width || calib->image_height != height) {
+    return Status::error(spec.calib->string() + ": is for " + std::to_string(calib->image_width) +
+                         "x" + std::to_string(calib->image_height) + " images, the input's are " +
+                         std::to_string(width) + "x" + std::to_string(height));
+  }
+  mount_out = calib->mount;
+  if (calib->rectified) return std::pair{calib->rig(), std::optional<stereo::Rectifier>{}};
+  auto rect = stereo::Rectifier::create(*calib);
+  if (!rect) return rect.status().with_context(spec.calib->string());
+  StereoRig rig = rect->rig();
+  return std::pair{rig, std::optional<stereo::Rectifier>(std::move(*rect))};
+}
+
+std::vector<mapping::SonarSensor> ring_of(const io::SonarSetup& setup) {
+  std::vector<mapping::SonarSensor> ring;
+  for (const auto& t : setup.transducers) ring.push_back({t.x_mm, t.y_mm, deg_to_rad(t.yaw_deg)});
+  return ring;
+}
+
+}  // namespace
+
+Expected<std::vector<Pose2D>> read_poses_csv(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) return Status::error(path.string() + ": cannot open");
+  std::vector<Pose2D> poses;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (n == 1 && line.rfind("frame", 0) == 0) continue;  // header
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<double> v;
+    while (std::getline(ss, cell, ',') && v.size() < 5) {
+      char* end = nullptr;
+      const double x = std::strtod(cell.c_str(), &end);
+      if (end == cell.c_str() || !std::isfinite(x)) {
+        return Status::error(path.string() + ":" + std::to_string(n) + ": '" + cell +
+                             "' is not a finite number");
+      }
+      v.push_back(x);
+    }
+    if (v.size() < 5) {
+      return Status::error(path.string() + ":" + std::to_string(n) +
+                           ": needs frame,time_s,x_mm,y_mm,theta_deg");
+    }
+    poses.push_back({v[2], v[3], deg_to_rad(v[4])});
+  }
+  return poses;
+}
+
+Expected<OpenedInput> open_input(const InputSpec& spec, const PipelineConfig& config) {
+  OpenedInput in;
+  std::error_code ec;
+  if (spec.paths.empty() || spec.paths.size() > 2) {
+    return Status::error("INPUT: give a data set folder, a KITTI folder, a video, camera:N, "
+                         "or LEFT RIGHT image files");
+  }
+  if (spec.paths.size() == 2) {
+    auto src = io::make_pair_source(spec.paths[0], spec.paths[1]);
+    if (!src) return src.status();
+    auto left = io::read_gray(spec.paths[0]);  // for the size; the source checked it reads
+    if (!left) return left.status();
+    const int w = left->cols, h = left->rows;
+    std::optional<Mount> mount;
+    auto cam = camera_for(spec, config, w, h, mount);
+    if (!cam) return cam.status();
+    in.rig = cam->first;
+    in.source = std::move(*src);
+    if (cam->second) in.source = std::make_unique<RectifyingSource>(std::move(in.source), std::move(*cam->second));
+    in.mount = effective_mount(config, mount.value_or(Mount{}));
+    in.kind = "pair";
+    in.name = spec.paths[0] + " " + spec.paths[1];
+    return in;
+  }
+  const fs::path p = spec.paths[0];
+  if (fs::is_directory(p, ec)) {
+    if (is_dataset_dir(p)) {
+      auto ds = io::Dataset::open(p);
+      if (!ds) return ds.status();
+      in.rig = ds->calibration().rig();
+      in.mount = effective_mount(config, ds->calibration().mount.value_or(Mount{}));
+      if (ds->sonar_setup()) in.sonar_ring = ring_of(*ds->sonar_setup());
+      in.notes = ds->notes();
+      if (ds->gt_map_yaml()) in.ground_truth = p / "gt";
+      const bool raw = !ds->calibration().rectified;
+      std::optional<stereo::Rectifier> rect;
+      if (raw) {
+        auto r = stereo::Rectifier::create(ds->calibration());
+        if (!r) return r.status().with_context((p / "calib.yaml").string());
+        in.rig = r->rig();
+        rect.emplace(std::move(*r));
+      }
+      in.source = std::make_unique<DatasetSource>(std::move(*ds));
+      if (rect) in.source = std::make_unique<RectifyingSource>(std::move(in.source), std::move(*rect));
+      in.kind = "dataset";
+      in.name = p.string();
+      return in;
+    }
+    if (io::is_kitti_dir(p)) {
+      auto seq = io::read_kitti(p);
+      if (!seq) return seq.status();
+      // The image size comes from the first left image.
+      auto first = io::make_pair_source(seq->left.front(), seq->right.front());
+      if (!first) return first.status();
+      auto f = (*first)->next();
+      in.rig = seq->rig;
+      in.rig.intrinsics.width = (*f)->left.cols;
+      in.rig.intrinsics.height = (*f)->left.rows;
+      Mount base;
+      base.height_mm = kKittiCameraHeightMm;
+      in.mount = effective_mount(config, base);
+      in.source = io::make_kitti_source(std::move(*seq), in.mount);
+      in.kind = "kitti";
+      in.name = p.string();
+      return in;
+    }
+    return Status::error(p.string() + ": neither a stereomap data set (calib.yaml, poses.csv, "
+                         "left/, right/) nor a KITTI sequence (calib.txt, image_0/, image_1/)");
+  }
+  // A video file or a camera device.
+  std::vector<Pose2D> poses;
+  if (spec.poses_csv) {
+    auto ps = read_poses_csv(*spec.poses_csv);
+    if (!ps) return ps.status();
+    poses = std::move(*ps);
+  }
+  if (p.string().rfind("camera:", 0) != 0 && !fs::exists(p, ec)) {
+    return Status::error(p.string() + ": no such file or folder");
+  }
+  auto src = io::make_video_source(p.string(), poses);
+  if (!src) return src.status();
+  // The first frame gives the size; a second source starts the stream from the beginning.
+  auto f = (*src)->next();
+  if (!f) return f.status();
+  if (!f->has_value()) return Status::error(p.string() + ": no frames");
+  const int w = (*f)->left.cols, h = (*f)->left.rows;
+  auto again = io::make_video_source(p.string(), poses);
+  if (!again) return again.status();
+  std::optional<Mount> mount;
+  auto cam = camera_for(spec, config, w, h, mount);
+  if (!cam) return cam.status();
+  in.rig = cam->first;
+  in.source = std::move(*again);
+  if (cam->second) in.source = std::make_unique<RectifyingSource>(std::move(in.source), std::move(*cam->second));
+  in.mount = effective_mount(config, mount.value_or(Mount{}));
+  in.kind = "video";
+  in.name = p.string();
+  return in;
+}
+
+}  // namespace stereomap::pipeline
