@@ -62,7 +62,7 @@ Status copy_ground_truth(const fs::path& gt, const fs::path& outdir) {
   std::error_code ec;
   fs::create_directories(outdir / "gt", ec);
   if (ec) return Status::error((outdir / "gt").string() + ": cannot create: " + ec.message());
-  for (const char* name : {"map.pgm", "map.yaml", "visible.pgm", "visible.yaml"}) {
+  for (const char* name : {"map.pgm", "map.yaml", "visible.pgm", "visible.yaml", "doorways.csv"}) {
     if (!fs::exists(gt / name, ec)) continue;
     auto bytes = read_file(gt / name);
     if (!bytes) return bytes.status();
