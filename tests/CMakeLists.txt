@@ -40,3 +40,11 @@ add_test(NAME cli.disparity_writes_16bit_png
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disparity_png.sh $<TARGET_FILE:stereomap>
     ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties(cli.disparity_writes_16bit_png PROPERTIES LABELS cli)
+
+# `stereomap run` end to end on a simulated corridor (determinism, crash safety, input errors).
+add_executable(run_e2e_test e2e/run_e2e_test.cpp)
+target_link_libraries(run_e2e_test PRIVATE stereomap::io nlohmann_json::nlohmann_json
+  GTest::gtest_main stereomap_flags)
+target_compile_definitions(run_e2e_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
+add_dependencies(run_e2e_test stereomap)
+gtest_discover_tests(run_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)

@@ -248,7 +248,9 @@ Expected<PipelineConfig> preset(const std::string& name) {
     c.vision.planes.min_pixels = 20;
     c.distance = DistanceSource::kPinhole;
     c.projection.max_range_mm = 5000.0;
-    c.projection.free_range_mm = 1500.0;
+    // Columns where nothing was matched carve free space only this far: less than a corridor's
+    // half-width, so an undetected low-texture wall is left unknown rather than wiped out.
+    c.projection.free_range_mm = 600.0;
     c.overlay = true;
     return c;
   }

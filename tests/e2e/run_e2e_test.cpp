@@ -1,0 +1,254 @@
+// End-to-end tests of `stereomap run` (and `simulate`, `demo`'s building blocks) through the
+// built binary: determinism, crash safety, every input error path, the KITTI layout.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "stereomap/core/files.h"
+#include "stereomap/io/plane_data.h"
+#include "stereomap/io/ros_map.h"
+
+namespace stereomap {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code = -1;
+  std::string err;
+};
+
+// Runs the binary with `args`, stdout discarded, stderr captured.
+Result run_cli(const std::string& args) {
+  const fs::path err = fs::temp_directory_path() / ("stereomap_e2e_err_" + std::to_string(::getpid()));
+  const std::string cmd = std::string(STEREOMAP_CLI) + " " + args + " >/dev/null 2>" + err.string();
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = read_file(err).value();
+  fs::remove(err);
+  return r;
+}
+
+// One simulated corridor data set shared by the tests (simulated once per process).
+class RunE2E : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::temp_directory_path() / ("stereomap_e2e_" + std::to_string(::getpid()));
+    fs::create_directories(root_);
+    data_ = root_ / "data";
+    Result r = run_cli("simulate --scene corridor --frames 40 --seed 7 -o " + data_.string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+  static fs::path root_, data_;
+};
+fs::path RunE2E::root_, RunE2E::data_;
+
+TEST_F(RunE2E, WritesEveryOutputAndTheSummary) {
+  const fs::path out = root_ / "run1";
+  Result r = run_cli("run " + data_.string() + " -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"map.cd", "map.pgm", "map.yaml", "detections.pgm", "detections.yaml",
+                        "map.png", "summary.json", "sonar.sd", "sonar.pgm", "gt/map.pgm",
+                        "gt/visible.pgm"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  }
+  auto cd = io::read_plane_data(out / "map.cd");
+  ASSERT_TRUE(cd.has_value()) << cd.status().message();
+  EXPECT_EQ(cd->frames.size(), 40u);
+  EXPECT_FALSE(cd->truncated);
+  auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
+  EXPECT_EQ(summary["frames"], 40);
+  EXPECT_GT(summary["fps"].get<double>(), 0);
+  EXPECT_GT(summary["bytes_per_frame"].get<double>(), 0);
+  EXPECT_TRUE(summary["stages"].contains("match"));
+  EXPECT_TRUE(summary["stages"]["frame"].contains("p99_ms"));
+  EXPECT_EQ(summary["settings"]["preset"], "default");
+  auto map = io::read_ros_map(out / "map.yaml");
+  ASSERT_TRUE(map.has_value()) << map.status().message();
+  int occupied = 0;
+  for (int y = 0; y < map->cells.height(); ++y)
+    for (int x = 0; x < map->cells.width(); ++x) occupied += map->cells(x, y) == io::kPgmOccupied;
+  EXPECT_GT(occupied, 0);
+}
+
+TEST_F(RunE2E, SameInputSameBytes) {
+  const fs::path a = root_ / "same_a", b = root_ / "same_b";
+  ASSERT_EQ(run_cli("run " + data_.string() + " -o " + a.string()).exit_code, 0);
+  ASSERT_EQ(run_cli("run " + data_.string() + " -o " + b.string()).exit_code, 0);
+  for (const char* f : {"map.cd", "map.pgm", "detections.pgm", "sonar.sd", "map.png"}) {
+    EXPECT_EQ(read_file(a / f).value(), read_file(b / f).value()) << f;
+  }
+  // And the simulator: same seed, same bytes.
+  const fs::path d2 = root_ / "data_again";
+  ASSERT_EQ(run_cli("simulate --scene corridor --frames 40 --seed 7 -o " + d2.string()).exit_code, 0);
+  EXPECT_EQ(read_file(data_ / "left" / "000017.png").value(),
+            read_file(d2 / "left" / "000017.png").value());
+}
+
+TEST_F(RunE2E, InterruptedRunKeepsEveryFinishedFrame) {
+  const fs::path out = root_ / "interrupted";
+  const std::string cmd = std::string(STEREOMAP_CLI) + " run " + data_.string() + " -o " +
+                          out.string() + " --realtime -q";
+  pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // 40 frames at 10 Hz take 4 s: stop it after about one and a half.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  auto cd = io::read_plane_data(out / "map.cd");
+  ASSERT_TRUE(cd.has_value()) << cd.status().message();
+  EXPECT_GT(cd->frames.size(), 3u);
+  EXPECT_LT(cd->frames.size(), 40u);
+  auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
+  EXPECT_TRUE(summary["interrupted"].get<bool>());
+  EXPECT_EQ(summary["frames"].get<std::size_t>(), cd->frames.size());
+  EXPECT_TRUE(io::read_ros_map(out / "map.yaml").has_value());
+}
+
+TEST_F(RunE2E, KilledRunStillHasAReadableCdAndAMap) {
+  const fs::path out = root_ / "killed";
+  pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string cmd = std::string("exec ") + STEREOMAP_CLI + " run " + data_.string() +
+                            " -o " + out.string() + " --realtime -q --config " +
+                            (root_ / "checkpoint.yaml").string();
+    std::ofstream(root_ / "checkpoint.yaml") << "checkpoint_every_frames: 5\n";
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  kill(pid, SIGKILL);  // no chance to clean up
+  int status = 0;
+  waitpid(pid, &status, 0);
+  auto cd = io::read_plane_data(out / "map.cd");
+  ASSERT_TRUE(cd.has_value()) << cd.status().message();
+  EXPECT_GE(cd->frames.size(), 5u);
+  // The last checkpoint's map is whole (written to a temporary file and renamed).
+  EXPECT_TRUE(io::read_ros_map(out / "map.yaml").has_value());
+}
+
+TEST_F(RunE2E, BadFramesAreSkippedOrStopTheRunWithStrict) {
+  const fs::path broken = root_ / "broken";
+  fs::copy(data_, broken, fs::copy_options::recursive);
+  std::ofstream(broken / "right" / "000010.png", std::ios::trunc) << "not a png";
+  const fs::path out = root_ / "skipped";
+  Result r = run_cli("run " + broken.string() + " -o " + out.string() + " -q");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("skipped frame 10:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("000010.png"), std::string::npos) << r.err;
+  EXPECT_EQ(io::read_plane_data(out / "map.cd")->frames.size(), 39u);
+
+  const fs::path strict = root_ / "strict";
+  Result s = run_cli("run " + broken.string() + " -o " + strict.string() + " -q --strict");
+  EXPECT_EQ(s.exit_code, 2);
+  EXPECT_NE(s.err.find("frame 10:"), std::string::npos) << s.err;
+  EXPECT_EQ(std::count(s.err.begin(), s.err.end(), '\n'), 1) << s.err;
+  // Everything before the bad frame is kept.
+  EXPECT_EQ(io::read_plane_data(strict / "map.cd")->frames.size(), 10u);
+  EXPECT_TRUE(io::read_ros_map(strict / "map.yaml").has_value());
+}
+
+void expect_one_line_error(const std::string& args, const std::string& needle) {
+  Result r = run_cli(args);
+  EXPECT_EQ(r.exit_code, 2) << args;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << args << " -> " << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+TEST_F(RunE2E, InputErrorsAreOneLineAndExitTwo) {
+  const std::string out = " -o " + (root_ / "unused").string();
+  expect_one_line_error("run /nonexistent/data" + out, "/nonexistent/data: no such file");
+  expect_one_line_error("run " + root_.string() + out, "neither a stereomap data set");
+  std::ofstream(root_ / "bad.yaml") << "matcher: {max_disparty: 3}\n";
+  expect_one_line_error("run " + data_.string() + out + " --config " + (root_ / "bad.yaml").string(),
+                        "matcher.max_disparty: unknown key");
+  expect_one_line_error("run " + data_.string() + out + " --preset fastest", "unknown");
+  expect_one_line_error("run " + data_.string() + out + " --max-disparity 400",
+                        "matcher.max_disparity = 400");
+  // A pair without a calibration, and a calibration for another size.
+  const std::string l = (data_ / "left" / "000000.png").string();
+  const std::string rr = (data_ / "right" / "000000.png").string();
+  expect_one_line_error("run " + l + " " + rr + out, "no calibration");
+  const fs::path small = root_ / "small.png";
+  cv::imwrite(small.string(), cv::Mat(100, 100, CV_8UC1, cv::Scalar(1)));
+  expect_one_line_error("run " + l + " " + small.string() + out + " --calib " +
+                            (data_ / "calib.yaml").string(),
+                        "differs");
+  // A truncated poses.csv line is dropped with a note; a NaN pose is an error naming the line.
+  const fs::path nan = root_ / "nan";
+  fs::copy(data_, nan, fs::copy_options::recursive);
+  {
+    std::string poses = read_file(nan / "poses.csv").value();
+    const auto begin = poses.find("\n3,") + 1;
+    const auto end = poses.find('\n', begin);
+    poses.replace(begin, end - begin, "3,0.3000,nan,0.000,90.0000,0.000,0.000,90.0000");
+    std::ofstream(nan / "poses.csv", std::ios::trunc) << poses;
+  }
+  expect_one_line_error("run " + nan.string() + out, "poses.csv:5");
+  // No output was written for any of these.
+  EXPECT_FALSE(fs::exists(root_ / "unused" / "map.cd"));
+}
+
+TEST_F(RunE2E, StereoPairWithCalibration) {
+  const fs::path out = root_ / "pair";
+  Result r = run_cli("run " + (data_ / "left" / "000005.png").string() + " " +
+                     (data_ / "right" / "000005.png").string() + " --calib " +
+                     (data_ / "calib.yaml").string() + " -o " + out.string() + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(io::read_plane_data(out / "map.cd")->frames.size(), 1u);
+}
+
+TEST_F(RunE2E, KittiLayoutWrittenByTheTest) {
+  // The simulated frames in the KITTI odometry layout: calib.txt in metres, poses as 3x4.
+  const fs::path k = root_ / "kitti";
+  fs::create_directories(k / "image_0");
+  fs::create_directories(k / "image_1");
+  for (int i = 0; i < 5; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof name, "%06d.png", i);
+    fs::copy_file(data_ / "left" / name, k / "image_0" / name);
+    fs::copy_file(data_ / "right" / name, k / "image_1" / name);
+  }
+  std::ofstream(k / "calib.txt") << "P0: 250 0 159.5 0 0 250 119.5 0 0 0 1 0\n"
+                                 << "P1: 250 0 159.5 -22.5 0 250 119.5 0 0 0 1 0\n";
+  std::ofstream poses(k / "poses.txt");
+  for (int i = 0; i < 5; ++i) poses << "1 0 0 0 0 1 0 0 0 0 1 " << 0.03 * i << "\n";
+  poses.close();
+  std::ofstream(root_ / "kitti.yaml") << "mount: {height_mm: 470}\n";
+  const fs::path out = root_ / "kitti_run";
+  Result r = run_cli("run " + k.string() + " -o " + out.string() + " -q --config " +
+                     (root_ / "kitti.yaml").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto cd = io::read_plane_data(out / "map.cd");
+  ASSERT_TRUE(cd.has_value());
+  ASSERT_EQ(cd->frames.size(), 5u);
+  // The robot moved 0.12 m forward along world x (KITTI's camera z).
+  EXPECT_EQ(cd->frames.back().robot_x, 1);
+  auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
+  EXPECT_DOUBLE_EQ(summary["settings"]["camera"]["baseline_mm"].get<double>(), 90.0);
+}
+
+}  // namespace
+}  // namespace stereomap
