@@ -42,6 +42,16 @@ Result run_cli(const std::string& args) {
   return r;
 }
 
+// Waits (up to 60 s) until `cd` holds at least `frames` whole frames.
+void wait_for_frames(const fs::path& cd, std::size_t frames) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto f = io::read_plane_data(cd);
+    if (f.has_value() && f->frames.size() >= frames) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
 // One simulated corridor data set shared by the tests (simulated once per process).
 class RunE2E : public ::testing::Test {
  protected:
@@ -109,8 +119,9 @@ TEST_F(RunE2E, InterruptedRunKeepsEveryFinishedFrame) {
     execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  // 40 frames at 10 Hz take 4 s: stop it after about one and a half.
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  // 40 frames at 10 Hz take 4 s: stop it once a few frames are in map.cd (polling, so a slow
+  // start on a loaded machine does not make the test flaky).
+  wait_for_frames(out / "map.cd", 4);
   kill(pid, SIGINT);
   int status = 0;
   waitpid(pid, &status, 0);
@@ -138,7 +149,7 @@ TEST_F(RunE2E, KilledRunStillHasAReadableCdAndAMap) {
     execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  wait_for_frames(out / "map.cd", 12);
   kill(pid, SIGKILL);  // no chance to clean up
   int status = 0;
   waitpid(pid, &status, 0);
