@@ -1,0 +1,96 @@
+// BM_Pipeline: whole frames through everything (matcher, vision stages, projection,
+// rasterisation, grids) on simulated corridor frames, with our Birchfield–Tomasi matcher and,
+// as peers in the same run, OpenCV's StereoBM and StereoSGBM in its place. The thesis's whole
+// pipeline ran at 10 Hz (100 ms per 320×240 frame) on a 1.6 GHz Pentium M.
+
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <map>
+#include <unistd.h>
+
+#include <opencv2/core.hpp>
+
+#include "stereomap/pipeline/inputs.h"
+#include "stereomap/pipeline/pipeline.h"
+#include "stereomap/sim/builtin_scenes.h"
+#include "stereomap/sim/simulate.h"
+
+namespace stereomap {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Frames {
+  std::vector<io::StereoFrame> frames;
+  StereoRig rig;
+  Mount mount;
+};
+
+// Simulates 30 corridor frames at the given size once (the fixture), and keeps them in memory.
+const Frames& corridor_frames(int width, int height) {
+  static std::map<int, Frames> cache;
+  auto it = cache.find(width);
+  if (it != cache.end()) return it->second;
+  auto scene = sim::builtin_scene("corridor");
+  scene->camera.width = width;
+  scene->camera.height = height;
+  const fs::path dir = fs::temp_directory_path() /
+                       ("stereomap_pipeline_bench_" + std::to_string(width) + "_" +
+                        std::to_string(::getpid()));
+  sim::SimulateOptions so;
+  so.max_frames = 30;
+  so.overwrite = io::OverwriteMode::kOverwrite;
+  if (!sim::simulate_dataset(*scene, so, dir)) std::abort();
+  auto config = pipeline::preset("default");
+  pipeline::InputSpec spec;
+  spec.paths = {dir.string()};
+  auto input = pipeline::open_input(spec, *config);
+  Frames f;
+  f.rig = input->rig;
+  f.mount = input->mount;
+  for (;;) {
+    auto next = input->source->next();
+    if (!next || !next->has_value()) break;
+    f.frames.push_back(std::move(**next));
+  }
+  fs::remove_all(dir);
+  return cache.emplace(width, std::move(f)).first->second;
+}
+
+void BM_Pipeline(benchmark::State& state, stereo::MatcherKind kind) {
+  cv::setNumThreads(1);
+  const int width = static_cast<int>(state.range(0));
+  const int height = width * 3 / 4;
+  const int d = static_cast<int>(state.range(1));
+  const Frames& f = corridor_frames(width, height);
+  auto config = *pipeline::preset("default");
+  config.matcher.kind = kind;
+  // OpenCV's matchers need D a multiple of 16 (they then search 0..D-1).
+  config.matcher.max_disparity = kind == stereo::MatcherKind::kBirchfieldTomasi ? d : (d + 15) / 16 * 16;
+  auto p = pipeline::Pipeline::create(config, f.rig, f.mount);
+  if (!p) {
+    state.SkipWithError(p.status().message().c_str());
+    return;
+  }
+  pipeline::FrameResult result;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Status st = p->process(f.frames[i++ % f.frames.size()], result);
+    benchmark::DoNotOptimize(result.cells.segment_cells.data());
+    if (!st) state.SkipWithError(st.message().c_str());
+  }
+  state.SetItemsProcessed(state.iterations());  // items = frames: items_per_second is fps
+}
+
+BENCHMARK_CAPTURE(BM_Pipeline, bt, stereo::MatcherKind::kBirchfieldTomasi)
+    ->Args({320, 20})->Args({640, 64})->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Pipeline, opencv_bm, stereo::MatcherKind::kOpenCvBM)
+    ->Args({320, 20})->Args({640, 64})->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Pipeline, opencv_sgbm, stereo::MatcherKind::kOpenCvSGBM)
+    ->Args({320, 20})->Args({640, 64})->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace stereomap
+
+BENCHMARK_MAIN();
