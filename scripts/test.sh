@@ -8,6 +8,7 @@ cd "$(dirname "$0")/.."
 if [[ "${1:-}" == "--sanitize" ]]; then
   scripts/setup.sh --sanitize
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp \
     ctest --test-dir build-sanitize -L unit --output-on-failure -j "$(nproc)"
 else
   scripts/setup.sh

@@ -116,11 +116,13 @@ Expected<std::unique_ptr<FrameSource>> make_video_source(const std::string& inpu
     } catch (const std::exception&) {
       return Status::error(input + ": camera device must be camera:N with N a number");
     }
-    cap.open(device);
+    cap.open(device, cv::CAP_V4L2);  // the Linux camera API, no plug-in probing
   } else {
     std::error_code ec;
     if (!fs::is_regular_file(input, ec)) return Status::error(input + ": no such file");
-    cap.open(input);
+    // FFmpeg directly: probing every backend (GStreamer, image sequences) is slow, noisy on
+    // stderr, and leaks inside third-party plug-ins.
+    cap.open(input, cv::CAP_FFMPEG);
   }
   if (!cap.isOpened()) return Status::error(input + ": cannot open as video");
   return std::unique_ptr<FrameSource>(

@@ -43,7 +43,7 @@ TEST(VideoSource, SplitsSideBySideFramesAndAttachesPoses) {
   fs::path d = test_dir();
   const fs::path video = d / "sbs.avi";
   {
-    cv::VideoWriter w(video.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10,
+    cv::VideoWriter w(video.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10,
                       cv::Size(64, 32), true);
     ASSERT_TRUE(w.isOpened());
     for (int i = 0; i < 4; ++i) {
