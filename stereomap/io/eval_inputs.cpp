@@ -1,0 +1,162 @@
+#include "stereomap/io/eval_inputs.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "stereomap/io/map_export.h"
+
+namespace stereomap::io {
+
+namespace fs = std::filesystem;
+using mapping::CellState;
+
+Expected<mapping::CellMap> to_cell_map(const RosMap& map, const std::string& name) {
+  const double res_mm = map.resolution_m * 1000.0;
+  auto box = ros_map_cells(map, res_mm, name);
+  if (!box) return box.status();
+  mapping::CellMap out;
+  out.origin = {box->min_x, box->min_y};
+  out.resolution_mm = res_mm;
+  out.name = name;
+  out.cells = Image<CellState>(map.cells.width(), map.cells.height());
+  // The thresholds are the map's own; the decision per grey level is made once.
+  CellState state_of[256];
+  for (int v = 0; v < 256; ++v) {
+    const double p = (255.0 - v) / 255.0;
+    state_of[v] = p > map.occupied_thresh ? CellState::kOccupied
+                  : p < map.free_thresh   ? CellState::kFree
+                                          : CellState::kUnknown;
+  }
+  for (int y = 0; y < map.cells.height(); ++y) {
+    const std::uint8_t* src = map.cells.row(y);
+    CellState* dst = out.cells.row(y);
+    for (int x = 0; x < map.cells.width(); ++x) dst[x] = state_of[src[x]];
+  }
+  return out;
+}
+
+Expected<mapping::CellMap> read_cell_map(const fs::path& yaml_path) {
+  std::error_code ec;
+  if (!fs::exists(yaml_path, ec)) return Status::error(yaml_path.string() + ": no such file");
+  auto map = read_ros_map(yaml_path);
+  if (!map) return map.status();
+  return to_cell_map(*map, yaml_path.string());
+}
+
+namespace {
+
+constexpr const char* kDoorwayHeader = "wall,x0_mm,y0_mm,x1_mm,y1_mm";
+
+std::vector<std::string> split_commas(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, ',')) fields.push_back(field);
+  if (!line.empty() && line.back() == ',') fields.emplace_back();
+  return fields;
+}
+
+std::string trimmed(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+}  // namespace
+
+Expected<std::vector<mapping::Doorway>> read_doorways(const fs::path& csv_path) {
+  const std::string name = csv_path.string();
+  std::error_code ec;
+  if (!fs::exists(csv_path, ec)) return Status::error(name + ": no such file");
+  std::ifstream in(csv_path);
+  if (!in) return Status::error(name + ": cannot open");
+  std::vector<mapping::Doorway> doors;
+  std::string line;
+  int number = 0;
+  bool header = false;
+  const char* columns[5] = {"wall", "x0_mm", "y0_mm", "x1_mm", "y1_mm"};
+  while (std::getline(in, line)) {
+    ++number;
+    const std::string text = trimmed(line);
+    if (text.empty() || text[0] == '#') continue;
+    const std::string where = name + ":" + std::to_string(number) + ": ";
+    if (!header) {
+      if (text != kDoorwayHeader) {
+        return Status::error(where + "expected the header " + kDoorwayHeader);
+      }
+      header = true;
+      continue;
+    }
+    const std::vector<std::string> fields = split_commas(text);
+    if (fields.size() != 5) {
+      return Status::error(where + "has " + std::to_string(fields.size()) +
+                           " fields, expected 5 (" + kDoorwayHeader + ")");
+    }
+    double v[5];
+    for (int k = 0; k < 5; ++k) {
+      const std::string f = trimmed(fields[static_cast<std::size_t>(k)]);
+      char* end = nullptr;
+      v[k] = std::strtod(f.c_str(), &end);
+      if (f.empty() || end != f.c_str() + f.size() || !std::isfinite(v[k])) {
+        return Status::error(where + columns[k] + " = \"" + f + "\": not a finite number");
+      }
+    }
+    if (v[0] < 0 || v[0] != std::floor(v[0]) || v[0] > 1e6) {
+      return Status::error(where + "wall = \"" + trimmed(fields[0]) +
+                           "\": must be a wall index (0, 1, ...)");
+    }
+    doors.push_back({static_cast<int>(v[0]), {v[1], v[2]}, {v[3], v[4]}});
+  }
+  if (!header) return Status::error(name + ": no header line " + kDoorwayHeader);
+  return doors;
+}
+
+Expected<GroundTruthInput> read_ground_truth(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_directory(path, ec)) {
+    return Status::error(path.string() +
+                         (fs::exists(path, ec) ? ": is not a folder" : ": no such folder"));
+  }
+  GroundTruthInput gt;
+  // A data set folder holds gt/; a gt/ folder holds map.yaml itself.
+  gt.dir = fs::exists(path / "gt" / "map.yaml", ec) || !fs::exists(path / "map.yaml", ec)
+               ? path / "gt"
+               : path;
+  auto full = read_cell_map(gt.dir / "map.yaml");
+  if (!full) return full.status();
+  auto visible = read_cell_map(gt.dir / "visible.yaml");
+  if (!visible) return visible.status();
+  gt.maps.full = std::move(*full);
+  gt.maps.visible = std::move(*visible);
+  if (fs::exists(gt.dir / "doorways.csv", ec)) {
+    auto doors = read_doorways(gt.dir / "doorways.csv");
+    if (!doors) return doors.status();
+    gt.maps.doorways = std::move(*doors);
+    gt.has_doorways = true;
+  }
+  return gt;
+}
+
+Expected<RunMaps> read_run_maps(const fs::path& outdir) {
+  std::error_code ec;
+  if (!fs::is_directory(outdir, ec)) {
+    return Status::error(outdir.string() +
+                         (fs::exists(outdir, ec) ? ": is not a folder" : ": no such folder"));
+  }
+  auto map = read_cell_map(outdir / "map.yaml");
+  if (!map) return map.status();
+  auto det = read_cell_map(outdir / "detections.yaml");
+  if (!det) return det.status();
+  RunMaps r{std::move(*map), std::move(*det), std::nullopt};
+  if (fs::exists(outdir / "sonar.yaml", ec)) {
+    auto sonar = read_cell_map(outdir / "sonar.yaml");
+    if (!sonar) return sonar.status();
+    r.sonar = std::move(*sonar);
+  }
+  return r;
+}
+
+}  // namespace stereomap::io
