@@ -40,3 +40,16 @@ add_test(NAME cli.disparity_writes_16bit_png
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disparity_png.sh $<TARGET_FILE:stereomap>
     ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties(cli.disparity_writes_16bit_png PROPERTIES LABELS cli)
+
+# `stereomap eval` on a short simulated corridor mapped by `run`: JSON keys and ranges, the
+# measured figures of docs/accuracy.md ("Maps"), error lines.
+add_executable(eval_cli_test cli/eval_test.cpp)
+target_link_libraries(eval_cli_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main
+  stereomap_flags)
+target_compile_definitions(eval_cli_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
+add_dependencies(eval_cli_test stereomap)
+add_test(NAME cli.eval_end_to_end COMMAND eval_cli_test)
+set_tests_properties(cli.eval_end_to_end PROPERTIES LABELS cli)
+stereomap_cli_error(eval_missing_run_folder
+  "^stereomap eval: /nonexistent/run: no such folder$"
+  eval /nonexistent/run --gt /nonexistent/data)

@@ -4,6 +4,7 @@ add_executable(stereomap
   cmd_calibrate.cpp
   cmd_demo.cpp
   cmd_disparity.cpp
+  cmd_eval.cpp
   cmd_eval_disparity.cpp
   cmd_fit_distance.cpp
   cmd_merge.cpp
