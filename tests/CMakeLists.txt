@@ -48,3 +48,15 @@ target_link_libraries(run_e2e_test PRIVATE stereomap::io nlohmann_json::nlohmann
 target_compile_definitions(run_e2e_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
 add_dependencies(run_e2e_test stereomap)
 gtest_discover_tests(run_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
+# `stereomap eval` on a short simulated corridor mapped by `run`: JSON keys and ranges, the
+# measured figures of docs/accuracy.md ("Maps"), error lines.
+add_executable(eval_cli_test cli/eval_test.cpp)
+target_link_libraries(eval_cli_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main
+  stereomap_flags)
+target_compile_definitions(eval_cli_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
+add_dependencies(eval_cli_test stereomap)
+add_test(NAME cli.eval_end_to_end COMMAND eval_cli_test)
+set_tests_properties(cli.eval_end_to_end PROPERTIES LABELS cli)
+stereomap_cli_error(eval_missing_run_folder
+  "^stereomap eval: /nonexistent/run: no such folder$"
+  eval /nonexistent/run --gt /nonexistent/data)
