@@ -236,15 +236,16 @@ Expected<PipelineConfig> preset(const std::string& name) {
   if (name == "default") {
     PipelineConfig c;
     c.preset = name;
-    // Birchfield's own parameters with enough disparity range to see 0.5 m with the default
-    // rig (fx·B = 22 500 px·mm): d = 22 500 / Z.
-    c.matcher = *stereo::apply_matcher_preset("birchfield");
+    // The thesis's matcher parameters (occlusion 5, reward 12: they beat Birchfield's own 25/5
+    // on every simulated scene, docs/results.md) with enough disparity range to see 0.5 m with
+    // the default rig (fx·B = 22 500 px·mm): d = 22 500 / Z.
+    c.matcher = *stereo::apply_matcher_preset("thesis");
     c.matcher.max_disparity = 48;
     c.vision = *vision::vision_preset("default");
-    // Keep what is nearer than about 4.5 m (level 5 with the default rig); the thesis's mask
-    // 17 on a 20-level image kept about 4 ft.
-    c.vision.meld.mask_level = 5;
-    c.vision.labels.min_level = 5;
+    // Keep what is nearer than about 2.25 m (level 10 with the default rig): far planes are
+    // where the matcher is least reliable (docs/results.md has the sweep).
+    c.vision.meld.mask_level = 10;
+    c.vision.labels.min_level = 10;
     c.vision.planes.min_pixels = 20;
     c.distance = DistanceSource::kPinhole;
     c.projection.max_range_mm = 5000.0;
