@@ -34,6 +34,11 @@ done
 for preset in thesis default; do
   "$sm" merge "$out/runs/corridor-yaw90-$preset" "$out/runs/corridor-yaw0-$preset" \
     "$out/runs/corridor-yaw270-$preset" -o "$out/runs/corridor-merged-$preset"
+  # The union is scored against the forward run's ground truth (the same walls).
+  "$sm" eval "$out/runs/corridor-merged-$preset" --gt "$out/data/corridor-yaw0" \
+    > "$out/runs/corridor-merged-$preset/eval.txt"
+  "$sm" eval "$out/runs/corridor-merged-$preset" --gt "$out/data/corridor-yaw0" --json \
+    > "$out/runs/corridor-merged-$preset/eval.json"
 done
 
 # Experiment 2, the lobby in very dim light, camera forward.
