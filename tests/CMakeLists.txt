@@ -40,3 +40,32 @@ add_test(NAME cli.disparity_writes_16bit_png
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disparity_png.sh $<TARGET_FILE:stereomap>
     ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties(cli.disparity_writes_16bit_png PROPERTIES LABELS cli)
+
+# `disparity --calib`: a raw calibration made by `stereomap calibrate` on the opencv-doc
+# chessboard pairs (a fixture shared by the tests below; ctest runs it first).
+set(doc_calib ${CMAKE_CURRENT_BINARY_DIR}/cli/doc_calib.yaml)
+add_test(NAME cli.calibrate_doc_pairs
+  COMMAND $<TARGET_FILE:stereomap> calibrate --left "${STEREOMAP_TEST_DATA}/left[0-9]*.jpg"
+    --right "${STEREOMAP_TEST_DATA}/right[0-9]*.jpg" --board 9x6 --square 25 -o ${doc_calib})
+set_tests_properties(cli.calibrate_doc_pairs PROPERTIES LABELS cli FIXTURES_SETUP doc_calib)
+
+add_test(NAME cli.disparity_calib_rectifies_raw_pair
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disparity_calib.sh $<TARGET_FILE:stereomap>
+    ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli ${doc_calib})
+set_tests_properties(cli.disparity_calib_rectifies_raw_pair PROPERTIES LABELS cli
+  FIXTURES_REQUIRED doc_calib)
+
+stereomap_cli_error(disparity_calib_wrong_size
+  "^stereomap disparity: .*/aloeL.jpg \\(calibration .*/doc_calib.yaml\\): left image is 1282x1110, the calibration is for 640x480$"
+  disparity ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused.png
+  --calib ${doc_calib})
+set_tests_properties(cli.disparity_calib_wrong_size PROPERTIES FIXTURES_REQUIRED doc_calib)
+stereomap_cli_error(disparity_calib_right_wrong_size
+  "^stereomap disparity: .*/aloeR.jpg \\(calibration .*/doc_calib.yaml\\): right image is 1282x1110, the calibration is for 640x480$"
+  disparity ${STEREOMAP_TEST_DATA}/left01.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused.png
+  --calib ${doc_calib})
+set_tests_properties(cli.disparity_calib_right_wrong_size PROPERTIES FIXTURES_REQUIRED doc_calib)
+stereomap_cli_error(disparity_calib_missing
+  "^stereomap disparity: /nonexistent/calib.yaml: cannot open"
+  disparity ${STEREOMAP_TEST_DATA}/left01.jpg ${STEREOMAP_TEST_DATA}/right01.jpg -o unused.png
+  --calib /nonexistent/calib.yaml)

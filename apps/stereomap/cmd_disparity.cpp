@@ -1,16 +1,20 @@
 // `stereomap disparity LEFT RIGHT -o OUT.png`: one stereo pair through a matcher, written as a
-// KITTI-style 16-bit disparity PNG (and optionally an 8-bit view).
+// KITTI-style 16-bit disparity PNG (and optionally an 8-bit view). With --calib a raw pair is
+// rectified first (stereo::Rectifier), so a calibrated camera's images can be matched directly.
 
 #include <chrono>
 #include <cstdio>
 #include <memory>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <string>
 
 #include "apps/stereomap/command.h"
 #include "stereomap/core/cv_interop.h"
+#include "stereomap/io/calib.h"
 #include "stereomap/io/images.h"
 #include "stereomap/stereo/matcher.h"
+#include "stereomap/stereo/rectify.h"
 
 namespace stereomap::cli {
 namespace {
@@ -20,6 +24,7 @@ struct DisparityArgs {
   std::string right;
   std::string output;
   std::string display;
+  std::string calib;
   std::string matcher = "bt";
   std::string preset;
   std::string scale = "1";
@@ -128,11 +133,35 @@ Status run(const DisparityArgs& a, const CLI::App& sub) {
   if (!options) return with_flag_names(options.status());
   auto scale = parse_scale(a.scale);
   if (!scale) return scale.status();
+  // The calibration is read before the images so that a bad file is reported first, and the
+  // Rectifier's maps are made here, once.
+  std::optional<stereo::Rectifier> rectifier;
+  if (!a.calib.empty()) {
+    auto calib = io::read_calibration(a.calib);
+    if (!calib) return calib.status();
+    auto r = stereo::Rectifier::create(*calib);
+    if (!r) return r.status().with_context(a.calib);
+    rectifier = std::move(*r);
+  }
   auto left = io::read_gray(a.left);
   if (!left) return left.status();
   auto right = io::read_gray(a.right);
   if (!right) return right.status();
-  if (left->size() != right->size()) {
+  if (rectifier) {
+    // Each image against the calibration, so the message names the file that is wrong (this
+    // also catches a pair of two different sizes).
+    const std::string against = " (calibration " + a.calib + ")";
+    STEREOMAP_RETURN_IF_ERROR(
+        rectifier->check_input(*left, stereo::Side::kLeft).with_context(a.left + against));
+    STEREOMAP_RETURN_IF_ERROR(
+        rectifier->check_input(*right, stereo::Side::kRight).with_context(a.right + against));
+    // Rectified at the calibration's size, before any --scale: the maps are for that size.
+    // A `rectified: true` calibration passes the images through unchanged.
+    stereo::RectifiedPair pair;
+    STEREOMAP_RETURN_IF_ERROR(rectifier->rectify(*left, *right, pair));
+    *left = pair.left;
+    *right = pair.right;
+  } else if (left->size() != right->size()) {
     return Status::error(a.left + " is " + size_of(*left) + " but " + a.right + " is " +
                          size_of(*right) + ": sizes must be equal");
   }
@@ -176,15 +205,24 @@ Status run(const DisparityArgs& a, const CLI::App& sub) {
               std::string(stereo::to_string(options->kind)).c_str(), options->max_disparity, ms,
               100.0 * static_cast<double>(estimated) /
                   static_cast<double>(disparity.width() * disparity.height()));
+  if (rectifier) {
+    std::printf("%s %s: rectified rig f %.2f px, cx %.2f px, cy %.2f px, baseline %.2f mm\n",
+                rectifier->passes_through() ? "calibration (rectified: true)" : "rectified with",
+                a.calib.c_str(), rectifier->rig().intrinsics.fx, rectifier->rig().intrinsics.cx,
+                rectifier->rig().intrinsics.cy, rectifier->rig().baseline_mm);
+  }
   if (!a.display.empty()) std::printf("%s: view, level D = 255\n", a.display.c_str());
   return Status::ok();
 }
 
 const CommandSpec kSpec{
-    "disparity", "Disparity of one rectified stereo pair (16-bit PNG, value = disparity x 256)",
+    "disparity",
+    "Disparity of one stereo pair, rectified or raw with --calib (16-bit PNG, value = "
+    "disparity x 256)",
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<DisparityArgs>();
-      sub.add_option("LEFT", a->left, "left image, rectified (colour is converted to gray)")
+      sub.add_option("LEFT", a->left,
+                     "left image, rectified unless --calib is given (colour is converted to gray)")
           ->required();
       sub.add_option("RIGHT", a->right, "right image, same size")->required();
       sub.add_option("-o,--output", a->output,
@@ -199,6 +237,9 @@ const CommandSpec kSpec{
                      "birchfield | thesis: BT parameters (and D = 20 for thesis); explicit "
                      "options override it");
       sub.add_option("--display", a->display, "VIEW.png: 8-bit view, D shown as 255");
+      sub.add_option("--calib", a->calib,
+                     "calib.yaml: rectify a raw pair with it before matching (rectified: true "
+                     "only checks the image size)");
       sub.add_option("--scale", a->scale,
                      "shrink both images by this factor, e.g. 0.5 or 1/3 (area averaging), before "
                      "matching; disparities are then in the shrunk image's pixels, (0, 1]")
