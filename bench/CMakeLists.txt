@@ -9,8 +9,9 @@ endfunction()
 stereomap_add_benchmark(rectify_bench rectify_bench.cpp)
 target_link_libraries(rectify_bench PRIVATE stereomap::stereo)
 stereomap_add_benchmark(vision_bench vision_bench.cpp)
-target_link_libraries(vision_bench PRIVATE stereomap::vision opencv_imgcodecs opencv_imgproc
-  opencv_calib3d)
+# The fixture's disparity comes from our Birchfield–Tomasi matcher (stereo).
+target_link_libraries(vision_bench PRIVATE stereomap::vision stereomap::stereo opencv_imgcodecs
+  opencv_imgproc)
 stereomap_add_benchmark(viewer_bench viewer_bench.cpp)
 target_link_libraries(viewer_bench PRIVATE stereomap::viewer nlohmann_json::nlohmann_json)
 stereomap_add_benchmark(stereo_bench stereo_bench.cpp)

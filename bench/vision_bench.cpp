@@ -1,6 +1,7 @@
-// Vision stages on real disparity images: each stage alone (BM_Stage) beside its plain reference
-// (and OpenCV's connected components for labelling), and all stages together (BM_VisionStages),
-// at 320×240 / D = 20 (the thesis) and 1280×1024 / D = 80. Figures: docs/performance.md.
+// Vision stages on real disparity images (our Birchfield–Tomasi matcher on the Aloe pair): each
+// stage alone (BM_Stage) beside its plain reference (and OpenCV's connected components for
+// labelling), and all stages together (BM_VisionStages), at 320×240 / D = 20 (the thesis) and
+// 1280×1024 / D = 80. Figures: docs/performance.md.
 
 #include <benchmark/benchmark.h>
 
@@ -11,26 +12,25 @@
 #include <string>
 #include <utility>
 
-#include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "stereomap/core/cv_interop.h"
+#include "stereomap/stereo/matcher.h"
 #include "stereomap/vision/reference_stages.h"
 #include "stereomap/vision/vision_stages.h"
 
 namespace stereomap::vision {
 namespace {
 
-// ---------------------------------------------------------------------------------------------
-// THE FIXTURE'S DISPARITY. Until the project's Birchfield–Tomasi matcher (stereo/) is merged,
-// the input is OpenCV's StereoSGBM on the Aloe pair resized to width×height, its disparities
-// (pixels) quantised to levels 1..D with D = 20 · width / 320 (the thesis's 20 at 320×240):
-// level = ceil(d · D / d_max), where d_max = 211 · width / 1282 is Aloe's largest disparity at
-// that width (aloeGT.png: 211 px at 1282), so the nearest leaves get level D as the nearest
-// object did in the thesis's images. To switch to our matcher, change only this function.
-// ---------------------------------------------------------------------------------------------
+// The fixture's disparity: the project's own Birchfield–Tomasi matcher (stereo::create_matcher
+// with MatcherKind::kBirchfieldTomasi and the `birchfield` preset that the pipeline's default
+// preset uses) on the Aloe pair resized to width×height, searching Aloe's whole range: D_match =
+// ceil(d_max) with d_max = 211 · width / 1282 (aloeGT.png: 211 px at 1282). Its disparities
+// (pixels) are then quantised to levels 1..D with D = 20 · width / 320 (the thesis's 20 at
+// 320×240): level = ceil(d · D / d_max), so the nearest leaves get level D as the nearest object
+// did in the thesis's images.
 Disparity aloe_disparity_levels(int width, int height) {
   const std::string dir = STEREOMAP_OPENCV_DATA;
   cv::Mat left = cv::imread(dir + "/aloeL.jpg", cv::IMREAD_GRAYSCALE);
@@ -43,21 +43,29 @@ Disparity aloe_disparity_levels(int width, int height) {
   cv::resize(left, left, cv::Size(width, height), 0, 0, cv::INTER_AREA);
   cv::resize(right, right, cv::Size(width, height), 0, 0, cv::INTER_AREA);
   const double d_max = 211.0 * width / 1282.0;
-  const int range = 16 * static_cast<int>(std::ceil(d_max / 16.0));  // SGBM: a multiple of 16
   const int levels = 20 * width / 320;
-  const int block = 5;
-  auto sgbm = cv::StereoSGBM::create(0, range, block, 8 * block * block, 32 * block * block, 1,
-                                     10, 10, 100, 2, cv::StereoSGBM::MODE_SGBM);
-  cv::Mat fixed;  // disparity × 16
-  sgbm->compute(left, right, fixed);
+  stereo::MatcherOptions options = *stereo::apply_matcher_preset("birchfield");
+  options.max_disparity = static_cast<int>(std::ceil(d_max));
+  auto matcher = stereo::create_matcher(options);
+  if (!matcher) {
+    std::fprintf(stderr, "vision_bench: %s\n", matcher.status().message().c_str());
+    std::exit(2);
+  }
+  Disparity matched(width, height, 0);
+  const Status st = (*matcher)->compute(as_view<std::uint8_t>(left),
+                                        as_view<std::uint8_t>(right), matched.view());
+  if (!st) {
+    std::fprintf(stderr, "vision_bench: matching Aloe at %dx%d: %s\n", width, height,
+                 st.message().c_str());
+    std::exit(2);
+  }
   Disparity out(width, height, 0);
   for (int y = 0; y < height; ++y) {
-    const auto* s = fixed.ptr<std::int16_t>(y);
+    const std::uint8_t* d = matched.view().row(y);
     for (int x = 0; x < width; ++x) {
-      if (s[x] <= 0) continue;
-      const double d = s[x] / 16.0;
+      if (d[x] == 0) continue;
       out(x, y) = static_cast<std::uint8_t>(
-          std::clamp(static_cast<int>(std::ceil(d * levels / d_max)), 1, levels));
+          std::clamp(static_cast<int>(std::ceil(d[x] * levels / d_max)), 1, levels));
     }
   }
   return out;
@@ -257,7 +265,7 @@ ALL_STAGES_BENCH(open_area_floor, "open-area", true);
 }  // namespace stereomap::vision
 
 int main(int argc, char** argv) {
-  cv::setNumThreads(1);  // one core, for the fixture's SGBM as for the stages
+  cv::setNumThreads(1);  // one core, for the OpenCV peers as for the stages
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
