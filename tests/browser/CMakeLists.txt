@@ -2,7 +2,8 @@
 # playwright-core (tests/browser/package.json; `npm ci` here installs it, scripts/test.sh does
 # that when node_modules is missing). Also the node unit tests of the page's JavaScript modules.
 
-# A producer that stands in for `stereomap run --serve` until the live tests use the real run.
+# A scripted producer for the live protocol's edge cases (resync, fov, images); live_run.test.mjs
+# checks the same page against the real `stereomap run --serve`.
 add_executable(viewer_live_producer live_producer.cpp)
 target_link_libraries(viewer_live_producer PRIVATE stereomap::viewer stereomap_flags)
 
@@ -25,7 +26,7 @@ add_test(NAME viewer_js_unit
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(viewer_js_unit PROPERTIES LABELS "js" TIMEOUT 120)
 
-foreach(name viewer live large)
+foreach(name viewer live live_run large)
   add_test(NAME viewer_browser_${name}
     COMMAND ${STEREOMAP_NODE} --test --test-concurrency=1 ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
