@@ -25,8 +25,8 @@ namespace stereomap::vision {
 namespace {
 
 // The fixture's disparity: the project's own Birchfield–Tomasi matcher (stereo::create_matcher
-// with MatcherKind::kBirchfieldTomasi and the `birchfield` preset that the pipeline's default
-// preset uses) on the Aloe pair resized to width×height, searching Aloe's whole range: D_match =
+// with MatcherKind::kBirchfieldTomasi and the `birchfield` preset; the pipeline's default preset
+// uses the thesis's parameters since its retune) on the Aloe pair resized to width×height, searching Aloe's whole range: D_match =
 // ceil(d_max) with d_max = 211 · width / 1282 (aloeGT.png: 211 px at 1282). Its disparities
 // (pixels) are then quantised to levels 1..D with D = 20 · width / 320 (the thesis's 20 at
 // 320×240): level = ceil(d · D / d_max), so the nearest leaves get level D as the nearest object
