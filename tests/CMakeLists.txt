@@ -62,6 +62,8 @@ stereomap_cli_error(eval_missing_run_folder
   eval /nonexistent/run --gt /nonexistent/data)
 # `disparity --calib`: a raw calibration made by `stereomap calibrate` on the opencv-doc
 # chessboard pairs (a fixture shared by the tests below; ctest runs it first).
+# The tests below write into build/tests/cli, which must exist before the first of them runs.
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set(doc_calib ${CMAKE_CURRENT_BINARY_DIR}/cli/doc_calib.yaml)
 add_test(NAME cli.calibrate_doc_pairs
   COMMAND $<TARGET_FILE:stereomap> calibrate --left "${STEREOMAP_TEST_DATA}/left[0-9]*.jpg"
