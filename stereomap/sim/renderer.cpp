@@ -21,12 +21,7 @@ using View = Renderer::View;
 // camera-frame direction is (xn, yn, 1); un-tilting by φ gives forward cosφ + yn·sinφ and up
 // sinφ − yn·cosφ, so t is the depth Z. Every render path builds its rays here, which is what
 // makes them agree bit for bit: for a level camera fwd is exactly 1 and d depends on xn only.
-struct SampleRay {
-  Ray2 r;
-  double fwd;
-  double dz;
-  double inv_dz;
-};
+using SampleRay = Renderer::SampleRay;
 
 inline SampleRay make_ray(const View& v, double xn, double yn) {
   SampleRay s;
@@ -38,12 +33,7 @@ inline SampleRay make_ray(const View& v, double xn, double yn) {
   return s;
 }
 
-struct Best {
-  double t = kInf;
-  HitKind kind = HitKind::kNone;
-  int prism = INT_MAX;  // floor and ceiling lose ties to prisms (a wall's foot wins)
-  int edge = 0;
-};
+using Best = Renderer::Best;
 
 inline void floor_or_ceiling(const World& w, const View& v, const SampleRay& s, Best& b) {
   if (s.dz < 0.0) {
@@ -111,8 +101,8 @@ SideInfo side_info(const World& w, const View& v, const SampleRay& s, const Best
 }
 
 // A vertical face's radiance from its height-independent part `info`.
-inline float shade_side(const World& w, const View& v, const SampleRay& s, const Best& b,
-                        SideInfo& info) {
+[[gnu::always_inline]] inline float shade_side(const World& w, const View& v, const SampleRay& s,
+                                               const Best& b, SideInfo& info) {
   const double z = v.h + b.t * s.dz;
   const Surface& S = *info.surface;
   // The same rule as World::wall_material, over the patches that cover this u.
@@ -134,6 +124,23 @@ inline float shade_side(const World& w, const View& v, const SampleRay& s, const
   return albedo * S.light.sample_v(info.light, z) * kInvPi;
 }
 
+// A horizontal face's radiance at `p` (where ray `s` hit it), in material `mat`.
+[[gnu::always_inline]] inline float shade_horizontal(const World& w, const View& v,
+                                                     const SampleRay& s, const Best& b, Point2 p,
+                                                     const Surface& S, int mat, double dxn,
+                                                     double dyn) {
+  // ∂p/∂xn = t·R (t does not depend on xn for a horizontal plane);
+  // ∂p/∂yn = (∂t/∂yn)·d + t·sinφ·F with ∂t/∂yn = t·cosφ / dz.
+  const double dtdy = b.t * v.cphi * s.inv_dz;
+  const double ex = std::abs(b.t * v.R.x) * dxn +
+                    std::abs(dtdy * s.r.d.x + b.t * v.sphi * v.F.x) * dyn;
+  const double ey = std::abs(b.t * v.R.y) * dxn +
+                    std::abs(dtdy * s.r.d.y + b.t * v.sphi * v.F.y) * dyn;
+  const Texture& tex = w.textures[static_cast<std::size_t>(mat)];
+  const float albedo = tex.sample(p.x, p.y, tex.level_u(ex), tex.level_v(ey));
+  return albedo * S.light.sample(p.x, p.y) * kInvPi;
+}
+
 // Radiance (cd/m²) seen along ray `s` that hit `b`.
 inline float shade(const World& w, const View& v, const SampleRay& s, const Best& b,
                    SideInfo* memo, double dxn, double dyn) {
@@ -148,31 +155,32 @@ inline float shade(const World& w, const View& v, const SampleRay& s, const Best
   }
   // Horizontal faces: the floor, the ceiling, box tops and undersides, textured in world x, y.
   const Point2 p{s.r.o.x + b.t * s.r.d.x, s.r.o.y + b.t * s.r.d.y};
-  const Surface* S = nullptr;
-  int mat = 0;
   if (b.kind == HitKind::kFloor) {
-    S = &w.floor;
-    mat = w.floor_material(p.x, p.y);
-  } else if (b.kind == HitKind::kCeiling) {
+    return shade_horizontal(w, v, s, b, p, w.floor, w.floor_material(p.x, p.y), dxn, dyn);
+  }
+  if (b.kind == HitKind::kCeiling) {
     const float e = w.emitted(p.x, p.y);
     if (e > 0.0f) return e;
-    S = &w.ceiling;
-    mat = S->material;
-  } else {
-    const Prism& pr = w.prisms[static_cast<std::size_t>(b.prism)];
-    S = &w.surfaces[static_cast<std::size_t>(w.surface_of(pr, b.kind, b.edge))];
-    mat = S->material;
+    return shade_horizontal(w, v, s, b, p, w.ceiling, w.ceiling.material, dxn, dyn);
   }
-  // ∂p/∂xn = t·R (t does not depend on xn for a horizontal plane);
-  // ∂p/∂yn = (∂t/∂yn)·d + t·sinφ·F with ∂t/∂yn = t·cosφ / dz.
-  const double dtdy = b.t * v.cphi * s.inv_dz;
-  const double ex = std::abs(b.t * v.R.x) * dxn +
-                    std::abs(dtdy * s.r.d.x + b.t * v.sphi * v.F.x) * dyn;
-  const double ey = std::abs(b.t * v.R.y) * dxn +
-                    std::abs(dtdy * s.r.d.y + b.t * v.sphi * v.F.y) * dyn;
-  const Texture& tex = w.textures[static_cast<std::size_t>(mat)];
-  const float albedo = tex.sample(p.x, p.y, tex.level_u(ex), tex.level_v(ey));
-  return albedo * S->light.sample(p.x, p.y) * kInvPi;
+  const Prism& pr = w.prisms[static_cast<std::size_t>(b.prism)];
+  const Surface& S = w.surfaces[static_cast<std::size_t>(w.surface_of(pr, b.kind, b.edge))];
+  return shade_horizontal(w, v, s, b, p, S, S.material, dxn, dyn);
+}
+
+// The nearest hit of a level camera's ray among its column's crossings, sorted by entry into
+// the footprint (which bounds the entry into the prism from below): once a footprint starts
+// beyond the best hit so far, nothing later can win. `b` starts as the floor or ceiling hit.
+// Returns the index of the winning crossing, or -1 when none beat `b`.
+inline int nearest_in_column(const World& w, const View& v, const SampleRay& s,
+                             const Renderer::ColumnHit* first, const Renderer::ColumnHit* last,
+                             Best& b) {
+  int best = -1;
+  for (const Renderer::ColumnHit* h = first; h != last; ++h) {
+    if (h->c.t_in > b.t) break;
+    if (consider(w, h->prism, h->c, v, s, b)) best = static_cast<int>(h - first);
+  }
+  return best;
 }
 
 inline int bin_of(const View& v, double tan) {
@@ -355,8 +363,7 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
 
   if (path_ == RenderPath::kColumns) {
     // Pass 1: each column's 2D ray crosses the floor plan once; keep its crossings sorted by
-    // entry. Pass 2 walks the image row by row (so texture and buffer accesses run along rows),
-    // each ray testing only its column's list.
+    // entry. Pass 2 walks the rays, each testing only its column's list.
     column_start_.assign(xs.size() + 1, 0);
     column_hits_.clear();
     for (std::size_t ci = 0; ci < xs.size(); ++ci) {
@@ -381,27 +388,64 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
     // only: build each once. (make_ray gives these same values: fwd is exactly 1.)
     column_rays_.resize(xs.size());
     for (std::size_t ci = 0; ci < xs.size(); ++ci) column_rays_[ci] = make_ray(v, xs[ci], 0.0).r;
+    row_rays_.resize(ys.size());
+    row_best_.resize(ys.size());
     for (std::size_t ri = 0; ri < ys.size(); ++ri) {
-      const SampleRay row = make_ray(v, 0.0, ys[ri]);
-      Best row_best;
-      floor_or_ceiling(w, v, row, row_best);
-      for (std::size_t ci = 0; ci < xs.size(); ++ci) {
-        SampleRay s = row;
-        s.r = column_rays_[ci];
-        Best b = row_best;
-        int best_k = -1;
-        // Sorted by entry into the footprint, which bounds the entry into the prism from
-        // below: once a footprint starts beyond the best hit so far, nothing later can win.
-        for (int k = column_start_[ci]; k < column_start_[ci + 1]; ++k) {
-          const ColumnHit& h = column_hits_[static_cast<std::size_t>(k)];
-          if (h.c.t_in > b.t) break;
-          if (consider(w, h.prism, h.c, v, s, b)) best_k = k;
+      row_rays_[ri] = make_ray(v, 0.0, ys[ri]);
+      row_best_[ri] = Best{};
+      floor_or_ceiling(w, v, row_rays_[ri], row_best_[ri]);
+    }
+    const std::size_t nrows = ys.size();
+    if (mode == TraceMode::kTruth) {
+      for (std::size_t ri = 0; ri < nrows; ++ri) {
+        SampleRay s = row_rays_[ri];
+        for (std::size_t ci = 0; ci < xs.size(); ++ci) {
+          s.r = column_rays_[ci];
+          Best b = row_best_[ri];
+          const ColumnHit* first = column_hits_.data() + column_start_[ci];
+          nearest_in_column(w, v, s, first, column_hits_.data() + column_start_[ci + 1], b);
+          emit(ci, ri, s, b, nullptr);
         }
-        SideInfo* memo = (b.kind == HitKind::kSide && best_k >= 0)
-                             ? &memos_[static_cast<std::size_t>(best_k)]
-                             : nullptr;
-        emit(ci, ri, s, b, memo);
       }
+      return;
+    }
+    // Shading runs down each column, so a face's height-independent part (its memo) serves a
+    // whole run of rows. Each ray's weighted radiance goes to `sub_` (column-major) and is then
+    // added into its pixel in the order a row-by-row walk would take, so the sums are the same
+    // bit for bit as every other path's.
+    sub_.resize(xs.size() * nrows);
+    for (std::size_t ci = 0; ci < xs.size(); ++ci) {
+      const ColumnHit* first = column_hits_.data() + column_start_[ci];
+      const ColumnHit* last = column_hits_.data() + column_start_[ci + 1];
+      SideInfo* memos = memos_.data() + column_start_[ci];
+      float* out = sub_.data() + ci * nrows;
+      SampleRay s;
+      s.r = column_rays_[ci];
+      for (std::size_t ri = 0; ri < nrows; ++ri) {
+        const SampleRay& row = row_rays_[ri];
+        s.fwd = row.fwd;
+        s.dz = row.dz;
+        s.inv_dz = row.inv_dz;
+        Best b = row_best_[ri];
+        const int k = nearest_in_column(w, v, s, first, last, b);
+        float value;
+        if (b.kind == HitKind::kSide) {  // then k >= 0: only prisms have sides
+          SideInfo& memo = memos[k];
+          if (!memo.ready) memo = side_info(w, v, s, b, dxn, dyn);
+          value = shade_side(w, v, s, b, memo);
+        } else if (b.kind == HitKind::kFloor) {
+          const Point2 p{s.r.o.x + b.t * s.r.d.x, s.r.o.y + b.t * s.r.d.y};
+          value = shade_horizontal(w, v, s, b, p, w.floor, w.floor_material(p.x, p.y), dxn, dyn);
+        } else {
+          value = shade(w, v, s, b, nullptr, dxn, dyn);
+        }
+        out[ri] = weight * value;
+      }
+    }
+    for (std::size_t ri = 0; ri < nrows; ++ri) {
+      float* pixels = radiance->row(py[ri]);
+      const float* in = sub_.data() + ri;
+      for (std::size_t ci = 0; ci < xs.size(); ++ci) pixels[px[ci]] += in[ci * nrows];
     }
     return;
   }

@@ -6,7 +6,9 @@
 // Ground truth (disparity fx·B/Z and depth Z of the left view) comes from one extra ray through
 // each pixel's centre.
 
+#include <climits>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -89,6 +91,20 @@ class Renderer {
     std::vector<double> fwd_min;     // per prism: a lower bound on its forward distance
     std::vector<int> counts;         // scratch
   };
+  // One ray: P(t) = (o + t·d, h + t·dz), with t the depth Z (make_ray in renderer.cpp).
+  struct SampleRay {
+    Ray2 r;
+    double fwd = 1;
+    double dz = 0;
+    double inv_dz = 0;
+  };
+  // The nearest hit so far; floor and ceiling lose ties to prisms (a wall's foot wins).
+  struct Best {
+    double t = std::numeric_limits<double>::infinity();
+    HitKind kind = HitKind::kNone;
+    int prism = INT_MAX;
+    int edge = 0;
+  };
   struct ColumnHit {
     FootprintCrossing c;
     int prism;
@@ -142,6 +158,9 @@ class Renderer {
   std::vector<int> column_start_;
   std::vector<SideInfo> memos_;
   std::vector<Ray2> column_rays_;
+  std::vector<SampleRay> row_rays_;
+  std::vector<Best> row_best_;
+  std::vector<float> sub_;  // kColumns: each ray's weighted radiance, column-major
 };
 
 }  // namespace stereomap::sim
