@@ -121,7 +121,7 @@ SideInfo side_info(const World& w, const View& v, const SampleRay& s, const Best
     info.cached_material = mat;
   }
   const float albedo = tex.sample_v(info.tex_column, z, tex.level_v(dz_fp));
-  return albedo * S.light.sample_v(info.light, z) * kInvPi;
+  return albedo * S.light.sample_v(info.light, z, info.light_rows) * kInvPi;
 }
 
 // A horizontal face's radiance at `p` (where ray `s` hit it), in material `mat`.

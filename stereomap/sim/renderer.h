@@ -122,6 +122,7 @@ class Renderer {
     double dz_a = 0;  // footprint along z: dz_a + |dz|·dz_b, mm
     double dz_b = 0;
     LightMap::UColumn light;
+    LightMap::VCache light_rows;  // the light rows last used down this column
     int nbands = 0;
     Band bands[kMaxBands];
     bool overflow = false;  // more bands than fit: look the material up per ray

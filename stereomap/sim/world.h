@@ -75,17 +75,30 @@ struct LightMap {
     c.ax = static_cast<float>(x - c.ix);
     return c;
   }
-  [[nodiscard]] float sample_v(const UColumn& c, double v) const {
+  /// The v half's last row pair, kept down a column: sample_v(c, v, cache) gives the same
+  /// value as sample_v(c, v) and skips the row lookups while v stays between the same rows.
+  struct VCache {
+    int iy = -1;
+    float top = 0.0f, bot = 0.0f;
+  };
+  [[nodiscard]] float sample_v(const UColumn& c, double v, VCache& cache) const {
     double y = (v - v0) * inv_sv;
     y = y < 0.0 ? 0.0 : (y > nv - 1 ? nv - 1 : y);
     const int iy = std::min(static_cast<int>(y), std::max(nv - 2, 0));
-    const int iy1 = std::min(iy + 1, nv - 1);
+    if (iy != cache.iy) {
+      const int iy1 = std::min(iy + 1, nv - 1);
+      const float* r0 = lux.data() + static_cast<std::ptrdiff_t>(iy) * nu;
+      const float* r1 = lux.data() + static_cast<std::ptrdiff_t>(iy1) * nu;
+      cache.top = r0[c.ix] + c.ax * (r0[c.ix1] - r0[c.ix]);
+      cache.bot = r1[c.ix] + c.ax * (r1[c.ix1] - r1[c.ix]);
+      cache.iy = iy;
+    }
     const auto ay = static_cast<float>(y - iy);
-    const float* r0 = lux.data() + static_cast<std::ptrdiff_t>(iy) * nu;
-    const float* r1 = lux.data() + static_cast<std::ptrdiff_t>(iy1) * nu;
-    const float top = r0[c.ix] + c.ax * (r0[c.ix1] - r0[c.ix]);
-    const float bot = r1[c.ix] + c.ax * (r1[c.ix1] - r1[c.ix]);
-    return top + ay * (bot - top);
+    return cache.top + ay * (cache.bot - cache.top);
+  }
+  [[nodiscard]] float sample_v(const UColumn& c, double v) const {
+    VCache fresh;
+    return sample_v(c, v, fresh);
   }
   /// Bilinear irradiance at (u, v), clamped to the grid.
   [[nodiscard]] float sample(double u, double v) const { return sample_v(u_column(u), v); }
