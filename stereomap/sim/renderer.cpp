@@ -1,9 +1,14 @@
 #include "stereomap/sim/renderer.h"
 
 #include <algorithm>
+#include <bit>
 #include <climits>
 #include <cmath>
 #include <limits>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 
 namespace stereomap::sim {
 
@@ -166,6 +171,327 @@ inline float shade(const World& w, const View& v, const SampleRay& s, const Best
   const Prism& pr = w.prisms[static_cast<std::size_t>(b.prism)];
   const Surface& S = w.surfaces[static_cast<std::size_t>(w.surface_of(pr, b.kind, b.edge))];
   return shade_horizontal(w, v, s, b, p, S, S.material, dxn, dyn);
+}
+
+// Weighted radiance of rays [r0, r1) of one column of a level camera, which all hit the wall face
+// of `memo` where `b` did (a side hit's t is its entry into the footprint, the same on every
+// row), into out[r0, r1). The same values as shade_side ray by ray.
+void shade_side_run_scalar(const World& w, const View& v, const SampleRay* rows, const Best& b,
+                           SideInfo& memo, float weight, std::size_t r0, std::size_t r1,
+                           float* out) {
+  for (std::size_t r = r0; r < r1; ++r) out[r] = weight * shade_side(w, v, rows[r], b, memo);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define STEREOMAP_SIM_AVX2 1
+// Per-lane level_for (Texture): 0 below one texel, else the binary exponent of x, at most 9.
+__attribute__((target("avx2"))) inline bool same_level(__m256d x, int& level) {
+  alignas(32) double xs[4];
+  _mm256_store_pd(xs, x);
+  int lv[4];
+  for (int l = 0; l < 4; ++l) {
+    if (!(xs[l] >= 1.0)) {
+      lv[l] = 0;
+    } else {
+      const int e = static_cast<int>((std::bit_cast<std::uint64_t>(xs[l]) >> 52) & 0x7ff) - 1023;
+      lv[l] = std::min(e, Texture::kLog2Size);
+    }
+  }
+  level = lv[0];
+  return lv[1] == level && lv[2] == level && lv[3] == level;
+}
+
+// fast_floor of four doubles through 32-bit integers; false when one is out of that range.
+__attribute__((target("avx2"))) inline bool floor4(__m256d y, __m256d& fy, __m128i& iy) {
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  if (_mm256_movemask_pd(_mm256_cmp_pd(_mm256_andnot_pd(sign, y), _mm256_set1_pd(2147483647.0),
+                                       _CMP_LT_OQ)) != 0xf) {
+    return false;
+  }
+  const __m256d t = _mm256_cvtepi32_pd(_mm256_cvttpd_epi32(y));
+  fy = _mm256_blendv_pd(t, _mm256_sub_pd(t, _mm256_set1_pd(1.0)), _mm256_cmp_pd(t, y, _CMP_GT_OQ));
+  iy = _mm256_cvttpd_epi32(fy);
+  return true;
+}
+
+// LightMap::u_column / the v half's clamp, four at a time: index, next index, fraction.
+__attribute__((target("avx2"))) inline void light_axis(__m256d q, double q0, double inv, int n,
+                                                       __m128i& i0, __m128i& i1, __m128& a) {
+  __m256d x = _mm256_mul_pd(_mm256_sub_pd(q, _mm256_set1_pd(q0)), _mm256_set1_pd(inv));
+  const __m256d hi = _mm256_set1_pd(n - 1);
+  x = _mm256_blendv_pd(x, hi, _mm256_cmp_pd(x, hi, _CMP_GT_OQ));
+  x = _mm256_blendv_pd(x, _mm256_setzero_pd(), _mm256_cmp_pd(x, _mm256_setzero_pd(), _CMP_LT_OQ));
+  i0 = _mm_min_epi32(_mm256_cvttpd_epi32(x), _mm_set1_epi32(std::max(n - 2, 0)));
+  i1 = _mm_min_epi32(_mm_add_epi32(i0, _mm_set1_epi32(1)), _mm_set1_epi32(n - 1));
+  a = _mm256_cvtpd_ps(_mm256_sub_pd(x, _mm256_cvtepi32_pd(i0)));
+}
+
+// Bilinear: rows r0/r1 (element offsets) and columns c0/c1 of `base`, fractions ax, ay.
+// With `one_cell`, four loads replace the gathers when all four rays fall in one cell, as they
+// mostly do down a wall's light-map column (cells of 100 mm). (On the floor, where rays change
+// light-map cells more often, trying that measured 60 % slower overall than always gathering.)
+__attribute__((target("avx2"))) inline __m128 bilinear4(const float* base, __m128i r0, __m128i r1,
+                                                        __m128i c0, __m128i c1, __m128 ax,
+                                                        __m128 ay, bool one_cell) {
+  const __m128i i00 = _mm_add_epi32(r0, c0), i01 = _mm_add_epi32(r0, c1);
+  const __m128i i10 = _mm_add_epi32(r1, c0), i11 = _mm_add_epi32(r1, c1);
+  __m128 a00, a01, a10, a11;
+  const int k00 = _mm_cvtsi128_si32(i00), k11 = _mm_cvtsi128_si32(i11);
+  if (one_cell && _mm_movemask_epi8(_mm_and_si128(_mm_cmpeq_epi32(i00, _mm_set1_epi32(k00)),
+                                      _mm_cmpeq_epi32(i11, _mm_set1_epi32(k11)))) == 0xffff) {
+    // r0, r1, c0, c1 are each the same in all lanes (c1 and r1 follow from c0 and r0).
+    a00 = _mm_set1_ps(base[k00]);
+    a01 = _mm_set1_ps(base[_mm_cvtsi128_si32(i01)]);
+    a10 = _mm_set1_ps(base[_mm_cvtsi128_si32(i10)]);
+    a11 = _mm_set1_ps(base[k11]);
+  } else {
+    a00 = _mm_i32gather_ps(base, i00, 4);
+    a01 = _mm_i32gather_ps(base, i01, 4);
+    a10 = _mm_i32gather_ps(base, i10, 4);
+    a11 = _mm_i32gather_ps(base, i11, 4);
+  }
+  const __m128 top = _mm_add_ps(a00, _mm_mul_ps(ax, _mm_sub_ps(a01, a00)));
+  const __m128 bot = _mm_add_ps(a10, _mm_mul_ps(ax, _mm_sub_ps(a11, a10)));
+  return _mm_add_ps(top, _mm_mul_ps(ay, _mm_sub_ps(bot, top)));
+}
+
+// shade_side_run four rays at a time: every operation is the scalar one, in the same order and
+// precision (no fused multiply-adds), so the values are the same to the last bit. Groups of four
+// whose rays differ in material or texture level, or whose texel coordinate exceeds 32 bits, go
+// through the scalar code. `dz` holds each row's ray slope.
+__attribute__((target("avx2"))) void shade_side_run_avx2(
+    const World& w, const View& v, const SampleRay* rows, const double* dz, const Best& b,
+    SideInfo& memo, float weight, std::size_t r0, std::size_t r1, float* out) {
+  const Surface& S = *memo.surface;
+  const LightMap& light = S.light;
+  const __m256d h = _mm256_set1_pd(v.h), t = _mm256_set1_pd(b.t);
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  const __m256d dz_a = _mm256_set1_pd(memo.dz_a), dz_b = _mm256_set1_pd(memo.dz_b);
+  const __m128i lix = _mm_set1_epi32(memo.light.ix), lix1 = _mm_set1_epi32(memo.light.ix1);
+  const __m128 lax = _mm_set1_ps(memo.light.ax);
+  const __m128 wv = _mm_set1_ps(weight), inv_pi = _mm_set1_ps(kInvPi);
+  const __m256d one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5);
+  const __m256d sqrt2 = _mm256_set1_pd(1.41421356);
+  const __m256d lim = _mm256_set1_pd(2147483647.0);
+  std::size_t r = r0;
+  for (; r + 4 <= r1; r += 4) {
+    const __m256d d = _mm256_loadu_pd(dz + r);
+    const __m256d z = _mm256_add_pd(h, _mm256_mul_pd(t, d));
+    // The material of each ray, as shade_side picks it; four alike or the scalar code.
+    int mat = S.material;
+    if (memo.overflow) {
+      shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
+      continue;
+    }
+    int lane_mat[4] = {mat, mat, mat, mat};
+    for (int k = 0; k < memo.nbands; ++k) {
+      const __m256d in = _mm256_and_pd(
+          _mm256_cmp_pd(z, _mm256_set1_pd(memo.bands[k].z0), _CMP_GE_OQ),
+          _mm256_cmp_pd(z, _mm256_set1_pd(memo.bands[k].z1), _CMP_LT_OQ));
+      const int m = _mm256_movemask_pd(in);
+      for (int l = 0; l < 4; ++l) {
+        if ((m >> l) & 1) lane_mat[l] = memo.bands[k].material;
+      }
+    }
+    mat = lane_mat[0];
+    if (lane_mat[1] != mat || lane_mat[2] != mat || lane_mat[3] != mat) {
+      shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
+      continue;
+    }
+    const Texture& tex = w.textures[static_cast<std::size_t>(mat)];
+    if (memo.cached_material != mat) {
+      memo.tex_column = tex.u_column(memo.u, tex.level_u(memo.du));
+      memo.cached_material = mat;
+    }
+    // Texture level along v: level_for(dz_fp / texel), the binary exponent of x·√2.
+    const __m256d dz_fp = _mm256_add_pd(dz_a, _mm256_mul_pd(_mm256_andnot_pd(sign, d), dz_b));
+    const __m256d x = _mm256_mul_pd(_mm256_mul_pd(dz_fp, _mm256_set1_pd(tex.inv_v())), sqrt2);
+    alignas(32) double xs[4];
+    _mm256_store_pd(xs, x);
+    int lv[4];
+    for (int l = 0; l < 4; ++l) {
+      if (!(xs[l] >= 1.0)) {
+        lv[l] = 0;
+      } else {
+        const int e = static_cast<int>((std::bit_cast<std::uint64_t>(xs[l]) >> 52) & 0x7ff) - 1023;
+        lv[l] = std::min(e, Texture::kLog2Size);
+      }
+    }
+    if (lv[1] != lv[0] || lv[2] != lv[0] || lv[3] != lv[0]) {
+      shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
+      continue;
+    }
+    const Texture::LevelView L = tex.level_view(memo.tex_column.lu, lv[0]);
+    const __m256d y = _mm256_sub_pd(
+        _mm256_mul_pd(_mm256_mul_pd(z, _mm256_set1_pd(tex.inv_v())), _mm256_set1_pd(L.scale_v)),
+        half);
+    // fast_floor in 32 bits: the same result while |y| < 2^31.
+    const __m256d ay_abs = _mm256_andnot_pd(sign, y);
+    if (_mm256_movemask_pd(_mm256_cmp_pd(ay_abs, lim, _CMP_LT_OQ)) != 0xf) {
+      shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
+      continue;
+    }
+    const __m128i ti = _mm256_cvttpd_epi32(y);
+    const __m256d tt = _mm256_cvtepi32_pd(ti);
+    const __m256d fy = _mm256_blendv_pd(tt, _mm256_sub_pd(tt, one), _mm256_cmp_pd(tt, y, _CMP_GT_OQ));
+    const __m128i iy = _mm256_cvttpd_epi32(fy);
+    const __m128 ay = _mm256_cvtpd_ps(_mm256_sub_pd(y, fy));
+    const __m128i mask = _mm_set1_epi32(static_cast<int>(L.mask_v));
+    const __m128i width = _mm_set1_epi32(static_cast<int>(L.width));
+    const __m128i y0 = _mm_and_si128(iy, mask);
+    const __m128i y1 = _mm_and_si128(_mm_add_epi32(iy, _mm_set1_epi32(1)), mask);
+    const __m128i x0 = _mm_set1_epi32(static_cast<int>(memo.tex_column.x0));
+    const __m128i x1 = _mm_set1_epi32(static_cast<int>(memo.tex_column.x1));
+    const __m128i row0 = _mm_mullo_epi32(y0, width), row1 = _mm_mullo_epi32(y1, width);
+    const __m128 a00 = _mm_i32gather_ps(L.texels, _mm_add_epi32(row0, x0), 4);
+    const __m128 a01 = _mm_i32gather_ps(L.texels, _mm_add_epi32(row0, x1), 4);
+    const __m128 a10 = _mm_i32gather_ps(L.texels, _mm_add_epi32(row1, x0), 4);
+    const __m128 a11 = _mm_i32gather_ps(L.texels, _mm_add_epi32(row1, x1), 4);
+    const __m128 ax = _mm_set1_ps(memo.tex_column.ax);
+    const __m128 top = _mm_add_ps(a00, _mm_mul_ps(ax, _mm_sub_ps(a01, a00)));
+    const __m128 bot = _mm_add_ps(a10, _mm_mul_ps(ax, _mm_sub_ps(a11, a10)));
+    const __m128 albedo = _mm_add_ps(top, _mm_mul_ps(ay, _mm_sub_ps(bot, top)));
+    // Irradiance: LightMap::sample_v down the face's light-map column.
+    __m128i ly0, ly1;
+    __m128 lay;
+    light_axis(z, light.v0, light.inv_sv, light.nv, ly0, ly1, lay);
+    const __m128i lnu = _mm_set1_epi32(light.nu);
+    const __m128 irr = bilinear4(light.lux.data(), _mm_mullo_epi32(ly0, lnu),
+                                 _mm_mullo_epi32(ly1, lnu), lix, lix1, lax, lay, true);
+    _mm_storeu_ps(out + r, _mm_mul_ps(wv, _mm_mul_ps(_mm_mul_ps(albedo, irr), inv_pi)));
+  }
+  shade_side_run_scalar(w, v, rows, b, memo, weight, r, r1, out);
+}
+#endif
+
+// One floor ray of a level camera's column (`s`: the column's ray on row r), weighted.
+inline float shade_floor_ray(const World& w, const View& v, const SampleRay& s, double t,
+                             float weight, double dxn, double dyn) {
+  const Best b{t, HitKind::kFloor, INT_MAX, 0};
+  const Point2 p{s.r.o.x + b.t * s.r.d.x, s.r.o.y + b.t * s.r.d.y};
+  return weight * shade_horizontal(w, v, s, b, p, w.floor, w.floor_material(p.x, p.y), dxn, dyn);
+}
+
+#ifdef STEREOMAP_SIM_AVX2
+// Floor rays [r0, r1) of one column (`s`: its ray; `t` and `inv_dz` per row), as
+// shade_floor_ray, four at a time with the same operations in the same order.
+__attribute__((target("avx2"))) void shade_floor_run_avx2(
+    const World& w, const View& v, SampleRay s, const SampleRay* rows, const double* t,
+    const double* inv_dz, float weight, double dxn, double dyn, std::size_t r0, std::size_t r1,
+    float* out) {
+  std::size_t r = r0;
+  if (!w.has_floor_patches()) {
+    const Surface& S = w.floor;
+    const Texture& tex = w.textures[static_cast<std::size_t>(w.floor_material(0.0, 0.0))];
+    const LightMap& light = S.light;
+    const __m256d sign = _mm256_set1_pd(-0.0);
+    const __m128 wv = _mm_set1_ps(weight), inv_pi = _mm_set1_ps(kInvPi);
+    for (; r + 4 <= r1; r += 4) {
+      const __m256d tv = _mm256_loadu_pd(t + r);
+      const __m256d px = _mm256_add_pd(_mm256_set1_pd(s.r.o.x), _mm256_mul_pd(tv, _mm256_set1_pd(s.r.d.x)));
+      const __m256d py = _mm256_add_pd(_mm256_set1_pd(s.r.o.y), _mm256_mul_pd(tv, _mm256_set1_pd(s.r.d.y)));
+      // horizontal_footprint
+      const __m256d dtdy = _mm256_mul_pd(_mm256_mul_pd(tv, _mm256_set1_pd(v.cphi)), _mm256_loadu_pd(inv_dz + r));
+      const __m256d tsf = _mm256_mul_pd(tv, _mm256_set1_pd(v.sphi));
+      const __m256d ex = _mm256_add_pd(
+          _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_mul_pd(tv, _mm256_set1_pd(v.R.x))), _mm256_set1_pd(dxn)),
+          _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_add_pd(_mm256_mul_pd(dtdy, _mm256_set1_pd(s.r.d.x)),
+                                                             _mm256_mul_pd(tsf, _mm256_set1_pd(v.F.x)))),
+                        _mm256_set1_pd(dyn)));
+      const __m256d ey = _mm256_add_pd(
+          _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_mul_pd(tv, _mm256_set1_pd(v.R.y))), _mm256_set1_pd(dxn)),
+          _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_add_pd(_mm256_mul_pd(dtdy, _mm256_set1_pd(s.r.d.y)),
+                                                             _mm256_mul_pd(tsf, _mm256_set1_pd(v.F.y)))),
+                        _mm256_set1_pd(dyn)));
+      const __m256d sqrt2 = _mm256_set1_pd(1.41421356);
+      int lu = 0, lv = 0;
+      if (!same_level(_mm256_mul_pd(_mm256_mul_pd(ex, _mm256_set1_pd(tex.inv_u())), sqrt2), lu) ||
+          !same_level(_mm256_mul_pd(_mm256_mul_pd(ey, _mm256_set1_pd(tex.inv_v())), sqrt2), lv)) {
+        for (std::size_t q = r; q < r + 4; ++q) {
+          SampleRay sq = s;
+          sq.dz = rows[q].dz;
+          sq.inv_dz = rows[q].inv_dz;
+          out[q] = shade_floor_ray(w, v, sq, t[q], weight, dxn, dyn);
+        }
+        continue;
+      }
+      const Texture::LevelView L = tex.level_view(lu, lv);
+      const __m256d half = _mm256_set1_pd(0.5);
+      const __m256d xt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(px, _mm256_set1_pd(tex.inv_u())), _mm256_set1_pd(L.scale_u)), half);
+      const __m256d yt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(py, _mm256_set1_pd(tex.inv_v())), _mm256_set1_pd(L.scale_v)), half);
+      __m256d fxt, fyt;
+      __m128i ixt, iyt;
+      if (!floor4(xt, fxt, ixt) || !floor4(yt, fyt, iyt)) {
+        for (std::size_t q = r; q < r + 4; ++q) {
+          SampleRay sq = s;
+          sq.dz = rows[q].dz;
+          sq.inv_dz = rows[q].inv_dz;
+          out[q] = shade_floor_ray(w, v, sq, t[q], weight, dxn, dyn);
+        }
+        continue;
+      }
+      const __m128i one = _mm_set1_epi32(1);
+      const __m128i mu = _mm_set1_epi32(static_cast<int>(L.width - 1));
+      const __m128i mv = _mm_set1_epi32(static_cast<int>(L.mask_v));
+      const __m128i width = _mm_set1_epi32(static_cast<int>(L.width));
+      const __m128i x0 = _mm_and_si128(ixt, mu), x1 = _mm_and_si128(_mm_add_epi32(ixt, one), mu);
+      const __m128i y0 = _mm_and_si128(iyt, mv), y1 = _mm_and_si128(_mm_add_epi32(iyt, one), mv);
+      const __m128 albedo = bilinear4(L.texels, _mm_mullo_epi32(y0, width), _mm_mullo_epi32(y1, width),
+                                      x0, x1, _mm256_cvtpd_ps(_mm256_sub_pd(xt, fxt)),
+                                      _mm256_cvtpd_ps(_mm256_sub_pd(yt, fyt)), false);
+      __m128i lx0, lx1, ly0, ly1;
+      __m128 lax, lay;
+      light_axis(px, light.u0, light.inv_su, light.nu, lx0, lx1, lax);
+      light_axis(py, light.v0, light.inv_sv, light.nv, ly0, ly1, lay);
+      const __m128i nu = _mm_set1_epi32(light.nu);
+      const __m128 irr = bilinear4(light.lux.data(), _mm_mullo_epi32(ly0, nu), _mm_mullo_epi32(ly1, nu),
+                                   lx0, lx1, lax, lay, false);
+      _mm_storeu_ps(out + r, _mm_mul_ps(wv, _mm_mul_ps(_mm_mul_ps(albedo, irr), inv_pi)));
+    }
+  }
+  for (; r < r1; ++r) {
+    SampleRay sq = s;
+    sq.dz = rows[r].dz;
+    sq.inv_dz = rows[r].inv_dz;
+    out[r] = shade_floor_ray(w, v, sq, t[r], weight, dxn, dyn);
+  }
+}
+#endif
+
+// Floor rays [r0, r1) of one column, weighted, into out[r0, r1).
+void shade_floor_run(const World& w, const View& v, const SampleRay& s, const SampleRay* rows,
+                     const double* t, const double* inv_dz, float weight, double dxn, double dyn,
+                     std::size_t r0, std::size_t r1, float* out) {
+#ifdef STEREOMAP_SIM_AVX2
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) {
+    shade_floor_run_avx2(w, v, s, rows, t, inv_dz, weight, dxn, dyn, r0, r1, out);
+    return;
+  }
+#endif
+  (void)inv_dz;
+  for (std::size_t r = r0; r < r1; ++r) {
+    SampleRay sq = s;
+    sq.dz = rows[r].dz;
+    sq.inv_dz = rows[r].inv_dz;
+    out[r] = shade_floor_ray(w, v, sq, t[r], weight, dxn, dyn);
+  }
+}
+
+// Weighted radiance of rays [r0, r1) of one column of a level camera, which all hit the wall face
+// of `memo` where `b` did, into out[r0, r1): the same values as shade_side ray by ray.
+void shade_side_run(const World& w, const View& v, const SampleRay* rows, const double* dz,
+                    const Best& b, SideInfo& memo, float weight, std::size_t r0, std::size_t r1,
+                    float* out) {
+#ifdef STEREOMAP_SIM_AVX2
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) {
+    shade_side_run_avx2(w, v, rows, dz, b, memo, weight, r0, r1, out);
+    return;
+  }
+#endif
+  (void)dz;
+  shade_side_run_scalar(w, v, rows, b, memo, weight, r0, r1, out);
 }
 
 // The nearest hit of a level camera's ray among its column's crossings, sorted by entry into
@@ -390,10 +716,16 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
     for (std::size_t ci = 0; ci < xs.size(); ++ci) column_rays_[ci] = make_ray(v, xs[ci], 0.0).r;
     row_rays_.resize(ys.size());
     row_best_.resize(ys.size());
+    row_dz_.resize(ys.size());
+    row_t_.resize(ys.size());
+    row_inv_dz_.resize(ys.size());
     for (std::size_t ri = 0; ri < ys.size(); ++ri) {
       row_rays_[ri] = make_ray(v, 0.0, ys[ri]);
+      row_dz_[ri] = row_rays_[ri].dz;
       row_best_[ri] = Best{};
       floor_or_ceiling(w, v, row_rays_[ri], row_best_[ri]);
+      row_t_[ri] = row_best_[ri].t;
+      row_inv_dz_[ri] = row_rays_[ri].inv_dz;
     }
     const std::size_t nrows = ys.size();
     if (mode == TraceMode::kTruth) {
@@ -414,6 +746,8 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
     // added into its pixel in the order a row-by-row walk would take, so the sums are the same
     // bit for bit as every other path's.
     sub_.resize(xs.size() * nrows);
+    run_hits_.resize(nrows);
+    run_crossings_.resize(nrows);
     for (std::size_t ci = 0; ci < xs.size(); ++ci) {
       const ColumnHit* first = column_hits_.data() + column_start_[ci];
       const ColumnHit* last = column_hits_.data() + column_start_[ci + 1];
@@ -421,25 +755,43 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
       float* out = sub_.data() + ci * nrows;
       SampleRay s;
       s.r = column_rays_[ci];
+      // Walk first, then shade each run of rays that hit one wall face in one go.
       for (std::size_t ri = 0; ri < nrows; ++ri) {
         const SampleRay& row = row_rays_[ri];
         s.fwd = row.fwd;
         s.dz = row.dz;
         s.inv_dz = row.inv_dz;
-        Best b = row_best_[ri];
-        const int k = nearest_in_column(w, v, s, first, last, b);
-        float value;
-        if (b.kind == HitKind::kSide) {  // then k >= 0: only prisms have sides
+        run_hits_[ri] = row_best_[ri];
+        run_crossings_[ri] = nearest_in_column(w, v, s, first, last, run_hits_[ri]);
+      }
+      for (std::size_t ri = 0; ri < nrows;) {
+        const Best& b = run_hits_[ri];
+        const SampleRay& row = row_rays_[ri];
+        s.fwd = row.fwd;
+        s.dz = row.dz;
+        s.inv_dz = row.inv_dz;
+        if (b.kind == HitKind::kSide) {  // then its crossing is >= 0: only prisms have sides
+          const int k = run_crossings_[ri];
+          std::size_t end = ri + 1;
+          while (end < nrows && run_hits_[end].kind == HitKind::kSide && run_crossings_[end] == k) {
+            ++end;
+          }
           SideInfo& memo = memos[k];
           if (!memo.ready) memo = side_info(w, v, s, b, dxn, dyn);
-          value = shade_side(w, v, s, b, memo);
-        } else if (b.kind == HitKind::kFloor) {
-          const Point2 p{s.r.o.x + b.t * s.r.d.x, s.r.o.y + b.t * s.r.d.y};
-          value = shade_horizontal(w, v, s, b, p, w.floor, w.floor_material(p.x, p.y), dxn, dyn);
-        } else {
-          value = shade(w, v, s, b, nullptr, dxn, dyn);
+          shade_side_run(w, v, row_rays_.data(), row_dz_.data(), b, memo, weight, ri, end, out);
+          ri = end;
+          continue;
         }
-        out[ri] = weight * value;
+        if (b.kind == HitKind::kFloor) {
+          std::size_t end = ri + 1;
+          while (end < nrows && run_hits_[end].kind == HitKind::kFloor) ++end;
+          shade_floor_run(w, v, s, row_rays_.data(), row_t_.data(), row_inv_dz_.data(), weight,
+                          dxn, dyn, ri, end, out);
+          ri = end;
+          continue;
+        }
+        out[ri] = weight * shade(w, v, s, b, nullptr, dxn, dyn);
+        ++ri;
       }
     }
     for (std::size_t ri = 0; ri < nrows; ++ri) {

@@ -161,7 +161,11 @@ class Renderer {
   std::vector<Ray2> column_rays_;
   std::vector<SampleRay> row_rays_;
   std::vector<Best> row_best_;
+  std::vector<double> row_dz_, row_t_, row_inv_dz_;  // kColumns: per row, contiguous: slope,
+                                                     // floor or ceiling t, 1 / slope
   std::vector<float> sub_;  // kColumns: each ray's weighted radiance, column-major
+  std::vector<Best> run_hits_;  // kColumns: one column's hits, and the crossings that won
+  std::vector<int> run_crossings_;
 };
 
 }  // namespace stereomap::sim

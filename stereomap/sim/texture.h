@@ -75,6 +75,19 @@ class Texture {
     return sample_v(u_column(u_mm, lu), v_mm, lv);
   }
 
+  /// Rip-map level (lu, lv) as sample_v reads it, for the vectorised wall lookups.
+  struct LevelView {
+    const float* texels;
+    std::int64_t width, mask_v;  // u wraps with width - 1
+    double scale_u, scale_v;
+  };
+  [[nodiscard]] LevelView level_view(int lu, int lv) const {
+    const Level& L = levels_[static_cast<std::size_t>(lu * (kLog2Size + 1) + lv)];
+    return {storage_.data() + L.offset, L.width, L.mask_v, L.scale_u, L.scale_v};
+  }
+  [[nodiscard]] double inv_u() const { return inv_u_; }
+  [[nodiscard]] double inv_v() const { return inv_v_; }
+
   /// Level-0 texel (i, j), for tests.
   [[nodiscard]] float texel(int i, int j) const {
     return storage_[static_cast<std::size_t>((j & (kSize - 1)) * kSize + (i & (kSize - 1)))];

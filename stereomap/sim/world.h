@@ -177,6 +177,7 @@ class World {
   [[nodiscard]] bool occluded(Point2 a, double za, Point2 b, double zb) const;
 
   /// Material of the floor at (x, y) (regions, later ones win).
+  [[nodiscard]] bool has_floor_patches() const { return !floor_patches_.empty(); }
   [[nodiscard]] int floor_material(double x, double y) const {
     int m = floor_material_;
     for (const FloorPatch& f : floor_patches_) {
