@@ -461,15 +461,15 @@ __attribute__((target("avx2"))) void shade_floor_run_avx2(
 // Floor rays [r0, r1) of one column, weighted, into out[r0, r1).
 void shade_floor_run(const World& w, const View& v, const SampleRay& s, const SampleRay* rows,
                      const double* t, const double* inv_dz, float weight, double dxn, double dyn,
-                     std::size_t r0, std::size_t r1, float* out) {
+                     std::size_t r0, std::size_t r1, float* out, bool simd) {
 #ifdef STEREOMAP_SIM_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) {
+  if (simd) {
     shade_floor_run_avx2(w, v, s, rows, t, inv_dz, weight, dxn, dyn, r0, r1, out);
     return;
   }
 #endif
   (void)inv_dz;
+  (void)simd;
   for (std::size_t r = r0; r < r1; ++r) {
     SampleRay sq = s;
     sq.dz = rows[r].dz;
@@ -482,15 +482,15 @@ void shade_floor_run(const World& w, const View& v, const SampleRay& s, const Sa
 // of `memo` where `b` did, into out[r0, r1): the same values as shade_side ray by ray.
 void shade_side_run(const World& w, const View& v, const SampleRay* rows, const double* dz,
                     const Best& b, SideInfo& memo, float weight, std::size_t r0, std::size_t r1,
-                    float* out) {
+                    float* out, bool simd) {
 #ifdef STEREOMAP_SIM_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) {
+  if (simd) {
     shade_side_run_avx2(w, v, rows, dz, b, memo, weight, r0, r1, out);
     return;
   }
 #endif
   (void)dz;
+  (void)simd;
   shade_side_run_scalar(w, v, rows, b, memo, weight, r0, r1, out);
 }
 
@@ -532,6 +532,9 @@ Expected<Renderer> Renderer::create(std::shared_ptr<const World> world, const Ca
   r.world_ = std::move(world);
   r.camera_ = camera;
   r.options_ = options;
+#ifdef STEREOMAP_SIM_AVX2
+  r.simd_ = options.vectorise && __builtin_cpu_supports("avx2");
+#endif
   r.path_ = options.path == RenderPath::kAuto
                 ? (camera.tilt_deg == 0.0 ? RenderPath::kColumns : RenderPath::kPerSample)
                 : options.path;
@@ -778,7 +781,8 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
           }
           SideInfo& memo = memos[k];
           if (!memo.ready) memo = side_info(w, v, s, b, dxn, dyn);
-          shade_side_run(w, v, row_rays_.data(), row_dz_.data(), b, memo, weight, ri, end, out);
+          shade_side_run(w, v, row_rays_.data(), row_dz_.data(), b, memo, weight, ri, end, out,
+                         simd_);
           ri = end;
           continue;
         }
@@ -786,7 +790,7 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
           std::size_t end = ri + 1;
           while (end < nrows && run_hits_[end].kind == HitKind::kFloor) ++end;
           shade_floor_run(w, v, s, row_rays_.data(), row_t_.data(), row_inv_dz_.data(), weight,
-                          dxn, dyn, ri, end, out);
+                          dxn, dyn, ri, end, out, simd_);
           ri = end;
           continue;
         }

@@ -36,6 +36,9 @@ enum class RightTruth { kOff, kOn };
 struct RenderOptions {
   RenderPath path = RenderPath::kAuto;
   RightTruth right_truth = RightTruth::kOff;
+  /// kColumns shades runs of wall and floor rays four at a time where the CPU has AVX2; the
+  /// bytes are the same either way (false: the scalar code only, for tests and comparisons).
+  bool vectorise = true;
 };
 
 /// Checks `options` against `camera` (kColumns needs tilt 0).
@@ -149,6 +152,7 @@ class Renderer {
   CameraRig camera_;
   RenderOptions options_;
   RenderPath path_ = RenderPath::kColumns;
+  bool simd_ = false;  // RenderOptions::vectorise, and the CPU has AVX2
   double fx_ = 0, fy_ = 0, cx_ = 0, cy_ = 0;
   std::vector<double> sub_x_, sub_y_;     // xn, yn of the sub-pixel rays
   std::vector<double> centre_x_, centre_y_;

@@ -247,6 +247,33 @@ TEST(Renderer, FastPathsMatchTheBruteForceReferenceExactly) {
   }
 }
 
+// The column path's four-at-a-time shading (AVX2, where the CPU has it) against its scalar code,
+// on whole built-in views: walls with baseboards and decals, carpet, tables, light panels.
+TEST(Renderer, VectorisedShadingMatchesTheScalarCodeExactly) {
+  for (const char* name : {"corridor", "classroom", "lobby"}) {
+    auto scene = builtin_scene(name);
+    ASSERT_TRUE(scene.has_value());
+    scene->camera.tilt_deg = 0;
+    auto world = World::build(*scene);
+    ASSERT_TRUE(world.has_value());
+    RenderOptions vector_opts{RenderPath::kColumns, RightTruth::kOff, true};
+    RenderOptions scalar_opts{RenderPath::kColumns, RightTruth::kOff, false};
+    auto a = Renderer::create(*world, scene->camera, vector_opts);
+    auto b = Renderer::create(*world, scene->camera, scalar_opts);
+    ASSERT_TRUE(a.has_value() && b.has_value());
+    const auto path = sample_trajectory(scene->path, scene->odometry, 1);
+    StereoRender ra, rb;
+    for (std::size_t i = 0; i < path.size(); i += path.size() / 3) {
+      SCOPED_TRACE(std::string(name) + " frame " + std::to_string(i));
+      a->render(path[i].truth, 1, static_cast<std::int64_t>(i), ra);
+      b->render(path[i].truth, 1, static_cast<std::int64_t>(i), rb);
+      EXPECT_TRUE(ra.left_radiance == rb.left_radiance);
+      EXPECT_TRUE(ra.right_radiance == rb.right_radiance);
+      EXPECT_TRUE(ra.left == rb.left);
+    }
+  }
+}
+
 TEST(Renderer, ColumnsPathNeedsALevelCamera) {
   Scene s = wall_scene(2000, MaterialKind::kPaint);
   s.camera.tilt_deg = 5;
