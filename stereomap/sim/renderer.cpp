@@ -798,10 +798,18 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
         ++ri;
       }
     }
-    for (std::size_t ri = 0; ri < nrows; ++ri) {
-      float* pixels = radiance->row(py[ri]);
-      const float* in = sub_.data() + ri;
-      for (std::size_t ci = 0; ci < xs.size(); ++ci) pixels[px[ci]] += in[ci * nrows];
+    // Each pixel's sum in row-walk order: its rays row by row, each row left to right.
+    const auto nn = static_cast<std::size_t>(n);
+    for (int x = 0; x < width; ++x) {
+      const float* cols = sub_.data() + static_cast<std::size_t>(x) * nn * nrows;
+      for (int y = 0; y < camera_.height; ++y) {
+        float sum = radiance->row(y)[x];
+        const std::size_t r = static_cast<std::size_t>(y) * nn;
+        for (std::size_t k = 0; k < nn; ++k) {
+          for (std::size_t j = 0; j < nn; ++j) sum += cols[j * nrows + r + k];
+        }
+        radiance->row(y)[x] = sum;
+      }
     }
     return;
   }
