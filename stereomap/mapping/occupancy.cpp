@@ -8,12 +8,6 @@ namespace stereomap::mapping {
 
 namespace {
 
-Status prob_error(const char* field, double v, const char* rule) {
-  std::ostringstream s;
-  s << "occupancy." << field << " = " << v << ": must be in " << rule;
-  return Status::error(s.str());
-}
-
 Status same_geometry(const GridGeometry& a, const GridGeometry& b) {
   if (std::abs(a.resolution_mm - b.resolution_mm) > 1e-9 * a.resolution_mm) {
     std::ostringstream s;
@@ -26,20 +20,25 @@ Status same_geometry(const GridGeometry& a, const GridGeometry& b) {
 
 }  // namespace
 
-Status validate(const OccupancyOptions& o) {
-  if (!(o.hit_probability > 0.5 && o.hit_probability < 1)) {
-    return prob_error("hit_probability", o.hit_probability, "(0.5, 1)");
-  }
-  if (!(o.miss_probability > 0 && o.miss_probability < 0.5)) {
-    return prob_error("miss_probability", o.miss_probability, "(0, 0.5)");
-  }
-  if (!(o.min_probability > 0 && o.min_probability <= o.miss_probability)) {
-    return prob_error("min_probability", o.min_probability, "(0, miss_probability]");
-  }
-  if (!(o.max_probability >= o.hit_probability && o.max_probability < 1)) {
-    return prob_error("max_probability", o.max_probability, "[hit_probability, 1)");
-  }
+Status validate_probabilities(const char* prefix, const char* hit_name, double hit,
+                              const char* miss_name, double miss, double min, double max) {
+  auto error = [&](const std::string& field, double v, const std::string& rule) {
+    std::ostringstream s;
+    s << prefix << "." << field << " = " << v << ": must be in " << rule;
+    return Status::error(s.str());
+  };
+  const std::string h = hit_name, m = miss_name;
+  if (!(hit > 0.5 && hit < 1)) return error(h, hit, "(0.5, 1)");
+  if (!(miss > 0 && miss < 0.5)) return error(m, miss, "(0, 0.5)");
+  if (!(min > 0 && min <= miss)) return error("min_probability", min, "(0, " + m + "]");
+  if (!(max >= hit && max < 1)) return error("max_probability", max, "[" + h + ", 1)");
   return Status::ok();
+}
+
+Status validate(const OccupancyOptions& o) {
+  return validate_probabilities("occupancy", "hit_probability", o.hit_probability,
+                                "miss_probability", o.miss_probability, o.min_probability,
+                                o.max_probability);
 }
 
 Expected<OccupancyGrid> OccupancyGrid::create(const GridGeometry& geometry,

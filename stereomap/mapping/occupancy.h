@@ -21,6 +21,13 @@ inline double logit(double p) { return std::log(p / (1.0 - p)); }
 /// The inverse of logit.
 inline double inverse_logit(double l) { return 1.0 / (1.0 + std::exp(-l)); }
 
+/// The probabilities of a clamped log-odds grid: hit in (0.5, 1), miss in (0, 0.5), the lower
+/// clamp in (0, miss], the upper in [hit, 1). Messages name `prefix` and the fields as the
+/// options call them: `sonar.min_probability = 0.5: must be in (0, empty_probability]`.
+[[nodiscard]] Status validate_probabilities(const char* prefix, const char* hit_name, double hit,
+                                            const char* miss_name, double miss, double min,
+                                            double max);
+
 struct OccupancyOptions {
   /// P(occupied) given a hit; (0.5, 1). Each hit adds logit(0.7) = 0.847 to a cell's log-odds.
   double hit_probability = 0.7;

@@ -1,4 +1,5 @@
 #include "stereomap/mapping/occupancy.h"
+#include "stereomap/mapping/sonar.h"
 
 #include <gtest/gtest.h>
 
@@ -157,8 +158,22 @@ TEST(OccupancyGrid, OptionsAreValidatedWithFieldNames) {
   EXPECT_NE(validate(o).message().find("occupancy.min_probability"), std::string::npos);
   o = {};
   o.max_probability = 1.0;
-  EXPECT_FALSE(validate(o).is_ok());
+  EXPECT_EQ(validate(o).message(), "occupancy.max_probability = 1: must be in [hit_probability, 1)");
   EXPECT_FALSE(OccupancyGrid::create(GridGeometry{0}).has_value());
+}
+
+// The sonar grid's probabilities follow the same rules under its own field names.
+TEST(OccupancyGrid, ProbabilityRulesNameTheCallersFields) {
+  SonarOptions o;
+  o.min_probability = 0.45;
+  EXPECT_EQ(validate(o).message(), "sonar.min_probability = 0.45: must be in (0, empty_probability]");
+  o = {};
+  o.occupied_probability = 0.5;
+  EXPECT_EQ(validate(o).message(), "sonar.occupied_probability = 0.5: must be in (0.5, 1)");
+  o = {};
+  o.empty_probability = 0.0;
+  EXPECT_EQ(validate(o).message(), "sonar.empty_probability = 0: must be in (0, 0.5)");
+  EXPECT_TRUE(validate_probabilities("x", "a", 0.7, "b", 0.4, 0.1, 0.9).is_ok());
 }
 
 StereoRig thesis_rig() {

@@ -40,18 +40,9 @@ Status validate(const SonarOptions& o) {
   if (!(o.range_tolerance_mm > 0 && o.range_tolerance_mm <= 1000)) {
     return field_error("range_tolerance_mm", o.range_tolerance_mm, "(0, 1000]");
   }
-  if (!(o.occupied_probability > 0.5 && o.occupied_probability < 1)) {
-    return field_error("occupied_probability", o.occupied_probability, "(0.5, 1)");
-  }
-  if (!(o.empty_probability > 0 && o.empty_probability < 0.5)) {
-    return field_error("empty_probability", o.empty_probability, "(0, 0.5)");
-  }
-  if (!(o.min_probability > 0 && o.min_probability <= o.empty_probability)) {
-    return field_error("min_probability", o.min_probability, "(0, empty_probability]");
-  }
-  if (!(o.max_probability >= o.occupied_probability && o.max_probability < 1)) {
-    return field_error("max_probability", o.max_probability, "[occupied_probability, 1)");
-  }
+  STEREOMAP_RETURN_IF_ERROR(validate_probabilities(
+      "sonar", "occupied_probability", o.occupied_probability, "empty_probability",
+      o.empty_probability, o.min_probability, o.max_probability));
   if (o.no_echo != NoEchoMode::kIgnore && o.no_echo != NoEchoMode::kFree) {
     return Status::error("sonar.no_echo: must be ignore or free");
   }
