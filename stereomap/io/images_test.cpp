@@ -1,27 +1,22 @@
 #include <gtest/gtest.h>
 
+
 #include <filesystem>
 #include <fstream>
 
 #include <opencv2/imgcodecs.hpp>
 
 #include "stereomap/io/images.h"
+#include "stereomap/io/test_dir.h"
 
 namespace stereomap::io {
 namespace {
 
 namespace fs = std::filesystem;
 
-class ImagesTest : public ::testing::Test {
+class ImagesTest : public testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("stereomap_images_test_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  ImagesTest() : TempDirTest("stereomap_images_test_") {}
 };
 
 TEST_F(ImagesTest, MissingAndCorruptFilesNameTheFile) {

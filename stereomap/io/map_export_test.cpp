@@ -10,6 +10,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "stereomap/io/test_dir.h"
+
 namespace stereomap::io {
 namespace {
 
@@ -17,17 +19,9 @@ namespace fs = std::filesystem;
 using mapping::CellBox;
 using mapping::CellIndex;
 
-class MapExport : public ::testing::Test {
+class MapExport : public testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("stereomap_export_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  MapExport() : TempDirTest("stereomap_export_") {}
 };
 
 // An independent reader, sharing no code with io/ros_map.cpp: a binary PGM (P5) with optional

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "stereomap/io/plane_data.h"
+#include "stereomap/io/test_dir.h"
 #include "stereomap/mapping/projection.h"
 
 namespace stereomap::io {
@@ -13,16 +14,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class MapMerge : public ::testing::Test {
+class MapMerge : public testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("stereomap_merge_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  MapMerge() : TempDirTest("stereomap_merge_") {}
 
   // One corridor run as `stereomap run` would leave it: the robot drives 3 m along x between
   // walls at y = ±750 mm; the camera, mounted at `yaw_deg`, sees the wall it faces over the whole
@@ -65,7 +59,6 @@ class MapMerge : public ::testing::Test {
     return out;
   }
 
-  fs::path dir_;
 };
 
 TEST_F(MapMerge, ThreeCorridorRunsUnionIntoBothWallsAndAFreeMiddle) {

@@ -4,28 +4,18 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <random>
+
+#include "stereomap/io/test_dir.h"
 
 namespace stereomap::io {
 namespace {
 
 namespace fs = std::filesystem;
 
-class PlaneData : public ::testing::Test {
+class PlaneData : public testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("stereomap_cd_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  static std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-  }
-  fs::path dir_;
+  PlaneData() : TempDirTest("stereomap_cd_") {}
 };
 
 std::vector<CdFrame> sample_frames() {

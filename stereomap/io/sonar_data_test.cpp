@@ -4,28 +4,17 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
+
+#include "stereomap/io/test_dir.h"
 
 namespace stereomap::io {
 namespace {
 
 namespace fs = std::filesystem;
 
-class SonarData : public ::testing::Test {
+class SonarData : public testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("stereomap_sd_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  static std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-  }
-  fs::path dir_;
+  SonarData() : TempDirTest("stereomap_sd_") {}
 };
 
 std::vector<SdFrame> sample_frames() {
