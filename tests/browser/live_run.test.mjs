@@ -8,6 +8,7 @@ import { spawn, execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import { STEREOMAP_BIN, tempDir, launchBrowser, screenshot } from './helpers.mjs';
+import { CdParser, FrameStore } from '../../stereomap/viewer/assets/cd.mjs';
 
 const FRAMES = 80;  // 8 s at the simulated 10 Hz: time for the page to join
 let dir;
@@ -67,8 +68,13 @@ test('the page shows the map growing while run --serve maps', async () => {
   const code = await exited;
   assert.equal(code, 0, err);
   await screenshot(page, 'live-run-end');
-  const cd = fs.readFileSync(path.join(out, 'map.cd'), 'utf8');
-  const frames = cd.split('\n').filter((l) => /^-?\d+ -?\d+ \d+ (1|-1) /.test(l)).length;
-  assert.equal(frames, FRAMES);
+  // The file read with the page's own parser: every frame there, none cut short.
+  const parser = new CdParser();
+  const store = new FrameStore();
+  parser.push(fs.readFileSync(path.join(out, 'map.cd'), 'utf8'));
+  const end = parser.finish();
+  store.appendBatch(parser.takeBatch());
+  assert.equal(end.truncated, false, end.message);
+  assert.equal(store.frameCount, FRAMES);
   assert.ok(frameCount(await label()) <= FRAMES);
 });
