@@ -85,6 +85,28 @@ class RectifyingSource final : public io::FrameSource {
   stereo::Rectifier rectifier_;
 };
 
+// A stream whose first frame was read ahead (to learn the image size): that frame, then the rest.
+// A camera cannot be opened twice, and a video need not be.
+class ReadAheadSource final : public io::FrameSource {
+ public:
+  ReadAheadSource(io::StereoFrame first, std::unique_ptr<io::FrameSource> rest)
+      : first_(std::move(first)), rest_(std::move(rest)) {}
+  Expected<std::optional<io::StereoFrame>> next() override {
+    if (first_) {
+      std::optional<io::StereoFrame> f = std::move(first_);
+      first_.reset();
+      return f;
+    }
+    return rest_->next();
+  }
+  [[nodiscard]] long size() const override { return rest_->size(); }
+  [[nodiscard]] double rate_hz() const override { return rest_->rate_hz(); }
+
+ private:
+  std::optional<io::StereoFrame> first_;
+  std::unique_ptr<io::FrameSource> rest_;
+};
+
 bool is_dataset_dir(const fs::path& dir) {
   std::error_code ec;
   return fs::is_regular_file(dir / "calib.yaml", ec) && fs::is_regular_file(dir / "poses.csv", ec);
@@ -237,18 +259,16 @@ Expected<OpenedInput> open_input(const InputSpec& spec, const PipelineConfig& co
   }
   auto src = io::make_video_source(p.string(), poses);
   if (!src) return src.status();
-  // The first frame gives the size; a second source starts the stream from the beginning.
+  // The first frame gives the size; the stream then starts with it.
   auto f = (*src)->next();
   if (!f) return f.status();
   if (!f->has_value()) return Status::error(p.string() + ": no frames");
   const int w = (*f)->left.cols, h = (*f)->left.rows;
-  auto again = io::make_video_source(p.string(), poses);
-  if (!again) return again.status();
   std::optional<Mount> mount;
   auto cam = camera_for(spec, config, w, h, mount);
   if (!cam) return cam.status();
   in.rig = cam->first;
-  in.source = std::move(*again);
+  in.source = std::make_unique<ReadAheadSource>(std::move(**f), std::move(*src));
   if (cam->second) in.source = std::make_unique<RectifyingSource>(std::move(in.source), std::move(*cam->second));
   in.mount = effective_mount(config, mount.value_or(Mount{}));
   in.kind = "video";

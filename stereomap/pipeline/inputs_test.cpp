@@ -1,0 +1,59 @@
+#include "stereomap/pipeline/inputs.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include <opencv2/videoio.hpp>
+
+namespace stereomap::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A side-by-side video whose frame k is a flat gray of 40·(k + 1) on the left half.
+fs::path write_video(const fs::path& dir, int frames) {
+  fs::create_directories(dir);
+  const fs::path video = dir / "sbs.avi";
+  cv::VideoWriter w(video.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10,
+                    cv::Size(64, 32), true);
+  EXPECT_TRUE(w.isOpened());
+  for (int k = 0; k < frames; ++k) {
+    cv::Mat frame(32, 64, CV_8UC3, cv::Scalar(0, 0, 0));
+    frame(cv::Rect(0, 0, 32, 32)).setTo(cv::Scalar::all(40.0 * (k + 1)));
+    w.write(frame);
+  }
+  return video;
+}
+
+// The frame read ahead for the image size is the first one the run gets, and none is lost.
+TEST(OpenInput, VideoStartsWithItsFirstFrameAndKeepsEveryFrame) {
+  const fs::path dir = fs::temp_directory_path() / "stereomap_inputs_video";
+  fs::remove_all(dir);
+  const fs::path video = write_video(dir, 4);
+  auto config = preset("default");
+  ASSERT_TRUE(config.has_value());
+  config->camera.use = true;
+  config->camera.fx = config->camera.fy = 50;
+  config->camera.cx = 15.5;
+  config->camera.cy = 15.5;
+  config->camera.baseline_mm = 90;
+  auto in = open_input({{video.string()}, {}, {}}, *config);
+  ASSERT_TRUE(in.has_value()) << in.status().message();
+  EXPECT_EQ(in->kind, "video");
+  EXPECT_EQ(in->rig.intrinsics.width, 32);
+  EXPECT_EQ(in->rig.intrinsics.height, 32);
+  for (int k = 0; k < 4; ++k) {
+    auto f = in->source->next();
+    ASSERT_TRUE(f.has_value() && f->has_value()) << "frame " << k;
+    EXPECT_EQ((*f)->index, k);
+    EXPECT_NEAR(cv::mean((*f)->left)[0], 40.0 * (k + 1), 6.0) << "frame " << k;  // MJPG is lossy
+  }
+  auto end = in->source->next();
+  ASSERT_TRUE(end.has_value());
+  EXPECT_FALSE(end->has_value());
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace stereomap::pipeline
