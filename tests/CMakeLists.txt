@@ -41,6 +41,12 @@ add_test(NAME cli.disparity_writes_16bit_png
     ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties(cli.disparity_writes_16bit_png PROPERTIES LABELS cli)
 
+# The README's main job: `stereomap demo` in a fresh folder, twice.
+add_test(NAME cli.demo_maps_the_corridor
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/demo.sh $<TARGET_FILE:stereomap>
+    ${CMAKE_CURRENT_BINARY_DIR}/cli/demo)
+set_tests_properties(cli.demo_maps_the_corridor PROPERTIES LABELS cli)
+
 # `stereomap run` end to end on a simulated corridor (determinism, crash safety, input errors).
 add_executable(run_e2e_test e2e/run_e2e_test.cpp)
 target_link_libraries(run_e2e_test PRIVATE stereomap::io nlohmann_json::nlohmann_json
