@@ -185,10 +185,9 @@ void shade_side_run_scalar(const World& w, const View& v, const SampleRay* rows,
 #if defined(__x86_64__) && defined(__GNUC__)
 #define STEREOMAP_SIM_AVX2 1
 // Per-lane level_for (Texture): 0 below one texel, else the binary exponent of x, at most 9.
-__attribute__((target("avx2"))) inline bool same_level(__m256d x, int& level) {
+__attribute__((target("avx2"))) inline void levels4(__m256d x, int (&lv)[4]) {
   alignas(32) double xs[4];
   _mm256_store_pd(xs, x);
-  int lv[4];
   for (int l = 0; l < 4; ++l) {
     if (!(xs[l] >= 1.0)) {
       lv[l] = 0;
@@ -197,6 +196,10 @@ __attribute__((target("avx2"))) inline bool same_level(__m256d x, int& level) {
       lv[l] = std::min(e, Texture::kLog2Size);
     }
   }
+}
+__attribute__((target("avx2"))) inline bool same_level(__m256d x, int& level) {
+  int lv[4];
+  levels4(x, lv);
   level = lv[0];
   return lv[1] == level && lv[2] == level && lv[3] == level;
 }
@@ -270,9 +273,8 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
   const __m128i lix = _mm_set1_epi32(memo.light.ix), lix1 = _mm_set1_epi32(memo.light.ix1);
   const __m128 lax = _mm_set1_ps(memo.light.ax);
   const __m128 wv = _mm_set1_ps(weight), inv_pi = _mm_set1_ps(kInvPi);
-  const __m256d one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5);
+  const __m256d half = _mm256_set1_pd(0.5);
   const __m256d sqrt2 = _mm256_set1_pd(1.41421356);
-  const __m256d lim = _mm256_set1_pd(2147483647.0);
   std::size_t r = r0;
   for (; r + 4 <= r1; r += 4) {
     const __m256d d = _mm256_loadu_pd(dz + r);
@@ -306,35 +308,21 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
     // Texture level along v: level_for(dz_fp / texel), the binary exponent of x·√2.
     const __m256d dz_fp = _mm256_add_pd(dz_a, _mm256_mul_pd(_mm256_andnot_pd(sign, d), dz_b));
     const __m256d x = _mm256_mul_pd(_mm256_mul_pd(dz_fp, _mm256_set1_pd(tex.inv_v())), sqrt2);
-    alignas(32) double xs[4];
-    _mm256_store_pd(xs, x);
-    int lv[4];
-    for (int l = 0; l < 4; ++l) {
-      if (!(xs[l] >= 1.0)) {
-        lv[l] = 0;
-      } else {
-        const int e = static_cast<int>((std::bit_cast<std::uint64_t>(xs[l]) >> 52) & 0x7ff) - 1023;
-        lv[l] = std::min(e, Texture::kLog2Size);
-      }
-    }
-    if (lv[1] != lv[0] || lv[2] != lv[0] || lv[3] != lv[0]) {
+    int lv = 0;
+    if (!same_level(x, lv)) {
       shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
       continue;
     }
-    const Texture::LevelView L = tex.level_view(memo.tex_column.lu, lv[0]);
+    const Texture::LevelView L = tex.level_view(memo.tex_column.lu, lv);
     const __m256d y = _mm256_sub_pd(
         _mm256_mul_pd(_mm256_mul_pd(z, _mm256_set1_pd(tex.inv_v())), _mm256_set1_pd(L.scale_v)),
         half);
-    // fast_floor in 32 bits: the same result while |y| < 2^31.
-    const __m256d ay_abs = _mm256_andnot_pd(sign, y);
-    if (_mm256_movemask_pd(_mm256_cmp_pd(ay_abs, lim, _CMP_LT_OQ)) != 0xf) {
+    __m256d fy;
+    __m128i iy;
+    if (!floor4(y, fy, iy)) {
       shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
       continue;
     }
-    const __m128i ti = _mm256_cvttpd_epi32(y);
-    const __m256d tt = _mm256_cvtepi32_pd(ti);
-    const __m256d fy = _mm256_blendv_pd(tt, _mm256_sub_pd(tt, one), _mm256_cmp_pd(tt, y, _CMP_GT_OQ));
-    const __m128i iy = _mm256_cvttpd_epi32(fy);
     const __m128 ay = _mm256_cvtpd_ps(_mm256_sub_pd(y, fy));
     const __m128i mask = _mm_set1_epi32(static_cast<int>(L.mask_v));
     const __m128i width = _mm_set1_epi32(static_cast<int>(L.width));
@@ -384,6 +372,7 @@ __attribute__((target("avx2"))) void shade_floor_run_avx2(
     const Surface& S = w.floor;
     const Texture& tex = w.textures[static_cast<std::size_t>(w.floor_material(0.0, 0.0))];
     const LightMap& light = S.light;
+    const float* texels = tex.level_view(0, 0).texels;  // every level's texels follow these
     const __m256d sign = _mm256_set1_pd(-0.0);
     const __m128 wv = _mm_set1_ps(weight), inv_pi = _mm_set1_ps(kInvPi);
     for (; r + 4 <= r1; r += 4) {
@@ -404,21 +393,21 @@ __attribute__((target("avx2"))) void shade_floor_run_avx2(
                                                              _mm256_mul_pd(tsf, _mm256_set1_pd(v.F.y)))),
                         _mm256_set1_pd(dyn)));
       const __m256d sqrt2 = _mm256_set1_pd(1.41421356);
-      int lu = 0, lv = 0;
-      if (!same_level(_mm256_mul_pd(_mm256_mul_pd(ex, _mm256_set1_pd(tex.inv_u())), sqrt2), lu) ||
-          !same_level(_mm256_mul_pd(_mm256_mul_pd(ey, _mm256_set1_pd(tex.inv_v())), sqrt2), lv)) {
-        for (std::size_t q = r; q < r + 4; ++q) {
-          SampleRay sq = s;
-          sq.dz = rows[q].dz;
-          sq.inv_dz = rows[q].inv_dz;
-          out[q] = shade_floor_ray(w, v, sq, t[q], weight, dxn, dyn);
-        }
-        continue;
-      }
-      const Texture::LevelView L = tex.level_view(lu, lv);
+      // Each ray's rip-map level (they differ where the footprint crosses a power of two).
+      int lu[4], lv[4];
+      levels4(_mm256_mul_pd(_mm256_mul_pd(ex, _mm256_set1_pd(tex.inv_u())), sqrt2), lu);
+      levels4(_mm256_mul_pd(_mm256_mul_pd(ey, _mm256_set1_pd(tex.inv_v())), sqrt2), lv);
+      Texture::LevelView L[4];
+      for (int l = 0; l < 4; ++l) L[l] = tex.level_view(lu[l], lv[l]);
       const __m256d half = _mm256_set1_pd(0.5);
-      const __m256d xt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(px, _mm256_set1_pd(tex.inv_u())), _mm256_set1_pd(L.scale_u)), half);
-      const __m256d yt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(py, _mm256_set1_pd(tex.inv_v())), _mm256_set1_pd(L.scale_v)), half);
+      const __m256d xt = _mm256_sub_pd(
+          _mm256_mul_pd(_mm256_mul_pd(px, _mm256_set1_pd(tex.inv_u())),
+                        _mm256_setr_pd(L[0].scale_u, L[1].scale_u, L[2].scale_u, L[3].scale_u)),
+          half);
+      const __m256d yt = _mm256_sub_pd(
+          _mm256_mul_pd(_mm256_mul_pd(py, _mm256_set1_pd(tex.inv_v())),
+                        _mm256_setr_pd(L[0].scale_v, L[1].scale_v, L[2].scale_v, L[3].scale_v)),
+          half);
       __m256d fxt, fyt;
       __m128i ixt, iyt;
       if (!floor4(xt, fxt, ixt) || !floor4(yt, fyt, iyt)) {
@@ -430,15 +419,21 @@ __attribute__((target("avx2"))) void shade_floor_run_avx2(
         }
         continue;
       }
+      auto lanes = [&](auto field) {
+        return _mm_setr_epi32(static_cast<int>(field(L[0])), static_cast<int>(field(L[1])),
+                              static_cast<int>(field(L[2])), static_cast<int>(field(L[3])));
+      };
       const __m128i one = _mm_set1_epi32(1);
-      const __m128i mu = _mm_set1_epi32(static_cast<int>(L.width - 1));
-      const __m128i mv = _mm_set1_epi32(static_cast<int>(L.mask_v));
-      const __m128i width = _mm_set1_epi32(static_cast<int>(L.width));
+      const __m128i width = lanes([](const Texture::LevelView& x) { return x.width; });
+      const __m128i mu = _mm_sub_epi32(width, one);
+      const __m128i mv = lanes([](const Texture::LevelView& x) { return x.mask_v; });
+      const __m128i offset = lanes([&](const Texture::LevelView& x) { return x.texels - texels; });
       const __m128i x0 = _mm_and_si128(ixt, mu), x1 = _mm_and_si128(_mm_add_epi32(ixt, one), mu);
       const __m128i y0 = _mm_and_si128(iyt, mv), y1 = _mm_and_si128(_mm_add_epi32(iyt, one), mv);
-      const __m128 albedo = bilinear4(L.texels, _mm_mullo_epi32(y0, width), _mm_mullo_epi32(y1, width),
-                                      x0, x1, _mm256_cvtpd_ps(_mm256_sub_pd(xt, fxt)),
-                                      _mm256_cvtpd_ps(_mm256_sub_pd(yt, fyt)), false);
+      const __m128 albedo = bilinear4(
+          texels, _mm_add_epi32(_mm_mullo_epi32(y0, width), offset),
+          _mm_add_epi32(_mm_mullo_epi32(y1, width), offset), x0, x1,
+          _mm256_cvtpd_ps(_mm256_sub_pd(xt, fxt)), _mm256_cvtpd_ps(_mm256_sub_pd(yt, fyt)), false);
       __m128i lx0, lx1, ly0, ly1;
       __m128 lax, lay;
       light_axis(px, light.u0, light.inv_su, light.nu, lx0, lx1, lax);
