@@ -73,24 +73,26 @@ GridUpdateStats OccupancyGrid::update(const FrameCells& frame) {
   return stats;
 }
 
-void OccupancyGrid::set_log_odds(CellIndex c, double log_odds) {
+void LogOddsGrid::set_log_odds(CellIndex c, double log_odds) {
   float& l = cells_.at(c);
   l = std::isnan(log_odds) ? std::numeric_limits<float>::quiet_NaN()
                            : std::clamp(static_cast<float>(log_odds), min_, max_);
 }
 
-Status OccupancyGrid::merge(const OccupancyGrid& other) {
-  STEREOMAP_RETURN_IF_ERROR(same_geometry(geometry_, other.geometry_));
-  if (&other == this) {
-    // Merging a grid with itself doubles its evidence; done on a copy to keep iteration sane.
-    const OccupancyGrid copy = other;
-    return merge(copy);
-  }
-  other.cells_.for_each_cell([&](CellIndex c, float l) {
+void LogOddsGrid::add_evidence(const LogOddsGrid& other) {
+  // A grid merged with itself doubles its evidence; read from a copy to keep iteration sane.
+  std::optional<SparseGrid<float>> copy;
+  if (&other == this) copy.emplace(cells_);
+  (copy ? *copy : other.cells_).for_each_cell([&](CellIndex c, float l) {
     if (std::isnan(l)) return;
     float& mine = cells_.at(c);
     mine = std::clamp((std::isnan(mine) ? 0.0f : mine) + l, min_, max_);
   });
+}
+
+Status OccupancyGrid::merge(const OccupancyGrid& other) {
+  STEREOMAP_RETURN_IF_ERROR(same_geometry(geometry_, other.geometry_));
+  add_evidence(other);
   return Status::ok();
 }
 

@@ -49,17 +49,10 @@ struct GridUpdateStats {
   int newly_known = 0;  ///< cells observed for the first time
 };
 
-/// Log-odds occupancy over world cells; unknown cells (never observed) are distinct from
-/// p = 0.5.
-class OccupancyGrid {
+/// Clamped log-odds over world cells, NaN for a cell never observed (distinct from p = 0.5):
+/// what the occupancy grid and the sonar grid (mapping/sonar.h) share.
+class LogOddsGrid {
  public:
-  [[nodiscard]] static Expected<OccupancyGrid> create(const GridGeometry& geometry,
-                                                      const OccupancyOptions& options = {});
-
-  /// Applies one frame: each hit adds logit(hit_probability), each miss logit(miss_probability),
-  /// starting from 0 for unknown cells, then clamps.
-  GridUpdateStats update(const FrameCells& cells);
-
   /// Whether the cell was ever observed.
   [[nodiscard]] bool known(CellIndex c) const { return !std::isnan(cells_.get(c)); }
   /// The cell's log-odds; NaN when unknown.
@@ -72,11 +65,6 @@ class OccupancyGrid {
   }
   /// Sets a cell's log-odds (clamped); NaN makes it unknown again. For readers and tests.
   void set_log_odds(CellIndex c, double log_odds);
-
-  /// Adds another grid's evidence (log-odds add, then clamp with this grid's limits; unknown
-  /// cells add nothing). Fails when the resolutions differ.
-  Status merge(const OccupancyGrid& other);
-
   /// The box of every cell ever observed.
   [[nodiscard]] const CellBox& bounds() const { return cells_.bounds(); }
   /// Copies log-odds of `box` into `out` (box-sized; NaN = unknown; row 0 = bottom of the box).
@@ -85,6 +73,33 @@ class OccupancyGrid {
   }
   /// The cell size.
   [[nodiscard]] const GridGeometry& geometry() const { return geometry_; }
+
+ protected:
+  LogOddsGrid() : cells_(std::numeric_limits<float>::quiet_NaN()) {}
+  /// Adds `other`'s log-odds cell by cell (unknown cells add nothing; an unknown cell of this
+  /// grid starts from 0), then clamps with this grid's limits. The caller checks the geometry.
+  void add_evidence(const LogOddsGrid& other);
+
+  GridGeometry geometry_;
+  float min_ = 0, max_ = 0;  // log-odds clamps
+  SparseGrid<float> cells_;
+};
+
+/// Log-odds occupancy from the frames' hits and misses.
+class OccupancyGrid : public LogOddsGrid {
+ public:
+  [[nodiscard]] static Expected<OccupancyGrid> create(const GridGeometry& geometry,
+                                                      const OccupancyOptions& options = {});
+
+  /// Applies one frame: each hit adds logit(hit_probability), each miss logit(miss_probability),
+  /// starting from 0 for unknown cells, then clamps.
+  GridUpdateStats update(const FrameCells& cells);
+
+
+  /// Adds another grid's evidence (log-odds add, then clamp with this grid's limits; unknown
+  /// cells add nothing). Fails when the resolutions differ.
+  Status merge(const OccupancyGrid& other);
+
   /// The sensor model and clamps this grid was made with.
   [[nodiscard]] const OccupancyOptions& options() const { return options_; }
   /// Memory held by the cells, bytes (tiles × tile size).
@@ -94,11 +109,9 @@ class OccupancyGrid {
   }
 
  private:
-  OccupancyGrid() : cells_(std::numeric_limits<float>::quiet_NaN()) {}
-  GridGeometry geometry_;
+  OccupancyGrid() = default;
   OccupancyOptions options_;
-  float hit_ = 0, miss_ = 0, min_ = 0, max_ = 0;  // log-odds
-  SparseGrid<float> cells_;
+  float hit_ = 0, miss_ = 0;  // log-odds
 };
 
 /// How many frames hit each cell (a frame counts once per cell).

@@ -162,6 +162,18 @@ TEST(OccupancyGrid, OptionsAreValidatedWithFieldNames) {
   EXPECT_FALSE(OccupancyGrid::create(GridGeometry{0}).has_value());
 }
 
+// Merging a grid with itself doubles its evidence, clamped; unknown cells stay unknown.
+TEST(OccupancyGrid, MergingWithItselfDoublesTheEvidence) {
+  auto g = OccupancyGrid::create(GridGeometry{100});
+  ASSERT_TRUE(g.has_value());
+  g->set_log_odds({1, 2}, 0.5);
+  g->set_log_odds({3, 4}, 3.0);
+  ASSERT_TRUE(g->merge(*g).is_ok());
+  EXPECT_FLOAT_EQ(g->log_odds({1, 2}), 1.0f);
+  EXPECT_FLOAT_EQ(g->log_odds({3, 4}), static_cast<float>(logit(g->options().max_probability)));
+  EXPECT_FALSE(g->known({0, 0}));
+}
+
 // The sonar grid's probabilities follow the same rules under its own field names.
 TEST(OccupancyGrid, ProbabilityRulesNameTheCallersFields) {
   SonarOptions o;

@@ -164,26 +164,12 @@ Expected<SonarUpdateStats> SonarGrid::update(const Pose2D& robot,
   return stats;
 }
 
-void SonarGrid::set_log_odds(CellIndex c, double log_odds) {
-  float& l = cells_.at(c);
-  l = std::isnan(log_odds) ? std::numeric_limits<float>::quiet_NaN()
-                           : std::clamp(static_cast<float>(log_odds), min_, max_);
-}
-
 Status SonarGrid::merge(const SonarGrid& other) {
   if (std::abs(geometry_.resolution_mm - other.geometry_.resolution_mm) >
       1e-9 * geometry_.resolution_mm) {
     return Status::error("cannot merge sonar grids of different resolutions");
   }
-  if (&other == this) {
-    const SonarGrid copy = other;
-    return merge(copy);
-  }
-  other.cells_.for_each_cell([&](CellIndex c, float l) {
-    if (std::isnan(l)) return;
-    float& mine = cells_.at(c);
-    mine = std::clamp((std::isnan(mine) ? 0.0f : mine) + l, min_, max_);
-  });
+  add_evidence(other);
   return Status::ok();
 }
 

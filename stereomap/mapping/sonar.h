@@ -57,7 +57,7 @@ struct SonarUpdateStats {
 };
 
 /// A sonar certainty grid over world cells (same convention and growth as OccupancyGrid).
-class SonarGrid {
+class SonarGrid : public LogOddsGrid {
  public:
   [[nodiscard]] static Expected<SonarGrid> create(const GridGeometry& geometry,
                                                   const SonarOptions& options = {},
@@ -72,41 +72,20 @@ class SonarGrid {
   [[nodiscard]] double model_probability(double range_mm, double delta_mm,
                                          double angle_rad) const;
 
-  /// Whether any reading touched the cell.
-  [[nodiscard]] bool known(CellIndex c) const { return !std::isnan(cells_.get(c)); }
-  /// The cell's log-odds; NaN when unknown.
-  [[nodiscard]] float log_odds(CellIndex c) const { return cells_.get(c); }
-  /// P(occupied), or nothing when unknown.
-  [[nodiscard]] std::optional<double> probability(CellIndex c) const {
-    const float l = cells_.get(c);
-    if (std::isnan(l)) return std::nullopt;
-    return inverse_logit(l);
-  }
-  /// Sets a cell's log-odds (clamped); NaN makes it unknown. For readers and tests.
-  void set_log_odds(CellIndex c, double log_odds);
   /// Log-odds add, then clamp; fails when the resolutions differ.
   Status merge(const SonarGrid& other);
-  /// The box of every cell a reading touched.
-  [[nodiscard]] const CellBox& bounds() const { return cells_.bounds(); }
-  /// Copies log-odds of `box` into `out` (NaN = unknown; row 0 = bottom of the box).
-  void copy_log_odds(const CellBox& box, ImageView<float> out) const { cells_.copy_box(box, out); }
-  /// The cell size.
-  [[nodiscard]] const GridGeometry& geometry() const { return geometry_; }
   /// The cone model and clamps.
   [[nodiscard]] const SonarOptions& options() const { return options_; }
   /// The sensors, in the order of update()'s ranges.
   [[nodiscard]] const std::vector<SonarSensor>& ring() const { return ring_; }
 
  private:
-  SonarGrid() : cells_(std::numeric_limits<float>::quiet_NaN()) {}
+  SonarGrid() = default;
   void apply_cone(const Pose2D& sensor, double range_mm, bool echo, SonarUpdateStats& stats);
 
-  GridGeometry geometry_;
   SonarOptions options_;
   std::vector<SonarSensor> ring_;
   double half_cone_rad_ = 0;
-  float min_ = 0, max_ = 0;
-  SparseGrid<float> cells_;
 };
 
 }  // namespace stereomap::mapping
