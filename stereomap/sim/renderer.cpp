@@ -146,17 +146,14 @@ SideInfo side_info(const World& w, const View& v, const SampleRay& s, const Best
   return albedo * S.light.sample(p.x, p.y) * kInvPi;
 }
 
-// Radiance (cd/m²) seen along ray `s` that hit `b`.
-inline float shade(const World& w, const View& v, const SampleRay& s, const Best& b,
-                   SideInfo* memo, double dxn, double dyn) {
+// Radiance (cd/m²) seen along ray `s` that hit `b`. (The column path shades wall runs with a
+// per-column memo instead: shade_side_run.)
+inline float shade(const World& w, const View& v, const SampleRay& s, const Best& b, double dxn,
+                   double dyn) {
   if (b.kind == HitKind::kNone) return 0.0f;
   if (b.kind == HitKind::kSide) {
-    if (memo == nullptr) {
-      SideInfo local = side_info(w, v, s, b, dxn, dyn);
-      return shade_side(w, v, s, b, local);
-    }
-    if (!memo->ready) *memo = side_info(w, v, s, b, dxn, dyn);
-    return shade_side(w, v, s, b, *memo);
+    SideInfo local = side_info(w, v, s, b, dxn, dyn);
+    return shade_side(w, v, s, b, local);
   }
   // Horizontal faces: the floor, the ceiling, box tops and undersides, textured in world x, y.
   const Point2 p{s.r.o.x + b.t * s.r.d.x, s.r.o.y + b.t * s.r.d.y};
@@ -664,11 +661,10 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
   // Pixel of each ray, looked up: an integer division per ray would cost as much as shading.
   const std::vector<int>& px = n == 1 ? identity_x_ : pixel_of_sub_x_;
   const std::vector<int>& py = n == 1 ? identity_y_ : pixel_of_sub_y_;
-  auto emit = [&](std::size_t ci, std::size_t ri, const SampleRay& s, const Best& b,
-                  SideInfo* memo) {
+  auto emit = [&](std::size_t ci, std::size_t ri, const SampleRay& s, const Best& b) {
     const int x = px[ci], y = py[ri];
     if (mode == TraceMode::kShade) {
-      radiance->row(y)[x] += weight * shade(w, v, s, b, memo, dxn, dyn);
+      radiance->row(y)[x] += weight * shade(w, v, s, b, dxn, dyn);
       return;
     }
     const bool hit = b.kind != HitKind::kNone;
@@ -734,7 +730,7 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
           Best b = row_best_[ri];
           const ColumnHit* first = column_hits_.data() + column_start_[ci];
           nearest_in_column(w, v, s, first, column_hits_.data() + column_start_[ci + 1], b);
-          emit(ci, ri, s, b, nullptr);
+          emit(ci, ri, s, b);
         }
       }
       return;
@@ -789,7 +785,7 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
           ri = end;
           continue;
         }
-        out[ri] = weight * shade(w, v, s, b, nullptr, dxn, dyn);
+        out[ri] = weight * shade(w, v, s, b, dxn, dyn);
         ++ri;
       }
     }
@@ -831,7 +827,7 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
           if (c.hit) consider(w, pi, c, v, s, b);
         }
       }
-      emit(ci, ri, s, b, nullptr);
+      emit(ci, ri, s, b);
     }
   }
 }
