@@ -201,6 +201,29 @@ __attribute__((target("avx2"))) inline bool same_level(__m256d x, int& level) {
   return lv[1] == level && lv[2] == level && lv[3] == level;
 }
 
+// Four floats at base[i]: scalar loads, which on the CPUs measured beat vgatherdps.
+__attribute__((target("avx2"))) inline __m128 gather4(const float* base, __m128i i) {
+  alignas(16) int k[4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(k), i);
+  return _mm_setr_ps(base[k[0]], base[k[1]], base[k[2]], base[k[3]]);
+}
+
+// base[i] and base[i + 1] for each lane of i, into lo and hi: one 64-bit load per lane.
+__attribute__((target("avx2"))) inline void pairs4(const float* base, __m128i i, __m128& lo,
+                                                   __m128& hi) {
+  alignas(16) int k[4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(k), i);
+  auto pair = [&](int l) { return _mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(base + k[l]))); };
+  const __m128 m01 = _mm_movelh_ps(pair(0), pair(1));
+  const __m128 m23 = _mm_movelh_ps(pair(2), pair(3));
+  lo = _mm_shuffle_ps(m01, m23, _MM_SHUFFLE(2, 0, 2, 0));
+  hi = _mm_shuffle_ps(m01, m23, _MM_SHUFFLE(3, 1, 3, 1));
+}
+// True when b = a + 1 in every lane.
+__attribute__((target("avx2"))) inline bool next4(__m128i a, __m128i b) {
+  return _mm_movemask_epi8(_mm_cmpeq_epi32(_mm_add_epi32(a, _mm_set1_epi32(1)), b)) == 0xffff;
+}
+
 // fast_floor of four doubles through 32-bit integers; false when one is out of that range.
 __attribute__((target("avx2"))) inline bool floor4(__m256d y, __m256d& fy, __m128i& iy) {
   const __m256d sign = _mm256_set1_pd(-0.0);
@@ -244,11 +267,14 @@ __attribute__((target("avx2"))) inline __m128 bilinear4(const float* base, __m12
     a01 = _mm_set1_ps(base[_mm_cvtsi128_si32(i01)]);
     a10 = _mm_set1_ps(base[_mm_cvtsi128_si32(i10)]);
     a11 = _mm_set1_ps(base[k11]);
+  } else if (next4(c0, c1)) {  // the cell's two columns side by side: load them in pairs
+    pairs4(base, i00, a00, a01);
+    pairs4(base, i10, a10, a11);
   } else {
-    a00 = _mm_i32gather_ps(base, i00, 4);
-    a01 = _mm_i32gather_ps(base, i01, 4);
-    a10 = _mm_i32gather_ps(base, i10, 4);
-    a11 = _mm_i32gather_ps(base, i11, 4);
+    a00 = gather4(base, i00);
+    a01 = gather4(base, i01);
+    a10 = gather4(base, i10);
+    a11 = gather4(base, i11);
   }
   const __m128 top = _mm_add_ps(a00, _mm_mul_ps(ax, _mm_sub_ps(a01, a00)));
   const __m128 bot = _mm_add_ps(a10, _mm_mul_ps(ax, _mm_sub_ps(a11, a10)));
@@ -321,17 +347,23 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
       continue;
     }
     const __m128 ay = _mm256_cvtpd_ps(_mm256_sub_pd(y, fy));
+    // Down the column-major copy: texel (x, y) is at x·height + y.
     const __m128i mask = _mm_set1_epi32(static_cast<int>(L.mask_v));
-    const __m128i width = _mm_set1_epi32(static_cast<int>(L.width));
     const __m128i y0 = _mm_and_si128(iy, mask);
     const __m128i y1 = _mm_and_si128(_mm_add_epi32(iy, _mm_set1_epi32(1)), mask);
-    const __m128i x0 = _mm_set1_epi32(static_cast<int>(memo.tex_column.x0));
-    const __m128i x1 = _mm_set1_epi32(static_cast<int>(memo.tex_column.x1));
-    const __m128i row0 = _mm_mullo_epi32(y0, width), row1 = _mm_mullo_epi32(y1, width);
-    const __m128 a00 = _mm_i32gather_ps(L.texels, _mm_add_epi32(row0, x0), 4);
-    const __m128 a01 = _mm_i32gather_ps(L.texels, _mm_add_epi32(row0, x1), 4);
-    const __m128 a10 = _mm_i32gather_ps(L.texels, _mm_add_epi32(row1, x0), 4);
-    const __m128 a11 = _mm_i32gather_ps(L.texels, _mm_add_epi32(row1, x1), 4);
+    const std::int64_t height = L.mask_v + 1;
+    const float* col0 = L.columns + memo.tex_column.x0 * height;
+    const float* col1 = L.columns + memo.tex_column.x1 * height;
+    __m128 a00, a01, a10, a11;
+    if (next4(y0, y1)) {  // no lane wraps: each column's two texels side by side
+      pairs4(col0, y0, a00, a10);
+      pairs4(col1, y0, a01, a11);
+    } else {
+      a00 = gather4(col0, y0);
+      a01 = gather4(col1, y0);
+      a10 = gather4(col0, y1);
+      a11 = gather4(col1, y1);
+    }
     const __m128 ax = _mm_set1_ps(memo.tex_column.ax);
     const __m128 top = _mm_add_ps(a00, _mm_mul_ps(ax, _mm_sub_ps(a01, a00)));
     const __m128 bot = _mm_add_ps(a10, _mm_mul_ps(ax, _mm_sub_ps(a11, a10)));

@@ -274,6 +274,17 @@ Texture Texture::bake(const Material& m) {
       }
     }
   }
+  // Walls are sampled down image columns, that is along v at a fixed u: a column-major copy
+  // keeps those reads in consecutive memory (row-major, each would touch a new cache line).
+  t.columns_.resize(total);
+  for (const Level& lev : t.levels_) {
+    const std::int64_t w = lev.width, h = lev.mask_v + 1;
+    const float* s = t.storage_.data() + lev.offset;
+    float* d = t.columns_.data() + lev.offset;
+    for (std::int64_t y = 0; y < h; ++y) {
+      for (std::int64_t x = 0; x < w; ++x) d[x * h + y] = s[y * w + x];
+    }
+  }
   return t;
 }
 

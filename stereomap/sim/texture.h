@@ -55,9 +55,27 @@ class Texture {
     const std::int64_t mask = (kSize >> lu) - 1;
     return {ix & mask, (ix + 1) & mask, static_cast<float>(x - fx), lu};
   }
-  /// Bilinear albedo at (column, v mm) from rip-map level (column.lu, lv); the tile wraps.
+  /// Bilinear albedo at (column, v mm) from rip-map level (column.lu, lv); the tile wraps. It
+  /// reads the column-major copy, so a walk down a wall's column stays in a few cache lines.
   [[nodiscard]] float sample_v(const UColumn& c, double v_mm, int lv) const {
     const Level& L = levels_[static_cast<std::size_t>(c.lu * (kLog2Size + 1) + lv)];
+    const double y = v_mm * inv_v_ * L.scale_v - 0.5;
+    const double fy = fast_floor(y);
+    const auto iy = static_cast<std::int64_t>(fy);
+    const float ay = static_cast<float>(y - fy);
+    const std::int64_t y0 = iy & L.mask_v, y1 = (iy + 1) & L.mask_v;
+    const float* base = columns_.data() + L.offset;
+    const float* c0 = base + c.x0 * (L.mask_v + 1);
+    const float* c1 = base + c.x1 * (L.mask_v + 1);
+    const float top = c0[y0] + c.ax * (c1[y0] - c0[y0]);
+    const float bot = c0[y1] + c.ax * (c1[y1] - c0[y1]);
+    return top + ay * (bot - top);
+  }
+  /// Bilinear albedo at (u, v) mm from rip-map level (lu, lv); the tile wraps. The same value
+  /// as sample_v at u's column, read from the row-major levels.
+  [[nodiscard]] float sample(double u_mm, double v_mm, int lu, int lv) const {
+    const UColumn c = u_column(u_mm, lu);
+    const Level& L = levels_[static_cast<std::size_t>(lu * (kLog2Size + 1) + lv)];
     const double y = v_mm * inv_v_ * L.scale_v - 0.5;
     const double fy = fast_floor(y);
     const auto iy = static_cast<std::int64_t>(fy);
@@ -70,20 +88,19 @@ class Texture {
     const float bot = r1[c.x0] + c.ax * (r1[c.x1] - r1[c.x0]);
     return top + ay * (bot - top);
   }
-  /// Bilinear albedo at (u, v) mm from rip-map level (lu, lv); the tile wraps.
-  [[nodiscard]] float sample(double u_mm, double v_mm, int lu, int lv) const {
-    return sample_v(u_column(u_mm, lu), v_mm, lv);
-  }
 
-  /// Rip-map level (lu, lv) as sample_v reads it, for the vectorised wall lookups.
+  /// Rip-map level (lu, lv) for the vectorised lookups: `texels` row-major (as sample reads
+  /// it), `columns` column-major (as sample_v reads it, height mask_v + 1).
   struct LevelView {
     const float* texels;
+    const float* columns;
     std::int64_t width, mask_v;  // u wraps with width - 1
     double scale_u, scale_v;
   };
   [[nodiscard]] LevelView level_view(int lu, int lv) const {
     const Level& L = levels_[static_cast<std::size_t>(lu * (kLog2Size + 1) + lv)];
-    return {storage_.data() + L.offset, L.width, L.mask_v, L.scale_u, L.scale_v};
+    return {storage_.data() + L.offset, columns_.data() + L.offset, L.width, L.mask_v,
+            L.scale_u, L.scale_v};
   }
   [[nodiscard]] double inv_u() const { return inv_u_; }
   [[nodiscard]] double inv_v() const { return inv_v_; }
@@ -113,7 +130,8 @@ class Texture {
   double texel_u_mm_ = 1.0, texel_v_mm_ = 1.0;
   double inv_u_ = 1.0, inv_v_ = 1.0;
   double mean_ = 0.0;
-  std::vector<float> storage_;
+  std::vector<float> storage_;  // every level row-major, at its offset
+  std::vector<float> columns_;  // the same levels column-major, at the same offsets
   std::vector<Level> levels_;
 };
 
