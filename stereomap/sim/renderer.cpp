@@ -381,25 +381,34 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
 }
 #endif
 
-// One floor ray of a level camera's column (`s`: the column's ray on row r), weighted.
-inline float shade_floor_ray(const World& w, const View& v, const SampleRay& s, double t,
-                             float weight, double dxn, double dyn) {
-  const Best b{t, HitKind::kFloor, INT_MAX, 0};
+// One floor or ceiling ray of a level camera's column (`s`: the column's ray on row r),
+// weighted: what shade gives for it.
+inline float shade_plane_ray(const World& w, const View& v, const SampleRay& s, double t,
+                             HitKind kind, float weight, double dxn, double dyn) {
+  const Best b{t, kind, INT_MAX, 0};
   const Point2 p{s.r.o.x + b.t * s.r.d.x, s.r.o.y + b.t * s.r.d.y};
-  return weight * shade_horizontal(w, v, s, b, p, w.floor, w.floor_material(p.x, p.y), dxn, dyn);
+  if (kind == HitKind::kFloor) {
+    return weight * shade_horizontal(w, v, s, b, p, w.floor, w.floor_material(p.x, p.y), dxn, dyn);
+  }
+  const float e = w.emitted(p.x, p.y);
+  if (e > 0.0f) return weight * e;
+  return weight * shade_horizontal(w, v, s, b, p, w.ceiling, w.ceiling.material, dxn, dyn);
 }
 
 #ifdef STEREOMAP_SIM_AVX2
-// Floor rays [r0, r1) of one column (`s`: its ray; `t` and `inv_dz` per row), as
-// shade_floor_ray, four at a time with the same operations in the same order.
-__attribute__((target("avx2"))) void shade_floor_run_avx2(
+// Floor or ceiling rays (`kind`) [r0, r1) of one column (`s`: its ray; `t` and `inv_dz` per
+// row), as shade_plane_ray, four at a time with the same operations in the same order. A floor
+// with patches of other materials goes through the scalar code.
+__attribute__((target("avx2"))) void shade_plane_run_avx2(
     const World& w, const View& v, SampleRay s, const SampleRay* rows, const double* t,
-    const double* inv_dz, float weight, double dxn, double dyn, std::size_t r0, std::size_t r1,
-    float* out) {
+    const double* inv_dz, HitKind kind, float weight, double dxn, double dyn, std::size_t r0,
+    std::size_t r1, float* out) {
   std::size_t r = r0;
-  if (!w.has_floor_patches()) {
-    const Surface& S = w.floor;
-    const Texture& tex = w.textures[static_cast<std::size_t>(w.floor_material(0.0, 0.0))];
+  const bool ceiling = kind == HitKind::kCeiling;
+  if (ceiling || !w.has_floor_patches()) {
+    const Surface& S = ceiling ? w.ceiling : w.floor;
+    const Texture& tex = w.textures[static_cast<std::size_t>(
+        ceiling ? w.ceiling.material : w.floor_material(0.0, 0.0))];
     const LightMap& light = S.light;
     const float* texels = tex.level_view(0, 0).texels;  // every level's texels follow these
     const __m256d sign = _mm256_set1_pd(-0.0);
@@ -444,7 +453,7 @@ __attribute__((target("avx2"))) void shade_floor_run_avx2(
           SampleRay sq = s;
           sq.dz = rows[q].dz;
           sq.inv_dz = rows[q].inv_dz;
-          out[q] = shade_floor_ray(w, v, sq, t[q], weight, dxn, dyn);
+          out[q] = shade_plane_ray(w, v, sq, t[q], kind, weight, dxn, dyn);
         }
         continue;
       }
@@ -470,25 +479,34 @@ __attribute__((target("avx2"))) void shade_floor_run_avx2(
       const __m128i nu = _mm_set1_epi32(light.nu);
       const __m128 irr = bilinear4(light.lux.data(), _mm_mullo_epi32(ly0, nu), _mm_mullo_epi32(ly1, nu),
                                    lx0, lx1, lax, lay, false);
-      _mm_storeu_ps(out + r, _mm_mul_ps(wv, _mm_mul_ps(_mm_mul_ps(albedo, irr), inv_pi)));
+      __m128 value = _mm_mul_ps(_mm_mul_ps(albedo, irr), inv_pi);
+      if (ceiling) {  // a light fixture's own luminance where a ray sees one
+        alignas(32) double xs[4], ys[4];
+        _mm256_store_pd(xs, px);
+        _mm256_store_pd(ys, py);
+        const __m128 e = _mm_setr_ps(w.emitted(xs[0], ys[0]), w.emitted(xs[1], ys[1]),
+                                     w.emitted(xs[2], ys[2]), w.emitted(xs[3], ys[3]));
+        value = _mm_blendv_ps(value, e, _mm_cmpgt_ps(e, _mm_setzero_ps()));
+      }
+      _mm_storeu_ps(out + r, _mm_mul_ps(wv, value));
     }
   }
   for (; r < r1; ++r) {
     SampleRay sq = s;
     sq.dz = rows[r].dz;
     sq.inv_dz = rows[r].inv_dz;
-    out[r] = shade_floor_ray(w, v, sq, t[r], weight, dxn, dyn);
+    out[r] = shade_plane_ray(w, v, sq, t[r], kind, weight, dxn, dyn);
   }
 }
 #endif
 
-// Floor rays [r0, r1) of one column, weighted, into out[r0, r1).
-void shade_floor_run(const World& w, const View& v, const SampleRay& s, const SampleRay* rows,
-                     const double* t, const double* inv_dz, float weight, double dxn, double dyn,
-                     std::size_t r0, std::size_t r1, float* out, bool simd) {
+// Floor or ceiling (`kind`) rays [r0, r1) of one column, weighted, into out[r0, r1).
+void shade_plane_run(const World& w, const View& v, const SampleRay& s, const SampleRay* rows,
+                     const double* t, const double* inv_dz, HitKind kind, float weight, double dxn,
+                     double dyn, std::size_t r0, std::size_t r1, float* out, bool simd) {
 #ifdef STEREOMAP_SIM_AVX2
   if (simd) {
-    shade_floor_run_avx2(w, v, s, rows, t, inv_dz, weight, dxn, dyn, r0, r1, out);
+    shade_plane_run_avx2(w, v, s, rows, t, inv_dz, kind, weight, dxn, dyn, r0, r1, out);
     return;
   }
 #endif
@@ -498,7 +516,7 @@ void shade_floor_run(const World& w, const View& v, const SampleRay& s, const Sa
     SampleRay sq = s;
     sq.dz = rows[r].dz;
     sq.inv_dz = rows[r].inv_dz;
-    out[r] = shade_floor_ray(w, v, sq, t[r], weight, dxn, dyn);
+    out[r] = shade_plane_ray(w, v, sq, t[r], kind, weight, dxn, dyn);
   }
 }
 
@@ -531,6 +549,103 @@ inline int nearest_in_column(const World& w, const View& v, const SampleRay& s,
     if (consider(w, h->prism, h->c, v, s, b)) best = static_cast<int>(h - first);
   }
   return best;
+}
+
+// The first hits of rows [0, n) of one column (`s`: its ray; per row the slope `dz`, 1/slope
+// `inv_dz` and the floor or ceiling hit `start`), with the crossings that won (-1: none), as
+// nearest_in_column finds them row by row.
+void walk_column_scalar(const World& w, const View& v, SampleRay s, const Renderer::ColumnHit* first,
+                        const Renderer::ColumnHit* last, const double* dz, const double* inv_dz,
+                        const Best* start, std::size_t n, Best* hits, int* crossings) {
+  for (std::size_t r = 0; r < n; ++r) {
+    s.dz = dz[r];
+    s.inv_dz = inv_dz[r];
+    hits[r] = start[r];
+    crossings[r] = nearest_in_column(w, v, s, first, last, hits[r]);
+  }
+}
+
+#ifdef STEREOMAP_SIM_AVX2
+// walk_column_scalar four rows at a time: World::enter and the comparisons of consider, lane by
+// lane, with std::max and std::min as their own compares and blends (so even the sign of a zero
+// is the same). A lane that nearest_in_column would have stopped on can take no later crossing
+// (each starts at or beyond its t_in > the lane's best t >= 0), so the four go on until all
+// four would have stopped.
+__attribute__((target("avx2"))) void walk_column_avx2(
+    const World& w, const View& v, SampleRay s, const Renderer::ColumnHit* first,
+    const Renderer::ColumnHit* last, const double* dz, const double* inv_dz, const Best* start,
+    std::size_t n, Best* hits, int* crossings) {
+  const __m256d zero = _mm256_setzero_pd();
+  std::size_t r = 0;
+  for (; r + 4 <= n; r += 4) {
+    const __m256d d = _mm256_loadu_pd(dz + r), id = _mm256_loadu_pd(inv_dz + r);
+    const __m256d up = _mm256_cmp_pd(d, zero, _CMP_GT_OQ);
+    const __m256d flat = _mm256_cmp_pd(d, zero, _CMP_EQ_OQ);
+    __m256d bt = _mm256_setr_pd(start[r].t, start[r + 1].t, start[r + 2].t, start[r + 3].t);
+    __m256d bprism = _mm256_setr_pd(start[r].prism, start[r + 1].prism, start[r + 2].prism,
+                                    start[r + 3].prism);
+    __m256d bidx = _mm256_set1_pd(-1.0);
+    __m256d bside = zero;
+    for (const Renderer::ColumnHit* h = first; h != last; ++h) {
+      const __m256d t_in = _mm256_set1_pd(h->c.t_in);
+      if (_mm256_movemask_pd(_mm256_cmp_pd(t_in, bt, _CMP_NGT_UQ)) == 0) break;
+      const Prism& p = w.prisms[static_cast<std::size_t>(h->prism)];
+      const __m256d a = _mm256_mul_pd(_mm256_set1_pd(p.z_bottom - v.h), id);
+      const __m256d b = _mm256_mul_pd(_mm256_set1_pd(p.z_top - v.h), id);
+      const __m256d lo_z = _mm256_blendv_pd(b, a, up), hi_z = _mm256_blendv_pd(a, b, up);
+      const __m256d t_out = _mm256_set1_pd(h->c.t_out);
+      __m256d lo = _mm256_blendv_pd(t_in, lo_z, _mm256_cmp_pd(t_in, lo_z, _CMP_LT_OQ));
+      __m256d hi = _mm256_blendv_pd(t_out, hi_z, _mm256_cmp_pd(hi_z, t_out, _CMP_LT_OQ));
+      lo = _mm256_blendv_pd(lo, t_in, flat);
+      hi = _mm256_blendv_pd(hi, t_out, flat);
+      lo = _mm256_blendv_pd(lo, zero, _mm256_cmp_pd(lo, zero, _CMP_LT_OQ));
+      __m256d ok = _mm256_cmp_pd(lo, hi, _CMP_LE_OQ);
+      if (v.h < p.z_bottom || v.h > p.z_top) ok = _mm256_andnot_pd(flat, ok);
+      const __m256d pi = _mm256_set1_pd(h->prism);
+      const __m256d better = _mm256_or_pd(
+          _mm256_cmp_pd(lo, bt, _CMP_LT_OQ),
+          _mm256_and_pd(_mm256_cmp_pd(lo, bt, _CMP_EQ_OQ), _mm256_cmp_pd(pi, bprism, _CMP_LT_OQ)));
+      const __m256d take = _mm256_and_pd(ok, better);
+      bt = _mm256_blendv_pd(bt, lo, take);
+      bprism = _mm256_blendv_pd(bprism, pi, take);
+      bidx = _mm256_blendv_pd(bidx, _mm256_set1_pd(static_cast<double>(h - first)), take);
+      bside = _mm256_blendv_pd(bside, _mm256_cmp_pd(lo, t_in, _CMP_EQ_OQ), take);
+    }
+    alignas(32) double ts[4], idx[4], side[4];
+    _mm256_store_pd(ts, bt);
+    _mm256_store_pd(idx, bidx);
+    _mm256_store_pd(side, bside);
+    for (int l = 0; l < 4; ++l) {
+      const std::size_t q = r + static_cast<std::size_t>(l);
+      const int k = static_cast<int>(idx[l]);
+      crossings[q] = k;
+      if (k < 0) {
+        hits[q] = start[q];
+        continue;
+      }
+      const Renderer::ColumnHit& h = first[k];
+      const HitKind kind = std::bit_cast<std::uint64_t>(side[l]) != 0
+                               ? HitKind::kSide
+                               : (dz[q] < 0 ? HitKind::kTop : HitKind::kBottom);
+      hits[q] = {ts[l], kind, h.prism, h.c.edge};
+    }
+  }
+  walk_column_scalar(w, v, s, first, last, dz + r, inv_dz + r, start + r, n - r, hits + r,
+                     crossings + r);
+}
+#endif
+
+void walk_column(const World& w, const View& v, const SampleRay& s, const Renderer::ColumnHit* first,
+                 const Renderer::ColumnHit* last, const double* dz, const double* inv_dz,
+                 const Best* start, std::size_t n, Best* hits, int* crossings, bool simd) {
+#ifdef STEREOMAP_SIM_AVX2
+  if (simd) {
+    walk_column_avx2(w, v, s, first, last, dz, inv_dz, start, n, hits, crossings);
+    return;
+  }
+#endif
+  (void)simd;
+  walk_column_scalar(w, v, s, first, last, dz, inv_dz, start, n, hits, crossings);
 }
 
 inline int bin_of(const View& v, double tan) {
@@ -754,16 +869,17 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
       row_inv_dz_[ri] = row_rays_[ri].inv_dz;
     }
     const std::size_t nrows = ys.size();
+    run_hits_.resize(nrows);
+    run_crossings_.resize(nrows);
     if (mode == TraceMode::kTruth) {
-      for (std::size_t ri = 0; ri < nrows; ++ri) {
-        SampleRay s = row_rays_[ri];
-        for (std::size_t ci = 0; ci < xs.size(); ++ci) {
-          s.r = column_rays_[ci];
-          Best b = row_best_[ri];
-          const ColumnHit* first = column_hits_.data() + column_start_[ci];
-          nearest_in_column(w, v, s, first, column_hits_.data() + column_start_[ci + 1], b);
-          emit(ci, ri, s, b);
-        }
+      for (std::size_t ci = 0; ci < xs.size(); ++ci) {
+        SampleRay s;
+        s.r = column_rays_[ci];
+        walk_column(w, v, s, column_hits_.data() + column_start_[ci],
+                    column_hits_.data() + column_start_[ci + 1], row_dz_.data(),
+                    row_inv_dz_.data(), row_best_.data(), nrows, run_hits_.data(),
+                    run_crossings_.data(), simd_);
+        for (std::size_t ri = 0; ri < nrows; ++ri) emit(ci, ri, s, run_hits_[ri]);
       }
       return;
     }
@@ -772,8 +888,6 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
     // added into its pixel in the order a row-by-row walk would take, so the sums are the same
     // bit for bit as every other path's.
     sub_.resize(xs.size() * nrows);
-    run_hits_.resize(nrows);
-    run_crossings_.resize(nrows);
     for (std::size_t ci = 0; ci < xs.size(); ++ci) {
       const ColumnHit* first = column_hits_.data() + column_start_[ci];
       const ColumnHit* last = column_hits_.data() + column_start_[ci + 1];
@@ -782,14 +896,8 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
       SampleRay s;
       s.r = column_rays_[ci];
       // Walk first, then shade each run of rays that hit one wall face in one go.
-      for (std::size_t ri = 0; ri < nrows; ++ri) {
-        const SampleRay& row = row_rays_[ri];
-        s.fwd = row.fwd;
-        s.dz = row.dz;
-        s.inv_dz = row.inv_dz;
-        run_hits_[ri] = row_best_[ri];
-        run_crossings_[ri] = nearest_in_column(w, v, s, first, last, run_hits_[ri]);
-      }
+      walk_column(w, v, s, first, last, row_dz_.data(), row_inv_dz_.data(), row_best_.data(),
+                  nrows, run_hits_.data(), run_crossings_.data(), simd_);
       for (std::size_t ri = 0; ri < nrows;) {
         const Best& b = run_hits_[ri];
         const SampleRay& row = row_rays_[ri];
@@ -809,11 +917,11 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
           ri = end;
           continue;
         }
-        if (b.kind == HitKind::kFloor) {
+        if (b.kind == HitKind::kFloor || b.kind == HitKind::kCeiling) {
           std::size_t end = ri + 1;
-          while (end < nrows && run_hits_[end].kind == HitKind::kFloor) ++end;
-          shade_floor_run(w, v, s, row_rays_.data(), row_t_.data(), row_inv_dz_.data(), weight,
-                          dxn, dyn, ri, end, out, simd_);
+          while (end < nrows && run_hits_[end].kind == b.kind) ++end;
+          shade_plane_run(w, v, s, row_rays_.data(), row_t_.data(), row_inv_dz_.data(), b.kind,
+                          weight, dxn, dyn, ri, end, out, simd_);
           ri = end;
           continue;
         }
