@@ -181,24 +181,23 @@ void shade_side_run_scalar(const World& w, const View& v, const SampleRay* rows,
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define STEREOMAP_SIM_AVX2 1
-// Per-lane level_for (Texture): 0 below one texel, else the binary exponent of x, at most 9.
-__attribute__((target("avx2"))) inline void levels4(__m256d x, int (&lv)[4]) {
-  alignas(32) double xs[4];
-  _mm256_store_pd(xs, x);
-  for (int l = 0; l < 4; ++l) {
-    if (!(xs[l] >= 1.0)) {
-      lv[l] = 0;
-    } else {
-      const int e = static_cast<int>((std::bit_cast<std::uint64_t>(xs[l]) >> 52) & 0x7ff) - 1023;
-      lv[l] = std::min(e, Texture::kLog2Size);
-    }
-  }
+// Per-lane level_for (Texture): 0 below one texel (or NaN), else the binary exponent of x (its
+// sign bit is clear), at most 9; as 32-bit lanes.
+__attribute__((target("avx2"))) inline __m128i levels4(__m256d x) {
+  const __m256i e = _mm256_sub_epi64(_mm256_srli_epi64(_mm256_castpd_si256(x), 52),
+                                     _mm256_set1_epi64x(1023));
+  const __m256i top = _mm256_set1_epi64x(Texture::kLog2Size);
+  __m256i lv = _mm256_blendv_epi8(e, top, _mm256_cmpgt_epi64(e, top));
+  lv = _mm256_and_si256(lv, _mm256_castpd_si256(_mm256_cmp_pd(x, _mm256_set1_pd(1.0), _CMP_GE_OQ)));
+  return _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(lv, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
+}
+// Whether all four lanes of v are equal; `first` gets lane 0.
+__attribute__((target("avx2"))) inline bool all_same(__m128i v, int& first) {
+  first = _mm_cvtsi128_si32(v);
+  return _mm_movemask_epi8(_mm_cmpeq_epi32(v, _mm_set1_epi32(first))) == 0xffff;
 }
 __attribute__((target("avx2"))) inline bool same_level(__m256d x, int& level) {
-  int lv[4];
-  levels4(x, lv);
-  level = lv[0];
-  return lv[1] == level && lv[2] == level && lv[3] == level;
+  return all_same(levels4(x), level);
 }
 
 // Four floats at base[i]: scalar loads, which on the CPUs measured beat vgatherdps.
@@ -431,21 +430,28 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
                                                              _mm256_mul_pd(tsf, _mm256_set1_pd(v.F.y)))),
                         _mm256_set1_pd(dyn)));
       const __m256d sqrt2 = _mm256_set1_pd(1.41421356);
-      // Each ray's rip-map level (they differ where the footprint crosses a power of two).
-      int lu[4], lv[4];
-      levels4(_mm256_mul_pd(_mm256_mul_pd(ex, _mm256_set1_pd(tex.inv_u())), sqrt2), lu);
-      levels4(_mm256_mul_pd(_mm256_mul_pd(ey, _mm256_set1_pd(tex.inv_v())), sqrt2), lv);
+      // Each ray's rip-map level (they differ where the footprint crosses a power of two); mostly
+      // the four share one.
+      const __m128i lu4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ex, _mm256_set1_pd(tex.inv_u())), sqrt2));
+      const __m128i lv4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ey, _mm256_set1_pd(tex.inv_v())), sqrt2));
+      int lu0 = 0, lv0 = 0;
+      const bool one_level = all_same(lu4, lu0) && all_same(lv4, lv0);
       Texture::LevelView L[4];
-      for (int l = 0; l < 4; ++l) L[l] = tex.level_view(lu[l], lv[l]);
+      if (one_level) {
+        L[0] = L[1] = L[2] = L[3] = tex.level_view(lu0, lv0);
+      } else {
+        alignas(16) int lu[4], lv[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(lu), lu4);
+        _mm_store_si128(reinterpret_cast<__m128i*>(lv), lv4);
+        for (int l = 0; l < 4; ++l) L[l] = tex.level_view(lu[l], lv[l]);
+      }
       const __m256d half = _mm256_set1_pd(0.5);
-      const __m256d xt = _mm256_sub_pd(
-          _mm256_mul_pd(_mm256_mul_pd(px, _mm256_set1_pd(tex.inv_u())),
-                        _mm256_setr_pd(L[0].scale_u, L[1].scale_u, L[2].scale_u, L[3].scale_u)),
-          half);
-      const __m256d yt = _mm256_sub_pd(
-          _mm256_mul_pd(_mm256_mul_pd(py, _mm256_set1_pd(tex.inv_v())),
-                        _mm256_setr_pd(L[0].scale_v, L[1].scale_v, L[2].scale_v, L[3].scale_v)),
-          half);
+      const __m256d scale_u = one_level ? _mm256_set1_pd(L[0].scale_u)
+                                        : _mm256_setr_pd(L[0].scale_u, L[1].scale_u, L[2].scale_u, L[3].scale_u);
+      const __m256d scale_v = one_level ? _mm256_set1_pd(L[0].scale_v)
+                                        : _mm256_setr_pd(L[0].scale_v, L[1].scale_v, L[2].scale_v, L[3].scale_v);
+      const __m256d xt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(px, _mm256_set1_pd(tex.inv_u())), scale_u), half);
+      const __m256d yt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(py, _mm256_set1_pd(tex.inv_v())), scale_v), half);
       __m256d fxt, fyt;
       __m128i ixt, iyt;
       if (!floor4(xt, fxt, ixt) || !floor4(yt, fyt, iyt)) {
@@ -458,6 +464,7 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
         continue;
       }
       auto lanes = [&](auto field) {
+        if (one_level) return _mm_set1_epi32(static_cast<int>(field(L[0])));
         return _mm_setr_epi32(static_cast<int>(field(L[0])), static_cast<int>(field(L[1])),
                               static_cast<int>(field(L[2])), static_cast<int>(field(L[3])));
       };
@@ -551,17 +558,25 @@ inline int nearest_in_column(const World& w, const View& v, const SampleRay& s,
   return best;
 }
 
+// A walk's result for one row, as one integer: the kind of hit and the crossing that won (-1:
+// none, the row's floor or ceiling hit stands). Equal keys down a column make one run to shade.
+inline int hit_key(HitKind kind, int crossing) { return (crossing + 1) * 8 + static_cast<int>(kind); }
+inline HitKind key_kind(int key) { return static_cast<HitKind>(key & 7); }
+inline int key_crossing(int key) { return (key >> 3) - 1; }
+
 // The first hits of rows [0, n) of one column (`s`: its ray; per row the slope `dz`, 1/slope
-// `inv_dz` and the floor or ceiling hit `start`), with the crossings that won (-1: none), as
-// nearest_in_column finds them row by row.
+// `inv_dz` and the floor or ceiling hit `start`), as nearest_in_column finds them row by row:
+// each row's t and key.
 void walk_column_scalar(const World& w, const View& v, SampleRay s, const Renderer::ColumnHit* first,
                         const Renderer::ColumnHit* last, const double* dz, const double* inv_dz,
-                        const Best* start, std::size_t n, Best* hits, int* crossings) {
+                        const Best* start, std::size_t n, double* t, int* key) {
   for (std::size_t r = 0; r < n; ++r) {
     s.dz = dz[r];
     s.inv_dz = inv_dz[r];
-    hits[r] = start[r];
-    crossings[r] = nearest_in_column(w, v, s, first, last, hits[r]);
+    Best b = start[r];
+    const int k = nearest_in_column(w, v, s, first, last, b);
+    t[r] = b.t;
+    key[r] = hit_key(b.kind, k);
   }
 }
 
@@ -570,82 +585,85 @@ void walk_column_scalar(const World& w, const View& v, SampleRay s, const Render
 // lane, with std::max and std::min as their own compares and blends (so even the sign of a zero
 // is the same). A lane that nearest_in_column would have stopped on can take no later crossing
 // (each starts at or beyond its t_in > the lane's best t >= 0), so the four go on until all
-// four would have stopped.
+// four would have stopped. `geo` holds each crossing's numbers as the walk needs them; `start`
+// rows are floor, ceiling or nothing (prism INT_MAX), their kinds also in `start_kind`.
 __attribute__((target("avx2"))) void walk_column_avx2(
     const World& w, const View& v, SampleRay s, const Renderer::ColumnHit* first,
-    const Renderer::ColumnHit* last, const double* dz, const double* inv_dz, const Best* start,
-    std::size_t n, Best* hits, int* crossings) {
+    const Renderer::ColumnHit* last, const Renderer::WalkCrossing* geo, const double* dz,
+    const double* inv_dz, const Best* start, const double* start_t, const double* start_kind,
+    std::size_t n, double* t, int* key) {
   const __m256d zero = _mm256_setzero_pd();
+  const std::size_t count = static_cast<std::size_t>(last - first);
   std::size_t r = 0;
   for (; r + 4 <= n; r += 4) {
     const __m256d d = _mm256_loadu_pd(dz + r), id = _mm256_loadu_pd(inv_dz + r);
     const __m256d up = _mm256_cmp_pd(d, zero, _CMP_GT_OQ);
     const __m256d flat = _mm256_cmp_pd(d, zero, _CMP_EQ_OQ);
-    __m256d bt = _mm256_setr_pd(start[r].t, start[r + 1].t, start[r + 2].t, start[r + 3].t);
-    __m256d bprism = _mm256_setr_pd(start[r].prism, start[r + 1].prism, start[r + 2].prism,
-                                    start[r + 3].prism);
+    __m256d bt = _mm256_loadu_pd(start_t + r);
+    __m256d bprism = _mm256_set1_pd(INT_MAX);
     __m256d bidx = _mm256_set1_pd(-1.0);
     __m256d bside = zero;
-    for (const Renderer::ColumnHit* h = first; h != last; ++h) {
-      const __m256d t_in = _mm256_set1_pd(h->c.t_in);
+    for (std::size_t k = 0; k < count; ++k) {
+      const Renderer::WalkCrossing& g = geo[k];
+      const __m256d t_in = _mm256_set1_pd(g.t_in);
       if (_mm256_movemask_pd(_mm256_cmp_pd(t_in, bt, _CMP_NGT_UQ)) == 0) break;
-      const Prism& p = w.prisms[static_cast<std::size_t>(h->prism)];
-      const __m256d a = _mm256_mul_pd(_mm256_set1_pd(p.z_bottom - v.h), id);
-      const __m256d b = _mm256_mul_pd(_mm256_set1_pd(p.z_top - v.h), id);
+      const __m256d a = _mm256_mul_pd(_mm256_set1_pd(g.zb), id);
+      const __m256d b = _mm256_mul_pd(_mm256_set1_pd(g.zt), id);
       const __m256d lo_z = _mm256_blendv_pd(b, a, up), hi_z = _mm256_blendv_pd(a, b, up);
-      const __m256d t_out = _mm256_set1_pd(h->c.t_out);
+      const __m256d t_out = _mm256_set1_pd(g.t_out);
       __m256d lo = _mm256_blendv_pd(t_in, lo_z, _mm256_cmp_pd(t_in, lo_z, _CMP_LT_OQ));
       __m256d hi = _mm256_blendv_pd(t_out, hi_z, _mm256_cmp_pd(hi_z, t_out, _CMP_LT_OQ));
       lo = _mm256_blendv_pd(lo, t_in, flat);
       hi = _mm256_blendv_pd(hi, t_out, flat);
       lo = _mm256_blendv_pd(lo, zero, _mm256_cmp_pd(lo, zero, _CMP_LT_OQ));
       __m256d ok = _mm256_cmp_pd(lo, hi, _CMP_LE_OQ);
-      if (v.h < p.z_bottom || v.h > p.z_top) ok = _mm256_andnot_pd(flat, ok);
-      const __m256d pi = _mm256_set1_pd(h->prism);
+      if (g.flat_miss) ok = _mm256_andnot_pd(flat, ok);
+      const __m256d pi = _mm256_set1_pd(g.prism);
       const __m256d better = _mm256_or_pd(
           _mm256_cmp_pd(lo, bt, _CMP_LT_OQ),
           _mm256_and_pd(_mm256_cmp_pd(lo, bt, _CMP_EQ_OQ), _mm256_cmp_pd(pi, bprism, _CMP_LT_OQ)));
       const __m256d take = _mm256_and_pd(ok, better);
       bt = _mm256_blendv_pd(bt, lo, take);
       bprism = _mm256_blendv_pd(bprism, pi, take);
-      bidx = _mm256_blendv_pd(bidx, _mm256_set1_pd(static_cast<double>(h - first)), take);
+      bidx = _mm256_blendv_pd(bidx, _mm256_set1_pd(static_cast<double>(k)), take);
       bside = _mm256_blendv_pd(bside, _mm256_cmp_pd(lo, t_in, _CMP_EQ_OQ), take);
     }
-    alignas(32) double ts[4], idx[4], side[4];
-    _mm256_store_pd(ts, bt);
-    _mm256_store_pd(idx, bidx);
-    _mm256_store_pd(side, bside);
-    for (int l = 0; l < 4; ++l) {
-      const std::size_t q = r + static_cast<std::size_t>(l);
-      const int k = static_cast<int>(idx[l]);
-      crossings[q] = k;
-      if (k < 0) {
-        hits[q] = start[q];
-        continue;
-      }
-      const Renderer::ColumnHit& h = first[k];
-      const HitKind kind = std::bit_cast<std::uint64_t>(side[l]) != 0
-                               ? HitKind::kSide
-                               : (dz[q] < 0 ? HitKind::kTop : HitKind::kBottom);
-      hits[q] = {ts[l], kind, h.prism, h.c.edge};
-    }
+    // World::enter's kind: the side where the entry is the footprint's, else top or bottom.
+    const __m256d face = _mm256_blendv_pd(
+        _mm256_blendv_pd(_mm256_set1_pd(static_cast<double>(HitKind::kBottom)),
+                         _mm256_set1_pd(static_cast<double>(HitKind::kTop)),
+                         _mm256_cmp_pd(d, zero, _CMP_LT_OQ)),
+        _mm256_set1_pd(static_cast<double>(HitKind::kSide)), bside);
+    const __m256d kind = _mm256_blendv_pd(_mm256_loadu_pd(start_kind + r), face,
+                                          _mm256_cmp_pd(bidx, zero, _CMP_GE_OQ));
+    const __m256d k8 = _mm256_add_pd(_mm256_mul_pd(_mm256_add_pd(bidx, _mm256_set1_pd(1.0)),
+                                                   _mm256_set1_pd(8.0)),
+                                     kind);
+    _mm256_storeu_pd(t + r, bt);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(key + r), _mm256_cvttpd_epi32(k8));
   }
-  walk_column_scalar(w, v, s, first, last, dz + r, inv_dz + r, start + r, n - r, hits + r,
-                     crossings + r);
+  // Clear the upper halves before the scalar code: GCC 12 leaves them dirty on this tail call,
+  // and the SSE code after it (the sensor model) then ran 4× slower on the machine measured.
+  _mm256_zeroupper();
+  walk_column_scalar(w, v, s, first, last, dz + r, inv_dz + r, start + r, n - r, t + r, key + r);
 }
 #endif
 
 void walk_column(const World& w, const View& v, const SampleRay& s, const Renderer::ColumnHit* first,
-                 const Renderer::ColumnHit* last, const double* dz, const double* inv_dz,
-                 const Best* start, std::size_t n, Best* hits, int* crossings, bool simd) {
+                 const Renderer::ColumnHit* last, const Renderer::WalkCrossing* geo,
+                 const double* dz, const double* inv_dz, const Best* start, const double* start_t,
+                 const double* start_kind, std::size_t n, double* t, int* key, bool simd) {
 #ifdef STEREOMAP_SIM_AVX2
   if (simd) {
-    walk_column_avx2(w, v, s, first, last, dz, inv_dz, start, n, hits, crossings);
+    walk_column_avx2(w, v, s, first, last, geo, dz, inv_dz, start, start_t, start_kind, n, t, key);
     return;
   }
 #endif
+  (void)geo;
+  (void)start_t;
+  (void)start_kind;
   (void)simd;
-  walk_column_scalar(w, v, s, first, last, dz, inv_dz, start, n, hits, crossings);
+  walk_column_scalar(w, v, s, first, last, dz, inv_dz, start, n, t, key);
 }
 
 inline int bin_of(const View& v, double tan) {
@@ -850,7 +868,15 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
                 });
       column_start_[ci + 1] = static_cast<int>(column_hits_.size());
     }
-    memos_.assign(column_hits_.size(), SideInfo{});
+    // What the vectorised walk needs of each crossing, in one place.
+    walk_crossings_.resize(column_hits_.size());
+    for (std::size_t k = 0; k < column_hits_.size(); ++k) {
+      const ColumnHit& h = column_hits_[k];
+      const Prism& p = w.prisms[static_cast<std::size_t>(h.prism)];
+      walk_crossings_[k] = {h.c.t_in, h.c.t_out, p.z_bottom - v.h, p.z_top - v.h,
+                            static_cast<double>(h.prism), v.h < p.z_bottom || v.h > p.z_top};
+    }
+    memos_.resize(column_hits_.size());  // each column marks its own as not ready
     // For a level camera a ray's 2D part depends on its column only and its slope on its row
     // only: build each once. (make_ray gives these same values: fwd is exactly 1.)
     column_rays_.resize(xs.size());
@@ -860,6 +886,7 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
     row_dz_.resize(ys.size());
     row_t_.resize(ys.size());
     row_inv_dz_.resize(ys.size());
+    row_kind_.resize(ys.size());
     for (std::size_t ri = 0; ri < ys.size(); ++ri) {
       row_rays_[ri] = make_ray(v, 0.0, ys[ri]);
       row_dz_[ri] = row_rays_[ri].dz;
@@ -867,19 +894,32 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
       floor_or_ceiling(w, v, row_rays_[ri], row_best_[ri]);
       row_t_[ri] = row_best_[ri].t;
       row_inv_dz_[ri] = row_rays_[ri].inv_dz;
+      row_kind_[ri] = static_cast<double>(row_best_[ri].kind);
     }
     const std::size_t nrows = ys.size();
-    run_hits_.resize(nrows);
-    run_crossings_.resize(nrows);
+    run_t_.resize(nrows);
+    run_keys_.resize(nrows);
+    // One column's walk: each row's t and key, then its Best.
+    auto walk = [&](std::size_t ci, const SampleRay& s) {
+      const auto c0 = static_cast<std::size_t>(column_start_[ci]);
+      const auto c1 = static_cast<std::size_t>(column_start_[ci + 1]);
+      walk_column(w, v, s, column_hits_.data() + c0, column_hits_.data() + c1,
+                  walk_crossings_.data() + c0, row_dz_.data(), row_inv_dz_.data(),
+                  row_best_.data(), row_t_.data(), row_kind_.data(), nrows, run_t_.data(),
+                  run_keys_.data(), simd_);
+    };
+    auto hit_of = [&](std::size_t ci, std::size_t ri) {
+      const int k = key_crossing(run_keys_[ri]);
+      if (k < 0) return row_best_[ri];
+      const ColumnHit& h = column_hits_[static_cast<std::size_t>(column_start_[ci] + k)];
+      return Best{run_t_[ri], key_kind(run_keys_[ri]), h.prism, h.c.edge};
+    };
     if (mode == TraceMode::kTruth) {
       for (std::size_t ci = 0; ci < xs.size(); ++ci) {
         SampleRay s;
         s.r = column_rays_[ci];
-        walk_column(w, v, s, column_hits_.data() + column_start_[ci],
-                    column_hits_.data() + column_start_[ci + 1], row_dz_.data(),
-                    row_inv_dz_.data(), row_best_.data(), nrows, run_hits_.data(),
-                    run_crossings_.data(), simd_);
-        for (std::size_t ri = 0; ri < nrows; ++ri) emit(ci, ri, s, run_hits_[ri]);
+        walk(ci, s);
+        for (std::size_t ri = 0; ri < nrows; ++ri) emit(ci, ri, s, hit_of(ci, ri));
       }
       return;
     }
@@ -889,28 +929,27 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
     // bit for bit as every other path's.
     sub_.resize(xs.size() * nrows);
     for (std::size_t ci = 0; ci < xs.size(); ++ci) {
-      const ColumnHit* first = column_hits_.data() + column_start_[ci];
-      const ColumnHit* last = column_hits_.data() + column_start_[ci + 1];
       SideInfo* memos = memos_.data() + column_start_[ci];
+      for (int k = column_start_[ci]; k < column_start_[ci + 1]; ++k) {
+        memos_[static_cast<std::size_t>(k)].ready = false;
+      }
       float* out = sub_.data() + ci * nrows;
       SampleRay s;
       s.r = column_rays_[ci];
-      // Walk first, then shade each run of rays that hit one wall face in one go.
-      walk_column(w, v, s, first, last, row_dz_.data(), row_inv_dz_.data(), row_best_.data(),
-                  nrows, run_hits_.data(), run_crossings_.data(), simd_);
+      // Walk first, then shade each run of rays that hit one face (or the floor, or the
+      // ceiling) in one go.
+      walk(ci, s);
       for (std::size_t ri = 0; ri < nrows;) {
-        const Best& b = run_hits_[ri];
+        const int key = run_keys_[ri];
+        std::size_t end = ri + 1;
+        while (end < nrows && run_keys_[end] == key) ++end;
+        const Best b = hit_of(ci, ri);
         const SampleRay& row = row_rays_[ri];
         s.fwd = row.fwd;
         s.dz = row.dz;
         s.inv_dz = row.inv_dz;
         if (b.kind == HitKind::kSide) {  // then its crossing is >= 0: only prisms have sides
-          const int k = run_crossings_[ri];
-          std::size_t end = ri + 1;
-          while (end < nrows && run_hits_[end].kind == HitKind::kSide && run_crossings_[end] == k) {
-            ++end;
-          }
-          SideInfo& memo = memos[k];
+          SideInfo& memo = memos[key_crossing(key)];
           if (!memo.ready) memo = side_info(w, v, s, b, dxn, dyn);
           shade_side_run(w, v, row_rays_.data(), row_dz_.data(), b, memo, weight, ri, end, out,
                          simd_);
@@ -918,15 +957,18 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
           continue;
         }
         if (b.kind == HitKind::kFloor || b.kind == HitKind::kCeiling) {
-          std::size_t end = ri + 1;
-          while (end < nrows && run_hits_[end].kind == b.kind) ++end;
           shade_plane_run(w, v, s, row_rays_.data(), row_t_.data(), row_inv_dz_.data(), b.kind,
                           weight, dxn, dyn, ri, end, out, simd_);
           ri = end;
           continue;
         }
-        out[ri] = weight * shade(w, v, s, b, dxn, dyn);
-        ++ri;
+        for (; ri < end; ++ri) {  // box tops and undersides: t changes down the run
+          const SampleRay& rr = row_rays_[ri];
+          s.fwd = rr.fwd;
+          s.dz = rr.dz;
+          s.inv_dz = rr.inv_dz;
+          out[ri] = weight * shade(w, v, s, hit_of(ci, ri), dxn, dyn);
+        }
       }
     }
     // Each pixel's sum in row-walk order: its rays row by row, each row left to right.

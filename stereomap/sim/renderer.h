@@ -112,6 +112,13 @@ class Renderer {
     FootprintCrossing c;
     int prism;
   };
+  // A column's crossing as the vectorised walk reads it: entry and exit, the prism's bottom and
+  // top relative to the camera, its index, and whether a level ray misses it (camera height
+  // outside the prism's).
+  struct WalkCrossing {
+    double t_in, t_out, zb, zt, prism;
+    bool flat_miss;
+  };
   // Everything about a ray's hit on a vertical face that does not depend on its height.
   struct SideInfo {
     struct Band {
@@ -168,8 +175,10 @@ class Renderer {
   std::vector<double> row_dz_, row_t_, row_inv_dz_;  // kColumns: per row, contiguous: slope,
                                                      // floor or ceiling t, 1 / slope
   std::vector<float> sub_;  // kColumns: each ray's weighted radiance, column-major
-  std::vector<Best> run_hits_;  // kColumns: one column's hits, and the crossings that won
-  std::vector<int> run_crossings_;
+  std::vector<WalkCrossing> walk_crossings_;  // kColumns: one per column_hits_ entry
+  std::vector<double> row_kind_;  // kColumns: each row's floor or ceiling kind, as a double
+  std::vector<double> run_t_;     // kColumns: one column's walk: each row's t and hit key
+  std::vector<int> run_keys_;
 };
 
 }  // namespace stereomap::sim
