@@ -201,18 +201,28 @@ __attribute__((target("avx2"))) inline bool same_level(__m256d x, int& level) {
 }
 
 // Four floats at base[i]: scalar loads, which on the CPUs measured beat vgatherdps.
+// The four 32-bit lanes of i, through two 64-bit moves (a store and four loads cost more).
+struct Lanes4 {
+  int k[4];
+};
+__attribute__((target("avx2"))) inline Lanes4 lanes4(__m128i i) {
+  const auto k01 = static_cast<std::uint64_t>(_mm_cvtsi128_si64(i));
+  const auto k23 = static_cast<std::uint64_t>(_mm_extract_epi64(i, 1));
+  return {{static_cast<int>(static_cast<std::uint32_t>(k01)), static_cast<int>(k01 >> 32),
+           static_cast<int>(static_cast<std::uint32_t>(k23)), static_cast<int>(k23 >> 32)}};
+}
 __attribute__((target("avx2"))) inline __m128 gather4(const float* base, __m128i i) {
-  alignas(16) int k[4];
-  _mm_store_si128(reinterpret_cast<__m128i*>(k), i);
-  return _mm_setr_ps(base[k[0]], base[k[1]], base[k[2]], base[k[3]]);
+  const Lanes4 l = lanes4(i);
+  return _mm_setr_ps(base[l.k[0]], base[l.k[1]], base[l.k[2]], base[l.k[3]]);
 }
 
 // base[i] and base[i + 1] for each lane of i, into lo and hi: one 64-bit load per lane.
 __attribute__((target("avx2"))) inline void pairs4(const float* base, __m128i i, __m128& lo,
                                                    __m128& hi) {
-  alignas(16) int k[4];
-  _mm_store_si128(reinterpret_cast<__m128i*>(k), i);
-  auto pair = [&](int l) { return _mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(base + k[l]))); };
+  const Lanes4 k = lanes4(i);
+  auto pair = [&](int l) {
+    return _mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(base + k.k[l])));
+  };
   const __m128 m01 = _mm_movelh_ps(pair(0), pair(1));
   const __m128 m23 = _mm_movelh_ps(pair(2), pair(3));
   lo = _mm_shuffle_ps(m01, m23, _MM_SHUFFLE(2, 0, 2, 0));
