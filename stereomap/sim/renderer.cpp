@@ -296,14 +296,13 @@ __attribute__((target("avx2"))) inline __m128 bilinear4(const float* base, __m12
 // through the scalar code. `dz` holds each row's ray slope.
 __attribute__((target("avx2"))) void shade_side_run_avx2(
     const World& w, const View& v, const SampleRay* rows, const double* dz, const Best& b,
-    SideInfo& memo, float weight, std::size_t r0, std::size_t r1, float* out) {
+    SideInfo& memo, const float* light_column, float weight, std::size_t r0, std::size_t r1,
+    float* out) {
   const Surface& S = *memo.surface;
   const LightMap& light = S.light;
   const __m256d h = _mm256_set1_pd(v.h), t = _mm256_set1_pd(b.t);
   const __m256d sign = _mm256_set1_pd(-0.0);
   const __m256d dz_a = _mm256_set1_pd(memo.dz_a), dz_b = _mm256_set1_pd(memo.dz_b);
-  const __m128i lix = _mm_set1_epi32(memo.light.ix), lix1 = _mm_set1_epi32(memo.light.ix1);
-  const __m128 lax = _mm_set1_ps(memo.light.ax);
   const __m128 wv = _mm_set1_ps(weight), inv_pi = _mm_set1_ps(kInvPi);
   const __m256d half = _mm256_set1_pd(0.5);
   const __m256d sqrt2 = _mm256_set1_pd(1.41421356);
@@ -381,9 +380,15 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
     __m128i ly0, ly1;
     __m128 lay;
     light_axis(z, light.v0, light.inv_sv, light.nv, ly0, ly1, lay);
-    const __m128i lnu = _mm_set1_epi32(light.nu);
-    const __m128 irr = bilinear4(light.lux.data(), _mm_mullo_epi32(ly0, lnu),
-                                 _mm_mullo_epi32(ly1, lnu), lix, lix1, lax, lay, true);
+    // The u half is done once per column (light_column); the v half here.
+    __m128 l0, l1;
+    if (next4(ly0, ly1)) {
+      pairs4(light_column, ly0, l0, l1);
+    } else {
+      l0 = gather4(light_column, ly0);
+      l1 = gather4(light_column, ly1);
+    }
+    const __m128 irr = _mm_add_ps(l0, _mm_mul_ps(lay, _mm_sub_ps(l1, l0)));
     _mm_storeu_ps(out + r, _mm_mul_ps(wv, _mm_mul_ps(_mm_mul_ps(albedo, irr), inv_pi)));
   }
   shade_side_run_scalar(w, v, rows, b, memo, weight, r, r1, out);
@@ -540,15 +545,16 @@ void shade_plane_run(const World& w, const View& v, const SampleRay& s, const Sa
 // Weighted radiance of rays [r0, r1) of one column of a level camera, which all hit the wall face
 // of `memo` where `b` did, into out[r0, r1): the same values as shade_side ray by ray.
 void shade_side_run(const World& w, const View& v, const SampleRay* rows, const double* dz,
-                    const Best& b, SideInfo& memo, float weight, std::size_t r0, std::size_t r1,
-                    float* out, bool simd) {
+                    const Best& b, SideInfo& memo, const float* light_column, float weight,
+                    std::size_t r0, std::size_t r1, float* out, bool simd) {
 #ifdef STEREOMAP_SIM_AVX2
   if (simd) {
-    shade_side_run_avx2(w, v, rows, dz, b, memo, weight, r0, r1, out);
+    shade_side_run_avx2(w, v, rows, dz, b, memo, light_column, weight, r0, r1, out);
     return;
   }
 #endif
   (void)dz;
+  (void)light_column;
   (void)simd;
   shade_side_run_scalar(w, v, rows, b, memo, weight, r0, r1, out);
 }
@@ -943,6 +949,7 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
       for (int k = column_start_[ci]; k < column_start_[ci + 1]; ++k) {
         memos_[static_cast<std::size_t>(k)].ready = false;
       }
+      light_columns_.clear();
       float* out = sub_.data() + ci * nrows;
       SampleRay s;
       s.r = column_rays_[ci];
@@ -960,9 +967,20 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
         s.inv_dz = row.inv_dz;
         if (b.kind == HitKind::kSide) {  // then its crossing is >= 0: only prisms have sides
           SideInfo& memo = memos[key_crossing(key)];
-          if (!memo.ready) memo = side_info(w, v, s, b, dxn, dyn);
-          shade_side_run(w, v, row_rays_.data(), row_dz_.data(), b, memo, weight, ri, end, out,
-                         simd_);
+          if (!memo.ready) {
+            memo = side_info(w, v, s, b, dxn, dyn);
+            // The light map's column at this u, each row's u half of the bilinear lookup as
+            // LightMap::sample_v computes it.
+            const LightMap& lm = memo.surface->light;
+            memo.light_column = light_columns_.size();
+            for (int iy = 0; iy < lm.nv; ++iy) {
+              const float* row = lm.lux.data() + static_cast<std::ptrdiff_t>(iy) * lm.nu;
+              light_columns_.push_back(row[memo.light.ix] +
+                                       memo.light.ax * (row[memo.light.ix1] - row[memo.light.ix]));
+            }
+          }
+          shade_side_run(w, v, row_rays_.data(), row_dz_.data(), b, memo,
+                         light_columns_.data() + memo.light_column, weight, ri, end, out, simd_);
           ri = end;
           continue;
         }

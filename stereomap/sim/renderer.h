@@ -133,6 +133,7 @@ class Renderer {
     double dz_b = 0;
     LightMap::UColumn light;
     LightMap::VCache light_rows;  // the light rows last used down this column
+    std::size_t light_column = 0;  // kColumns: into Renderer::light_columns_
     int nbands = 0;
     Band bands[kMaxBands];
     bool overflow = false;  // more bands than fit: look the material up per ray
@@ -179,6 +180,7 @@ class Renderer {
   std::vector<double> row_kind_;  // kColumns: each row's floor or ceiling kind, as a double
   std::vector<double> run_t_;     // kColumns: one column's walk: each row's t and hit key
   std::vector<int> run_keys_;
+  std::vector<float> light_columns_;  // kColumns: one column's light-map columns, per memo
 };
 
 }  // namespace stereomap::sim
