@@ -296,8 +296,8 @@ __attribute__((target("avx2"))) inline __m128 bilinear4(const float* base, __m12
 // through the scalar code. `dz` holds each row's ray slope.
 __attribute__((target("avx2"))) void shade_side_run_avx2(
     const World& w, const View& v, const SampleRay* rows, const double* dz, const Best& b,
-    SideInfo& memo, const float* light_column, float weight, std::size_t r0, std::size_t r1,
-    float* out) {
+    SideInfo& memo, const float* light_column, std::vector<float>& tex_columns, float weight,
+    std::size_t r0, std::size_t r1, float* out) {
   const Surface& S = *memo.surface;
   const LightMap& light = S.light;
   const __m256d h = _mm256_set1_pd(v.h), t = _mm256_set1_pd(b.t);
@@ -344,9 +344,32 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
       shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
       continue;
     }
-    const Texture::LevelView L = tex.level_view(memo.tex_column.lu, lv);
+    if (memo.profile_material != mat || memo.profile_level != lv) {
+      // This face's texture column at (u, level): each texel row's u half of the bilinear
+      // lookup, as Texture::sample_v computes it, eight at a time.
+      const Texture::LevelView L = tex.level_view(memo.tex_column.lu, lv);
+      const std::int64_t height = L.mask_v + 1;
+      const float* c0 = L.columns + memo.tex_column.x0 * height;
+      const float* c1 = L.columns + memo.tex_column.x1 * height;
+      memo.profile = tex_columns.size();
+      tex_columns.resize(memo.profile + static_cast<std::size_t>(height));
+      float* p = tex_columns.data() + memo.profile;
+      const float a = memo.tex_column.ax;
+      std::int64_t k = 0;
+      for (; k + 8 <= height; k += 8) {
+        const __m256 v0 = _mm256_loadu_ps(c0 + k), v1 = _mm256_loadu_ps(c1 + k);
+        _mm256_storeu_ps(p + k, _mm256_add_ps(v0, _mm256_mul_ps(_mm256_set1_ps(a), _mm256_sub_ps(v1, v0))));
+      }
+      for (; k < height; ++k) p[k] = c0[k] + a * (c1[k] - c0[k]);
+      memo.profile_material = mat;
+      memo.profile_level = lv;
+      memo.profile_scale_v = L.scale_v;
+      memo.profile_mask = L.mask_v;
+    }
+    const float* profile = tex_columns.data() + memo.profile;
     const __m256d y = _mm256_sub_pd(
-        _mm256_mul_pd(_mm256_mul_pd(z, _mm256_set1_pd(tex.inv_v())), _mm256_set1_pd(L.scale_v)),
+        _mm256_mul_pd(_mm256_mul_pd(z, _mm256_set1_pd(tex.inv_v())),
+                      _mm256_set1_pd(memo.profile_scale_v)),
         half);
     __m256d fy;
     __m128i iy;
@@ -355,26 +378,17 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
       continue;
     }
     const __m128 ay = _mm256_cvtpd_ps(_mm256_sub_pd(y, fy));
-    // Down the column-major copy: texel (x, y) is at x·height + y.
-    const __m128i mask = _mm_set1_epi32(static_cast<int>(L.mask_v));
+    // The v half down the texture column.
+    const __m128i mask = _mm_set1_epi32(static_cast<int>(memo.profile_mask));
     const __m128i y0 = _mm_and_si128(iy, mask);
     const __m128i y1 = _mm_and_si128(_mm_add_epi32(iy, _mm_set1_epi32(1)), mask);
-    const std::int64_t height = L.mask_v + 1;
-    const float* col0 = L.columns + memo.tex_column.x0 * height;
-    const float* col1 = L.columns + memo.tex_column.x1 * height;
-    __m128 a00, a01, a10, a11;
-    if (next4(y0, y1)) {  // no lane wraps: each column's two texels side by side
-      pairs4(col0, y0, a00, a10);
-      pairs4(col1, y0, a01, a11);
+    __m128 top, bot;
+    if (next4(y0, y1)) {  // no lane wraps: each lane's two texel rows side by side
+      pairs4(profile, y0, top, bot);
     } else {
-      a00 = gather4(col0, y0);
-      a01 = gather4(col1, y0);
-      a10 = gather4(col0, y1);
-      a11 = gather4(col1, y1);
+      top = gather4(profile, y0);
+      bot = gather4(profile, y1);
     }
-    const __m128 ax = _mm_set1_ps(memo.tex_column.ax);
-    const __m128 top = _mm_add_ps(a00, _mm_mul_ps(ax, _mm_sub_ps(a01, a00)));
-    const __m128 bot = _mm_add_ps(a10, _mm_mul_ps(ax, _mm_sub_ps(a11, a10)));
     const __m128 albedo = _mm_add_ps(top, _mm_mul_ps(ay, _mm_sub_ps(bot, top)));
     // Irradiance: LightMap::sample_v down the face's light-map column.
     __m128i ly0, ly1;
@@ -545,16 +559,18 @@ void shade_plane_run(const World& w, const View& v, const SampleRay& s, const Sa
 // Weighted radiance of rays [r0, r1) of one column of a level camera, which all hit the wall face
 // of `memo` where `b` did, into out[r0, r1): the same values as shade_side ray by ray.
 void shade_side_run(const World& w, const View& v, const SampleRay* rows, const double* dz,
-                    const Best& b, SideInfo& memo, const float* light_column, float weight,
-                    std::size_t r0, std::size_t r1, float* out, bool simd) {
+                    const Best& b, SideInfo& memo, const float* light_column,
+                    std::vector<float>& tex_columns, float weight, std::size_t r0, std::size_t r1,
+                    float* out, bool simd) {
 #ifdef STEREOMAP_SIM_AVX2
   if (simd) {
-    shade_side_run_avx2(w, v, rows, dz, b, memo, light_column, weight, r0, r1, out);
+    shade_side_run_avx2(w, v, rows, dz, b, memo, light_column, tex_columns, weight, r0, r1, out);
     return;
   }
 #endif
   (void)dz;
   (void)light_column;
+  (void)tex_columns;
   (void)simd;
   shade_side_run_scalar(w, v, rows, b, memo, weight, r0, r1, out);
 }
@@ -950,6 +966,7 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
         memos_[static_cast<std::size_t>(k)].ready = false;
       }
       light_columns_.clear();
+      tex_columns_.clear();
       float* out = sub_.data() + ci * nrows;
       SampleRay s;
       s.r = column_rays_[ci];
@@ -980,7 +997,8 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
             }
           }
           shade_side_run(w, v, row_rays_.data(), row_dz_.data(), b, memo,
-                         light_columns_.data() + memo.light_column, weight, ri, end, out, simd_);
+                         light_columns_.data() + memo.light_column, tex_columns_, weight, ri, end,
+                         out, simd_);
           ri = end;
           continue;
         }

@@ -134,6 +134,12 @@ class Renderer {
     LightMap::UColumn light;
     LightMap::VCache light_rows;  // the light rows last used down this column
     std::size_t light_column = 0;  // kColumns: into Renderer::light_columns_
+    // kColumns, vectorised: the texture column last interpolated along u for this face, into
+    // Renderer::tex_columns_, with its material and level and that level's v scale and mask.
+    std::size_t profile = 0;
+    int profile_material = -1, profile_level = -1;
+    double profile_scale_v = 1;
+    std::int64_t profile_mask = 0;
     int nbands = 0;
     Band bands[kMaxBands];
     bool overflow = false;  // more bands than fit: look the material up per ray
@@ -181,6 +187,7 @@ class Renderer {
   std::vector<double> run_t_;     // kColumns: one column's walk: each row's t and hit key
   std::vector<int> run_keys_;
   std::vector<float> light_columns_;  // kColumns: one column's light-map columns, per memo
+  std::vector<float> tex_columns_;    // kColumns: one column's texture columns, per memo
 };
 
 }  // namespace stereomap::sim
