@@ -240,8 +240,7 @@ __attribute__((target("avx2"))) inline bool floor4(__m256d y, __m256d& fy, __m12
                                        _CMP_LT_OQ)) != 0xf) {
     return false;
   }
-  const __m256d t = _mm256_cvtepi32_pd(_mm256_cvttpd_epi32(y));
-  fy = _mm256_blendv_pd(t, _mm256_sub_pd(t, _mm256_set1_pd(1.0)), _mm256_cmp_pd(t, y, _CMP_GT_OQ));
+  fy = _mm256_floor_pd(y);  // fast_floor's value (it differs only on −0, which no use tells)
   iy = _mm256_cvttpd_epi32(fy);
   return true;
 }
