@@ -422,13 +422,24 @@ inline float shade_plane_ray(const World& w, const View& v, const SampleRay& s, 
   return weight * shade_horizontal(w, v, s, b, p, w.ceiling, w.ceiling.material, dxn, dyn);
 }
 
+// The parts of a floor or ceiling ray's texture footprint (shade_horizontal) that depend on its
+// row only, computed once per view: ex = ax + |dtdy·d.x + bx|·dyn, ey likewise.
+struct PlaneRows {
+  const double* ax;    // |t·R.x|·dxn
+  const double* ay;    // |t·R.y|·dxn
+  const double* dtdy;  // t·cosφ / dz
+  const double* bx;    // t·sinφ·F.x
+  const double* by;    // t·sinφ·F.y
+};
+
 #ifdef STEREOMAP_SIM_AVX2
+
 // Floor or ceiling rays (`kind`) [r0, r1) of one column (`s`: its ray; `t` and `inv_dz` per
 // row), as shade_plane_ray, four at a time with the same operations in the same order. A floor
 // with patches of other materials goes through the scalar code.
 __attribute__((target("avx2"))) void shade_plane_run_avx2(
     const World& w, const View& v, SampleRay s, const SampleRay* rows, const double* t,
-    const double* inv_dz, HitKind kind, float weight, double dxn, double dyn, std::size_t r0,
+    const PlaneRows& pr, HitKind kind, float weight, double dxn, double dyn, std::size_t r0,
     std::size_t r1, float* out) {
   std::size_t r = r0;
   const bool ceiling = kind == HitKind::kCeiling;
@@ -440,44 +451,59 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
     const float* texels = tex.level_view(0, 0).texels;  // every level's texels follow these
     const __m256d sign = _mm256_set1_pd(-0.0);
     const __m128 wv = _mm_set1_ps(weight), inv_pi = _mm_set1_ps(kInvPi);
+    const __m128i one = _mm_set1_epi32(1);
+    // The last rip-map level all four rays shared, and its numbers as vectors.
+    int level_u = -1, level_v = -1;
+    __m256d scale_u = _mm256_setzero_pd(), scale_v = scale_u;
+    __m128i width = _mm_setzero_si128(), mv = width, offset = width;
     for (; r + 4 <= r1; r += 4) {
       const __m256d tv = _mm256_loadu_pd(t + r);
       const __m256d px = _mm256_add_pd(_mm256_set1_pd(s.r.o.x), _mm256_mul_pd(tv, _mm256_set1_pd(s.r.d.x)));
       const __m256d py = _mm256_add_pd(_mm256_set1_pd(s.r.o.y), _mm256_mul_pd(tv, _mm256_set1_pd(s.r.d.y)));
-      // horizontal_footprint
-      const __m256d dtdy = _mm256_mul_pd(_mm256_mul_pd(tv, _mm256_set1_pd(v.cphi)), _mm256_loadu_pd(inv_dz + r));
-      const __m256d tsf = _mm256_mul_pd(tv, _mm256_set1_pd(v.sphi));
+      // horizontal_footprint, its row-only parts from `pr`
+      const __m256d dtdy = _mm256_loadu_pd(pr.dtdy + r);
       const __m256d ex = _mm256_add_pd(
-          _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_mul_pd(tv, _mm256_set1_pd(v.R.x))), _mm256_set1_pd(dxn)),
+          _mm256_loadu_pd(pr.ax + r),
           _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_add_pd(_mm256_mul_pd(dtdy, _mm256_set1_pd(s.r.d.x)),
-                                                             _mm256_mul_pd(tsf, _mm256_set1_pd(v.F.x)))),
+                                                             _mm256_loadu_pd(pr.bx + r))),
                         _mm256_set1_pd(dyn)));
       const __m256d ey = _mm256_add_pd(
-          _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_mul_pd(tv, _mm256_set1_pd(v.R.y))), _mm256_set1_pd(dxn)),
+          _mm256_loadu_pd(pr.ay + r),
           _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_add_pd(_mm256_mul_pd(dtdy, _mm256_set1_pd(s.r.d.y)),
-                                                             _mm256_mul_pd(tsf, _mm256_set1_pd(v.F.y)))),
+                                                             _mm256_loadu_pd(pr.by + r))),
                         _mm256_set1_pd(dyn)));
       const __m256d sqrt2 = _mm256_set1_pd(1.41421356);
       // Each ray's rip-map level (they differ where the footprint crosses a power of two); mostly
-      // the four share one.
+      // the four share one, and the one before.
       const __m128i lu4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ex, _mm256_set1_pd(tex.inv_u())), sqrt2));
       const __m128i lv4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ey, _mm256_set1_pd(tex.inv_v())), sqrt2));
       int lu0 = 0, lv0 = 0;
       const bool one_level = all_same(lu4, lu0) && all_same(lv4, lv0);
-      Texture::LevelView L[4];
-      if (one_level) {
-        L[0] = L[1] = L[2] = L[3] = tex.level_view(lu0, lv0);
-      } else {
-        alignas(16) int lu[4], lv[4];
-        _mm_store_si128(reinterpret_cast<__m128i*>(lu), lu4);
-        _mm_store_si128(reinterpret_cast<__m128i*>(lv), lv4);
-        for (int l = 0; l < 4; ++l) L[l] = tex.level_view(lu[l], lv[l]);
+      if (!one_level) {
+        const Lanes4 lu = lanes4(lu4), lv = lanes4(lv4);
+        Texture::LevelView L[4];
+        for (int l = 0; l < 4; ++l) L[l] = tex.level_view(lu.k[l], lv.k[l]);
+        scale_u = _mm256_setr_pd(L[0].scale_u, L[1].scale_u, L[2].scale_u, L[3].scale_u);
+        scale_v = _mm256_setr_pd(L[0].scale_v, L[1].scale_v, L[2].scale_v, L[3].scale_v);
+        auto lanes = [&](auto field) {
+          return _mm_setr_epi32(static_cast<int>(field(L[0])), static_cast<int>(field(L[1])),
+                                static_cast<int>(field(L[2])), static_cast<int>(field(L[3])));
+        };
+        width = lanes([](const Texture::LevelView& x) { return x.width; });
+        mv = lanes([](const Texture::LevelView& x) { return x.mask_v; });
+        offset = lanes([&](const Texture::LevelView& x) { return x.texels - texels; });
+        level_u = level_v = -1;
+      } else if (lu0 != level_u || lv0 != level_v) {
+        const Texture::LevelView L = tex.level_view(lu0, lv0);
+        scale_u = _mm256_set1_pd(L.scale_u);
+        scale_v = _mm256_set1_pd(L.scale_v);
+        width = _mm_set1_epi32(static_cast<int>(L.width));
+        mv = _mm_set1_epi32(static_cast<int>(L.mask_v));
+        offset = _mm_set1_epi32(static_cast<int>(L.texels - texels));
+        level_u = lu0;
+        level_v = lv0;
       }
       const __m256d half = _mm256_set1_pd(0.5);
-      const __m256d scale_u = one_level ? _mm256_set1_pd(L[0].scale_u)
-                                        : _mm256_setr_pd(L[0].scale_u, L[1].scale_u, L[2].scale_u, L[3].scale_u);
-      const __m256d scale_v = one_level ? _mm256_set1_pd(L[0].scale_v)
-                                        : _mm256_setr_pd(L[0].scale_v, L[1].scale_v, L[2].scale_v, L[3].scale_v);
       const __m256d xt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(px, _mm256_set1_pd(tex.inv_u())), scale_u), half);
       const __m256d yt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(py, _mm256_set1_pd(tex.inv_v())), scale_v), half);
       __m256d fxt, fyt;
@@ -491,16 +517,7 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
         }
         continue;
       }
-      auto lanes = [&](auto field) {
-        if (one_level) return _mm_set1_epi32(static_cast<int>(field(L[0])));
-        return _mm_setr_epi32(static_cast<int>(field(L[0])), static_cast<int>(field(L[1])),
-                              static_cast<int>(field(L[2])), static_cast<int>(field(L[3])));
-      };
-      const __m128i one = _mm_set1_epi32(1);
-      const __m128i width = lanes([](const Texture::LevelView& x) { return x.width; });
       const __m128i mu = _mm_sub_epi32(width, one);
-      const __m128i mv = lanes([](const Texture::LevelView& x) { return x.mask_v; });
-      const __m128i offset = lanes([&](const Texture::LevelView& x) { return x.texels - texels; });
       const __m128i x0 = _mm_and_si128(ixt, mu), x1 = _mm_and_si128(_mm_add_epi32(ixt, one), mu);
       const __m128i y0 = _mm_and_si128(iyt, mv), y1 = _mm_and_si128(_mm_add_epi32(iyt, one), mv);
       const __m128 albedo = bilinear4(
@@ -537,15 +554,15 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
 
 // Floor or ceiling (`kind`) rays [r0, r1) of one column, weighted, into out[r0, r1).
 void shade_plane_run(const World& w, const View& v, const SampleRay& s, const SampleRay* rows,
-                     const double* t, const double* inv_dz, HitKind kind, float weight, double dxn,
+                     const double* t, const PlaneRows& pr, HitKind kind, float weight, double dxn,
                      double dyn, std::size_t r0, std::size_t r1, float* out, bool simd) {
 #ifdef STEREOMAP_SIM_AVX2
   if (simd) {
-    shade_plane_run_avx2(w, v, s, rows, t, inv_dz, kind, weight, dxn, dyn, r0, r1, out);
+    shade_plane_run_avx2(w, v, s, rows, t, pr, kind, weight, dxn, dyn, r0, r1, out);
     return;
   }
 #endif
-  (void)inv_dz;
+  (void)pr;
   (void)simd;
   for (std::size_t r = r0; r < r1; ++r) {
     SampleRay sq = s;
@@ -959,6 +976,21 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
     // added into its pixel in the order a row-by-row walk would take, so the sums are the same
     // bit for bit as every other path's.
     sub_.resize(xs.size() * nrows);
+    // Floor and ceiling rows: the row-only parts of their footprints (as shade_horizontal
+    // computes them).
+    for (std::vector<double>* a : {&row_ax_, &row_ay_, &row_dtdy_, &row_bx_, &row_by_}) {
+      a->resize(nrows);
+    }
+    for (std::size_t ri = 0; ri < nrows; ++ri) {
+      const double t = row_t_[ri];
+      row_ax_[ri] = std::abs(t * v.R.x) * dxn;
+      row_ay_[ri] = std::abs(t * v.R.y) * dxn;
+      row_dtdy_[ri] = t * v.cphi * row_inv_dz_[ri];
+      row_bx_[ri] = t * v.sphi * v.F.x;
+      row_by_[ri] = t * v.sphi * v.F.y;
+    }
+    const PlaneRows plane_rows{row_ax_.data(), row_ay_.data(), row_dtdy_.data(), row_bx_.data(),
+                               row_by_.data()};
     for (std::size_t ci = 0; ci < xs.size(); ++ci) {
       SideInfo* memos = memos_.data() + column_start_[ci];
       for (int k = column_start_[ci]; k < column_start_[ci + 1]; ++k) {
@@ -1002,8 +1034,8 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
           continue;
         }
         if (b.kind == HitKind::kFloor || b.kind == HitKind::kCeiling) {
-          shade_plane_run(w, v, s, row_rays_.data(), row_t_.data(), row_inv_dz_.data(), b.kind,
-                          weight, dxn, dyn, ri, end, out, simd_);
+          shade_plane_run(w, v, s, row_rays_.data(), row_t_.data(), plane_rows, b.kind, weight,
+                          dxn, dyn, ri, end, out, simd_);
           ri = end;
           continue;
         }

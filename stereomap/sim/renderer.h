@@ -186,6 +186,7 @@ class Renderer {
   std::vector<double> row_kind_;  // kColumns: each row's floor or ceiling kind, as a double
   std::vector<double> run_t_;     // kColumns: one column's walk: each row's t and hit key
   std::vector<int> run_keys_;
+  std::vector<double> row_ax_, row_ay_, row_dtdy_, row_bx_, row_by_;  // kColumns: PlaneRows
   std::vector<float> light_columns_;  // kColumns: one column's light-map columns, per memo
   std::vector<float> tex_columns_;    // kColumns: one column's texture columns, per memo
 };
