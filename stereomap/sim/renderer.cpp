@@ -720,6 +720,40 @@ inline int bin_of(const View& v, double tan) {
   return f >= v.nbins ? v.nbins - 1 : static_cast<int>(f);
 }
 
+#ifdef STEREOMAP_SIM_AVX2
+// The kColumns path's last step for 2×2 rays per pixel, on blocks of 4×4 pixels: each pixel's
+// four weighted rays (column-major in `sub`, `nrows` per ray column) added to it in row-walk
+// order, ((p + r00) + r01) + r10) + r11 with r_kj sub-row k, sub-column j. Pixels past the
+// last whole block are left to the caller.
+__attribute__((target("avx2"))) void add_2x2_rays_avx2(const float* sub, std::size_t nrows,
+                                                       int width, int height, Image<float>& out) {
+  for (int x = 0; x + 4 <= width; x += 4) {
+    for (int y = 0; y + 4 <= height; y += 4) {
+      __m128 sums[4];
+      for (int c = 0; c < 4; ++c) {  // pixel column x + c: its ray columns 2(x + c) and + 1
+        const float* c0 = sub + static_cast<std::size_t>(2 * (x + c)) * nrows + 2 * static_cast<std::size_t>(y);
+        const float* c1 = c0 + nrows;
+        const __m256 a = _mm256_loadu_ps(c0), b = _mm256_loadu_ps(c1);  // sub-rows 2y .. 2y + 7
+        // Even sub-rows (k = 0) and odd ones (k = 1) of each, in pixel-row order.
+        const __m256i even = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+        const __m256 ae = _mm256_permutevar8x32_ps(a, even), be = _mm256_permutevar8x32_ps(b, even);
+        __m128 sum = _mm_setzero_ps();
+        for (int yy = 0; yy < 4; ++yy) {  // the pixels' present values (zero before the first view)
+          sum = _mm_insert_ps(sum, _mm_load_ss(out.row(y + yy) + x + c), yy << 4);
+        }
+        sum = _mm_add_ps(sum, _mm256_castps256_ps128(ae));
+        sum = _mm_add_ps(sum, _mm256_castps256_ps128(be));
+        sum = _mm_add_ps(sum, _mm256_extractf128_ps(ae, 1));
+        sum = _mm_add_ps(sum, _mm256_extractf128_ps(be, 1));
+        sums[c] = sum;  // pixels (x + c, y .. y + 3)
+      }
+      _MM_TRANSPOSE4_PS(sums[0], sums[1], sums[2], sums[3]);
+      for (int yy = 0; yy < 4; ++yy) _mm_storeu_ps(out.row(y + yy) + x, sums[yy]);
+    }
+  }
+}
+#endif
+
 }  // namespace
 
 Status validate(const RenderOptions& o, const CameraRig& c) {
@@ -1050,9 +1084,17 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
     }
     // Each pixel's sum in row-walk order: its rays row by row, each row left to right.
     const auto nn = static_cast<std::size_t>(n);
+    int done_x = 0, done_y = 0;  // the vectorised part: pixels [0, done_x) × [0, done_y)
+#ifdef STEREOMAP_SIM_AVX2
+    if (simd_ && n == 2) {
+      add_2x2_rays_avx2(sub_.data(), nrows, width, camera_.height, *radiance);
+      done_x = width & ~3;
+      done_y = camera_.height & ~3;
+    }
+#endif
     for (int x = 0; x < width; ++x) {
       const float* cols = sub_.data() + static_cast<std::size_t>(x) * nn * nrows;
-      for (int y = 0; y < camera_.height; ++y) {
+      for (int y = x < done_x ? done_y : 0; y < camera_.height; ++y) {
         float sum = radiance->row(y)[x];
         const std::size_t r = static_cast<std::size_t>(y) * nn;
         for (std::size_t k = 0; k < nn; ++k) {
