@@ -754,6 +754,35 @@ __attribute__((target("avx2"))) void add_2x2_rays_avx2(const float* sub, std::si
 }
 #endif
 
+// The end of the run of equal keys that starts at keys[from], before n.
+std::size_t run_end_scalar(const int* keys, std::size_t from, std::size_t n) {
+  std::size_t e = from + 1;
+  while (e < n && keys[e] == keys[from]) ++e;
+  return e;
+}
+#ifdef STEREOMAP_SIM_AVX2
+__attribute__((target("avx2"))) std::size_t run_end_avx2(const int* keys, std::size_t from,
+                                                         std::size_t n) {
+  const __m256i key = _mm256_set1_epi32(keys[from]);
+  std::size_t e = from + 1;
+  for (; e + 8 <= n; e += 8) {
+    const __m256i k = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(keys + e));
+    const auto same = static_cast<unsigned>(
+        _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(k, key))));
+    if (same != 0xffu) return e + static_cast<std::size_t>(std::countr_one(same));
+  }
+  _mm256_zeroupper();
+  return run_end_scalar(keys, e - 1, n);  // keys[e - 1] is the run's key
+}
+#endif
+inline std::size_t run_end(const int* keys, std::size_t from, std::size_t n, bool simd) {
+#ifdef STEREOMAP_SIM_AVX2
+  if (simd) return run_end_avx2(keys, from, n);
+#endif
+  (void)simd;
+  return run_end_scalar(keys, from, n);
+}
+
 }  // namespace
 
 Status validate(const RenderOptions& o, const CameraRig& c) {
@@ -1040,8 +1069,7 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
       walk(ci, s);
       for (std::size_t ri = 0; ri < nrows;) {
         const int key = run_keys_[ri];
-        std::size_t end = ri + 1;
-        while (end < nrows && run_keys_[end] == key) ++end;
+        const std::size_t end = run_end(run_keys_.data(), ri, nrows, simd_);
         const Best b = hit_of(ci, ri);
         const SampleRay& row = row_rays_[ri];
         s.fwd = row.fwd;
