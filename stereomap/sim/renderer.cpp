@@ -315,18 +315,23 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
       shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
       continue;
     }
-    int lane_mat[4] = {mat, mat, mat, mat};
+    // Band by band, later ones winning: a band over all four lanes makes them alike again; one
+    // over some of them, in another material, makes them differ (perhaps until a later band
+    // covers them all; otherwise the scalar code takes the four).
+    bool mixed = false;
     for (int k = 0; k < memo.nbands; ++k) {
       const __m256d in = _mm256_and_pd(
           _mm256_cmp_pd(z, _mm256_set1_pd(memo.bands[k].z0), _CMP_GE_OQ),
           _mm256_cmp_pd(z, _mm256_set1_pd(memo.bands[k].z1), _CMP_LT_OQ));
       const int m = _mm256_movemask_pd(in);
-      for (int l = 0; l < 4; ++l) {
-        if ((m >> l) & 1) lane_mat[l] = memo.bands[k].material;
+      if (m == 0xf) {
+        mat = memo.bands[k].material;
+        mixed = false;
+      } else if (m != 0 && (mixed || memo.bands[k].material != mat)) {
+        mixed = true;
       }
     }
-    mat = lane_mat[0];
-    if (lane_mat[1] != mat || lane_mat[2] != mat || lane_mat[3] != mat) {
+    if (mixed) {
       shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
       continue;
     }
