@@ -4,6 +4,7 @@
 #include <bit>
 #include <climits>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -788,6 +789,73 @@ inline std::size_t run_end(const int* keys, std::size_t from, std::size_t n, boo
   return run_end_scalar(keys, from, n);
 }
 
+#ifdef STEREOMAP_SIM_AVX2
+// 64-bit products of four lanes by a constant, modulo 2^64, from 32-bit multiplies.
+__attribute__((target("avx2"))) inline __m256i mul64(__m256i a, std::uint64_t c) {
+  const __m256i lo = _mm256_mul_epu32(a, _mm256_set1_epi64x(static_cast<std::int64_t>(c)));
+  const __m256i m1 = _mm256_mul_epu32(a, _mm256_set1_epi64x(static_cast<std::int64_t>(c >> 32)));
+  const __m256i m2 = _mm256_mul_epu32(_mm256_srli_epi64(a, 32),
+                                      _mm256_set1_epi64x(static_cast<std::int64_t>(c)));
+  return _mm256_add_epi64(lo, _mm256_slli_epi64(_mm256_add_epi64(m1, m2), 32));
+}
+// mix64 (rng.h) of four lanes.
+__attribute__((target("avx2"))) inline __m256i mix64x4(__m256i z) {
+  z = _mm256_add_epi64(z, _mm256_set1_epi64x(static_cast<std::int64_t>(0x9e3779b97f4a7c15ULL)));
+  z = mul64(_mm256_xor_si256(z, _mm256_srli_epi64(z, 30)), 0xbf58476d1ce4e5b9ULL);
+  z = mul64(_mm256_xor_si256(z, _mm256_srli_epi64(z, 27)), 0x94d049bb133111ebULL);
+  return _mm256_xor_si256(z, _mm256_srli_epi64(z, 31));
+}
+// NormalTable::operator() of four 32-bit lanes.
+__attribute__((target("avx2"))) inline __m128 normal4(const float* knots, __m128i bits) {
+  const __m128i i = _mm_srli_epi32(bits, 20);
+  const __m128 f = _mm_mul_ps(_mm_cvtepi32_ps(_mm_and_si128(bits, _mm_set1_epi32(0xfffff))),
+                              _mm_set1_ps(1.0f / 1048576.0f));
+  __m128 t0, t1;
+  pairs4(knots, i, t0, t1);  // knots i and i + 1 (i <= 4095, the table has 4097)
+  return _mm_add_ps(t0, _mm_mul_ps(f, _mm_sub_ps(t1, t0)));
+}
+// The sensor model of Renderer::apply_sensor for pixels [x0, x1) of one row, four at a time,
+// with its operations in its order; returns where it stopped (the rest is left to the caller).
+__attribute__((target("avx2"))) int sensor_row_avx2(const float* L, std::uint8_t* o, int x1,
+                                                    std::uint64_t row_base, float k, float full,
+                                                    float read, float dn_per_e, float black,
+                                                    bool noisy, const float* knots) {
+  constexpr std::uint64_t kStep = 0x9e3779b97f4a7c15ULL;
+  const __m256i step4 = _mm256_set1_epi64x(static_cast<std::int64_t>(4 * kStep));
+  __m256i counter = _mm256_setr_epi64x(static_cast<std::int64_t>(row_base),
+                                       static_cast<std::int64_t>(row_base + kStep),
+                                       static_cast<std::int64_t>(row_base + 2 * kStep),
+                                       static_cast<std::int64_t>(row_base + 3 * kStep));
+  const __m128 zero = _mm_setzero_ps(), fullv = _mm_set1_ps(full);
+  int x = 0;
+  for (; x + 4 <= x1; x += 4) {
+    __m128 e = _mm_mul_ps(_mm_loadu_ps(L + x), _mm_set1_ps(k));
+    if (noisy) {
+      // Low words of the four hashes in the lower half, high words in the upper.
+      const __m256i bits = _mm256_permutevar8x32_epi32(mix64x4(counter),
+                                                       _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7));
+      e = _mm_add_ps(e, _mm_mul_ps(_mm_sqrt_ps(e), normal4(knots, _mm256_castsi256_si128(bits))));
+      e = _mm_blendv_ps(e, fullv, _mm_cmplt_ps(fullv, e));  // std::clamp(e, 0, full)
+      e = _mm_blendv_ps(e, zero, _mm_cmplt_ps(e, zero));
+      e = _mm_add_ps(e, _mm_mul_ps(_mm_set1_ps(read),
+                                   normal4(knots, _mm256_extracti128_si256(bits, 1))));
+    } else {
+      e = _mm_blendv_ps(e, fullv, _mm_cmplt_ps(fullv, e));  // std::min(e, full)
+    }
+    __m128 dn = _mm_add_ps(_mm_set1_ps(black), _mm_mul_ps(_mm_set1_ps(dn_per_e), e));
+    const __m128 top = _mm_set1_ps(255.0f);
+    dn = _mm_blendv_ps(dn, top, _mm_cmplt_ps(top, dn));
+    dn = _mm_blendv_ps(dn, zero, _mm_cmplt_ps(dn, zero));
+    const __m128i q = _mm_cvttps_epi32(_mm_add_ps(dn, _mm_set1_ps(0.5f)));
+    const __m128i q8 = _mm_packus_epi16(_mm_packus_epi32(q, q), _mm_setzero_si128());
+    const int packed = _mm_cvtsi128_si32(q8);
+    std::memcpy(o + x, &packed, 4);
+    counter = _mm256_add_epi64(counter, step4);
+  }
+  return x;
+}
+#endif
+
 }  // namespace
 
 Status validate(const RenderOptions& o, const CameraRig& c) {
@@ -1185,7 +1253,14 @@ void Renderer::apply_sensor(const Image<float>& radiance, double exposure_ms, do
     const float* L = radiance.row(y);
     std::uint8_t* o = out.row(y);
     const std::uint64_t row_base = base + static_cast<std::uint64_t>(y) * static_cast<std::uint64_t>(w) * 0x9e3779b97f4a7c15ULL;
-    for (int x = 0; x < w; ++x) {
+    int x = 0;
+#ifdef STEREOMAP_SIM_AVX2
+    if (simd_) {
+      x = sensor_row_avx2(L, o, w, row_base, k, full, read, dn_per_e, black, noisy,
+                          normal_.knots());
+    }
+#endif
+    for (; x < w; ++x) {
       float e = L[x] * k;  // mean photo-electrons
       if (noisy) {
         const std::uint64_t bits = mix64(row_base + static_cast<std::uint64_t>(x) * 0x9e3779b97f4a7c15ULL);
