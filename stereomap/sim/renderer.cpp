@@ -652,7 +652,8 @@ __attribute__((target("avx2"))) void walk_column_avx2(
   for (; r + 4 <= n; r += 4) {
     const __m256d d = _mm256_loadu_pd(dz + r), id = _mm256_loadu_pd(inv_dz + r);
     const __m256d up = _mm256_cmp_pd(d, zero, _CMP_GT_OQ);
-    const __m256d flat = _mm256_cmp_pd(d, zero, _CMP_EQ_OQ);
+    const __m256d flat = _mm256_cmp_pd(d, zero, _CMP_EQ_OQ);  // level rays: none in the default rig
+    const bool any_flat = _mm256_movemask_pd(flat) != 0;
     __m256d bt = _mm256_loadu_pd(start_t + r);
     __m256d bprism = _mm256_set1_pd(INT_MAX);
     __m256d bidx = _mm256_set1_pd(-1.0);
@@ -665,13 +666,17 @@ __attribute__((target("avx2"))) void walk_column_avx2(
       const __m256d b = _mm256_mul_pd(_mm256_set1_pd(g.zt), id);
       const __m256d lo_z = _mm256_blendv_pd(b, a, up), hi_z = _mm256_blendv_pd(a, b, up);
       const __m256d t_out = _mm256_set1_pd(g.t_out);
-      __m256d lo = _mm256_blendv_pd(t_in, lo_z, _mm256_cmp_pd(t_in, lo_z, _CMP_LT_OQ));
-      __m256d hi = _mm256_blendv_pd(t_out, hi_z, _mm256_cmp_pd(hi_z, t_out, _CMP_LT_OQ));
-      lo = _mm256_blendv_pd(lo, t_in, flat);
-      hi = _mm256_blendv_pd(hi, t_out, flat);
-      lo = _mm256_blendv_pd(lo, zero, _mm256_cmp_pd(lo, zero, _CMP_LT_OQ));
+      // max(x, y) is x > y ? x : y and min(x, y) is x < y ? x : y, so these are std::max(t_in,
+      // lo_z), std::min(t_out, hi_z) and `if (lo < 0) lo = 0` to the bit, NaN and −0 included.
+      __m256d lo = _mm256_max_pd(lo_z, t_in);
+      __m256d hi = _mm256_min_pd(hi_z, t_out);
+      if (any_flat) {
+        lo = _mm256_blendv_pd(lo, t_in, flat);
+        hi = _mm256_blendv_pd(hi, t_out, flat);
+      }
+      lo = _mm256_max_pd(zero, lo);
       __m256d ok = _mm256_cmp_pd(lo, hi, _CMP_LE_OQ);
-      if (g.flat_miss) ok = _mm256_andnot_pd(flat, ok);
+      if (any_flat && g.flat_miss) ok = _mm256_andnot_pd(flat, ok);
       const __m256d pi = _mm256_set1_pd(g.prism);
       const __m256d better = _mm256_or_pd(
           _mm256_cmp_pd(lo, bt, _CMP_LT_OQ),

@@ -219,6 +219,8 @@ void expect_same(const StereoRender& a, const StereoRender& b) {
   for (std::size_t i = 0; i < a.left_hits.size(); ++i) {
     ASSERT_EQ(a.left_hits[i].kind, b.left_hits[i].kind) << i;
     ASSERT_EQ(a.left_hits[i].x_mm, b.left_hits[i].x_mm) << i;
+    ASSERT_EQ(a.left_hits[i].y_mm, b.left_hits[i].y_mm) << i;
+    ASSERT_EQ(a.left_hits[i].in_map, b.left_hits[i].in_map) << i;
   }
 }
 
@@ -250,26 +252,36 @@ TEST(Renderer, FastPathsMatchTheBruteForceReferenceExactly) {
 // The column path's four-at-a-time shading (AVX2, where the CPU has it) against its scalar code,
 // on whole built-in views: walls with baseboards and decals, carpet, tables, light panels.
 TEST(Renderer, VectorisedShadingMatchesTheScalarCodeExactly) {
-  for (const char* name : {"corridor", "classroom", "lobby"}) {
-    auto scene = builtin_scene(name);
+  struct Case {
+    const char* scene;
+    int height;  // 0: the scene's own
+  };
+  // At an odd height the middle row's centre ray is level (dz = 0), which the walk treats apart.
+  for (const Case c : {Case{"corridor", 0}, Case{"classroom", 0}, Case{"lobby", 0},
+                       Case{"corridor", 241}}) {
+    auto scene = builtin_scene(c.scene);
     ASSERT_TRUE(scene.has_value());
     scene->camera.tilt_deg = 0;
+    if (c.height > 0) scene->camera.height = c.height;
+    if (c.height % 2 == 1) {
+      const double cy = scene->camera.rig().intrinsics.cy;
+      ASSERT_EQ(cy, std::floor(cy));
+    }
     auto world = World::build(*scene);
     ASSERT_TRUE(world.has_value());
-    RenderOptions vector_opts{RenderPath::kColumns, RightTruth::kOff, true};
-    RenderOptions scalar_opts{RenderPath::kColumns, RightTruth::kOff, false};
+    RenderOptions vector_opts{RenderPath::kColumns, RightTruth::kOn, true};
+    RenderOptions scalar_opts{RenderPath::kColumns, RightTruth::kOn, false};
     auto a = Renderer::create(*world, scene->camera, vector_opts);
     auto b = Renderer::create(*world, scene->camera, scalar_opts);
     ASSERT_TRUE(a.has_value() && b.has_value());
     const auto path = sample_trajectory(scene->path, scene->odometry, 1);
     StereoRender ra, rb;
     for (std::size_t i = 0; i < path.size(); i += path.size() / 3) {
-      SCOPED_TRACE(std::string(name) + " frame " + std::to_string(i));
+      SCOPED_TRACE(std::string(c.scene) + " height " + std::to_string(c.height) + " frame " +
+                   std::to_string(i));
       a->render(path[i].truth, 1, static_cast<std::int64_t>(i), ra);
       b->render(path[i].truth, 1, static_cast<std::int64_t>(i), rb);
-      EXPECT_TRUE(ra.left_radiance == rb.left_radiance);
-      EXPECT_TRUE(ra.right_radiance == rb.right_radiance);
-      EXPECT_TRUE(ra.left == rb.left);
+      expect_same(ra, rb);
     }
   }
 }
