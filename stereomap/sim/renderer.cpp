@@ -458,6 +458,7 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
     const __m256d sign = _mm256_set1_pd(-0.0);
     const __m128 wv = _mm_set1_ps(weight), inv_pi = _mm_set1_ps(kInvPi);
     const __m128i one = _mm_set1_epi32(1);
+    const World::EmitterGrid grid = w.emitter_grid();
     // The last rip-map level all four rays shared, and its numbers as vectors.
     int level_u = -1, level_v = -1;
     __m256d scale_u = _mm256_setzero_pd(), scale_v = scale_u;
@@ -538,13 +539,32 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
       const __m128 irr = bilinear4(light.lux.data(), _mm_mullo_epi32(ly0, nu), _mm_mullo_epi32(ly1, nu),
                                    lx0, lx1, lax, lay, false);
       __m128 value = _mm_mul_ps(_mm_mul_ps(albedo, irr), inv_pi);
-      if (ceiling) {  // a light fixture's own luminance where a ray sees one
-        alignas(32) double xs[4], ys[4];
-        _mm256_store_pd(xs, px);
-        _mm256_store_pd(ys, py);
-        const __m128 e = _mm_setr_ps(w.emitted(xs[0], ys[0]), w.emitted(xs[1], ys[1]),
-                                     w.emitted(xs[2], ys[2]), w.emitted(xs[3], ys[3]));
-        value = _mm_blendv_ps(value, e, _mm_cmpgt_ps(e, _mm_setzero_ps()));
+      if (ceiling && grid.w > 0) {  // a light fixture's own luminance where a ray sees one
+        // emitted()'s cell of each ray, the same arithmetic; only rays in occupied cells ask it.
+        const __m256d cell = _mm256_set1_pd(grid.cell_mm);
+        const __m256d fx = _mm256_floor_pd(_mm256_div_pd(_mm256_sub_pd(px, _mm256_set1_pd(grid.origin.x)), cell));
+        const __m256d fy = _mm256_floor_pd(_mm256_div_pd(_mm256_sub_pd(py, _mm256_set1_pd(grid.origin.y)), cell));
+        const __m256d zero = _mm256_setzero_pd();
+        const __m256d inside = _mm256_and_pd(
+            _mm256_and_pd(_mm256_cmp_pd(fx, zero, _CMP_GE_OQ), _mm256_cmp_pd(fy, zero, _CMP_GE_OQ)),
+            _mm256_and_pd(_mm256_cmp_pd(fx, _mm256_set1_pd(grid.w), _CMP_LT_OQ),
+                          _mm256_cmp_pd(fy, _mm256_set1_pd(grid.h), _CMP_LT_OQ)));
+        if (int m = _mm256_movemask_pd(inside); m != 0) {
+          const Lanes4 ix = lanes4(_mm256_cvttpd_epi32(fx)), iy = lanes4(_mm256_cvttpd_epi32(fy));
+          alignas(32) double xs[4], ys[4];
+          _mm256_store_pd(xs, px);
+          _mm256_store_pd(ys, py);
+          alignas(16) float e[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+          for (int l = 0; l < 4; ++l) {
+            if (((m >> l) & 1) != 0 &&
+                grid.occupied[static_cast<std::size_t>(iy.k[l]) * static_cast<std::size_t>(grid.w) +
+                              static_cast<std::size_t>(ix.k[l])] != 0) {
+              e[l] = w.emitted(xs[l], ys[l]);
+            }
+          }
+          const __m128 ev = _mm_load_ps(e);
+          value = _mm_blendv_ps(value, ev, _mm_cmpgt_ps(ev, _mm_setzero_ps()));
+        }
       }
       _mm_storeu_ps(out + r, _mm_mul_ps(wv, value));
     }

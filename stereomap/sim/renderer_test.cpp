@@ -286,6 +286,31 @@ TEST(Renderer, VectorisedShadingMatchesTheScalarCodeExactly) {
   }
 }
 
+// The vectorised ceiling asks emitted() only in occupied cells of its grid: every point that
+// emits must lie in one.
+TEST(World, EveryEmittingPointIsInAnOccupiedCellOfTheEmitterGrid) {
+  for (const char* name : {"corridor", "classroom", "lobby"}) {
+    auto scene = builtin_scene(name);
+    ASSERT_TRUE(scene.has_value());
+    auto world = World::build(*scene);
+    ASSERT_TRUE(world.has_value());
+    const World::EmitterGrid g = (*world)->emitter_grid();
+    ASSERT_GT(g.w, 0) << name;
+    int emitting = 0;
+    for (double y = g.origin.y - 1000; y < g.origin.y + g.cell_mm * g.h + 1000; y += 37) {
+      for (double x = g.origin.x - 1000; x < g.origin.x + g.cell_mm * g.w + 1000; x += 37) {
+        if (!((*world)->emitted(x, y) > 0.0f)) continue;
+        ++emitting;
+        const double fx = std::floor((x - g.origin.x) / g.cell_mm);
+        const double fy = std::floor((y - g.origin.y) / g.cell_mm);
+        ASSERT_TRUE(fx >= 0 && fy >= 0 && fx < g.w && fy < g.h) << name << " " << x << " " << y;
+        EXPECT_NE(g.occupied[static_cast<std::size_t>(fy * g.w + fx)], 0) << name << " " << x;
+      }
+    }
+    EXPECT_GT(emitting, 0) << name;
+  }
+}
+
 TEST(Renderer, ColumnsPathNeedsALevelCamera) {
   Scene s = wall_scene(2000, MaterialKind::kPaint);
   s.camera.tilt_deg = 5;
