@@ -659,21 +659,33 @@ void walk_column_scalar(const World& w, const View& v, SampleRay s, const Render
 // lane, with std::max and std::min as their own compares and blends (so even the sign of a zero
 // is the same). A lane that nearest_in_column would have stopped on can take no later crossing
 // (each starts at or beyond its t_in > the lane's best t >= 0), so the four go on until all
-// four would have stopped. `geo` holds each crossing's numbers as the walk needs them; `start`
+// four would have stopped. `lists` holds the crossings' numbers as the walk needs them: four
+// rising rays need only test those a rising ray can enter, four falling ones likewise (the others
+// fail World::enter for them whatever their slope: hi < 0 <= lo). `start`
 // rows are floor, ceiling or nothing (prism INT_MAX), their kinds also in `start_kind`.
 __attribute__((target("avx2"))) void walk_column_avx2(
     const World& w, const View& v, SampleRay s, const Renderer::ColumnHit* first,
-    const Renderer::ColumnHit* last, const Renderer::WalkCrossing* geo, const double* dz,
+    const Renderer::ColumnHit* last, const Renderer::WalkLists& lists, const double* dz,
     const double* inv_dz, const Best* start, const double* start_t, const double* start_kind,
     std::size_t n, double* t, int* key) {
   const __m256d zero = _mm256_setzero_pd();
-  const std::size_t count = static_cast<std::size_t>(last - first);
   std::size_t r = 0;
   for (; r + 4 <= n; r += 4) {
     const __m256d d = _mm256_loadu_pd(dz + r), id = _mm256_loadu_pd(inv_dz + r);
     const __m256d up = _mm256_cmp_pd(d, zero, _CMP_GT_OQ);
     const __m256d flat = _mm256_cmp_pd(d, zero, _CMP_EQ_OQ);  // level rays: none in the default rig
     const bool any_flat = _mm256_movemask_pd(flat) != 0;
+    const int rising = _mm256_movemask_pd(up);
+    const int falling = _mm256_movemask_pd(_mm256_cmp_pd(d, zero, _CMP_LT_OQ));
+    const Renderer::WalkCrossing* geo = lists.all;
+    std::size_t count = lists.n_all;
+    if (rising == 0xf) {
+      geo = lists.up;
+      count = lists.n_up;
+    } else if (falling == 0xf) {
+      geo = lists.down;
+      count = lists.n_down;
+    }
     __m256d bt = _mm256_loadu_pd(start_t + r);
     __m256d bprism = _mm256_set1_pd(INT_MAX);
     __m256d bidx = _mm256_set1_pd(-1.0);
@@ -704,7 +716,7 @@ __attribute__((target("avx2"))) void walk_column_avx2(
       const __m256d take = _mm256_and_pd(ok, better);
       bt = _mm256_blendv_pd(bt, lo, take);
       bprism = _mm256_blendv_pd(bprism, pi, take);
-      bidx = _mm256_blendv_pd(bidx, _mm256_set1_pd(static_cast<double>(k)), take);
+      bidx = _mm256_blendv_pd(bidx, _mm256_set1_pd(g.index), take);
       bside = _mm256_blendv_pd(bside, _mm256_cmp_pd(lo, t_in, _CMP_EQ_OQ), take);
     }
     // World::enter's kind: the side where the entry is the footprint's, else top or bottom.
@@ -729,16 +741,17 @@ __attribute__((target("avx2"))) void walk_column_avx2(
 #endif
 
 void walk_column(const World& w, const View& v, const SampleRay& s, const Renderer::ColumnHit* first,
-                 const Renderer::ColumnHit* last, const Renderer::WalkCrossing* geo,
+                 const Renderer::ColumnHit* last, const Renderer::WalkLists& lists,
                  const double* dz, const double* inv_dz, const Best* start, const double* start_t,
                  const double* start_kind, std::size_t n, double* t, int* key, bool simd) {
 #ifdef STEREOMAP_SIM_AVX2
   if (simd) {
-    walk_column_avx2(w, v, s, first, last, geo, dz, inv_dz, start, start_t, start_kind, n, t, key);
+    walk_column_avx2(w, v, s, first, last, lists, dz, inv_dz, start, start_t, start_kind, n, t,
+                     key);
     return;
   }
 #endif
-  (void)geo;
+  (void)lists;
   (void)start_t;
   (void)start_kind;
   (void)simd;
@@ -1077,13 +1090,26 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
                 });
       column_start_[ci + 1] = static_cast<int>(column_hits_.size());
     }
-    // What the vectorised walk needs of each crossing, in one place.
-    walk_crossings_.resize(column_hits_.size());
-    for (std::size_t k = 0; k < column_hits_.size(); ++k) {
-      const ColumnHit& h = column_hits_[k];
-      const Prism& p = w.prisms[static_cast<std::size_t>(h.prism)];
-      walk_crossings_[k] = {h.c.t_in, h.c.t_out, p.z_bottom - v.h, p.z_top - v.h,
-                            static_cast<double>(h.prism), v.h < p.z_bottom || v.h > p.z_top};
+    // What the vectorised walk needs of each crossing, in one place: per column all of them,
+    // then those a rising ray can enter (top at or above the camera), then those a falling one
+    // can (bottom at or below it), each in the column's order.
+    walk_crossings_.clear();
+    walk_start_.assign(3 * xs.size() + 1, 0);
+    for (std::size_t ci = 0; ci < xs.size(); ++ci) {
+      const auto k0 = static_cast<std::size_t>(column_start_[ci]);
+      const auto k1 = static_cast<std::size_t>(column_start_[ci + 1]);
+      for (int list = 0; list < 3; ++list) {
+        for (std::size_t k = k0; k < k1; ++k) {
+          const ColumnHit& h = column_hits_[k];
+          const Prism& p = w.prisms[static_cast<std::size_t>(h.prism)];
+          const double zb = p.z_bottom - v.h, zt = p.z_top - v.h;
+          if ((list == 1 && zt < 0.0) || (list == 2 && zb > 0.0)) continue;
+          walk_crossings_.push_back({h.c.t_in, h.c.t_out, zb, zt, static_cast<double>(h.prism),
+                                     v.h < p.z_bottom || v.h > p.z_top,
+                                     static_cast<double>(k - k0)});
+        }
+        walk_start_[3 * ci + static_cast<std::size_t>(list) + 1] = walk_crossings_.size();
+      }
     }
     memos_.resize(column_hits_.size());  // each column marks its own as not ready
     // For a level camera a ray's 2D part depends on its column only and its slope on its row
@@ -1112,8 +1138,12 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
     auto walk = [&](std::size_t ci, const SampleRay& s) {
       const auto c0 = static_cast<std::size_t>(column_start_[ci]);
       const auto c1 = static_cast<std::size_t>(column_start_[ci + 1]);
-      walk_column(w, v, s, column_hits_.data() + c0, column_hits_.data() + c1,
-                  walk_crossings_.data() + c0, row_dz_.data(), row_inv_dz_.data(),
+      const std::size_t* at = walk_start_.data() + 3 * ci;
+      const WalkCrossing* geo = walk_crossings_.data();
+      const WalkLists lists{geo + at[0], at[1] - at[0], geo + at[1], at[2] - at[1],
+                            geo + at[2], at[3] - at[2]};
+      walk_column(w, v, s, column_hits_.data() + c0, column_hits_.data() + c1, lists,
+                  row_dz_.data(), row_inv_dz_.data(),
                   row_best_.data(), row_t_.data(), row_kind_.data(), nrows, run_t_.data(),
                   run_keys_.data(), simd_);
     };

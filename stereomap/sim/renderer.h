@@ -113,11 +113,22 @@ class Renderer {
     int prism;
   };
   // A column's crossing as the vectorised walk reads it: entry and exit, the prism's bottom and
-  // top relative to the camera, its index, and whether a level ray misses it (camera height
-  // outside the prism's).
+  // top relative to the camera, its index, whether a level ray misses it (camera height outside
+  // the prism's), and its place in the column's list.
   struct WalkCrossing {
     double t_in, t_out, zb, zt, prism;
     bool flat_miss;
+    double index;
+  };
+  // One column's crossings for the vectorised walk: all of them, those a rising ray can enter
+  // (top not below the camera) and those a falling one can (bottom not above it).
+  struct WalkLists {
+    const WalkCrossing* all;
+    std::size_t n_all;
+    const WalkCrossing* up;
+    std::size_t n_up;
+    const WalkCrossing* down;
+    std::size_t n_down;
   };
   // Everything about a ray's hit on a vertical face that does not depend on its height.
   struct SideInfo {
@@ -182,7 +193,8 @@ class Renderer {
   std::vector<double> row_dz_, row_t_, row_inv_dz_;  // kColumns: per row, contiguous: slope,
                                                      // floor or ceiling t, 1 / slope
   std::vector<float> sub_;  // kColumns: each ray's weighted radiance, column-major
-  std::vector<WalkCrossing> walk_crossings_;  // kColumns: one per column_hits_ entry
+  std::vector<WalkCrossing> walk_crossings_;  // kColumns: per column, all, rising, falling
+  std::vector<std::size_t> walk_start_;        // kColumns: 3 per column + 1, into the above
   std::vector<double> row_kind_;  // kColumns: each row's floor or ceiling kind, as a double
   std::vector<double> run_t_;     // kColumns: one column's walk: each row's t and hit key
   std::vector<int> run_keys_;
