@@ -865,30 +865,44 @@ __attribute__((target("avx2"))) int sensor_row_avx2(const float* L, std::uint8_t
                                        static_cast<std::int64_t>(row_base + 2 * kStep),
                                        static_cast<std::int64_t>(row_base + 3 * kStep));
   const __m128 zero = _mm_setzero_ps(), fullv = _mm_set1_ps(full);
+  // In chunks: first the hashes (long chains of multiplies, independent of each other), then the
+  // rest, so that the CPU overlaps many pixels' chains instead of a few.
+  alignas(16) std::uint32_t lo[64], hi[64];
   int x = 0;
-  for (; x + 4 <= x1; x += 4) {
-    __m128 e = _mm_mul_ps(_mm_loadu_ps(L + x), _mm_set1_ps(k));
+  while (x + 4 <= x1) {
+    const int n = std::min(64, (x1 - x) & ~3);
     if (noisy) {
-      // Low words of the four hashes in the lower half, high words in the upper.
-      const __m256i bits = _mm256_permutevar8x32_epi32(mix64x4(counter),
-                                                       _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7));
-      e = _mm_add_ps(e, _mm_mul_ps(_mm_sqrt_ps(e), normal4(knots, _mm256_castsi256_si128(bits))));
-      e = _mm_blendv_ps(e, fullv, _mm_cmplt_ps(fullv, e));  // std::clamp(e, 0, full)
-      e = _mm_blendv_ps(e, zero, _mm_cmplt_ps(e, zero));
-      e = _mm_add_ps(e, _mm_mul_ps(_mm_set1_ps(read),
-                                   normal4(knots, _mm256_extracti128_si256(bits, 1))));
-    } else {
-      e = _mm_blendv_ps(e, fullv, _mm_cmplt_ps(fullv, e));  // std::min(e, full)
+      for (int i = 0; i < n; i += 4) {
+        // Low words of the four hashes in the lower half, high words in the upper.
+        const __m256i bits = _mm256_permutevar8x32_epi32(mix64x4(counter),
+                                                         _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7));
+        _mm_store_si128(reinterpret_cast<__m128i*>(lo + i), _mm256_castsi256_si128(bits));
+        _mm_store_si128(reinterpret_cast<__m128i*>(hi + i), _mm256_extracti128_si256(bits, 1));
+        counter = _mm256_add_epi64(counter, step4);
+      }
     }
-    __m128 dn = _mm_add_ps(_mm_set1_ps(black), _mm_mul_ps(_mm_set1_ps(dn_per_e), e));
-    const __m128 top = _mm_set1_ps(255.0f);
-    dn = _mm_blendv_ps(dn, top, _mm_cmplt_ps(top, dn));
-    dn = _mm_blendv_ps(dn, zero, _mm_cmplt_ps(dn, zero));
-    const __m128i q = _mm_cvttps_epi32(_mm_add_ps(dn, _mm_set1_ps(0.5f)));
-    const __m128i q8 = _mm_packus_epi16(_mm_packus_epi32(q, q), _mm_setzero_si128());
-    const int packed = _mm_cvtsi128_si32(q8);
-    std::memcpy(o + x, &packed, 4);
-    counter = _mm256_add_epi64(counter, step4);
+    for (int i = 0; i < n; i += 4) {
+      __m128 e = _mm_mul_ps(_mm_loadu_ps(L + x + i), _mm_set1_ps(k));
+      if (noisy) {
+        const __m128i shot = _mm_load_si128(reinterpret_cast<const __m128i*>(lo + i));
+        const __m128i readout = _mm_load_si128(reinterpret_cast<const __m128i*>(hi + i));
+        e = _mm_add_ps(e, _mm_mul_ps(_mm_sqrt_ps(e), normal4(knots, shot)));
+        e = _mm_blendv_ps(e, fullv, _mm_cmplt_ps(fullv, e));  // std::clamp(e, 0, full)
+        e = _mm_blendv_ps(e, zero, _mm_cmplt_ps(e, zero));
+        e = _mm_add_ps(e, _mm_mul_ps(_mm_set1_ps(read), normal4(knots, readout)));
+      } else {
+        e = _mm_blendv_ps(e, fullv, _mm_cmplt_ps(fullv, e));  // std::min(e, full)
+      }
+      __m128 dn = _mm_add_ps(_mm_set1_ps(black), _mm_mul_ps(_mm_set1_ps(dn_per_e), e));
+      const __m128 top = _mm_set1_ps(255.0f);
+      dn = _mm_blendv_ps(dn, top, _mm_cmplt_ps(top, dn));
+      dn = _mm_blendv_ps(dn, zero, _mm_cmplt_ps(dn, zero));
+      const __m128i q = _mm_cvttps_epi32(_mm_add_ps(dn, _mm_set1_ps(0.5f)));
+      const __m128i q8 = _mm_packus_epi16(_mm_packus_epi32(q, q), _mm_setzero_si128());
+      const int packed = _mm_cvtsi128_si32(q8);
+      std::memcpy(o + x + i, &packed, 4);
+    }
+    x += n;
   }
   return x;
 }
