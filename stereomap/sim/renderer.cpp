@@ -306,109 +306,125 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
   const __m128 wv = _mm_set1_ps(weight), inv_pi = _mm_set1_ps(kInvPi);
   const __m256d half = _mm256_set1_pd(0.5);
   const __m256d sqrt2 = _mm256_set1_pd(1.41421356);
+  // In chunks of up to 64 rays, in two passes: first each group of four's texture and light
+  // rows and fractions (or that it needs the scalar code), then the lookups. Short chains of
+  // dependent steps let the CPU work on many groups at once.
+  constexpr std::size_t kChunk = 64;
+  alignas(16) int ty0[kChunk], ty1[kChunk], ly0s[kChunk], ly1s[kChunk];
+  alignas(16) float tays[kChunk], lays[kChunk];
+  std::size_t profiles[kChunk / 4];  // into tex_columns; kScalar: the scalar code
+  constexpr std::size_t kScalar = ~std::size_t{0};
   std::size_t r = r0;
-  for (; r + 4 <= r1; r += 4) {
-    const __m256d d = _mm256_loadu_pd(dz + r);
-    const __m256d z = _mm256_add_pd(h, _mm256_mul_pd(t, d));
-    // The material of each ray, as shade_side picks it; four alike or the scalar code.
-    int mat = S.material;
-    if (memo.overflow) {
-      shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
-      continue;
-    }
-    // Band by band, later ones winning: a band over all four lanes makes them alike again; one
-    // over some of them, in another material, makes them differ (perhaps until a later band
-    // covers them all; otherwise the scalar code takes the four).
-    bool mixed = false;
-    for (int k = 0; k < memo.nbands; ++k) {
-      const __m256d in = _mm256_and_pd(
-          _mm256_cmp_pd(z, _mm256_set1_pd(memo.bands[k].z0), _CMP_GE_OQ),
-          _mm256_cmp_pd(z, _mm256_set1_pd(memo.bands[k].z1), _CMP_LT_OQ));
-      const int m = _mm256_movemask_pd(in);
-      if (m == 0xf) {
-        mat = memo.bands[k].material;
-        mixed = false;
-      } else if (m != 0 && (mixed || memo.bands[k].material != mat)) {
-        mixed = true;
+  while (r + 4 <= r1) {
+    const std::size_t n = std::min(kChunk, (r1 - r) & ~std::size_t{3});
+    for (std::size_t g = 0; g < n; g += 4) {
+      profiles[g / 4] = kScalar;
+      const __m256d d = _mm256_loadu_pd(dz + r + g);
+      const __m256d z = _mm256_add_pd(h, _mm256_mul_pd(t, d));
+      // The material of each ray, as shade_side picks it; four alike or the scalar code.
+      int mat = S.material;
+      if (memo.overflow) continue;
+      // Band by band, later ones winning: a band over all four lanes makes them alike again;
+      // one over some of them, in another material, makes them differ (perhaps until a later
+      // band covers them all; otherwise the scalar code takes the four).
+      bool mixed = false;
+      for (int k = 0; k < memo.nbands; ++k) {
+        const __m256d in = _mm256_and_pd(
+            _mm256_cmp_pd(z, _mm256_set1_pd(memo.bands[k].z0), _CMP_GE_OQ),
+            _mm256_cmp_pd(z, _mm256_set1_pd(memo.bands[k].z1), _CMP_LT_OQ));
+        const int m = _mm256_movemask_pd(in);
+        if (m == 0xf) {
+          mat = memo.bands[k].material;
+          mixed = false;
+        } else if (m != 0 && (mixed || memo.bands[k].material != mat)) {
+          mixed = true;
+        }
       }
-    }
-    if (mixed) {
-      shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
-      continue;
-    }
-    const Texture& tex = w.textures[static_cast<std::size_t>(mat)];
-    if (memo.cached_material != mat) {
-      memo.tex_column = tex.u_column(memo.u, tex.level_u(memo.du));
-      memo.cached_material = mat;
-    }
-    // Texture level along v: level_for(dz_fp / texel), the binary exponent of x·√2.
-    const __m256d dz_fp = _mm256_add_pd(dz_a, _mm256_mul_pd(_mm256_andnot_pd(sign, d), dz_b));
-    const __m256d x = _mm256_mul_pd(_mm256_mul_pd(dz_fp, _mm256_set1_pd(tex.inv_v())), sqrt2);
-    int lv = 0;
-    if (!same_level(x, lv)) {
-      shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
-      continue;
-    }
-    if (memo.profile_material != mat || memo.profile_level != lv) {
-      // This face's texture column at (u, level): each texel row's u half of the bilinear
-      // lookup, as Texture::sample_v computes it, eight at a time.
-      const Texture::LevelView L = tex.level_view(memo.tex_column.lu, lv);
-      const std::int64_t height = L.mask_v + 1;
-      const float* c0 = L.columns + memo.tex_column.x0 * height;
-      const float* c1 = L.columns + memo.tex_column.x1 * height;
-      memo.profile = tex_columns.size();
-      tex_columns.resize(memo.profile + static_cast<std::size_t>(height));
-      float* p = tex_columns.data() + memo.profile;
-      const float a = memo.tex_column.ax;
-      std::int64_t k = 0;
-      for (; k + 8 <= height; k += 8) {
-        const __m256 v0 = _mm256_loadu_ps(c0 + k), v1 = _mm256_loadu_ps(c1 + k);
-        _mm256_storeu_ps(p + k, _mm256_add_ps(v0, _mm256_mul_ps(_mm256_set1_ps(a), _mm256_sub_ps(v1, v0))));
+      if (mixed) continue;
+      const Texture& tex = w.textures[static_cast<std::size_t>(mat)];
+      if (memo.cached_material != mat) {
+        memo.tex_column = tex.u_column(memo.u, tex.level_u(memo.du));
+        memo.cached_material = mat;
       }
-      for (; k < height; ++k) p[k] = c0[k] + a * (c1[k] - c0[k]);
-      memo.profile_material = mat;
-      memo.profile_level = lv;
-      memo.profile_scale_v = L.scale_v;
-      memo.profile_mask = L.mask_v;
+      // Texture level along v: level_for(dz_fp / texel), the binary exponent of x·√2.
+      const __m256d dz_fp = _mm256_add_pd(dz_a, _mm256_mul_pd(_mm256_andnot_pd(sign, d), dz_b));
+      const __m256d x = _mm256_mul_pd(_mm256_mul_pd(dz_fp, _mm256_set1_pd(tex.inv_v())), sqrt2);
+      int lv = 0;
+      if (!same_level(x, lv)) continue;
+      if (memo.profile_material != mat || memo.profile_level != lv) {
+        // This face's texture column at (u, level): each texel row's u half of the bilinear
+        // lookup, as Texture::sample_v computes it, eight at a time.
+        const Texture::LevelView L = tex.level_view(memo.tex_column.lu, lv);
+        const std::int64_t height = L.mask_v + 1;
+        const float* c0 = L.columns + memo.tex_column.x0 * height;
+        const float* c1 = L.columns + memo.tex_column.x1 * height;
+        memo.profile = tex_columns.size();
+        tex_columns.resize(memo.profile + static_cast<std::size_t>(height));
+        float* p = tex_columns.data() + memo.profile;
+        const float a = memo.tex_column.ax;
+        std::int64_t k = 0;
+        for (; k + 8 <= height; k += 8) {
+          const __m256 v0 = _mm256_loadu_ps(c0 + k), v1 = _mm256_loadu_ps(c1 + k);
+          _mm256_storeu_ps(p + k, _mm256_add_ps(v0, _mm256_mul_ps(_mm256_set1_ps(a), _mm256_sub_ps(v1, v0))));
+        }
+        for (; k < height; ++k) p[k] = c0[k] + a * (c1[k] - c0[k]);
+        memo.profile_material = mat;
+        memo.profile_level = lv;
+        memo.profile_scale_v = L.scale_v;
+        memo.profile_mask = L.mask_v;
+      }
+      const __m256d y = _mm256_sub_pd(
+          _mm256_mul_pd(_mm256_mul_pd(z, _mm256_set1_pd(tex.inv_v())),
+                        _mm256_set1_pd(memo.profile_scale_v)),
+          half);
+      __m256d fy;
+      __m128i iy;
+      if (!floor4(y, fy, iy)) continue;
+      // The v half's rows down the texture column, and down the light-map column.
+      const __m128i mask = _mm_set1_epi32(static_cast<int>(memo.profile_mask));
+      _mm_store_si128(reinterpret_cast<__m128i*>(ty0 + g), _mm_and_si128(iy, mask));
+      _mm_store_si128(reinterpret_cast<__m128i*>(ty1 + g),
+                      _mm_and_si128(_mm_add_epi32(iy, _mm_set1_epi32(1)), mask));
+      _mm_store_ps(tays + g, _mm256_cvtpd_ps(_mm256_sub_pd(y, fy)));
+      __m128i ly0, ly1;
+      __m128 lay;
+      light_axis(z, light.v0, light.inv_sv, light.nv, ly0, ly1, lay);
+      _mm_store_si128(reinterpret_cast<__m128i*>(ly0s + g), ly0);
+      _mm_store_si128(reinterpret_cast<__m128i*>(ly1s + g), ly1);
+      _mm_store_ps(lays + g, lay);
+      profiles[g / 4] = memo.profile;
     }
-    const float* profile = tex_columns.data() + memo.profile;
-    const __m256d y = _mm256_sub_pd(
-        _mm256_mul_pd(_mm256_mul_pd(z, _mm256_set1_pd(tex.inv_v())),
-                      _mm256_set1_pd(memo.profile_scale_v)),
-        half);
-    __m256d fy;
-    __m128i iy;
-    if (!floor4(y, fy, iy)) {
-      shade_side_run_scalar(w, v, rows, b, memo, weight, r, r + 4, out);
-      continue;
+    for (std::size_t g = 0; g < n; g += 4) {
+      if (profiles[g / 4] == kScalar) {
+        shade_side_run_scalar(w, v, rows, b, memo, weight, r + g, r + g + 4, out);
+        continue;
+      }
+      const float* profile = tex_columns.data() + profiles[g / 4];
+      const __m128i y0 = _mm_load_si128(reinterpret_cast<const __m128i*>(ty0 + g));
+      const __m128i y1 = _mm_load_si128(reinterpret_cast<const __m128i*>(ty1 + g));
+      __m128 top, bot;
+      if (next4(y0, y1)) {  // no lane wraps: each lane's two texel rows side by side
+        pairs4(profile, y0, top, bot);
+      } else {
+        top = gather4(profile, y0);
+        bot = gather4(profile, y1);
+      }
+      const __m128 albedo = _mm_add_ps(top, _mm_mul_ps(_mm_load_ps(tays + g), _mm_sub_ps(bot, top)));
+      // Irradiance: LightMap::sample_v down the face's light-map column, whose u half is done
+      // once per column (light_column).
+      const __m128i ly0 = _mm_load_si128(reinterpret_cast<const __m128i*>(ly0s + g));
+      const __m128i ly1 = _mm_load_si128(reinterpret_cast<const __m128i*>(ly1s + g));
+      __m128 l0, l1;
+      if (next4(ly0, ly1)) {
+        pairs4(light_column, ly0, l0, l1);
+      } else {
+        l0 = gather4(light_column, ly0);
+        l1 = gather4(light_column, ly1);
+      }
+      const __m128 irr = _mm_add_ps(l0, _mm_mul_ps(_mm_load_ps(lays + g), _mm_sub_ps(l1, l0)));
+      _mm_storeu_ps(out + r + g, _mm_mul_ps(wv, _mm_mul_ps(_mm_mul_ps(albedo, irr), inv_pi)));
     }
-    const __m128 ay = _mm256_cvtpd_ps(_mm256_sub_pd(y, fy));
-    // The v half down the texture column.
-    const __m128i mask = _mm_set1_epi32(static_cast<int>(memo.profile_mask));
-    const __m128i y0 = _mm_and_si128(iy, mask);
-    const __m128i y1 = _mm_and_si128(_mm_add_epi32(iy, _mm_set1_epi32(1)), mask);
-    __m128 top, bot;
-    if (next4(y0, y1)) {  // no lane wraps: each lane's two texel rows side by side
-      pairs4(profile, y0, top, bot);
-    } else {
-      top = gather4(profile, y0);
-      bot = gather4(profile, y1);
-    }
-    const __m128 albedo = _mm_add_ps(top, _mm_mul_ps(ay, _mm_sub_ps(bot, top)));
-    // Irradiance: LightMap::sample_v down the face's light-map column.
-    __m128i ly0, ly1;
-    __m128 lay;
-    light_axis(z, light.v0, light.inv_sv, light.nv, ly0, ly1, lay);
-    // The u half is done once per column (light_column); the v half here.
-    __m128 l0, l1;
-    if (next4(ly0, ly1)) {
-      pairs4(light_column, ly0, l0, l1);
-    } else {
-      l0 = gather4(light_column, ly0);
-      l1 = gather4(light_column, ly1);
-    }
-    const __m128 irr = _mm_add_ps(l0, _mm_mul_ps(lay, _mm_sub_ps(l1, l0)));
-    _mm_storeu_ps(out + r, _mm_mul_ps(wv, _mm_mul_ps(_mm_mul_ps(albedo, irr), inv_pi)));
+    r += n;
   }
   shade_side_run_scalar(w, v, rows, b, memo, weight, r, r1, out);
 }
