@@ -1242,9 +1242,9 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
             const LightMap& lm = memo.surface->light;
             memo.light_column = light_columns_.size();
             for (int iy = 0; iy < lm.nv; ++iy) {
-              const float* row = lm.lux.data() + static_cast<std::ptrdiff_t>(iy) * lm.nu;
-              light_columns_.push_back(row[memo.light.ix] +
-                                       memo.light.ax * (row[memo.light.ix1] - row[memo.light.ix]));
+              const float* lux = lm.lux.data() + static_cast<std::ptrdiff_t>(iy) * lm.nu;
+              light_columns_.push_back(lux[memo.light.ix] +
+                                       memo.light.ax * (lux[memo.light.ix1] - lux[memo.light.ix]));
             }
           }
           shade_side_run(w, v, row_rays_.data(), row_dz_.data(), b, memo,
