@@ -222,7 +222,8 @@ __attribute__((target("avx2"))) inline void pairs4(const float* base, __m128i i,
                                                    __m128& hi) {
   const Lanes4 k = lanes4(i);
   auto pair = [&](int l) {
-    return _mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(base + k.k[l])));
+    // movq through an unaligned-type pointer: the pair is only float-aligned.
+    return _mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i_u*>(base + k.k[l])));
   };
   const __m128 m01 = _mm_movelh_ps(pair(0), pair(1));
   const __m128 m23 = _mm_movelh_ps(pair(2), pair(3));
