@@ -798,10 +798,9 @@ __attribute__((target("avx2"))) void add_2x2_rays_avx2(const float* sub, std::si
         // Even sub-rows (k = 0) and odd ones (k = 1) of each, in pixel-row order.
         const __m256i even = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
         const __m256 ae = _mm256_permutevar8x32_ps(a, even), be = _mm256_permutevar8x32_ps(b, even);
-        __m128 sum = _mm_setzero_ps();
-        for (int yy = 0; yy < 4; ++yy) {  // the pixels' present values (zero before the first view)
-          sum = _mm_insert_ps(sum, _mm_load_ss(out.row(y + yy) + x + c), yy << 4);
-        }
+        // The pixels' present values (zero: the image is cleared before its view is traced).
+        __m128 sum = _mm_setr_ps(out.row(y)[x + c], out.row(y + 1)[x + c], out.row(y + 2)[x + c],
+                                 out.row(y + 3)[x + c]);
         sum = _mm_add_ps(sum, _mm256_castps256_ps128(ae));
         sum = _mm_add_ps(sum, _mm256_castps256_ps128(be));
         sum = _mm_add_ps(sum, _mm256_extractf128_ps(ae, 1));
