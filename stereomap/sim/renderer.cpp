@@ -924,6 +924,49 @@ __attribute__((target("avx2"))) int sensor_row_avx2(const float* L, std::uint8_t
 }
 #endif
 
+#ifdef STEREOMAP_SIM_AVX2
+// The truth pass's output for one column `x` (rows [0, n) of the walk: t and key per row), four
+// rows at a time, as Renderer::trace's emit writes it: disparity fb / t, depth t, and the hit's
+// kind, floor-plan point and whether its prism is an obstacle (all zero where nothing is hit).
+// Returns the rows done; the rest are the caller's.
+__attribute__((target("avx2"))) std::size_t emit_truth_avx2(
+    const World& w, const Ray2& ray, const Renderer::ColumnHit* first, const double* t,
+    const int* key, std::size_t n, double fb, int x, int width, Image<float>& disparity,
+    Image<float>* depth, PixelHit* hits) {
+  std::size_t r = 0;
+  for (; r + 4 <= n; r += 4) {
+    const __m256d tv = _mm256_loadu_pd(t + r);
+    const __m128i keys = _mm_loadu_si128(reinterpret_cast<const __m128i*>(key + r));
+    const __m128i kinds = _mm_and_si128(keys, _mm_set1_epi32(7));
+    const __m128 none = _mm_castsi128_ps(_mm_cmpeq_epi32(kinds, _mm_setzero_si128()));
+    const __m128 zero = _mm_setzero_ps();
+    alignas(16) float disp[4], dep[4], xs[4], ys[4];
+    _mm_store_ps(disp, _mm_blendv_ps(_mm256_cvtpd_ps(_mm256_div_pd(_mm256_set1_pd(fb), tv)), zero, none));
+    _mm_store_ps(dep, _mm_blendv_ps(_mm256_cvtpd_ps(tv), zero, none));
+    _mm_store_ps(xs, _mm_blendv_ps(_mm256_cvtpd_ps(_mm256_add_pd(
+                                       _mm256_set1_pd(ray.o.x), _mm256_mul_pd(tv, _mm256_set1_pd(ray.d.x)))),
+                                   zero, none));
+    _mm_store_ps(ys, _mm_blendv_ps(_mm256_cvtpd_ps(_mm256_add_pd(
+                                       _mm256_set1_pd(ray.o.y), _mm256_mul_pd(tv, _mm256_set1_pd(ray.d.y)))),
+                                   zero, none));
+    for (int l = 0; l < 4; ++l) {
+      const std::size_t y = r + static_cast<std::size_t>(l);
+      const int k = key_crossing(key[y]);
+      disparity.row(static_cast<int>(y))[x] = disp[l];
+      if (depth != nullptr) depth->row(static_cast<int>(y))[x] = dep[l];
+      if (hits != nullptr) {
+        PixelHit& ph = hits[y * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)];
+        ph.kind = key_kind(key[y]);
+        ph.x_mm = xs[l];
+        ph.y_mm = ys[l];
+        ph.in_map = k >= 0 && w.prisms[static_cast<std::size_t>(first[k].prism)].in_map;
+      }
+    }
+  }
+  return r;
+}
+#endif
+
 }  // namespace
 
 Status validate(const RenderOptions& o, const CameraRig& c) {
@@ -1188,7 +1231,15 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
         SampleRay s;
         s.r = column_rays_[ci];
         walk(ci, s);
-        for (std::size_t ri = 0; ri < nrows; ++ri) emit(ci, ri, s, hit_of(ci, ri));
+        std::size_t ri = 0;
+#ifdef STEREOMAP_SIM_AVX2
+        if (simd_) {
+          ri = emit_truth_avx2(w, s.r, column_hits_.data() + column_start_[ci], run_t_.data(),
+                               run_keys_.data(), nrows, fb, px[ci], width, *disparity, depth,
+                               hits != nullptr ? hits->data() : nullptr);
+        }
+#endif
+        for (; ri < nrows; ++ri) emit(ci, ri, s, hit_of(ci, ri));
       }
       return;
     }
