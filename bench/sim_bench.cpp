@@ -85,6 +85,13 @@ void BM_RenderPair_ClassroomLevel(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderPair_ClassroomLevel)->Unit(benchmark::kMillisecond);
 
+// The dim lobby (couches, chairs, tile floor), camera forward.
+void BM_RenderPair_Lobby(benchmark::State& state) {
+  static Fixture f = make("lobby", 0, 0, 320, 240, RenderPath::kColumns);
+  run(state, f);
+}
+BENCHMARK(BM_RenderPair_Lobby)->Unit(benchmark::kMillisecond);
+
 void BM_RenderPair_640(benchmark::State& state) {
   static Fixture f = make("corridor", 0, 0, 640, 480, RenderPath::kColumns);
   run(state, f);

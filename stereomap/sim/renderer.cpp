@@ -458,20 +458,30 @@ struct PlaneRows {
 #ifdef STEREOMAP_SIM_AVX2
 
 // Floor or ceiling rays (`kind`) [r0, r1) of one column (`s`: its ray; `t` and `inv_dz` per
-// row), as shade_plane_ray, four at a time with the same operations in the same order. A floor
-// with patches of other materials goes through the scalar code.
+// row), as shade_plane_ray, four at a time with the same operations in the same order. On a floor
+// with patches of other materials, four rays in one material are shaded so too, others by the
+// scalar code.
 __attribute__((target("avx2"))) void shade_plane_run_avx2(
     const World& w, const View& v, SampleRay s, const SampleRay* rows, const double* t,
     const PlaneRows& pr, HitKind kind, float weight, double dxn, double dyn, std::size_t r0,
     std::size_t r1, float* out) {
+  auto scalar_rays = [&](std::size_t from, std::size_t to) {
+    for (std::size_t q = from; q < to; ++q) {
+      SampleRay sq = s;
+      sq.dz = rows[q].dz;
+      sq.inv_dz = rows[q].inv_dz;
+      out[q] = shade_plane_ray(w, v, sq, t[q], kind, weight, dxn, dyn);
+    }
+  };
   std::size_t r = r0;
   const bool ceiling = kind == HitKind::kCeiling;
-  if (ceiling || !w.has_floor_patches()) {
+  const bool patches = !ceiling && w.has_floor_patches();  // then each ray's floor material
+  {
     const Surface& S = ceiling ? w.ceiling : w.floor;
-    const Texture& tex = w.textures[static_cast<std::size_t>(
-        ceiling ? w.ceiling.material : w.floor_material(0.0, 0.0))];
+    int material = ceiling ? w.ceiling.material : w.floor_material(0.0, 0.0);
+    const Texture* tex = &w.textures[static_cast<std::size_t>(material)];
     const LightMap& light = S.light;
-    const float* texels = tex.level_view(0, 0).texels;  // every level's texels follow these
+    const float* texels = tex->level_view(0, 0).texels;  // every level's texels follow these
     const __m256d sign = _mm256_set1_pd(-0.0);
     const __m128 wv = _mm_set1_ps(weight), inv_pi = _mm_set1_ps(kInvPi);
     const __m128i one = _mm_set1_epi32(1);
@@ -497,16 +507,33 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
                                                              _mm256_loadu_pd(pr.by + r))),
                         _mm256_set1_pd(dyn)));
       const __m256d sqrt2 = _mm256_set1_pd(1.41421356);
+      if (patches) {  // World::floor_material of each ray: four alike, or the scalar code
+        alignas(32) double xs[4], ys[4];
+        _mm256_store_pd(xs, px);
+        _mm256_store_pd(ys, py);
+        const int m = w.floor_material(xs[0], ys[0]);
+        if (w.floor_material(xs[1], ys[1]) != m || w.floor_material(xs[2], ys[2]) != m ||
+            w.floor_material(xs[3], ys[3]) != m) {
+          scalar_rays(r, r + 4);
+          continue;
+        }
+        if (m != material) {
+          material = m;
+          tex = &w.textures[static_cast<std::size_t>(material)];
+          texels = tex->level_view(0, 0).texels;
+          level_u = level_v = -1;  // the kept level's vectors were the other texture's
+        }
+      }
       // Each ray's rip-map level (they differ where the footprint crosses a power of two); mostly
       // the four share one, and the one before.
-      const __m128i lu4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ex, _mm256_set1_pd(tex.inv_u())), sqrt2));
-      const __m128i lv4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ey, _mm256_set1_pd(tex.inv_v())), sqrt2));
+      const __m128i lu4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ex, _mm256_set1_pd(tex->inv_u())), sqrt2));
+      const __m128i lv4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ey, _mm256_set1_pd(tex->inv_v())), sqrt2));
       int lu0 = 0, lv0 = 0;
       const bool one_level = all_same(lu4, lu0) && all_same(lv4, lv0);
       if (!one_level) {
         const Lanes4 lu = lanes4(lu4), lv = lanes4(lv4);
         Texture::LevelView L[4];
-        for (int l = 0; l < 4; ++l) L[l] = tex.level_view(lu.k[l], lv.k[l]);
+        for (int l = 0; l < 4; ++l) L[l] = tex->level_view(lu.k[l], lv.k[l]);
         scale_u = _mm256_setr_pd(L[0].scale_u, L[1].scale_u, L[2].scale_u, L[3].scale_u);
         scale_v = _mm256_setr_pd(L[0].scale_v, L[1].scale_v, L[2].scale_v, L[3].scale_v);
         auto lanes = [&](auto field) {
@@ -518,7 +545,7 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
         offset = lanes([&](const Texture::LevelView& x) { return x.texels - texels; });
         level_u = level_v = -1;
       } else if (lu0 != level_u || lv0 != level_v) {
-        const Texture::LevelView L = tex.level_view(lu0, lv0);
+        const Texture::LevelView L = tex->level_view(lu0, lv0);
         scale_u = _mm256_set1_pd(L.scale_u);
         scale_v = _mm256_set1_pd(L.scale_v);
         width = _mm_set1_epi32(static_cast<int>(L.width));
@@ -528,17 +555,12 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
         level_v = lv0;
       }
       const __m256d half = _mm256_set1_pd(0.5);
-      const __m256d xt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(px, _mm256_set1_pd(tex.inv_u())), scale_u), half);
-      const __m256d yt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(py, _mm256_set1_pd(tex.inv_v())), scale_v), half);
+      const __m256d xt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(px, _mm256_set1_pd(tex->inv_u())), scale_u), half);
+      const __m256d yt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(py, _mm256_set1_pd(tex->inv_v())), scale_v), half);
       __m256d fxt, fyt;
       __m128i ixt, iyt;
       if (!floor4(xt, fxt, ixt) || !floor4(yt, fyt, iyt)) {
-        for (std::size_t q = r; q < r + 4; ++q) {
-          SampleRay sq = s;
-          sq.dz = rows[q].dz;
-          sq.inv_dz = rows[q].inv_dz;
-          out[q] = shade_plane_ray(w, v, sq, t[q], kind, weight, dxn, dyn);
-        }
+        scalar_rays(r, r + 4);
         continue;
       }
       const __m128i mu = _mm_sub_epi32(width, one);
@@ -586,12 +608,7 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
       _mm_storeu_ps(out + r, _mm_mul_ps(wv, value));
     }
   }
-  for (; r < r1; ++r) {
-    SampleRay sq = s;
-    sq.dz = rows[r].dz;
-    sq.inv_dz = rows[r].inv_dz;
-    out[r] = shade_plane_ray(w, v, sq, t[r], kind, weight, dxn, dyn);
-  }
+  scalar_rays(r, r1);
 }
 #endif
 
