@@ -260,24 +260,13 @@ __attribute__((target("avx2"))) inline void light_axis(__m256d q, double q0, dou
 }
 
 // Bilinear: rows r0/r1 (element offsets) and columns c0/c1 of `base`, fractions ax, ay.
-// With `one_cell`, four loads replace the gathers when all four rays fall in one cell, as they
-// mostly do down a wall's light-map column (cells of 100 mm). (On the floor, where rays change
-// light-map cells more often, trying that measured 60 % slower overall than always gathering.)
 __attribute__((target("avx2"))) inline __m128 bilinear4(const float* base, __m128i r0, __m128i r1,
                                                         __m128i c0, __m128i c1, __m128 ax,
-                                                        __m128 ay, bool one_cell) {
+                                                        __m128 ay) {
   const __m128i i00 = _mm_add_epi32(r0, c0), i01 = _mm_add_epi32(r0, c1);
   const __m128i i10 = _mm_add_epi32(r1, c0), i11 = _mm_add_epi32(r1, c1);
   __m128 a00, a01, a10, a11;
-  const int k00 = _mm_cvtsi128_si32(i00), k11 = _mm_cvtsi128_si32(i11);
-  if (one_cell && _mm_movemask_epi8(_mm_and_si128(_mm_cmpeq_epi32(i00, _mm_set1_epi32(k00)),
-                                      _mm_cmpeq_epi32(i11, _mm_set1_epi32(k11)))) == 0xffff) {
-    // r0, r1, c0, c1 are each the same in all lanes (c1 and r1 follow from c0 and r0).
-    a00 = _mm_set1_ps(base[k00]);
-    a01 = _mm_set1_ps(base[_mm_cvtsi128_si32(i01)]);
-    a10 = _mm_set1_ps(base[_mm_cvtsi128_si32(i10)]);
-    a11 = _mm_set1_ps(base[k11]);
-  } else if (next4(c0, c1)) {  // the cell's two columns side by side: load them in pairs
+  if (next4(c0, c1)) {  // the cell's two columns side by side: load them in pairs
     pairs4(base, i00, a00, a01);
     pairs4(base, i10, a10, a11);
   } else {
@@ -294,7 +283,9 @@ __attribute__((target("avx2"))) inline __m128 bilinear4(const float* base, __m12
 // shade_side_run four rays at a time: every operation is the scalar one, in the same order and
 // precision (no fused multiply-adds), so the values are the same to the last bit. Groups of four
 // whose rays differ in material or texture level, or whose texel coordinate exceeds 32 bits, go
-// through the scalar code. `dz` holds each row's ray slope.
+// through the scalar code. `dz` holds each row's ray slope, `light_column` the face's light-map
+// column at this u (its u half done), and `tex_columns` the column's texture columns at this u,
+// to which this appends one per new (material, level) and whose place `memo` keeps.
 __attribute__((target("avx2"))) void shade_side_run_avx2(
     const World& w, const View& v, const SampleRay* rows, const double* dz, const Best& b,
     SideInfo& memo, const float* light_column, std::vector<float>& tex_columns, float weight,
@@ -569,14 +560,14 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
       const __m128 albedo = bilinear4(
           texels, _mm_add_epi32(_mm_mullo_epi32(y0, width), offset),
           _mm_add_epi32(_mm_mullo_epi32(y1, width), offset), x0, x1,
-          _mm256_cvtpd_ps(_mm256_sub_pd(xt, fxt)), _mm256_cvtpd_ps(_mm256_sub_pd(yt, fyt)), false);
+          _mm256_cvtpd_ps(_mm256_sub_pd(xt, fxt)), _mm256_cvtpd_ps(_mm256_sub_pd(yt, fyt)));
       __m128i lx0, lx1, ly0, ly1;
       __m128 lax, lay;
       light_axis(px, light.u0, light.inv_su, light.nu, lx0, lx1, lax);
       light_axis(py, light.v0, light.inv_sv, light.nv, ly0, ly1, lay);
       const __m128i nu = _mm_set1_epi32(light.nu);
       const __m128 irr = bilinear4(light.lux.data(), _mm_mullo_epi32(ly0, nu), _mm_mullo_epi32(ly1, nu),
-                                   lx0, lx1, lax, lay, false);
+                                   lx0, lx1, lax, lay);
       __m128 value = _mm_mul_ps(_mm_mul_ps(albedo, irr), inv_pi);
       if (ceiling && grid.w > 0) {  // a light fixture's own luminance where a ray sees one
         // emitted()'s cell of each ray, the same arithmetic; only rays in occupied cells ask it.
