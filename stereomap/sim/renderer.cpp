@@ -941,6 +941,7 @@ __attribute__((target("avx2"))) std::size_t emit_truth_avx2(
     const World& w, const Ray2& ray, const Renderer::ColumnHit* first, const double* t,
     const int* key, std::size_t n, double fb, int x, int width, Image<float>& disparity,
     Image<float>* depth, PixelHit* hits) {
+  if (n < 4) return 0;  // before any 256-bit work: GCC's exit on this path has no vzeroupper
   std::size_t r = 0;
   for (; r + 4 <= n; r += 4) {
     const __m256d tv = _mm256_loadu_pd(t + r);
