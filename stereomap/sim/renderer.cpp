@@ -201,7 +201,6 @@ __attribute__((target("avx2"))) inline bool same_level(__m256d x, int& level) {
   return all_same(levels4(x), level);
 }
 
-// Four floats at base[i]: scalar loads, which on the CPUs measured beat vgatherdps.
 // The four 32-bit lanes of i, through two 64-bit moves (a store and four loads cost more).
 struct Lanes4 {
   int k[4];
@@ -212,6 +211,7 @@ __attribute__((target("avx2"))) inline Lanes4 lanes4(__m128i i) {
   return {{static_cast<int>(static_cast<std::uint32_t>(k01)), static_cast<int>(k01 >> 32),
            static_cast<int>(static_cast<std::uint32_t>(k23)), static_cast<int>(k23 >> 32)}};
 }
+// Four floats at base[i]: scalar loads, which on the CPU measured beat vgatherdps.
 __attribute__((target("avx2"))) inline __m128 gather4(const float* base, __m128i i) {
   const Lanes4 l = lanes4(i);
   return _mm_setr_ps(base[l.k[0]], base[l.k[1]], base[l.k[2]], base[l.k[3]]);
@@ -235,7 +235,7 @@ __attribute__((target("avx2"))) inline bool next4(__m128i a, __m128i b) {
   return _mm_movemask_epi8(_mm_cmpeq_epi32(_mm_add_epi32(a, _mm_set1_epi32(1)), b)) == 0xffff;
 }
 
-// fast_floor of four doubles through 32-bit integers; false when one is out of that range.
+// fast_floor of four doubles, and as 32-bit integers; false when one is out of that range.
 __attribute__((target("avx2"))) inline bool floor4(__m256d y, __m256d& fy, __m128i& iy) {
   const __m256d sign = _mm256_set1_pd(-0.0);
   if (_mm256_movemask_pd(_mm256_cmp_pd(_mm256_andnot_pd(sign, y), _mm256_set1_pd(2147483647.0),
@@ -290,6 +290,10 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
     const World& w, const View& v, const SampleRay* rows, const double* dz, const Best& b,
     SideInfo& memo, const float* light_column, std::vector<float>& tex_columns, float weight,
     std::size_t r0, std::size_t r1, float* out) {
+  if (memo.overflow) {  // more bands than kept: the material per ray, by the scalar code
+    shade_side_run_scalar(w, v, rows, b, memo, weight, r0, r1, out);
+    return;
+  }
   const Surface& S = *memo.surface;
   const LightMap& light = S.light;
   const __m256d h = _mm256_set1_pd(v.h), t = _mm256_set1_pd(b.t);
@@ -315,7 +319,6 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
       const __m256d z = _mm256_add_pd(h, _mm256_mul_pd(t, d));
       // The material of each ray, as shade_side picks it; four alike or the scalar code.
       int mat = S.material;
-      if (memo.overflow) continue;
       // Band by band, later ones winning: a band over all four lanes makes them alike again;
       // one over some of them, in another material, makes them differ (perhaps until a later
       // band covers them all; otherwise the scalar code takes the four).
@@ -448,8 +451,8 @@ struct PlaneRows {
 
 #ifdef STEREOMAP_SIM_AVX2
 
-// Floor or ceiling rays (`kind`) [r0, r1) of one column (`s`: its ray; `t` and `inv_dz` per
-// row), as shade_plane_ray, four at a time with the same operations in the same order. On a floor
+// Floor or ceiling rays (`kind`) [r0, r1) of one column (`s`: its ray; `t` and the row-only
+// footprint parts `pr` per row), as shade_plane_ray, four at a time with the same operations in the same order. On a floor
 // with patches of other materials, four rays in one material are shaded so too, others by the
 // scalar code.
 __attribute__((target("avx2"))) void shade_plane_run_avx2(
@@ -467,137 +470,133 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
   std::size_t r = r0;
   const bool ceiling = kind == HitKind::kCeiling;
   const bool patches = !ceiling && w.has_floor_patches();  // then each ray's floor material
-  {
-    const Surface& S = ceiling ? w.ceiling : w.floor;
-    int material = ceiling ? w.ceiling.material : w.floor_material(0.0, 0.0);
-    const Texture* tex = &w.textures[static_cast<std::size_t>(material)];
-    const LightMap& light = S.light;
-    const float* texels = tex->level_view(0, 0).texels;  // every level's texels follow these
-    const __m256d sign = _mm256_set1_pd(-0.0);
-    const __m128 wv = _mm_set1_ps(weight), inv_pi = _mm_set1_ps(kInvPi);
-    const __m128i one = _mm_set1_epi32(1);
-    const World::EmitterGrid grid = w.emitter_grid();
-    // The last rip-map level all four rays shared, and its numbers as vectors.
-    int level_u = -1, level_v = -1;
-    __m256d scale_u = _mm256_setzero_pd(), scale_v = scale_u;
-    __m128i width = _mm_setzero_si128(), mv = width, offset = width;
-    for (; r + 4 <= r1; r += 4) {
-      const __m256d tv = _mm256_loadu_pd(t + r);
-      const __m256d px = _mm256_add_pd(_mm256_set1_pd(s.r.o.x), _mm256_mul_pd(tv, _mm256_set1_pd(s.r.d.x)));
-      const __m256d py = _mm256_add_pd(_mm256_set1_pd(s.r.o.y), _mm256_mul_pd(tv, _mm256_set1_pd(s.r.d.y)));
-      // horizontal_footprint, its row-only parts from `pr`
-      const __m256d dtdy = _mm256_loadu_pd(pr.dtdy + r);
-      const __m256d ex = _mm256_add_pd(
-          _mm256_loadu_pd(pr.ax + r),
-          _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_add_pd(_mm256_mul_pd(dtdy, _mm256_set1_pd(s.r.d.x)),
-                                                             _mm256_loadu_pd(pr.bx + r))),
-                        _mm256_set1_pd(dyn)));
-      const __m256d ey = _mm256_add_pd(
-          _mm256_loadu_pd(pr.ay + r),
-          _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_add_pd(_mm256_mul_pd(dtdy, _mm256_set1_pd(s.r.d.y)),
-                                                             _mm256_loadu_pd(pr.by + r))),
-                        _mm256_set1_pd(dyn)));
-      const __m256d sqrt2 = _mm256_set1_pd(1.41421356);
-      if (patches) {  // World::floor_material of each ray: four alike, or the scalar code
-        alignas(32) double xs[4], ys[4];
-        _mm256_store_pd(xs, px);
-        _mm256_store_pd(ys, py);
-        const int m = w.floor_material(xs[0], ys[0]);
-        if (w.floor_material(xs[1], ys[1]) != m || w.floor_material(xs[2], ys[2]) != m ||
-            w.floor_material(xs[3], ys[3]) != m) {
-          scalar_rays(r, r + 4);
-          continue;
-        }
-        if (m != material) {
-          material = m;
-          tex = &w.textures[static_cast<std::size_t>(material)];
-          texels = tex->level_view(0, 0).texels;
-          level_u = level_v = -1;  // the kept level's vectors were the other texture's
-        }
-      }
-      // Each ray's rip-map level (they differ where the footprint crosses a power of two); mostly
-      // the four share one, and the one before.
-      const __m128i lu4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ex, _mm256_set1_pd(tex->inv_u())), sqrt2));
-      const __m128i lv4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ey, _mm256_set1_pd(tex->inv_v())), sqrt2));
-      int lu0 = 0, lv0 = 0;
-      const bool one_level = all_same(lu4, lu0) && all_same(lv4, lv0);
-      if (!one_level) {
-        const Lanes4 lu = lanes4(lu4), lv = lanes4(lv4);
-        Texture::LevelView L[4];
-        for (int l = 0; l < 4; ++l) L[l] = tex->level_view(lu.k[l], lv.k[l]);
-        scale_u = _mm256_setr_pd(L[0].scale_u, L[1].scale_u, L[2].scale_u, L[3].scale_u);
-        scale_v = _mm256_setr_pd(L[0].scale_v, L[1].scale_v, L[2].scale_v, L[3].scale_v);
-        auto lanes = [&](auto field) {
-          return _mm_setr_epi32(static_cast<int>(field(L[0])), static_cast<int>(field(L[1])),
-                                static_cast<int>(field(L[2])), static_cast<int>(field(L[3])));
-        };
-        width = lanes([](const Texture::LevelView& x) { return x.width; });
-        mv = lanes([](const Texture::LevelView& x) { return x.mask_v; });
-        offset = lanes([&](const Texture::LevelView& x) { return x.texels - texels; });
-        level_u = level_v = -1;
-      } else if (lu0 != level_u || lv0 != level_v) {
-        const Texture::LevelView L = tex->level_view(lu0, lv0);
-        scale_u = _mm256_set1_pd(L.scale_u);
-        scale_v = _mm256_set1_pd(L.scale_v);
-        width = _mm_set1_epi32(static_cast<int>(L.width));
-        mv = _mm_set1_epi32(static_cast<int>(L.mask_v));
-        offset = _mm_set1_epi32(static_cast<int>(L.texels - texels));
-        level_u = lu0;
-        level_v = lv0;
-      }
-      const __m256d half = _mm256_set1_pd(0.5);
-      const __m256d xt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(px, _mm256_set1_pd(tex->inv_u())), scale_u), half);
-      const __m256d yt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(py, _mm256_set1_pd(tex->inv_v())), scale_v), half);
-      __m256d fxt, fyt;
-      __m128i ixt, iyt;
-      if (!floor4(xt, fxt, ixt) || !floor4(yt, fyt, iyt)) {
+  const Surface& S = ceiling ? w.ceiling : w.floor;
+  int material = ceiling ? w.ceiling.material : w.floor_material(0.0, 0.0);
+  const Texture* tex = &w.textures[static_cast<std::size_t>(material)];
+  const LightMap& light = S.light;
+  const float* texels = tex->level_view(0, 0).texels;  // every level's texels follow these
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  const __m128 wv = _mm_set1_ps(weight), inv_pi = _mm_set1_ps(kInvPi);
+  const __m128i one = _mm_set1_epi32(1);
+  const World::EmitterGrid grid = w.emitter_grid();
+  // The last rip-map level all four rays shared, and its numbers as vectors.
+  int level_u = -1, level_v = -1;
+  __m256d scale_u = _mm256_setzero_pd(), scale_v = scale_u;
+  __m128i width = _mm_setzero_si128(), mv = width, offset = width;
+  for (; r + 4 <= r1; r += 4) {
+    const __m256d tv = _mm256_loadu_pd(t + r);
+    const __m256d px = _mm256_add_pd(_mm256_set1_pd(s.r.o.x), _mm256_mul_pd(tv, _mm256_set1_pd(s.r.d.x)));
+    const __m256d py = _mm256_add_pd(_mm256_set1_pd(s.r.o.y), _mm256_mul_pd(tv, _mm256_set1_pd(s.r.d.y)));
+    // horizontal_footprint, its row-only parts from `pr`
+    const __m256d dtdy = _mm256_loadu_pd(pr.dtdy + r);
+    const __m256d ex = _mm256_add_pd(
+        _mm256_loadu_pd(pr.ax + r),
+        _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_add_pd(_mm256_mul_pd(dtdy, _mm256_set1_pd(s.r.d.x)),
+                                                           _mm256_loadu_pd(pr.bx + r))),
+                      _mm256_set1_pd(dyn)));
+    const __m256d ey = _mm256_add_pd(
+        _mm256_loadu_pd(pr.ay + r),
+        _mm256_mul_pd(_mm256_andnot_pd(sign, _mm256_add_pd(_mm256_mul_pd(dtdy, _mm256_set1_pd(s.r.d.y)),
+                                                           _mm256_loadu_pd(pr.by + r))),
+                      _mm256_set1_pd(dyn)));
+    const __m256d sqrt2 = _mm256_set1_pd(1.41421356);
+    if (patches) {  // World::floor_material of each ray: four alike, or the scalar code
+      alignas(32) double xs[4], ys[4];
+      _mm256_store_pd(xs, px);
+      _mm256_store_pd(ys, py);
+      const int m = w.floor_material(xs[0], ys[0]);
+      if (w.floor_material(xs[1], ys[1]) != m || w.floor_material(xs[2], ys[2]) != m ||
+          w.floor_material(xs[3], ys[3]) != m) {
         scalar_rays(r, r + 4);
         continue;
       }
-      const __m128i mu = _mm_sub_epi32(width, one);
-      const __m128i x0 = _mm_and_si128(ixt, mu), x1 = _mm_and_si128(_mm_add_epi32(ixt, one), mu);
-      const __m128i y0 = _mm_and_si128(iyt, mv), y1 = _mm_and_si128(_mm_add_epi32(iyt, one), mv);
-      const __m128 albedo = bilinear4(
-          texels, _mm_add_epi32(_mm_mullo_epi32(y0, width), offset),
-          _mm_add_epi32(_mm_mullo_epi32(y1, width), offset), x0, x1,
-          _mm256_cvtpd_ps(_mm256_sub_pd(xt, fxt)), _mm256_cvtpd_ps(_mm256_sub_pd(yt, fyt)));
-      __m128i lx0, lx1, ly0, ly1;
-      __m128 lax, lay;
-      light_axis(px, light.u0, light.inv_su, light.nu, lx0, lx1, lax);
-      light_axis(py, light.v0, light.inv_sv, light.nv, ly0, ly1, lay);
-      const __m128i nu = _mm_set1_epi32(light.nu);
-      const __m128 irr = bilinear4(light.lux.data(), _mm_mullo_epi32(ly0, nu), _mm_mullo_epi32(ly1, nu),
-                                   lx0, lx1, lax, lay);
-      __m128 value = _mm_mul_ps(_mm_mul_ps(albedo, irr), inv_pi);
-      if (ceiling && grid.w > 0) {  // a light fixture's own luminance where a ray sees one
-        // emitted()'s cell of each ray, the same arithmetic; only rays in occupied cells ask it.
-        const __m256d cell = _mm256_set1_pd(grid.cell_mm);
-        const __m256d fx = _mm256_floor_pd(_mm256_div_pd(_mm256_sub_pd(px, _mm256_set1_pd(grid.origin.x)), cell));
-        const __m256d fy = _mm256_floor_pd(_mm256_div_pd(_mm256_sub_pd(py, _mm256_set1_pd(grid.origin.y)), cell));
-        const __m256d zero = _mm256_setzero_pd();
-        const __m256d inside = _mm256_and_pd(
-            _mm256_and_pd(_mm256_cmp_pd(fx, zero, _CMP_GE_OQ), _mm256_cmp_pd(fy, zero, _CMP_GE_OQ)),
-            _mm256_and_pd(_mm256_cmp_pd(fx, _mm256_set1_pd(grid.w), _CMP_LT_OQ),
-                          _mm256_cmp_pd(fy, _mm256_set1_pd(grid.h), _CMP_LT_OQ)));
-        if (int m = _mm256_movemask_pd(inside); m != 0) {
-          const Lanes4 ix = lanes4(_mm256_cvttpd_epi32(fx)), iy = lanes4(_mm256_cvttpd_epi32(fy));
-          alignas(32) double xs[4], ys[4];
-          _mm256_store_pd(xs, px);
-          _mm256_store_pd(ys, py);
-          alignas(16) float e[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-          for (int l = 0; l < 4; ++l) {
-            if (((m >> l) & 1) != 0 &&
-                grid.occupied[static_cast<std::size_t>(iy.k[l]) * static_cast<std::size_t>(grid.w) +
-                              static_cast<std::size_t>(ix.k[l])] != 0) {
-              e[l] = w.emitted(xs[l], ys[l]);
-            }
-          }
-          const __m128 ev = _mm_load_ps(e);
-          value = _mm_blendv_ps(value, ev, _mm_cmpgt_ps(ev, _mm_setzero_ps()));
-        }
+      if (m != material) {
+        material = m;
+        tex = &w.textures[static_cast<std::size_t>(material)];
+        texels = tex->level_view(0, 0).texels;
+        level_u = level_v = -1;  // the kept level's vectors were the other texture's
       }
-      _mm_storeu_ps(out + r, _mm_mul_ps(wv, value));
     }
+    // Each ray's rip-map level (they differ where the footprint crosses a power of two); mostly
+    // the four share one, and the one before.
+    const __m128i lu4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ex, _mm256_set1_pd(tex->inv_u())), sqrt2));
+    const __m128i lv4 = levels4(_mm256_mul_pd(_mm256_mul_pd(ey, _mm256_set1_pd(tex->inv_v())), sqrt2));
+    int lu0 = 0, lv0 = 0;
+    const bool one_level = all_same(lu4, lu0) && all_same(lv4, lv0);
+    if (!one_level) {
+      const Lanes4 lu = lanes4(lu4), lv = lanes4(lv4);
+      Texture::LevelView L[4];
+      for (int l = 0; l < 4; ++l) L[l] = tex->level_view(lu.k[l], lv.k[l]);
+      scale_u = _mm256_setr_pd(L[0].scale_u, L[1].scale_u, L[2].scale_u, L[3].scale_u);
+      scale_v = _mm256_setr_pd(L[0].scale_v, L[1].scale_v, L[2].scale_v, L[3].scale_v);
+      auto lanes = [&](auto field) {
+        return _mm_setr_epi32(static_cast<int>(field(L[0])), static_cast<int>(field(L[1])),
+                              static_cast<int>(field(L[2])), static_cast<int>(field(L[3])));
+      };
+      width = lanes([](const Texture::LevelView& x) { return x.width; });
+      mv = lanes([](const Texture::LevelView& x) { return x.mask_v; });
+      offset = lanes([&](const Texture::LevelView& x) { return x.texels - texels; });
+      level_u = level_v = -1;
+    } else if (lu0 != level_u || lv0 != level_v) {
+      const Texture::LevelView L = tex->level_view(lu0, lv0);
+      scale_u = _mm256_set1_pd(L.scale_u);
+      scale_v = _mm256_set1_pd(L.scale_v);
+      width = _mm_set1_epi32(static_cast<int>(L.width));
+      mv = _mm_set1_epi32(static_cast<int>(L.mask_v));
+      offset = _mm_set1_epi32(static_cast<int>(L.texels - texels));
+      level_u = lu0;
+      level_v = lv0;
+    }
+    const __m256d half = _mm256_set1_pd(0.5);
+    const __m256d xt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(px, _mm256_set1_pd(tex->inv_u())), scale_u), half);
+    const __m256d yt = _mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(py, _mm256_set1_pd(tex->inv_v())), scale_v), half);
+    __m256d fxt, fyt;
+    __m128i ixt, iyt;
+    if (!floor4(xt, fxt, ixt) || !floor4(yt, fyt, iyt)) {
+      scalar_rays(r, r + 4);
+      continue;
+    }
+    const __m128i mu = _mm_sub_epi32(width, one);
+    const __m128i x0 = _mm_and_si128(ixt, mu), x1 = _mm_and_si128(_mm_add_epi32(ixt, one), mu);
+    const __m128i y0 = _mm_and_si128(iyt, mv), y1 = _mm_and_si128(_mm_add_epi32(iyt, one), mv);
+    const __m128 albedo = bilinear4(
+        texels, _mm_add_epi32(_mm_mullo_epi32(y0, width), offset),
+        _mm_add_epi32(_mm_mullo_epi32(y1, width), offset), x0, x1,
+        _mm256_cvtpd_ps(_mm256_sub_pd(xt, fxt)), _mm256_cvtpd_ps(_mm256_sub_pd(yt, fyt)));
+    __m128i lx0, lx1, ly0, ly1;
+    __m128 lax, lay;
+    light_axis(px, light.u0, light.inv_su, light.nu, lx0, lx1, lax);
+    light_axis(py, light.v0, light.inv_sv, light.nv, ly0, ly1, lay);
+    const __m128i nu = _mm_set1_epi32(light.nu);
+    const __m128 irr = bilinear4(light.lux.data(), _mm_mullo_epi32(ly0, nu), _mm_mullo_epi32(ly1, nu),
+                                 lx0, lx1, lax, lay);
+    __m128 value = _mm_mul_ps(_mm_mul_ps(albedo, irr), inv_pi);
+    if (ceiling && grid.w > 0) {  // a light fixture's own luminance where a ray sees one
+      // emitted()'s cell of each ray, the same arithmetic; only rays in occupied cells ask it.
+      const __m256d cell = _mm256_set1_pd(grid.cell_mm);
+      const __m256d fx = _mm256_floor_pd(_mm256_div_pd(_mm256_sub_pd(px, _mm256_set1_pd(grid.origin.x)), cell));
+      const __m256d fy = _mm256_floor_pd(_mm256_div_pd(_mm256_sub_pd(py, _mm256_set1_pd(grid.origin.y)), cell));
+      const __m256d zero = _mm256_setzero_pd();
+      const __m256d inside = _mm256_and_pd(
+          _mm256_and_pd(_mm256_cmp_pd(fx, zero, _CMP_GE_OQ), _mm256_cmp_pd(fy, zero, _CMP_GE_OQ)),
+          _mm256_and_pd(_mm256_cmp_pd(fx, _mm256_set1_pd(grid.w), _CMP_LT_OQ),
+                        _mm256_cmp_pd(fy, _mm256_set1_pd(grid.h), _CMP_LT_OQ)));
+      if (int m = _mm256_movemask_pd(inside); m != 0) {
+        const Lanes4 ix = lanes4(_mm256_cvttpd_epi32(fx)), iy = lanes4(_mm256_cvttpd_epi32(fy));
+        alignas(32) double xs[4], ys[4];
+        _mm256_store_pd(xs, px);
+        _mm256_store_pd(ys, py);
+        alignas(16) float e[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+        for (int l = 0; l < 4; ++l) {
+          if (((m >> l) & 1) != 0 && w.emitter_in_cell(ix.k[l], iy.k[l])) {
+            e[l] = w.emitted(xs[l], ys[l]);
+          }
+        }
+        const __m128 ev = _mm_load_ps(e);
+        value = _mm_blendv_ps(value, ev, _mm_cmpgt_ps(ev, _mm_setzero_ps()));
+      }
+    }
+    _mm_storeu_ps(out + r, _mm_mul_ps(wv, value));
   }
   scalar_rays(r, r1);
 }
@@ -681,8 +680,7 @@ void walk_column_scalar(const World& w, const View& v, SampleRay s, const Render
 
 #ifdef STEREOMAP_SIM_AVX2
 // walk_column_scalar four rows at a time: World::enter and the comparisons of consider, lane by
-// lane, with std::max and std::min as their own compares and blends (so even the sign of a zero
-// is the same). A lane that nearest_in_column would have stopped on can take no later crossing
+// lane, to the bit. A lane that nearest_in_column would have stopped on can take no later crossing
 // (each starts at or beyond its t_in > the lane's best t >= 0), so the four go on until all
 // four would have stopped. `lists` holds the crossings' numbers as the walk needs them: four
 // rising rays need only test those a rising ray can enter, four falling ones likewise (the others
@@ -700,8 +698,9 @@ __attribute__((target("avx2"))) void walk_column_avx2(
     const __m256d up = _mm256_cmp_pd(d, zero, _CMP_GT_OQ);
     const __m256d flat = _mm256_cmp_pd(d, zero, _CMP_EQ_OQ);  // level rays: none in the default rig
     const bool any_flat = _mm256_movemask_pd(flat) != 0;
+    const __m256d down = _mm256_cmp_pd(d, zero, _CMP_LT_OQ);
     const int rising = _mm256_movemask_pd(up);
-    const int falling = _mm256_movemask_pd(_mm256_cmp_pd(d, zero, _CMP_LT_OQ));
+    const int falling = _mm256_movemask_pd(down);
     const Renderer::WalkCrossing* geo = lists.all;
     std::size_t count = lists.n_all;
     if (rising == 0xf) {
@@ -733,7 +732,7 @@ __attribute__((target("avx2"))) void walk_column_avx2(
       }
       lo = _mm256_max_pd(zero, lo);
       __m256d ok = _mm256_cmp_pd(lo, hi, _CMP_LE_OQ);
-      if (any_flat && g.flat_miss) ok = _mm256_andnot_pd(flat, ok);
+      if (any_flat && (g.zb > 0.0 || g.zt < 0.0)) ok = _mm256_andnot_pd(flat, ok);  // h outside
       const __m256d pi = _mm256_set1_pd(g.prism);
       const __m256d better = _mm256_or_pd(
           _mm256_cmp_pd(lo, bt, _CMP_LT_OQ),
@@ -747,8 +746,7 @@ __attribute__((target("avx2"))) void walk_column_avx2(
     // World::enter's kind: the side where the entry is the footprint's, else top or bottom.
     const __m256d face = _mm256_blendv_pd(
         _mm256_blendv_pd(_mm256_set1_pd(static_cast<double>(HitKind::kBottom)),
-                         _mm256_set1_pd(static_cast<double>(HitKind::kTop)),
-                         _mm256_cmp_pd(d, zero, _CMP_LT_OQ)),
+                         _mm256_set1_pd(static_cast<double>(HitKind::kTop)), down),
         _mm256_set1_pd(static_cast<double>(HitKind::kSide)), bside);
     const __m256d kind = _mm256_blendv_pd(_mm256_loadu_pd(start_kind + r), face,
                                           _mm256_cmp_pd(bidx, zero, _CMP_GE_OQ));
@@ -876,7 +874,7 @@ __attribute__((target("avx2"))) inline __m128 normal4(const float* knots, __m128
   pairs4(knots, i, t0, t1);  // knots i and i + 1 (i <= 4095, the table has 4097)
   return _mm_add_ps(t0, _mm_mul_ps(f, _mm_sub_ps(t1, t0)));
 }
-// The sensor model of Renderer::apply_sensor for pixels [x0, x1) of one row, four at a time,
+// The sensor model of Renderer::apply_sensor for pixels [0, x1) of one row, four at a time,
 // with its operations in its order; returns where it stopped (the rest is left to the caller).
 __attribute__((target("avx2"))) int sensor_row_avx2(const float* L, std::uint8_t* o, int x1,
                                                     std::uint64_t row_base, float k, float full,
@@ -1187,7 +1185,6 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
           const double zb = p.z_bottom - v.h, zt = p.z_top - v.h;
           if ((list == 1 && zt < 0.0) || (list == 2 && zb > 0.0)) continue;
           walk_crossings_.push_back({h.c.t_in, h.c.t_out, zb, zt, static_cast<double>(h.prism),
-                                     v.h < p.z_bottom || v.h > p.z_top,
                                      static_cast<double>(k - k0)});
         }
         walk_start_[3 * ci + static_cast<std::size_t>(list) + 1] = walk_crossings_.size();

@@ -113,12 +113,10 @@ class Renderer {
     int prism;
   };
   // A column's crossing as the vectorised walk reads it: entry and exit, the prism's bottom and
-  // top relative to the camera, its index, whether a level ray misses it (camera height outside
-  // the prism's), and its place in the column's list.
+  // top relative to the camera (a level ray misses it unless zb <= 0 <= zt), its index, and its
+  // place in the column's list.
   struct WalkCrossing {
-    double t_in, t_out, zb, zt, prism;
-    bool flat_miss;
-    double index;
+    double t_in, t_out, zb, zt, prism, index;
   };
   // One column's crossings for the vectorised walk: all of them, those a rising ray can enter
   // (top not below the camera) and those a falling one can (bottom not above it).

@@ -304,7 +304,8 @@ TEST(World, EveryEmittingPointIsInAnOccupiedCellOfTheEmitterGrid) {
         const double fx = std::floor((x - g.origin.x) / g.cell_mm);
         const double fy = std::floor((y - g.origin.y) / g.cell_mm);
         ASSERT_TRUE(fx >= 0 && fy >= 0 && fx < g.w && fy < g.h) << name << " " << x << " " << y;
-        EXPECT_NE(g.occupied[static_cast<std::size_t>(fy * g.w + fx)], 0) << name << " " << x;
+        EXPECT_TRUE((*world)->emitter_in_cell(static_cast<int>(fx), static_cast<int>(fy)))
+            << name << " " << x;
       }
     }
     EXPECT_GT(emitting, 0) << name;

@@ -253,8 +253,6 @@ void World::build_emitter_grid(const Scene& scene) {
       for (int i = i0; i <= i1; ++i)
         em_cells_[static_cast<std::size_t>(j * em_w_ + i)].push_back(static_cast<int>(k));
   }
-  em_occupied_.resize(em_cells_.size());
-  for (std::size_t c = 0; c < em_cells_.size(); ++c) em_occupied_[c] = em_cells_[c].empty() ? 0 : 1;
 }
 
 float World::emitted(double x, double y) const {

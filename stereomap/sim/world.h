@@ -199,17 +199,20 @@ class World {
   /// Luminance of a ceiling fixture at (x, y), or 0.
   [[nodiscard]] float emitted(double x, double y) const;
   /// The grid emitted() looks fixtures up in: cell (i, j) spans origin + cell_mm·[i, i + 1) ×
-  /// [j, j + 1); `occupied` (w·h, row-major) says which cells any fixture overlaps. emitted() is
-  /// 0 outside the grid and in unoccupied cells, so a vectorised caller may skip those.
+  /// [j, j + 1). emitted() is 0 outside the grid and in cells no fixture overlaps
+  /// (emitter_in_cell), so a vectorised caller may skip those.
   struct EmitterGrid {
     Point2 origin;
     double cell_mm = 1.0;
     int w = 0, h = 0;
-    const std::uint8_t* occupied = nullptr;
   };
   [[nodiscard]] EmitterGrid emitter_grid() const {
-    return {em_origin_, em_cell_mm_, em_cells_.empty() ? 0 : em_w_, em_cells_.empty() ? 0 : em_h_,
-            em_occupied_.data()};
+    return {em_origin_, em_cell_mm_, em_cells_.empty() ? 0 : em_w_, em_cells_.empty() ? 0 : em_h_};
+  }
+  /// Whether any fixture overlaps cell (i, j) of emitter_grid(), which must hold it.
+  [[nodiscard]] bool emitter_in_cell(int i, int j) const {
+    return !em_cells_[static_cast<std::size_t>(j) * static_cast<std::size_t>(em_w_) +
+                      static_cast<std::size_t>(i)].empty();
   }
 
   std::vector<Point2> vertices;
@@ -252,7 +255,6 @@ class World {
   Point2 em_origin_;
   int em_w_ = 0, em_h_ = 0;
   std::vector<std::vector<int>> em_cells_;
-  std::vector<std::uint8_t> em_occupied_;  // per cell: em_cells_ not empty
 };
 
 inline FootprintCrossing World::cross(const Prism& p, const Ray2& r) const {
