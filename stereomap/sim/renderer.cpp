@@ -347,22 +347,11 @@ __attribute__((target("avx2"))) void shade_side_run_avx2(
       int lv = 0;
       if (!same_level(x, lv)) continue;
       if (memo.profile_material != mat || memo.profile_level != lv) {
-        // This face's texture column at (u, level): each texel row's u half of the bilinear
-        // lookup, as Texture::sample_v computes it, eight at a time.
+        // This face's texture column at (u, level), the u half of each texel row's lookup done.
         const Texture::LevelView L = tex.level_view(memo.tex_column.lu, lv);
-        const std::int64_t height = L.mask_v + 1;
-        const float* c0 = L.columns + memo.tex_column.x0 * height;
-        const float* c1 = L.columns + memo.tex_column.x1 * height;
         memo.profile = tex_columns.size();
-        tex_columns.resize(memo.profile + static_cast<std::size_t>(height));
-        float* p = tex_columns.data() + memo.profile;
-        const float a = memo.tex_column.ax;
-        std::int64_t k = 0;
-        for (; k + 8 <= height; k += 8) {
-          const __m256 v0 = _mm256_loadu_ps(c0 + k), v1 = _mm256_loadu_ps(c1 + k);
-          _mm256_storeu_ps(p + k, _mm256_add_ps(v0, _mm256_mul_ps(_mm256_set1_ps(a), _mm256_sub_ps(v1, v0))));
-        }
-        for (; k < height; ++k) p[k] = c0[k] + a * (c1[k] - c0[k]);
+        tex_columns.resize(memo.profile + static_cast<std::size_t>(Texture::rows_at(lv)));
+        tex.u_half_column(memo.tex_column, lv, tex_columns.data() + memo.profile);
         memo.profile_material = mat;
         memo.profile_level = lv;
         memo.profile_scale_v = L.scale_v;
@@ -1294,14 +1283,10 @@ void Renderer::trace(const View& v, const std::vector<double>& xs, const std::ve
           SideInfo& memo = memos[key_crossing(key)];
           if (!memo.ready) {
             memo = side_info(w, v, s, b, dxn, dyn);
-            // The light map's column at this u, each row's u half of the bilinear lookup as
-            // LightMap::sample_v computes it.
-            const LightMap& lm = memo.surface->light;
-            memo.light_column = light_columns_.size();
-            for (int iy = 0; iy < lm.nv; ++iy) {
-              const float* lux = lm.lux.data() + static_cast<std::ptrdiff_t>(iy) * lm.nu;
-              light_columns_.push_back(lux[memo.light.ix] +
-                                       memo.light.ax * (lux[memo.light.ix1] - lux[memo.light.ix]));
+            if (simd_) {  // the light map's column at this u, for the vectorised runs
+              const LightMap& lm = memo.surface->light;
+              memo.light_column = light_columns_.size();
+              for (int iy = 0; iy < lm.nv; ++iy) light_columns_.push_back(lm.u_half(memo.light, iy));
             }
           }
           shade_side_run(w, v, row_rays_.data(), row_dz_.data(), b, memo,

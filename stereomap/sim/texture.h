@@ -64,12 +64,22 @@ class Texture {
     const auto iy = static_cast<std::int64_t>(fy);
     const float ay = static_cast<float>(y - fy);
     const std::int64_t y0 = iy & L.mask_v, y1 = (iy + 1) & L.mask_v;
-    const float* base = columns_.data() + L.offset;
-    const float* c0 = base + c.x0 * (L.mask_v + 1);
-    const float* c1 = base + c.x1 * (L.mask_v + 1);
-    const float top = c0[y0] + c.ax * (c1[y0] - c0[y0]);
-    const float bot = c0[y1] + c.ax * (c1[y1] - c0[y1]);
+    const float* c0 = columns_.data() + L.offset + c.x0 * (L.mask_v + 1);
+    const float* c1 = columns_.data() + L.offset + c.x1 * (L.mask_v + 1);
+    const float top = u_half(c0, c1, c.ax, y0);
+    const float bot = u_half(c0, c1, c.ax, y1);
     return top + ay * (bot - top);
+  }
+  /// Texel rows at level lv (along v).
+  [[nodiscard]] static std::int64_t rows_at(int lv) { return kSize >> lv; }
+  /// The u half of sample_v's lookup on every texel row of column c at level (c.lu, lv), into
+  /// out[0, rows_at(lv)): what sample_v then interpolates along v.
+  void u_half_column(const UColumn& c, int lv, float* out) const {
+    const Level& L = levels_[static_cast<std::size_t>(c.lu * (kLog2Size + 1) + lv)];
+    const std::int64_t h = L.mask_v + 1;
+    const float* c0 = columns_.data() + L.offset + c.x0 * h;
+    const float* c1 = columns_.data() + L.offset + c.x1 * h;
+    for (std::int64_t y = 0; y < h; ++y) out[y] = u_half(c0, c1, c.ax, y);
   }
   /// Bilinear albedo at (u, v) mm from rip-map level (lu, lv); the tile wraps. The same value
   /// as sample_v at u's column, read from the row-major levels.
@@ -89,18 +99,15 @@ class Texture {
     return top + ay * (bot - top);
   }
 
-  /// Rip-map level (lu, lv) for the vectorised lookups: `texels` row-major (as sample reads
-  /// it), `columns` column-major (as sample_v reads it, height mask_v + 1).
+  /// Rip-map level (lu, lv) as sample reads it (row-major), for the vectorised lookups.
   struct LevelView {
     const float* texels;
-    const float* columns;
     std::int64_t width, mask_v;  // u wraps with width - 1
     double scale_u, scale_v;
   };
   [[nodiscard]] LevelView level_view(int lu, int lv) const {
     const Level& L = levels_[static_cast<std::size_t>(lu * (kLog2Size + 1) + lv)];
-    return {storage_.data() + L.offset, columns_.data() + L.offset, L.width, L.mask_v,
-            L.scale_u, L.scale_v};
+    return {storage_.data() + L.offset, L.width, L.mask_v, L.scale_u, L.scale_v};
   }
   [[nodiscard]] double inv_u() const { return inv_u_; }
   [[nodiscard]] double inv_v() const { return inv_v_; }
@@ -112,6 +119,10 @@ class Texture {
 
  private:
   Texture() = default;
+  // Row y's u half between the column-major texel columns c0 and c1.
+  static float u_half(const float* c0, const float* c1, float ax, std::int64_t y) {
+    return c0[y] + ax * (c1[y] - c0[y]);
+  }
   struct Level {
     std::size_t offset = 0;  // into storage_
     std::int64_t width = 0;

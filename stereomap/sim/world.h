@@ -81,16 +81,18 @@ struct LightMap {
     int iy = -1;
     float top = 0.0f, bot = 0.0f;
   };
+  /// The u half of the bilinear lookup on grid row iy: what sample_v interpolates along v.
+  [[nodiscard]] float u_half(const UColumn& c, int iy) const {
+    const float* r = lux.data() + static_cast<std::ptrdiff_t>(iy) * nu;
+    return r[c.ix] + c.ax * (r[c.ix1] - r[c.ix]);
+  }
   [[nodiscard]] float sample_v(const UColumn& c, double v, VCache& cache) const {
     double y = (v - v0) * inv_sv;
     y = y < 0.0 ? 0.0 : (y > nv - 1 ? nv - 1 : y);
     const int iy = std::min(static_cast<int>(y), std::max(nv - 2, 0));
     if (iy != cache.iy) {
-      const int iy1 = std::min(iy + 1, nv - 1);
-      const float* r0 = lux.data() + static_cast<std::ptrdiff_t>(iy) * nu;
-      const float* r1 = lux.data() + static_cast<std::ptrdiff_t>(iy1) * nu;
-      cache.top = r0[c.ix] + c.ax * (r0[c.ix1] - r0[c.ix]);
-      cache.bot = r1[c.ix] + c.ax * (r1[c.ix1] - r1[c.ix]);
+      cache.top = u_half(c, iy);
+      cache.bot = u_half(c, std::min(iy + 1, nv - 1));
       cache.iy = iy;
     }
     const auto ay = static_cast<float>(y - iy);
