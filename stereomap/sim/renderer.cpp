@@ -428,6 +428,19 @@ inline float shade_plane_ray(const World& w, const View& v, const SampleRay& s, 
   return weight * shade_horizontal(w, v, s, b, p, w.ceiling, w.ceiling.material, dxn, dyn);
 }
 
+// Floor or ceiling rays [r0, r1) of one column (`s`: its ray, each row's slope from `rows` and
+// t from `t`), weighted, into out[r0, r1), one by one.
+void shade_plane_rays(const World& w, const View& v, const SampleRay& s, const SampleRay* rows,
+                      const double* t, HitKind kind, float weight, double dxn, double dyn,
+                      std::size_t r0, std::size_t r1, float* out) {
+  for (std::size_t r = r0; r < r1; ++r) {
+    SampleRay sq = s;
+    sq.dz = rows[r].dz;
+    sq.inv_dz = rows[r].inv_dz;
+    out[r] = shade_plane_ray(w, v, sq, t[r], kind, weight, dxn, dyn);
+  }
+}
+
 // The parts of a floor or ceiling ray's texture footprint (shade_horizontal) that depend on its
 // row only, computed once per view: ex = ax + |dtdy·d.x + bx|·dyn, ey likewise.
 struct PlaneRows {
@@ -449,12 +462,7 @@ __attribute__((target("avx2"))) void shade_plane_run_avx2(
     const PlaneRows& pr, HitKind kind, float weight, double dxn, double dyn, std::size_t r0,
     std::size_t r1, float* out) {
   auto scalar_rays = [&](std::size_t from, std::size_t to) {
-    for (std::size_t q = from; q < to; ++q) {
-      SampleRay sq = s;
-      sq.dz = rows[q].dz;
-      sq.inv_dz = rows[q].inv_dz;
-      out[q] = shade_plane_ray(w, v, sq, t[q], kind, weight, dxn, dyn);
-    }
+    shade_plane_rays(w, v, s, rows, t, kind, weight, dxn, dyn, from, to, out);
   };
   std::size_t r = r0;
   const bool ceiling = kind == HitKind::kCeiling;
@@ -603,12 +611,7 @@ void shade_plane_run(const World& w, const View& v, const SampleRay& s, const Sa
 #endif
   (void)pr;
   (void)simd;
-  for (std::size_t r = r0; r < r1; ++r) {
-    SampleRay sq = s;
-    sq.dz = rows[r].dz;
-    sq.inv_dz = rows[r].inv_dz;
-    out[r] = shade_plane_ray(w, v, sq, t[r], kind, weight, dxn, dyn);
-  }
+  shade_plane_rays(w, v, s, rows, t, kind, weight, dxn, dyn, r0, r1, out);
 }
 
 // Weighted radiance of rays [r0, r1) of one column of a level camera, which all hit the wall face
