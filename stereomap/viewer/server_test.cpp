@@ -13,6 +13,8 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+
+#include <atomic>
 #include <httplib.h>
 
 #include "stereomap/viewer/assets.h"
@@ -427,9 +429,13 @@ TEST_F(ViewerServer, LimitsOpenStreamsAndStopEndsThem) {
   o.max_event_streams = 1;
   const int port = start(live, o).port();
   std::vector<SseEvent> first;
+  std::atomic<int> frames_seen{0};
   std::thread holder([&] {
     // Reads until the server goes away: stop() below must end this stream.
-    first = read_stream(port, "/live/events", {}, [](const auto&) { return false; });
+    first = read_stream(port, "/live/events", {}, [&](const std::vector<SseEvent>& e) {
+      frames_seen = count_frames(e);
+      return false;
+    });
   });
   for (int k = 0; k < 500 && live->stats().subscribers == 0; ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -439,6 +445,10 @@ TEST_F(ViewerServer, LimitsOpenStreamsAndStopEndsThem) {
   EXPECT_EQ(second.status, 503);
   EXPECT_EQ(second.header("Retry-After"), "5");
   live->push_frame(test_frame(0));
+  // The frame reaches the reader before the server stops (stop() does not wait for it to).
+  for (int k = 0; k < 500 && frames_seen == 0; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
   server_->stop();
   holder.join();
   EXPECT_EQ(count_frames(first), 1);
