@@ -67,7 +67,10 @@ void BM_Pipeline(benchmark::State& state, stereo::MatcherKind kind) {
   auto config = *pipeline::preset("default");
   config.matcher.kind = kind;
   // OpenCV's matchers need D a multiple of 16 (they then search 0..D-1).
-  config.matcher.max_disparity = kind == stereo::MatcherKind::kBirchfieldTomasi ? d : (d + 15) / 16 * 16;
+  const bool ours = kind == stereo::MatcherKind::kBirchfieldTomasi ||
+                    kind == stereo::MatcherKind::kSemiGlobal;
+  config.matcher.max_disparity = ours ? d : (d + 15) / 16 * 16;
+  config.matcher.sgm.threads = 1;
   auto p = pipeline::Pipeline::create(config, f.rig, f.mount);
   if (!p) {
     state.SkipWithError(p.status().message().c_str());
@@ -83,6 +86,8 @@ void BM_Pipeline(benchmark::State& state, stereo::MatcherKind kind) {
   state.SetItemsProcessed(state.iterations());  // items = frames: items_per_second is fps
 }
 
+BENCHMARK_CAPTURE(BM_Pipeline, sgm, stereo::MatcherKind::kSemiGlobal)
+    ->Args({320, 20})->Args({320, 48})->Args({640, 64})->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Pipeline, bt, stereo::MatcherKind::kBirchfieldTomasi)
     ->Args({320, 20})->Args({640, 64})->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Pipeline, opencv_bm, stereo::MatcherKind::kOpenCvBM)

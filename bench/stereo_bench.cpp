@@ -1,6 +1,9 @@
-// BM_Disparity: our Birchfield–Tomasi matcher against OpenCV's StereoBM and StereoSGBM in the
-// same run, single-threaded, on the Aloe pair (opencv-doc) resized to the benchmark size.
-// Items processed = disparity evaluations: W·H·(D+1) for bt, W·H·numDisparities for OpenCV.
+// BM_Disparity: our semi-global and Birchfield–Tomasi matchers against OpenCV's StereoBM and
+// StereoSGBM in the same run, single-threaded unless the name says `threads2`, on the Aloe pair
+// (opencv-doc) resized to the benchmark size. Items processed = disparity evaluations:
+// W·H·(D+1) for sgm and bt, W·H·numDisparities for OpenCV. The sgm cases run its full default
+// chain (8 paths, checks, median, speckles, fill); sgbm_hh is OpenCV's 8-path mode (MODE_HH),
+// the one that matches our path count, and sgbm its default 5-path single pass.
 //   build/bin/stereo_bench --benchmark_min_time=0.2 --benchmark_repetitions=3
 
 #include <benchmark/benchmark.h>
@@ -42,7 +45,7 @@ const Pair& aloe(int width, int height) {
 }
 
 void BM_Disparity(benchmark::State& state, MatcherKind kind, int width, int height,
-                  int max_disparity) {
+                  int max_disparity, int threads, bool eight_paths) {
   const Pair& pair = aloe(width, height);
   if (pair.left.empty()) {
     state.SkipWithError("Aloe pair not found (install opencv-doc)");
@@ -51,6 +54,8 @@ void BM_Disparity(benchmark::State& state, MatcherKind kind, int width, int heig
   stereomap::stereo::MatcherOptions options;
   options.kind = kind;
   options.max_disparity = max_disparity;
+  options.sgm.threads = threads;
+  if (eight_paths) options.sgbm.mode = stereomap::stereo::SgbmMode::kEightPaths;
   auto matcher = stereomap::stereo::create_matcher(options);
   if (!matcher) {
     state.SkipWithError(matcher.status().message().c_str());
@@ -68,7 +73,7 @@ void BM_Disparity(benchmark::State& state, MatcherKind kind, int width, int heig
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
   }
-  const long levels = kind == MatcherKind::kBirchfieldTomasi
+  const long levels = kind == MatcherKind::kBirchfieldTomasi || kind == MatcherKind::kSemiGlobal
                           ? max_disparity + 1
                           : stereomap::stereo::opencv_num_disparities(max_disparity);
   state.SetItemsProcessed(state.iterations() * static_cast<long>(width) * height * levels);
@@ -82,6 +87,8 @@ void register_all() {
     int width;
     int height;
     int max_disparity;
+    int threads = 1;
+    bool eight_paths = false;
   };
   // The thesis's size with its D = 20 (OpenCV needs a multiple of 16: 32), and VGA with D = 64.
   const Case cases[] = {
@@ -95,10 +102,22 @@ void register_all() {
       {"bt/427x370/D70", MatcherKind::kBirchfieldTomasi, 427, 370, 70},
       {"opencv_bm/427x370/D70", MatcherKind::kOpenCvBM, 427, 370, 70},
       {"opencv_sgbm/427x370/D70", MatcherKind::kOpenCvSGBM, 427, 370, 70},
+      // The semi-global matcher's targets (docs/performance.md): VGA with D = 128, one and two
+      // threads, beside OpenCV SGBM's 5- and 8-path modes; the thesis's size; 1280×1024.
+      {"sgm/320x240/D48", MatcherKind::kSemiGlobal, 320, 240, 48},
+      {"opencv_sgbm/320x240/D48", MatcherKind::kOpenCvSGBM, 320, 240, 48},
+      {"sgm/427x370/D70", MatcherKind::kSemiGlobal, 427, 370, 70},
+      {"sgm/640x480/D64", MatcherKind::kSemiGlobal, 640, 480, 64},
+      {"sgm/640x480/D128", MatcherKind::kSemiGlobal, 640, 480, 128},
+      {"sgm/640x480/D128/threads2", MatcherKind::kSemiGlobal, 640, 480, 128, 2},
+      {"opencv_sgbm/640x480/D128", MatcherKind::kOpenCvSGBM, 640, 480, 128},
+      {"opencv_sgbm_hh/640x480/D128", MatcherKind::kOpenCvSGBM, 640, 480, 128, 1, true},
+      {"sgm/1280x1024/D128/threads2", MatcherKind::kSemiGlobal, 1280, 1024, 128, 2},
   };
   for (const auto& c : cases) {
     benchmark::RegisterBenchmark((std::string("BM_Disparity/") + c.name).c_str(), BM_Disparity,
-                                 c.kind, c.width, c.height, c.max_disparity)
+                                 c.kind, c.width, c.height, c.max_disparity, c.threads,
+                                 c.eight_paths)
         ->Unit(benchmark::kMillisecond);
   }
 }

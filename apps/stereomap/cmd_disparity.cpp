@@ -13,8 +13,10 @@
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/io/calib.h"
 #include "stereomap/io/images.h"
+#include "stereomap/pipeline/config.h"
 #include "stereomap/stereo/matcher.h"
 #include "stereomap/stereo/rectify.h"
+#include "stereomap/stereo/semi_global.h"
 
 namespace stereomap::cli {
 namespace {
@@ -32,6 +34,13 @@ struct DisparityArgs {
   stereo::BirchfieldTomasiOptions bt;
   std::string dissimilarity = "one-sided";
   std::string post_processing = "propagate";
+  std::string config;
+  std::string fill;
+  std::string census;
+  int paths = 8;
+  int p1 = 0;
+  int p2 = 0;
+  int threads = 0;
 };
 
 std::string size_of(const cv::Mat& m) {
@@ -77,7 +86,11 @@ Status with_flag_names(Status st) {
       {"matcher.bt.match_reward", "--match-reward"},
       {"matcher.bt.resist_min_run", "--resist-min-run"},
       {"matcher.bt.propagate_min_run", "--propagate-min-run"},
-      {"matcher.bt.overrun_step_min_run", "--overrun-step-min-run"}};
+      {"matcher.bt.overrun_step_min_run", "--overrun-step-min-run"},
+      {"matcher.sgm.paths", "--paths"},
+      {"matcher.sgm.p1", "--p1"},
+      {"matcher.sgm.p2", "--p2"},
+      {"matcher.sgm.threads", "--threads"}};
   if (st) return st;
   const std::string& msg = st.message();
   for (const auto& [field, flag] : kFlags) {
@@ -90,12 +103,18 @@ Status with_flag_names(Status st) {
 // The options as the user gave them: a preset first, then every option given explicitly.
 Expected<stereo::MatcherOptions> build_options(const DisparityArgs& a, const CLI::App& sub) {
   stereo::MatcherOptions o;
+  if (!a.config.empty()) {
+    // The matcher section of a run configuration (docs/configuration.md), then the flags.
+    auto c = pipeline::load_config(a.config);
+    if (!c) return c.status();
+    o = c->matcher;
+  }
   if (!a.preset.empty()) {
     auto p = stereo::apply_matcher_preset(a.preset, o);
     if (!p) return p.status();
     o = *p;
   }
-  if (a.preset.empty() || sub.count("--matcher") > 0) {
+  if ((a.preset.empty() && a.config.empty()) || sub.count("--matcher") > 0) {
     auto kind = stereo::parse_matcher_kind(a.matcher);
     if (!kind) return kind.status();
     o.kind = *kind;
@@ -107,6 +126,25 @@ Expected<stereo::MatcherOptions> build_options(const DisparityArgs& a, const CLI
   if (sub.count("--propagate-min-run") > 0) o.bt.propagate_min_run = a.bt.propagate_min_run;
   if (sub.count("--overrun-step-min-run") > 0) {
     o.bt.overrun_step_min_run = a.bt.overrun_step_min_run;
+  }
+  if (sub.count("--paths") > 0) o.sgm.paths = a.paths;
+  if (sub.count("--p1") > 0) o.sgm.p1 = a.p1;
+  if (sub.count("--p2") > 0) o.sgm.p2 = a.p2;
+  if (sub.count("--threads") > 0) o.sgm.threads = a.threads;
+  if (!a.census.empty()) {
+    if (a.census == "5x5") o.sgm.census = stereo::CensusWindow::k5x5;
+    else if (a.census == "7x7") o.sgm.census = stereo::CensusWindow::k7x7;
+    else if (a.census == "9x7") o.sgm.census = stereo::CensusWindow::k9x7;
+    else return Status::error("--census = '" + a.census + "': must be 5x5, 7x7 or 9x7");
+  }
+  if (sub.count("--fill") > 0 && o.kind == stereo::MatcherKind::kSemiGlobal) {
+    // For sgm, --fill sets its own fill step; for the others it is applied afterwards.
+    if (a.fill == "none") o.sgm.fill = stereo::FillMode::kNone;
+    else if (a.fill == "background") o.sgm.fill = stereo::FillMode::kBackground;
+  }
+  if (sub.count("--dissimilarity") == 0 && sub.count("--post-processing") == 0) {
+    STEREOMAP_RETURN_IF_ERROR(stereo::validate(o));
+    return o;
   }
   if (a.dissimilarity == "one-sided") {
     o.bt.dissimilarity = stereo::DissimilarityMode::kOneSided;
@@ -185,13 +223,27 @@ Status run(const DisparityArgs& a, const CLI::App& sub) {
   }
   auto matcher = stereo::create_matcher(*options);
   if (!matcher) return matcher.status();
-  Disparity disparity(left->cols, left->rows);
+  Image<std::uint16_t> sixteenths(left->cols, left->rows);
   const auto start = std::chrono::steady_clock::now();
-  STEREOMAP_RETURN_IF_ERROR((*matcher)->compute(as_view<std::uint8_t>(*left),
-                                                as_view<std::uint8_t>(*right), disparity.view()));
+  STEREOMAP_RETURN_IF_ERROR((*matcher)->compute_subpixel(
+      as_view<std::uint8_t>(*left), as_view<std::uint8_t>(*right), sixteenths.view()));
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  STEREOMAP_RETURN_IF_ERROR(io::write_disparity_png(a.output, disparity.view()));
+  if (a.fill == "background" && options->kind != stereo::MatcherKind::kSemiGlobal) {
+    stereo::fill_missing_background(sixteenths.view(), 0);
+  }
+  // Sub-pixel values on disk (× 256), whole levels for the view.
+  cv::Mat as_float(sixteenths.height(), sixteenths.width(), CV_32FC1);
+  Disparity disparity(left->cols, left->rows);
+  for (int y = 0; y < disparity.height(); ++y) {
+    for (int x = 0; x < disparity.width(); ++x) {
+      const int v = sixteenths(x, y);
+      as_float.at<float>(y, x) = static_cast<float>(v) / 16.0f;
+      disparity(x, y) = v == 0 ? std::uint8_t{0}
+                               : static_cast<std::uint8_t>(std::clamp((v + 8) >> 4, 1, 255));
+    }
+  }
+  STEREOMAP_RETURN_IF_ERROR(io::write_disparity_png(a.output, as_float));
   if (!a.display.empty()) {
     STEREOMAP_RETURN_IF_ERROR(
         io::write_image(a.display, io::disparity_view(disparity.view(), options->max_disparity)));
@@ -228,8 +280,21 @@ const CommandSpec kSpec{
       sub.add_option("-o,--output", a->output,
                      "OUT.png: 16-bit PNG, value = disparity x 256, 0 = no estimate")
           ->required();
-      sub.add_option("--matcher", a->matcher, "bt | opencv-bm | opencv-sgbm")
+      sub.add_option("--matcher", a->matcher, "sgm | bt | opencv-bm | opencv-sgbm")
           ->capture_default_str();
+      sub.add_option("--config", a->config,
+                     "YAML run configuration: its matcher section (kind, D, matcher.sgm) is used; "
+                     "flags override it");
+      sub.add_option("--fill", a->fill,
+                     "none | background: fill runs of missing pixels along each row with the "
+                     "smaller disparity of their ends (sgm: its own fill step; default: sgm's "
+                     "setting, none for the others)")
+          ->check(CLI::IsMember({"none", "background"}));
+      sub.add_option("--census", a->census, "sgm: census window 5x5 | 7x7 | 9x7");
+      sub.add_option("--paths", a->paths, "sgm: aggregation paths, 4 or 8");
+      sub.add_option("--p1", a->p1, "sgm: penalty of a one-level disparity change, [1, 255]");
+      sub.add_option("--p2", a->p2, "sgm: penalty of larger changes, (p1, 2000]");
+      sub.add_option("--threads", a->threads, "sgm: worker threads, 0 = all cores");
       sub.add_option("--max-disparity", a->max_disparity,
                      "D in pixels, [1, 255], below the image width (thesis preset: 20)")
           ->capture_default_str();

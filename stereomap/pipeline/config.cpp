@@ -4,6 +4,8 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
 
@@ -86,6 +88,72 @@ class Reader {
   std::string file_;
 };
 
+// A key whose text names one of `choices`; the message lists them.
+template <typename E>
+Status get_choice(const Reader& r, const YAML::Node& node, const char* key,
+                  const std::string& path, const std::vector<std::pair<const char*, E>>& choices,
+                  E& dst) {
+  std::string text;
+  STEREOMAP_RETURN_IF_ERROR(r.get(node, key, path, text));
+  if (text.empty()) return Status::ok();
+  std::string list;
+  for (const auto& [name, value] : choices) {
+    if (text == name) {
+      dst = value;
+      return Status::ok();
+    }
+    list += (list.empty() ? "" : ", ") + std::string(name);
+  }
+  return r.fail(path + "." + key, "'" + text + "': must be one of " + list);
+}
+
+template <typename E>
+const char* name_of(const std::vector<std::pair<const char*, E>>& choices, E value) {
+  for (const auto& [name, v] : choices) {
+    if (v == value) return name;
+  }
+  return "?";
+}
+
+const std::vector<std::pair<const char*, stereo::CensusWindow>> kCensusNames = {
+    {"5x5", stereo::CensusWindow::k5x5},
+    {"7x7", stereo::CensusWindow::k7x7},
+    {"9x7", stereo::CensusWindow::k9x7}};
+const std::vector<std::pair<const char*, stereo::P2Adaptation>> kP2Names = {
+    {"constant", stereo::P2Adaptation::kConstant}, {"intensity", stereo::P2Adaptation::kIntensity}};
+const std::vector<std::pair<const char*, stereo::SubpixelMode>> kSubpixelNames = {
+    {"none", stereo::SubpixelMode::kNone}, {"parabola", stereo::SubpixelMode::kParabola}};
+const std::vector<std::pair<const char*, stereo::MedianMode>> kMedianNames = {
+    {"off", stereo::MedianMode::kOff}, {"3x3", stereo::MedianMode::k3x3}};
+const std::vector<std::pair<const char*, stereo::FillMode>> kFillNames = {
+    {"none", stereo::FillMode::kNone}, {"background", stereo::FillMode::kBackground}};
+
+Status apply_sgm_yaml(const YAML::Node& g, const Reader& r, stereo::SemiGlobalOptions& o) {
+  const std::string path = "matcher.sgm";
+  STEREOMAP_RETURN_IF_ERROR(r.only(g, path, {"census", "paths", "p1", "p2", "p2_adaptation",
+                                             "uniqueness_ratio", "subpixel", "lr_max_diff",
+                                             "median", "speckle_window_size", "speckle_range_px",
+                                             "fill", "fill_max_width_px", "threads", "memory_mib",
+                                             "band_overlap_rows"}));
+  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "census", path, kCensusNames, o.census));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "paths", path, o.paths));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "p1", path, o.p1));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "p2", path, o.p2));
+  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "p2_adaptation", path, kP2Names, o.p2_adaptation));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "uniqueness_ratio", path, o.uniqueness_ratio));
+  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "subpixel", path, kSubpixelNames, o.subpixel));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "lr_max_diff", path, o.lr_max_diff));
+  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "median", path, kMedianNames, o.median));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "speckle_window_size", path, o.speckle_window_size));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "speckle_range_px", path, o.speckle_range_px));
+  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "fill", path, kFillNames, o.fill));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "fill_max_width_px", path, o.fill_max_width_px));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "threads", path, o.threads));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "memory_mib", path, o.memory_mib));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "band_overlap_rows", path, o.band_overlap_rows));
+  return Status::ok();
+}
+
 Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
   STEREOMAP_RETURN_IF_ERROR(r.only(root, "", {"preset", "matcher", "floor", "hss", "meld",
                                               "planes", "distance", "projection", "grid",
@@ -95,7 +163,8 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     STEREOMAP_RETURN_IF_ERROR(r.only(m, "matcher", {"kind", "preset", "max_disparity",
                                                     "occlusion_penalty", "match_reward",
                                                     "resist_min_run", "propagate_min_run",
-                                                    "overrun_step_min_run", "dissimilarity"}));
+                                                    "overrun_step_min_run", "dissimilarity",
+                                                    "sgm"}));
     std::string preset_name;
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "preset", "matcher", preset_name));
     if (!preset_name.empty()) {
@@ -121,6 +190,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     if (dis == "one-sided") c.matcher.bt.dissimilarity = stereo::DissimilarityMode::kOneSided;
     else if (dis == "symmetric") c.matcher.bt.dissimilarity = stereo::DissimilarityMode::kSymmetric;
     else if (!dis.empty()) return r.fail("matcher.dissimilarity", "'" + dis + "': must be one-sided or symmetric");
+    if (const YAML::Node g = m["sgm"]) STEREOMAP_RETURN_IF_ERROR(apply_sgm_yaml(g, r, c.matcher.sgm));
   }
   if (const YAML::Node f = root["floor"]) {
     STEREOMAP_RETURN_IF_ERROR(r.only(f, "floor", {"mode", "tolerance_levels",
@@ -347,6 +417,23 @@ nlohmann::json to_json(const PipelineConfig& c, const StereoRig& rig, const Moun
                   {"resist_min_run", bt.resist_min_run},
                   {"propagate_min_run", bt.propagate_min_run},
                   {"overrun_step_min_run", bt.overrun_step_min_run}};
+  const auto& sg = c.matcher.sgm;
+  j["matcher"]["sgm"] = {{"census", name_of(kCensusNames, sg.census)},
+                         {"paths", sg.paths},
+                         {"p1", sg.p1},
+                         {"p2", sg.p2},
+                         {"p2_adaptation", name_of(kP2Names, sg.p2_adaptation)},
+                         {"uniqueness_ratio", sg.uniqueness_ratio},
+                         {"subpixel", name_of(kSubpixelNames, sg.subpixel)},
+                         {"lr_max_diff", sg.lr_max_diff},
+                         {"median", name_of(kMedianNames, sg.median)},
+                         {"speckle_window_size", sg.speckle_window_size},
+                         {"speckle_range_px", sg.speckle_range_px},
+                         {"fill", name_of(kFillNames, sg.fill)},
+                         {"fill_max_width_px", sg.fill_max_width_px},
+                         {"threads", sg.threads},
+                         {"memory_mib", sg.memory_mib},
+                         {"band_overlap_rows", sg.band_overlap_rows}};
   const char* floor_mode = c.vision.floor.mode == vision::FloorMode::kOff     ? "off"
                            : c.vision.floor.mode == vision::FloorMode::kFloor ? "floor"
                                                                               : "floor-and-ceiling";

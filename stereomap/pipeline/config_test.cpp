@@ -82,7 +82,15 @@ TEST(Config, ErrorsNameTheFieldAndTheRule) {
   expect_error("preset: fastest\n", "preset: preset 'fastest': unknown");
   expect_error("matcher: {max_disparity: 0}\n", "matcher.max_disparity = 0");
   expect_error("matcher: {max_disparity: many}\n", "matcher.max_disparity: has the wrong type");
-  expect_error("matcher: {kind: sgm}\n", "matcher.kind");
+  expect_error("matcher: {kind: sad}\n", "matcher.kind");
+  expect_error("matcher: {sgm: {paths: 6}}\n", "matcher.sgm.paths = 6: must be 4 or 8");
+  expect_error("matcher: {sgm: {p1: 50, p2: 40}}\n",
+               "matcher.sgm.p2 = 40: must be greater than matcher.sgm.p1 = 50");
+  expect_error("matcher: {sgm: {census: 11x11}}\n",
+               "matcher.sgm.census: '11x11': must be one of 5x5, 7x7, 9x7");
+  expect_error("matcher: {sgm: {fill: always}}\n",
+               "matcher.sgm.fill: 'always': must be one of none, background");
+  expect_error("matcher: {sgm: {pathz: 4}}\n", "matcher.sgm.pathz: unknown key");
   expect_error("hss: -1\n", "max_run");
   expect_error("floor: {mode: sometimes}\n", "floor.mode");
   expect_error("distance: {model: table}\n", "distance.table_mm: needed");
@@ -94,6 +102,45 @@ TEST(Config, ErrorsNameTheFieldAndTheRule) {
   expect_error("matcher: [1, 2]\n", "matcher: must be a mapping");
   expect_error("matcher: {max_disparity: 20\n", "not valid YAML");
   EXPECT_FALSE(load_config("/nonexistent/config.yaml").has_value());
+}
+
+TEST(Config, SemiGlobalKeysAreReadAndRecorded) {
+  auto c = parse_config(
+      "matcher:\n  kind: sgm\n  sgm: {census: 5x5, paths: 4, p1: 9, p2: 150, p2_adaptation: "
+      "constant, uniqueness_ratio: 12, subpixel: none, lr_max_diff: -1, median: off, "
+      "speckle_window_size: 0, speckle_range_px: 3, fill: none, fill_max_width_px: 40, "
+      "threads: 2, memory_mib: 32, band_overlap_rows: 16}\n",
+      "sgm.yaml");
+  ASSERT_TRUE(c.has_value()) << c.status().message();
+  const auto& g = c->matcher.sgm;
+  EXPECT_EQ(c->matcher.kind, stereo::MatcherKind::kSemiGlobal);
+  EXPECT_EQ(g.census, stereo::CensusWindow::k5x5);
+  EXPECT_EQ(g.paths, 4);
+  EXPECT_EQ(g.p1, 9);
+  EXPECT_EQ(g.p2, 150);
+  EXPECT_EQ(g.p2_adaptation, stereo::P2Adaptation::kConstant);
+  EXPECT_EQ(g.uniqueness_ratio, 12);
+  EXPECT_EQ(g.subpixel, stereo::SubpixelMode::kNone);
+  EXPECT_EQ(g.lr_max_diff, -1);
+  EXPECT_EQ(g.median, stereo::MedianMode::kOff);
+  EXPECT_EQ(g.speckle_window_size, 0);
+  EXPECT_EQ(g.speckle_range_px, 3);
+  EXPECT_EQ(g.fill, stereo::FillMode::kNone);
+  EXPECT_EQ(g.fill_max_width_px, 40);
+  EXPECT_EQ(g.threads, 2);
+  EXPECT_EQ(g.memory_mib, 32);
+  EXPECT_EQ(g.band_overlap_rows, 16);
+  // summary.json records them under the same names, and they read back.
+  StereoRig rig{{250, 250, 159.5, 119.5, 320, 240}, 90};
+  const auto j = to_json(*c, rig, Mount{});
+  EXPECT_EQ(j["matcher"]["kind"], "sgm");
+  EXPECT_EQ(j["matcher"]["sgm"]["census"], "5x5");
+  EXPECT_EQ(j["matcher"]["sgm"]["p2_adaptation"], "constant");
+  auto again = parse_config("matcher:\n  kind: sgm\n  sgm: " + j["matcher"]["sgm"].dump() + "\n",
+                            "again.yaml");
+  ASSERT_TRUE(again.has_value()) << again.status().message();
+  EXPECT_EQ(again->matcher.sgm.fill_max_width_px, 40);
+  EXPECT_EQ(again->matcher.sgm.median, stereo::MedianMode::kOff);
 }
 
 TEST(Config, SettingsJsonCarriesWhatTheViewerReads) {

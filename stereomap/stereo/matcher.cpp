@@ -7,6 +7,7 @@
 
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/stereo/birchfield_tomasi.h"
+#include "stereomap/stereo/semi_global.h"
 
 namespace stereomap::stereo {
 namespace {
@@ -43,6 +44,31 @@ void to_levels(const cv::Mat& fixed16, int max_disparity, DisparityView out) {
       const int v = s[x];
       const int level = v < 0 ? 0 : (v + 8) >> 4;
       d[x] = level <= max_disparity ? static_cast<std::uint8_t>(level) : std::uint8_t{0};
+    }
+  }
+}
+
+// The same, keeping the fractions: disparity × 16, 0 where there is none or it exceeds D.
+void to_sixteenths(const cv::Mat& fixed16, int max_disparity, ImageView<std::uint16_t> out) {
+  for (int y = 0; y < out.height(); ++y) {
+    const auto* s = fixed16.ptr<std::int16_t>(y);
+    std::uint16_t* d = out.row(y);
+    for (int x = 0; x < out.width(); ++x) {
+      const int v = s[x];
+      d[x] = v > 0 && v <= 16 * max_disparity ? static_cast<std::uint16_t>(v) : std::uint16_t{0};
+    }
+  }
+}
+
+// Whole levels from disparity × 16, rounded; 0 stays 0 (no estimate).
+void sixteenths_to_levels(ImageView<const std::uint16_t> in, int max_disparity, DisparityView out) {
+  for (int y = 0; y < out.height(); ++y) {
+    const std::uint16_t* s = in.row(y);
+    std::uint8_t* d = out.row(y);
+    for (int x = 0; x < out.width(); ++x) {
+      const int level = (s[x] + 8) >> 4;
+      d[x] = s[x] == 0 ? std::uint8_t{0}
+                       : static_cast<std::uint8_t>(std::clamp(level, 1, max_disparity));
     }
   }
 }
@@ -93,6 +119,23 @@ class OpenCvBMMatcher final : public Matcher {
     return Status::ok();
   }
 
+  Status compute_subpixel(GrayView left, GrayView right, ImageView<std::uint16_t> out) override {
+    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out.width(), out.height()));
+    const int block = options().bm.block_size;
+    if (block > left.width() || block > left.height()) {
+      return Status::error("matcher.bm.block_size = " + std::to_string(block) +
+                           ": must not exceed the image size " +
+                           size_text(left.width(), left.height()));
+    }
+    try {
+      bm_->compute(as_mat(left), as_mat(right), fixed16_);
+    } catch (const cv::Exception& e) {
+      return Status::error(std::string("opencv-bm: ") + e.what());
+    }
+    to_sixteenths(fixed16_, options().max_disparity, out);
+    return Status::ok();
+  }
+
  private:
   cv::Ptr<cv::StereoBM> bm_;
   cv::Mat fixed16_;
@@ -122,9 +165,58 @@ class OpenCvSGBMMatcher final : public Matcher {
     return Status::ok();
   }
 
+  Status compute_subpixel(GrayView left, GrayView right, ImageView<std::uint16_t> out) override {
+    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out.width(), out.height()));
+    try {
+      sgbm_->compute(as_mat(left), as_mat(right), fixed16_);
+    } catch (const cv::Exception& e) {
+      return Status::error(std::string("opencv-sgbm: ") + e.what());
+    }
+    to_sixteenths(fixed16_, options().max_disparity, out);
+    return Status::ok();
+  }
+
  private:
   cv::Ptr<cv::StereoSGBM> sgbm_;
   cv::Mat fixed16_;
+};
+
+class SemiGlobalMatcher final : public Matcher {
+ public:
+  explicit SemiGlobalMatcher(const MatcherOptions& options)
+      : Matcher(options), sgm_(options.max_disparity, options.sgm) {}
+
+  Status compute(GrayView left, GrayView right, DisparityView out) override {
+    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out));
+    STEREOMAP_RETURN_IF_ERROR(check_census(left));
+    sixteenths_.resize(left.width(), left.height());
+    sgm_.compute(left, right, sixteenths_.view());
+    sixteenths_to_levels(sixteenths_.view(), options().max_disparity, out);
+    return Status::ok();
+  }
+
+  Status compute_subpixel(GrayView left, GrayView right, ImageView<std::uint16_t> out) override {
+    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out.width(), out.height()));
+    STEREOMAP_RETURN_IF_ERROR(check_census(left));
+    sgm_.compute(left, right, out);
+    return Status::ok();
+  }
+
+  [[nodiscard]] ConstDisparityView filled() const override { return sgm_.filled(); }
+
+ private:
+  Status check_census(GrayView image) const {
+    const CensusShape shape = census_shape(options().sgm.census);
+    if (shape.width > image.width() || shape.height > image.height()) {
+      return Status::error("matcher.sgm.census = " + std::to_string(shape.width) + "x" +
+                           std::to_string(shape.height) + ": larger than the image " +
+                           size_text(image.width(), image.height()));
+    }
+    return Status::ok();
+  }
+
+  SemiGlobal sgm_;
+  Image<std::uint16_t> sixteenths_;
 };
 
 }  // namespace
@@ -161,6 +253,25 @@ Status validate(const MatcherOptions& o) {
       check_range("sgbm.speckle_window_size", sg.speckle_window_size, 0, 10000));
   STEREOMAP_RETURN_IF_ERROR(check_range("sgbm.speckle_range", sg.speckle_range, 0, 255));
   STEREOMAP_RETURN_IF_ERROR(check_range("sgbm.disp12_max_diff", sg.disp12_max_diff, -1, 255));
+  const auto& sm = o.sgm;
+  if (sm.paths != 4 && sm.paths != 8) {
+    return Status::error("matcher.sgm.paths = " + std::to_string(sm.paths) + ": must be 4 or 8");
+  }
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgm.p1", sm.p1, 1, 255));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgm.p2", sm.p2, 2, 2000));
+  if (sm.p2 <= sm.p1) {
+    return Status::error("matcher.sgm.p2 = " + std::to_string(sm.p2) +
+                         ": must be greater than matcher.sgm.p1 = " + std::to_string(sm.p1));
+  }
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgm.uniqueness_ratio", sm.uniqueness_ratio, 0, 99));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgm.lr_max_diff", sm.lr_max_diff, -1, 255));
+  STEREOMAP_RETURN_IF_ERROR(
+      check_range("sgm.speckle_window_size", sm.speckle_window_size, 0, 10000));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgm.speckle_range_px", sm.speckle_range_px, 0, 255));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgm.fill_max_width_px", sm.fill_max_width_px, 0, 65535));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgm.threads", sm.threads, 0, 256));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgm.memory_mib", sm.memory_mib, 4, 65536));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgm.band_overlap_rows", sm.band_overlap_rows, 0, 1024));
   return Status::ok();
 }
 
@@ -172,17 +283,19 @@ std::string_view to_string(MatcherKind kind) {
       return "opencv-bm";
     case MatcherKind::kOpenCvSGBM:
       return "opencv-sgbm";
+    case MatcherKind::kSemiGlobal:
+      return "sgm";
   }
   return "?";
 }
 
 Expected<MatcherKind> parse_matcher_kind(std::string_view name) {
-  for (auto kind :
-       {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM}) {
+  for (auto kind : {MatcherKind::kSemiGlobal, MatcherKind::kBirchfieldTomasi,
+                    MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM}) {
     if (name == to_string(kind)) return kind;
   }
   return Status::error("matcher.kind = '" + std::string(name) +
-                       "': must be one of bt, opencv-bm, opencv-sgbm");
+                       "': must be one of sgm, bt, opencv-bm, opencv-sgbm");
 }
 
 std::vector<std::string> matcher_preset_names() { return {"birchfield", "thesis"}; }
@@ -216,7 +329,23 @@ Expected<MatcherOptions> apply_matcher_preset(std::string_view name, MatcherOpti
 
 int opencv_num_disparities(int max_disparity) { return (max_disparity + 15) / 16 * 16; }
 
+Status Matcher::compute_subpixel(GrayView left, GrayView right, ImageView<std::uint16_t> out) {
+  STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out.width(), out.height()));
+  Disparity levels(out.width(), out.height());
+  STEREOMAP_RETURN_IF_ERROR(compute(left, right, levels.view()));
+  for (int y = 0; y < out.height(); ++y) {
+    const std::uint8_t* s = levels.row(y);
+    std::uint16_t* d = out.row(y);
+    for (int x = 0; x < out.width(); ++x) d[x] = static_cast<std::uint16_t>(s[x] * 16);
+  }
+  return Status::ok();
+}
+
 Status Matcher::check_inputs(GrayView left, GrayView right, DisparityView out) const {
+  return check_inputs(left, right, out.width(), out.height());
+}
+
+Status Matcher::check_inputs(GrayView left, GrayView right, int out_width, int out_height) const {
   if (left.empty()) return Status::error("left image is empty");
   if (right.empty()) return Status::error("right image is empty");
   if (left.width() != right.width() || left.height() != right.height()) {
@@ -224,8 +353,8 @@ Status Matcher::check_inputs(GrayView left, GrayView right, DisparityView out) c
                          " but right image is " + size_text(right.width(), right.height()) +
                          ": sizes must be equal");
   }
-  if (out.width() != left.width() || out.height() != left.height()) {
-    return Status::error("disparity output is " + size_text(out.width(), out.height()) +
+  if (out_width != left.width() || out_height != left.height()) {
+    return Status::error("disparity output is " + size_text(out_width, out_height) +
                          " but the images are " + size_text(left.width(), left.height()) +
                          ": sizes must be equal");
   }
@@ -252,6 +381,9 @@ Expected<std::unique_ptr<Matcher>> create_matcher(const MatcherOptions& options)
       break;
     case MatcherKind::kOpenCvSGBM:
       m = std::make_unique<OpenCvSGBMMatcher>(options);
+      break;
+    case MatcherKind::kSemiGlobal:
+      m = std::make_unique<SemiGlobalMatcher>(options);
       break;
   }
   if (!m) return Status::error("matcher.kind: unknown value");

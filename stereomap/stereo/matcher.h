@@ -1,7 +1,9 @@
 #pragma once
-// Stereo matchers behind one interface: our Birchfield–Tomasi dynamic programming (the matcher
-// the thesis used, through OpenCV 1.x's cvFindStereoCorrespondence) and OpenCV 4's StereoBM and
-// StereoSGBM as peers. Every matcher writes integer disparity levels 0..D, 0 = no estimate.
+// Stereo matchers behind one interface: our semi-global matcher (census cost, the default), our
+// Birchfield–Tomasi dynamic programming (the matcher the thesis used, through OpenCV 1.x's
+// cvFindStereoCorrespondence) and OpenCV 4's StereoBM and StereoSGBM as peers. Every matcher
+// writes integer disparity levels 0..D, 0 = no estimate, and disparity × 16 (sub-pixel, where the
+// matcher has fractions) through compute_subpixel.
 
 #include <memory>
 #include <opencv2/core.hpp>
@@ -19,6 +21,7 @@ enum class MatcherKind {
   kBirchfieldTomasi,  ///< pixel-to-pixel dynamic programming (Birchfield & Tomasi 1998), "bt"
   kOpenCvBM,          ///< OpenCV's block matcher cv::StereoBM, "opencv-bm"
   kOpenCvSGBM,        ///< OpenCV's semi-global matcher cv::StereoSGBM, "opencv-sgbm"
+  kSemiGlobal,        ///< our semi-global matcher (semi_global.h), "sgm"
 };
 
 /// How the sampling-insensitive dissimilarity of Birchfield & Tomasi is formed.
@@ -93,6 +96,51 @@ struct OpenCvSGBMOptions {
   SgbmMode mode = SgbmMode::kFivePaths;
 };
 
+/// The census window of the semi-global matcher's cost (width × height).
+enum class CensusWindow { k5x5, k7x7, k9x7 };
+
+/// How the semi-global matcher's large-jump penalty P2 follows the image.
+enum class P2Adaptation {
+  kConstant,   ///< P2 everywhere
+  kIntensity,  ///< P2 / |ΔI| between the path's neighbours, never below P1 (Hirschmüller 2008)
+};
+
+/// Sub-pixel refinement of the winning disparity.
+enum class SubpixelMode {
+  kNone,      ///< whole levels
+  kParabola,  ///< the vertex of the parabola through the aggregated costs at d−1, d, d+1
+};
+
+/// Median filter over the disparity image.
+enum class MedianMode { kOff, k3x3 };
+
+/// What the semi-global matcher does with pixels it could not measure.
+enum class FillMode {
+  kNone,        ///< leave them at 0 (no estimate)
+  kBackground,  ///< runs along each row take the smaller disparity of their ends
+};
+
+/// Settings of our semi-global matcher. Costs are census Hamming distances (0..62 for 9×7), so
+/// P1 and P2 are in bits. Defaults: measured on the project's data (docs/accuracy.md).
+struct SemiGlobalOptions {
+  CensusWindow census = CensusWindow::k9x7;
+  int paths = 8;                 ///< aggregation directions: 4 (rows, columns) or 8 (+ diagonals)
+  int p1 = 7;                    ///< penalty for a ±1 disparity change, bits, [1, 255]
+  int p2 = 100;                  ///< penalty for larger changes, bits, (p1, 2000]
+  P2Adaptation p2_adaptation = P2Adaptation::kIntensity;
+  int uniqueness_ratio = 5;      ///< best cost × 100 / (100 − r) must not exceed the second best (|Δd| > 1), percent, [0, 99]
+  SubpixelMode subpixel = SubpixelMode::kParabola;
+  int lr_max_diff = 1;           ///< left–right check tolerance, levels; -1 off, [-1, 255]
+  MedianMode median = MedianMode::k3x3;
+  int speckle_window_size = 100; ///< largest speckle (pixels) that is removed; 0 off, [0, 10000]
+  int speckle_range_px = 2;      ///< disparity spread within a speckle, pixels, [0, 255]
+  FillMode fill = FillMode::kBackground;
+  int fill_max_width_px = 0;     ///< widest run that is filled, pixels; 0 = any, [0, 65535]
+  int threads = 0;               ///< worker threads; 0 = all cores, [0, 256]
+  int memory_mib = 60;           ///< working memory; more rows per band when larger, MiB, [4, 65536]
+  int band_overlap_rows = 32;    ///< rows a band's vertical paths start above and below it, [0, 1024]
+};
+
 /// Everything a matcher needs. Defaults: the `birchfield` preset with D = 64.
 struct MatcherOptions {
   MatcherKind kind = MatcherKind::kBirchfieldTomasi;
@@ -104,13 +152,14 @@ struct MatcherOptions {
   BirchfieldTomasiOptions bt;
   OpenCvBMOptions bm;
   OpenCvSGBMOptions sgbm;
+  SemiGlobalOptions sgm;
 };
 
 /// Checks every field; the message names the field, its value and the rule, e.g.
 /// "matcher.max_disparity = 0: must be in [1, 255]".
 [[nodiscard]] Status validate(const MatcherOptions& options);
 
-/// The names accepted by parse_matcher_kind: "bt", "opencv-bm", "opencv-sgbm".
+/// The names accepted by parse_matcher_kind: "bt", "opencv-bm", "opencv-sgbm", "sgm".
 std::string_view to_string(MatcherKind kind);
 Expected<MatcherKind> parse_matcher_kind(std::string_view name);
 
@@ -136,12 +185,23 @@ class Matcher {
   /// per pixel of `out` (same size), 0 = no estimate. Bad sizes are an error, never a crash.
   virtual Status compute(GrayView left, GrayView right, DisparityView out) = 0;
 
+  /// As compute(), but writes disparity × 16 (0 = no estimate): the matcher's fractions where it
+  /// has them (sgm, opencv-bm, opencv-sgbm), whole levels × 16 for bt.
+  virtual Status compute_subpixel(GrayView left, GrayView right,
+                                  ImageView<std::uint16_t> out);
+
+  /// 1 where the last compute() filled a pixel instead of measuring it (sgm with fill); empty for
+  /// matchers that do not fill.
+  [[nodiscard]] virtual ConstDisparityView filled() const { return {}; }
+
   [[nodiscard]] const MatcherOptions& options() const { return options_; }
 
  protected:
   explicit Matcher(MatcherOptions options) : options_(std::move(options)) {}
   /// The size checks every compute() starts with (sizes equal, non-empty, D < width).
   [[nodiscard]] Status check_inputs(GrayView left, GrayView right, DisparityView out) const;
+  [[nodiscard]] Status check_inputs(GrayView left, GrayView right, int out_width,
+                                    int out_height) const;
 
  private:
   MatcherOptions options_;

@@ -62,6 +62,28 @@ INSTANTIATE_TEST_SUITE_P(
         BadOption{"OverrunStepMinRunHuge",
                   [](MatcherOptions& o) { o.bt.overrun_step_min_run = 70000; },
                   "matcher.bt.overrun_step_min_run = 70000: must be in [1, 65535]"},
+        BadOption{"SgmPaths", [](MatcherOptions& o) { o.sgm.paths = 6; },
+                  "matcher.sgm.paths = 6: must be 4 or 8"},
+        BadOption{"SgmP1AboveP2",
+                  [](MatcherOptions& o) {
+                    o.sgm.p1 = 50;
+                    o.sgm.p2 = 40;
+                  },
+                  "matcher.sgm.p2 = 40: must be greater than matcher.sgm.p1 = 50"},
+        BadOption{"SgmP2Huge", [](MatcherOptions& o) { o.sgm.p2 = 2001; },
+                  "matcher.sgm.p2 = 2001: must be in [2, 2000]"},
+        BadOption{"SgmP1Zero", [](MatcherOptions& o) { o.sgm.p1 = 0; },
+                  "matcher.sgm.p1 = 0: must be in [1, 255]"},
+        BadOption{"SgmUniqueness", [](MatcherOptions& o) { o.sgm.uniqueness_ratio = 100; },
+                  "matcher.sgm.uniqueness_ratio = 100: must be in [0, 99]"},
+        BadOption{"SgmLrDiff", [](MatcherOptions& o) { o.sgm.lr_max_diff = -2; },
+                  "matcher.sgm.lr_max_diff = -2: must be in [-1, 255]"},
+        BadOption{"SgmThreads", [](MatcherOptions& o) { o.sgm.threads = -1; },
+                  "matcher.sgm.threads = -1: must be in [0, 256]"},
+        BadOption{"SgmMemory", [](MatcherOptions& o) { o.sgm.memory_mib = 2; },
+                  "matcher.sgm.memory_mib = 2: must be in [4, 65536]"},
+        BadOption{"SgmOverlap", [](MatcherOptions& o) { o.sgm.band_overlap_rows = 2000; },
+                  "matcher.sgm.band_overlap_rows = 2000: must be in [0, 1024]"},
         BadOption{"BmBlockSizeSmall", [](MatcherOptions& o) { o.bm.block_size = 3; },
                   "matcher.bm.block_size = 3: must be in [5, 255]"},
         BadOption{"BmBlockSizeEven", [](MatcherOptions& o) { o.bm.block_size = 10; },
@@ -171,7 +193,7 @@ TEST_P(ComputeRejects, ImageTooWide) {
 
 INSTANTIATE_TEST_SUITE_P(AllMatchers, ComputeRejects,
                          ::testing::Values(MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM,
-                                           MatcherKind::kOpenCvSGBM),
+                                           MatcherKind::kOpenCvSGBM, MatcherKind::kSemiGlobal),
                          [](const ::testing::TestParamInfo<MatcherKind>& p) {
                            switch (p.param) {
                              case MatcherKind::kBirchfieldTomasi:
@@ -180,6 +202,8 @@ INSTANTIATE_TEST_SUITE_P(AllMatchers, ComputeRejects,
                                return std::string("opencv_bm");
                              case MatcherKind::kOpenCvSGBM:
                                return std::string("opencv_sgbm");
+                             case MatcherKind::kSemiGlobal:
+                               return std::string("sgm");
                            }
                            return std::string("unknown");
                          });
@@ -203,8 +227,8 @@ TEST(OpenCvBM, BlockLargerThanImageIsAnError) {
 // ---------------------------------------------------------------------------------------------
 
 TEST(MatcherKindNames, RoundTripAndUnknown) {
-  for (auto k :
-       {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM}) {
+  for (auto k : {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM,
+                 MatcherKind::kSemiGlobal}) {
     auto parsed = parse_matcher_kind(to_string(k));
     ASSERT_TRUE(parsed.has_value());
     EXPECT_EQ(*parsed, k);
@@ -212,7 +236,7 @@ TEST(MatcherKindNames, RoundTripAndUnknown) {
   auto bad = parse_matcher_kind("sad");
   ASSERT_FALSE(bad.has_value());
   EXPECT_EQ(bad.status().message(),
-            "matcher.kind = 'sad': must be one of bt, opencv-bm, opencv-sgbm");
+            "matcher.kind = 'sad': must be one of sgm, bt, opencv-bm, opencv-sgbm");
 }
 
 TEST(MatcherPresets, BirchfieldKeepsDAndSetsOpenCvDefaults) {
@@ -328,8 +352,8 @@ TEST(OpenCvMatchers, RecoverAPlaneAsIntegerLevels) {
   Gray l;
   Gray r;
   plane_pair(160, 80, 7, l, r);
-  for (auto kind :
-       {MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM, MatcherKind::kBirchfieldTomasi}) {
+  for (auto kind : {MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM,
+                    MatcherKind::kBirchfieldTomasi, MatcherKind::kSemiGlobal}) {
     MatcherOptions o;
     o.kind = kind;
     o.max_disparity = 20;
@@ -365,8 +389,8 @@ TEST(Matchers, ReuseAcrossImageSizes) {
   Gray l1, r1, l2, r2;
   plane_pair(160, 80, 7, l1, r1);
   plane_pair(121, 37, 5, l2, r2);
-  for (auto kind :
-       {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM}) {
+  for (auto kind : {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM,
+                    MatcherKind::kOpenCvSGBM, MatcherKind::kSemiGlobal}) {
     MatcherOptions o;
     o.kind = kind;
     o.max_disparity = 16;

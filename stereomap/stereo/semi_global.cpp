@@ -1,0 +1,654 @@
+#include "stereomap/stereo/semi_global.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <thread>
+
+#include "stereomap/core/cv_interop.h"
+
+namespace stereomap::stereo {
+namespace {
+
+// Path costs are 16-bit without saturation; the bounds that make that safe:
+//   L_r(p, d) = C(p, d) + min(L_r(p−r, d), L_r(p−r, d±1) + P1, min_k L_r(p−r, k) + P2)
+//               − min_k L_r(p−r, k)                                   (Hirschmüller 2008, eq. 13)
+// is at most C + P2 ≤ 255 + 2000, and the sum over at most 8 paths at most 18 040 < 65 535. The
+// pads around each path vector (d = −1 and d = Dp) hold kPad, far above any path cost, so the
+// ±1 neighbours of the end levels never win; kPad + P1 ≤ 32 767 + 255 still fits.
+constexpr std::uint16_t kPad = 0x7fff;
+
+// Levels per path vector: D + 1 rounded up to 8 (a multiple of the SSE width, so that the
+// vector loops' tails are short); levels above D carry kSgmInvalidCost.
+int padded_levels(int max_disparity) { return (max_disparity + 1 + 7) / 8 * 8; }
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && \
+    !defined(STEREOMAP_NO_TARGET_CLONES)
+#define STEREOMAP_SGM_CLONES __attribute__((target_clones("avx2", "default")))
+#define STEREOMAP_SGM_POPCNT_CLONES __attribute__((target_clones("popcnt", "default")))
+#else
+#define STEREOMAP_SGM_CLONES
+#define STEREOMAP_SGM_POPCNT_CLONES
+#endif
+
+enum class SumMode { kNone, kStore, kAdd };
+
+// One step of one path (eq. 13 above) for all n levels of a pixel; `prev` points at level 0 of
+// the predecessor's vector, whose entries −1 and n are kPad. Writes the pixel's vector to `cur`,
+// stores or adds it to `sum` and returns its minimum.
+template <SumMode kSum>
+[[gnu::always_inline]] inline std::uint16_t path_step(const std::uint8_t* c,
+                                                      const std::uint16_t* prev,
+                                                      std::uint16_t prev_min, std::uint16_t p1,
+                                                      std::uint16_t p2, std::uint16_t* cur,
+                                                      std::uint16_t* sum, int n) {
+  const auto jump = static_cast<std::uint16_t>(prev_min + p2);
+  std::uint16_t lowest = kPad;
+  for (int d = 0; d < n; ++d) {
+    const auto step =
+        static_cast<std::uint16_t>(std::min(prev[d - 1], prev[d + 1]) + p1);
+    const std::uint16_t best = std::min(std::min(prev[d], jump), step);
+    const auto v = static_cast<std::uint16_t>(c[d] + best - prev_min);
+    cur[d] = v;
+    if constexpr (kSum == SumMode::kStore) sum[d] = v;
+    if constexpr (kSum == SumMode::kAdd) sum[d] = static_cast<std::uint16_t>(sum[d] + v);
+    lowest = std::min(lowest, v);
+  }
+  return lowest;
+}
+
+// What a row of the vertical and diagonal paths needs: the row's costs, for each path the
+// predecessor row's vectors (each of `stride` = n + 2 entries, level 0 at offset 1) and minima,
+// and the images for the penalties.
+struct PathRow {
+  const std::uint8_t* cost;          // W × n
+  const std::uint16_t* prev[3];      // W × stride each: the previous row's vectors
+  const std::uint16_t* prev_min[3];  // W each
+  std::uint16_t* cur[3];             // W × stride each
+  std::uint16_t* cur_min[3];         // W each
+  int dx[3];                         // the predecessor's column offset (−1, 0, 1)
+  std::uint16_t* sum;                // W × n, or null outside the band
+  const std::uint16_t* zero;         // a start vector (zeros, pads around)
+  const std::uint8_t* img;           // the row of the left image
+  const std::uint8_t* img_prev;      // the predecessor row (null: every path starts here)
+  int width, n, stride;
+  int p1, p2;
+  P2Adaptation adaptation;
+};
+
+// One row of kPaths vertical or diagonal paths: every pixel's predecessor is in the previous row,
+// so the pixels of the row are independent; a pixel whose predecessor is outside starts the
+// path. The paths of one pixel are done together, so that its sum vector is written once and
+// stays in the first-level cache in between.
+template <SumMode kSum, int kPaths>
+[[gnu::always_inline]] inline void path_row(const PathRow& r) {
+  const auto p1 = static_cast<std::uint16_t>(r.p1);
+  for (int x = 0; x < r.width; ++x) {
+    const std::uint8_t* c = r.cost + static_cast<std::ptrdiff_t>(x) * r.n;
+    std::uint16_t* s = kSum == SumMode::kNone ? nullptr : r.sum + static_cast<std::ptrdiff_t>(x) * r.n;
+    for (int k = 0; k < kPaths; ++k) {
+      const int xp = x + r.dx[k];
+      const bool fresh = r.img_prev == nullptr || xp < 0 || xp >= r.width;
+      const std::uint16_t* pv =
+          fresh ? r.zero : r.prev[k] + static_cast<std::ptrdiff_t>(xp) * r.stride + 1;
+      const std::uint16_t pmin = fresh ? std::uint16_t{0} : r.prev_min[k][xp];
+      const int step = fresh ? 0 : std::abs(static_cast<int>(r.img[x]) - r.img_prev[xp]);
+      const auto p2 =
+          static_cast<std::uint16_t>(sgm_jump_penalty(r.p1, r.p2, r.adaptation, step));
+      std::uint16_t* out = r.cur[k] + static_cast<std::ptrdiff_t>(x) * r.stride + 1;
+      if (kSum == SumMode::kNone) {
+        r.cur_min[k][x] = path_step<SumMode::kNone>(c, pv, pmin, p1, p2, out, s, r.n);
+      } else if (kSum == SumMode::kStore && k == 0) {
+        r.cur_min[k][x] = path_step<SumMode::kStore>(c, pv, pmin, p1, p2, out, s, r.n);
+      } else {
+        r.cur_min[k][x] = path_step<SumMode::kAdd>(c, pv, pmin, p1, p2, out, s, r.n);
+      }
+    }
+  }
+}
+
+// One row's horizontal path, left to right (dir = +1) or right to left (−1), added to the sum;
+// `a` and `b` are two vectors of `stride` entries with their pads set.
+[[gnu::always_inline]] inline void horizontal_row(const PathRow& r, int dir, std::uint16_t* a,
+                                                  std::uint16_t* b) {
+  const auto p1 = static_cast<std::uint16_t>(r.p1);
+  const int xs = dir > 0 ? 0 : r.width - 1;
+  const int xe = dir > 0 ? r.width : -1;
+  const std::uint16_t* pv = r.zero;
+  std::uint16_t pmin = 0;
+  std::uint16_t* cur = a + 1;
+  std::uint16_t* other = b + 1;
+  for (int x = xs; x != xe; x += dir) {
+    const int step = x == xs ? 0 : std::abs(static_cast<int>(r.img[x]) - r.img[x - dir]);
+    const auto p2 = static_cast<std::uint16_t>(sgm_jump_penalty(r.p1, r.p2, r.adaptation, step));
+    pmin = path_step<SumMode::kAdd>(r.cost + static_cast<std::ptrdiff_t>(x) * r.n, pv, pmin, p1,
+                                    p2, cur, r.sum + static_cast<std::ptrdiff_t>(x) * r.n, r.n);
+    pv = cur;
+    std::swap(cur, other);
+  }
+}
+
+STEREOMAP_SGM_CLONES void path_row_none1(const PathRow& r) { path_row<SumMode::kNone, 1>(r); }
+STEREOMAP_SGM_CLONES void path_row_store1(const PathRow& r) { path_row<SumMode::kStore, 1>(r); }
+STEREOMAP_SGM_CLONES void path_row_add1(const PathRow& r) { path_row<SumMode::kAdd, 1>(r); }
+STEREOMAP_SGM_CLONES void path_row_none3(const PathRow& r) { path_row<SumMode::kNone, 3>(r); }
+STEREOMAP_SGM_CLONES void path_row_store3(const PathRow& r) { path_row<SumMode::kStore, 3>(r); }
+STEREOMAP_SGM_CLONES void path_row_add3(const PathRow& r) { path_row<SumMode::kAdd, 3>(r); }
+STEREOMAP_SGM_CLONES void horizontal_row_add(const PathRow& r, int dir, std::uint16_t* a,
+                                             std::uint16_t* b) {
+  horizontal_row(r, dir, a, b);
+}
+
+void path_row_any(SumMode mode, int paths, const PathRow& r) {
+  switch (mode) {
+    case SumMode::kNone:
+      return paths == 3 ? path_row_none3(r) : path_row_none1(r);
+    case SumMode::kStore:
+      return paths == 3 ? path_row_store3(r) : path_row_store1(r);
+    case SumMode::kAdd:
+      break;
+  }
+  return paths == 3 ? path_row_add3(r) : path_row_add1(r);
+}
+
+// The matching cost of one row: C(x, d) = popcount(census_L(x) ^ census_R(x − d)) for
+// d ≤ min(D, x) — near the left edge only the disparities that fit are searched — and
+// kSgmInvalidCost for the others up to the padded level count n.
+STEREOMAP_SGM_POPCNT_CLONES void cost_row(const std::uint64_t* cl, const std::uint64_t* cr,
+                                          int width, int max_disparity, int n,
+                                          std::uint8_t* out) {
+  for (int x = 0; x < width; ++x) {
+    std::uint8_t* c = out + static_cast<std::ptrdiff_t>(x) * n;
+    const int top = std::min(max_disparity, x);
+    const std::uint64_t l = cl[x];
+    for (int d = 0; d <= top; ++d) {
+      c[d] = static_cast<std::uint8_t>(__builtin_popcountll(l ^ cr[x - d]));
+    }
+    for (int d = top + 1; d < n; ++d) c[d] = kSgmInvalidCost;
+  }
+}
+
+// The right image's winners from the left image's aggregated costs of one row: right pixel xr
+// sees left pixel xr + d at level d, so its cost for d is s[(xr + d)·n + d]. Walking left pixels
+// x and their levels d in increasing order and keeping only strictly smaller costs gives the
+// lowest level of a tie, as the left winner does; each x touches right pixels x − top..x.
+STEREOMAP_SGM_CLONES void right_winners(const std::uint16_t* s, int width, int n, int max_disparity,
+                                        std::uint16_t* cost, std::uint16_t* level) {
+  for (int x = 0; x < width; ++x) {
+    cost[x] = 0xffff;
+    level[x] = 0;
+  }
+  for (int x = 0; x < width; ++x) {
+    const std::uint16_t* sx = s + static_cast<std::ptrdiff_t>(x) * n;
+    std::uint16_t* rc = cost + x;
+    std::uint16_t* rl = level + x;
+    const int top = std::min(max_disparity, x);
+    for (int d = 0; d <= top; ++d) {
+      const std::uint16_t v = sx[d];
+      const bool better = v < rc[-d];
+      rc[-d] = better ? v : rc[-d];
+      rl[-d] = better ? static_cast<std::uint16_t>(d) : rl[-d];
+    }
+  }
+}
+
+STEREOMAP_SGM_CLONES void add_rows(const std::uint16_t* a, const std::uint16_t* b,
+                                   std::uint16_t* out, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<std::uint16_t>(a[i] + b[i]);
+}
+
+STEREOMAP_SGM_CLONES std::uint16_t min_of(const std::uint16_t* s, int begin, int end) {
+  std::uint16_t m = 0xffff;
+  for (int d = begin; d < end; ++d) m = std::min(m, s[d]);
+  return m;
+}
+
+STEREOMAP_SGM_CLONES int first_index_of(const std::uint16_t* s, int n, std::uint16_t value) {
+  int first = n;
+  for (int d = n - 1; d >= 0; --d) first = s[d] == value ? d : first;
+  return first;
+}
+
+// The winner of one pixel's aggregated costs s[0..top]: the smallest cost (the lowest level of
+// a tie), its second best away from it (|Δd| > 1) for the uniqueness test, and the parabola's
+// vertex for sub-pixel refinement. Returns disparity × 16, or 0 for no estimate.
+std::uint16_t select_disparity(const std::uint16_t* s, int top, const SemiGlobalOptions& o,
+                               int* level) {
+  const std::uint16_t best = min_of(s, 0, top + 1);
+  const int d = first_index_of(s, top + 1, best);
+  *level = d;
+  if (o.uniqueness_ratio > 0) {
+    const std::uint16_t second =
+        std::min(min_of(s, 0, std::max(0, d - 1)), min_of(s, std::min(top + 1, d + 2), top + 1));
+    if (second != 0xffff &&
+        static_cast<long>(second) * (100 - o.uniqueness_ratio) < static_cast<long>(best) * 100) {
+      return 0;
+    }
+  }
+  int value = d * 16;
+  if (o.subpixel == SubpixelMode::kParabola && d > 0 && d < top) {
+    // Vertex of the parabola through (d−1, s−), (d, s0), (d+1, s+): d + (s− − s+) / (2(s− + s+ −
+    // 2 s0)), the curvature floored at 1 so a flat triple stays at d; rounded to 1/16.
+    const int minus = s[d - 1];
+    const int plus = s[d + 1];
+    const int curvature = std::max(minus + plus - 2 * static_cast<int>(best), 1);
+    const int num = (minus - plus) * 16;
+    const int den = 2 * curvature;
+    const int offset = num >= 0 ? (num + den / 2) / den : -((-num + den / 2) / den);
+    value += std::clamp(offset, -8, 8);
+  }
+  return static_cast<std::uint16_t>(std::max(value, 0));
+}
+
+int resolve_threads(int requested) {
+  if (requested > 0) return requested;
+  const unsigned hw = std::thread::hardware_concurrency();
+  return hw == 0 ? 1 : static_cast<int>(hw);
+}
+
+// Runs fn(0..count−1), each on its own thread (the first on the caller's).
+void run_parallel(int count, const std::function<void(int)>& fn) {
+  if (count <= 1) {
+    if (count == 1) fn(0);
+    return;
+  }
+  std::vector<std::jthread> others;
+  others.reserve(static_cast<std::size_t>(count - 1));
+  for (int i = 1; i < count; ++i) others.emplace_back([&fn, i] { fn(i); });
+  fn(0);
+}
+
+}  // namespace
+
+CensusShape census_shape(CensusWindow window) {
+  switch (window) {
+    case CensusWindow::k5x5:
+      return {5, 5};
+    case CensusWindow::k7x7:
+      return {7, 7};
+    case CensusWindow::k9x7:
+      break;
+  }
+  return {9, 7};
+}
+
+void census_transform(GrayView image, CensusWindow window, ImageView<std::uint64_t> out) {
+  assert(out.width() == image.width() && out.height() == image.height());
+  const CensusShape shape = census_shape(window);
+  const int rx = shape.width / 2;
+  const int ry = shape.height / 2;
+  const int w = image.width();
+  const int h = image.height();
+  std::vector<std::uint8_t> padded(static_cast<std::size_t>(w + 2 * rx));
+  for (int y = 0; y < h; ++y) {
+    std::uint64_t* o = out.row(y);
+    std::fill(o, o + w, 0);
+    const std::uint8_t* centre = image.row(y);
+    int bit = 0;
+    for (int dy = -ry; dy <= ry; ++dy) {
+      // The window's row, extended by its border pixels so that the inner loop has no branch.
+      const std::uint8_t* src = image.row(std::clamp(y + dy, 0, h - 1));
+      std::fill(padded.begin(), padded.begin() + rx, src[0]);
+      std::copy(src, src + w, padded.begin() + rx);
+      std::fill(padded.begin() + rx + w, padded.end(), src[w - 1]);
+      for (int dx = -rx; dx <= rx; ++dx) {
+        if (dx == 0 && dy == 0) continue;
+        const std::uint8_t* p = padded.data() + rx + dx;
+        for (int x = 0; x < w; ++x) {
+          o[x] |= static_cast<std::uint64_t>(p[x] < centre[x]) << bit;
+        }
+        ++bit;
+      }
+    }
+  }
+}
+
+template <typename T>
+long fill_missing_background(ImageView<T> disparity, int max_width,
+                             ImageView<std::uint8_t> filled) {
+  long count = 0;
+  for (int y = 0; y < disparity.height(); ++y) {
+    T* row = disparity.row(y);
+    std::uint8_t* mark = filled.empty() ? nullptr : filled.row(y);
+    if (mark) std::fill(mark, mark + disparity.width(), std::uint8_t{0});
+    const int w = disparity.width();
+    int x = 0;
+    while (x < w) {
+      if (row[x] != 0) {
+        ++x;
+        continue;
+      }
+      const int begin = x;
+      while (x < w && row[x] == 0) ++x;
+      const T left = begin > 0 ? row[begin - 1] : T{0};
+      const T right = x < w ? row[x] : T{0};
+      T value = left == 0 ? right : (right == 0 ? left : std::min(left, right));
+      if (value == 0 || (max_width > 0 && x - begin > max_width)) continue;
+      std::fill(row + begin, row + x, value);
+      if (mark) std::fill(mark + begin, mark + x, std::uint8_t{1});
+      count += x - begin;
+    }
+  }
+  return count;
+}
+
+template long fill_missing_background<std::uint8_t>(ImageView<std::uint8_t>, int,
+                                                    ImageView<std::uint8_t>);
+template long fill_missing_background<std::uint16_t>(ImageView<std::uint16_t>, int,
+                                                     ImageView<std::uint8_t>);
+
+// The buffers of one band: its cost rows (with the overlap rows above and below), the aggregated
+// costs of its own rows (one sum, or two when the downward and upward passes run on two threads)
+// and each pass's path vectors.
+struct SemiGlobal::Worker {
+  struct Pass {
+    // Path vectors of the previous and the current row, W × (n + 2) with the pads, for the
+    // vertical path and the two diagonals; one vector each for the row's horizontal path.
+    std::vector<std::uint16_t> prev[3], cur[3];
+    std::vector<std::uint16_t> prev_min[3], cur_min[3];
+    std::vector<std::uint16_t> row_prev, row_cur;
+    std::vector<std::uint16_t> zero;  // a start vector: zeros with pads
+  };
+  std::vector<std::uint8_t> cost;
+  std::vector<std::uint16_t> sum[2];
+  Pass pass[2];
+  std::vector<std::uint16_t> row_sum[2];
+  std::vector<int> level[2];
+  std::vector<std::uint16_t> right_level[2];
+  std::vector<std::uint16_t> right_cost[2];
+};
+
+SemiGlobal::SemiGlobal(int max_disparity, const SemiGlobalOptions& options)
+    : max_disparity_(max_disparity), options_(options), threads_(resolve_threads(options.threads)) {}
+
+SemiGlobal::~SemiGlobal() = default;
+
+namespace {
+// Sizes that decide the bands; shared by band_rows, working_bytes and prepare.
+struct Layout {
+  int n = 0;            // padded levels
+  int concurrent = 1;   // bands in flight at once
+  int halves = 1;       // sums per band: 2 when the two passes run on two threads
+  std::size_t unit = 0; // entries per image row: W × n
+  std::size_t fixed_per_worker = 0;
+  std::size_t fixed_shared = 0;
+};
+
+Layout make_layout(int width, int height, int max_disparity, int threads) {
+  Layout l;
+  l.n = padded_levels(max_disparity);
+  l.halves = threads >= 2 ? 2 : 1;
+  l.concurrent = std::max(1, threads / 2);
+  l.unit = static_cast<std::size_t>(width) * static_cast<std::size_t>(l.n);
+  const std::size_t vec = static_cast<std::size_t>(width) * static_cast<std::size_t>(l.n + 2);
+  // Per pass: 3 paths × (prev + cur) vectors and minima; per WTA thread: a row sum and levels.
+  l.fixed_per_worker = static_cast<std::size_t>(l.halves) *
+                       (6 * vec * 2 + 6 * static_cast<std::size_t>(width) * 2 + l.unit * 2 +
+                        static_cast<std::size_t>(width) * 6);
+  // Census of both images, the fill mark and the output's scratch.
+  l.fixed_shared = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * (16 + 1 + 4);
+  (void)height;
+  return l;
+}
+}  // namespace
+
+int SemiGlobal::band_rows(int width, int height) const {
+  const Layout l = make_layout(width, height, max_disparity_, threads_);
+  const std::size_t budget = static_cast<std::size_t>(options_.memory_mib) << 20;
+  const std::size_t per_worker =
+      budget > l.fixed_shared ? (budget - l.fixed_shared) / static_cast<std::size_t>(l.concurrent)
+                              : 0;
+  // A band of h rows: cost for h (+ overlap) rows, one byte an entry; sums, two bytes an entry.
+  const std::size_t per_row = l.unit * (1 + 2 * static_cast<std::size_t>(l.halves));
+  const std::size_t whole = static_cast<std::size_t>(height) * per_row + l.fixed_per_worker;
+  if (whole <= per_worker) return height;
+  const std::size_t overlap =
+      2 * static_cast<std::size_t>(options_.band_overlap_rows) * l.unit + l.fixed_per_worker;
+  const std::size_t rows = per_worker > overlap ? (per_worker - overlap) / per_row : 0;
+  return static_cast<int>(std::clamp<std::size_t>(rows, 8, static_cast<std::size_t>(height)));
+}
+
+std::size_t SemiGlobal::working_bytes(int width, int height) const {
+  const Layout l = make_layout(width, height, max_disparity_, threads_);
+  const int rows = band_rows(width, height);
+  const int overlap = rows >= height ? 0 : 2 * options_.band_overlap_rows;
+  const std::size_t per_worker =
+      static_cast<std::size_t>(rows + overlap) * l.unit +
+      static_cast<std::size_t>(l.halves) * static_cast<std::size_t>(rows) * l.unit * 2 +
+      l.fixed_per_worker;
+  const int bands = (height + rows - 1) / rows;
+  return l.fixed_shared + per_worker * static_cast<std::size_t>(std::min(l.concurrent, bands));
+}
+
+void SemiGlobal::prepare(int width, int height) {
+  if (width == width_ && height == height_) return;
+  width_ = width;
+  height_ = height;
+  census_left_.resize(width, height);
+  census_right_.resize(width, height);
+  filled_.resize(width, height);
+  filled_.fill(0);
+  workers_.clear();
+}
+
+void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t> out) {
+  const int w = left.width();
+  const int h = left.height();
+  prepare(w, h);
+  const SemiGlobalOptions& o = options_;
+  const Layout lay = make_layout(w, h, max_disparity_, threads_);
+  const int n = lay.n;
+  const std::size_t unit = lay.unit;
+  const std::size_t vec_len = static_cast<std::size_t>(n + 2);
+
+  // Census of both images, split over two threads when there are.
+  run_parallel(std::min(threads_, 2), [&](int i) {
+    if (i == 0) census_transform(left, o.census, census_left_.view());
+    if (i == 1 || threads_ < 2) census_transform(right, o.census, census_right_.view());
+  });
+
+  const int rows = band_rows(w, h);
+  const int band_count = (h + rows - 1) / rows;
+  const int band_height = (h + band_count - 1) / band_count;
+  const int overlap = band_count > 1 ? o.band_overlap_rows : 0;
+  const int concurrent = std::min(lay.concurrent, band_count);
+  const int halves = lay.halves;
+  while (static_cast<int>(workers_.size()) < concurrent) {
+    workers_.push_back(std::make_unique<Worker>());
+  }
+  const int path_count = o.paths == 8 ? 3 : 1;  // per pass, besides the horizontal one
+
+  auto ensure = [](auto& v, std::size_t size) {
+    if (v.size() < size) v.resize(size);
+  };
+
+  // One pass over a band's rows: downward (dir = +1: paths from above and from the left) or
+  // upward (dir = −1: paths from below and from the right). Vertical and diagonal paths start
+  // `overlap` rows outside the band, so that they arrive with some history; only the band's own
+  // rows are summed.
+  auto run_pass = [&](Worker& wk, int dir, int y0, int y1, int ys, int ye, std::uint16_t* sum,
+                      bool first_into_sum) {
+    Worker::Pass& ps = wk.pass[dir > 0 ? 0 : 1];
+    const std::size_t vsize = static_cast<std::size_t>(w) * vec_len;
+    for (int k = 0; k < path_count; ++k) {
+      ensure(ps.prev[k], vsize);
+      ensure(ps.cur[k], vsize);
+      ensure(ps.prev_min[k], static_cast<std::size_t>(w));
+      ensure(ps.cur_min[k], static_cast<std::size_t>(w));
+    }
+    ensure(ps.row_prev, vec_len);
+    ensure(ps.row_cur, vec_len);
+    if (ps.zero.size() != vec_len) {
+      ps.zero.assign(vec_len, 0);
+      ps.zero.front() = kPad;
+      ps.zero.back() = kPad;
+    }
+    // Pads of every path vector; the values in between are written before they are read.
+    for (int k = 0; k < path_count; ++k) {
+      for (auto* buf : {&ps.prev[k], &ps.cur[k]}) {
+        for (int x = 0; x < w; ++x) {
+          (*buf)[static_cast<std::size_t>(x) * vec_len] = kPad;
+          (*buf)[static_cast<std::size_t>(x) * vec_len + vec_len - 1] = kPad;
+        }
+      }
+    }
+    ps.row_prev.front() = ps.row_prev.back() = kPad;
+    ps.row_cur.front() = ps.row_cur.back() = kPad;
+    const std::uint16_t* zero = ps.zero.data() + 1;
+    // Predecessor column offsets of the vertical path and the two diagonals.
+    const int dx_of[3] = {0, -1, 1};
+    const int start = dir > 0 ? ys : ye - 1;
+    const int stop = dir > 0 ? y1 : y0 - 1;
+    const int cost_y0 = ys;
+    for (int y = start; y != stop; y += dir) {
+      const bool in_band = y >= y0 && y < y1;
+      const bool path_start = y == start;
+      const std::uint8_t* c_row =
+          wk.cost.data() + static_cast<std::size_t>(y - cost_y0) * unit;
+      const std::uint8_t* img = left.row(y);
+      const std::uint8_t* img_prev = path_start ? img : left.row(y - dir);
+      std::uint16_t* s_row = in_band ? sum + static_cast<std::size_t>(y - y0) * unit : nullptr;
+      PathRow pr{};
+      pr.cost = c_row;
+      for (int k = 0; k < path_count; ++k) {
+        pr.dx[k] = dir > 0 ? dx_of[k] : -dx_of[k];
+        pr.prev[k] = ps.prev[k].data();
+        pr.prev_min[k] = ps.prev_min[k].data();
+        pr.cur[k] = ps.cur[k].data();
+        pr.cur_min[k] = ps.cur_min[k].data();
+      }
+      pr.sum = s_row;
+      pr.zero = zero;
+      pr.img = img;
+      pr.img_prev = path_start ? nullptr : img_prev;
+      pr.width = w;
+      pr.n = n;
+      pr.stride = static_cast<int>(vec_len);
+      pr.p1 = o.p1;
+      pr.p2 = o.p2;
+      pr.adaptation = o.p2_adaptation;
+      path_row_any(!in_band ? SumMode::kNone : (first_into_sum ? SumMode::kStore : SumMode::kAdd),
+                   path_count, pr);
+      for (int k = 0; k < path_count; ++k) {
+        std::swap(ps.prev[k], ps.cur[k]);
+        std::swap(ps.prev_min[k], ps.cur_min[k]);
+      }
+      if (in_band) horizontal_row_add(pr, dir, ps.row_prev.data(), ps.row_cur.data());
+    }
+  };
+
+  // Winner takes all over rows [r0, r1) of a band, with the uniqueness, sub-pixel and
+  // left–right steps.
+  auto select_rows = [&](Worker& wk, int half, int y0, int r0, int r1) {
+    auto& row_sum = wk.row_sum[half];
+    auto& level = wk.level[half];
+    auto& right_level = wk.right_level[half];
+    auto& right_cost = wk.right_cost[half];
+    ensure(right_cost, static_cast<std::size_t>(w));
+    if (halves == 2) ensure(row_sum, unit);
+    ensure(level, static_cast<std::size_t>(w));
+    ensure(right_level, static_cast<std::size_t>(w));
+    for (int y = r0; y < r1; ++y) {
+      const std::size_t offset = static_cast<std::size_t>(y - y0) * unit;
+      const std::uint16_t* s = wk.sum[0].data() + offset;
+      if (halves == 2) {
+        add_rows(s, wk.sum[1].data() + offset, row_sum.data(), unit);
+        s = row_sum.data();
+      }
+      std::uint16_t* o_row = out.row(y);
+      for (int x = 0; x < w; ++x) {
+        o_row[x] = select_disparity(s + static_cast<std::size_t>(x) * n,
+                                    std::min(max_disparity_, x), o, &level[x]);
+      }
+      if (o.lr_max_diff < 0) continue;
+      right_winners(s, w, n, max_disparity_, right_cost.data(), right_level.data());
+      for (int x = 0; x < w; ++x) {
+        if (o_row[x] == 0) continue;
+        const int d = level[x];
+        if (std::abs(right_level[x - d] - d) > o.lr_max_diff) o_row[x] = 0;
+      }
+    }
+  };
+
+  auto run_band_group = [&](int first_band) {
+    const int group = std::min(concurrent, band_count - first_band);
+    struct Band {
+      int y0, y1, ys, ye;
+    };
+    std::vector<Band> bands;
+    for (int b = 0; b < group; ++b) {
+      Band band;
+      band.y0 = (first_band + b) * band_height;
+      band.y1 = std::min(h, band.y0 + band_height);
+      band.ys = std::max(0, band.y0 - overlap);
+      band.ye = std::min(h, band.y1 + overlap);
+      bands.push_back(band);
+      Worker& wk = *workers_[static_cast<std::size_t>(b)];
+      ensure(wk.cost, static_cast<std::size_t>(band.ye - band.ys) * unit);
+      for (int k = 0; k < halves; ++k) {
+        ensure(wk.sum[k], static_cast<std::size_t>(band.y1 - band.y0) * unit);
+      }
+    }
+    // Tasks: per band, its `halves` threads.
+    const int tasks = group * halves;
+    run_parallel(tasks, [&](int t) {
+      const Band& band = bands[static_cast<std::size_t>(t / halves)];
+      const int half = t % halves;
+      const int span = band.ye - band.ys;
+      const int r0 = band.ys + span * half / halves;
+      const int r1 = band.ys + span * (half + 1) / halves;
+      Worker& wk = *workers_[static_cast<std::size_t>(t / halves)];
+      for (int y = r0; y < r1; ++y) {
+        cost_row(census_left_.row(y), census_right_.row(y), w, max_disparity_, n,
+                 wk.cost.data() + static_cast<std::size_t>(y - band.ys) * unit);
+      }
+    });
+    run_parallel(tasks, [&](int t) {
+      const Band& band = bands[static_cast<std::size_t>(t / halves)];
+      Worker& wk = *workers_[static_cast<std::size_t>(t / halves)];
+      if (halves == 1) {
+        run_pass(wk, +1, band.y0, band.y1, band.ys, band.ye, wk.sum[0].data(), true);
+        run_pass(wk, -1, band.y0, band.y1, band.ys, band.ye, wk.sum[0].data(), false);
+      } else if (t % 2 == 0) {
+        run_pass(wk, +1, band.y0, band.y1, band.ys, band.ye, wk.sum[0].data(), true);
+      } else {
+        run_pass(wk, -1, band.y0, band.y1, band.ys, band.ye, wk.sum[1].data(), true);
+      }
+    });
+    run_parallel(tasks, [&](int t) {
+      const Band& band = bands[static_cast<std::size_t>(t / halves)];
+      const int half = t % halves;
+      const int span = band.y1 - band.y0;
+      Worker& wk = *workers_[static_cast<std::size_t>(t / halves)];
+      select_rows(wk, half, band.y0, band.y0 + span * half / halves,
+                  band.y0 + span * (half + 1) / halves);
+    });
+  };
+  for (int b = 0; b < band_count; b += concurrent) run_band_group(b);
+
+  // Post-processing on the whole image, with OpenCV's filters (a 3×3 median works on 16-bit).
+  // The Mats are members so that their memory is reused from frame to frame.
+  cv::Mat disp = as_mat(out);
+  if (o.median == MedianMode::k3x3) {
+    cv::medianBlur(disp, median_, 3);
+    median_.copyTo(disp);
+  }
+  if (o.speckle_window_size > 0) {
+    // filterSpeckles works on signed 16-bit; our values are at most 255 × 16 and fit.
+    disp.convertTo(signed16_, CV_16S);
+    cv::filterSpeckles(signed16_, 0, o.speckle_window_size, o.speckle_range_px * 16,
+                       speckle_buffer_);
+    signed16_.convertTo(disp, CV_16U);
+  }
+  if (o.fill == FillMode::kBackground) {
+    fill_missing_background(out, o.fill_max_width_px, filled_.view());
+  } else {
+    filled_.fill(0);
+  }
+}
+
+}  // namespace stereomap::stereo

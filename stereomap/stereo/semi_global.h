@@ -1,0 +1,96 @@
+#pragma once
+// Semi-global matching (Hirschmüller, "Accurate and Efficient Stereo Processing by Semi-Global
+// Matching and Mutual Information", CVPR 2005; PAMI 30(2), 2008) with a census matching cost
+// (Zabih & Woodfill 1994), as the real-time CPU implementations do (Spangenberg et al., "Large
+// Scale Semi-Global Matching on the CPU", IV 2014). Most users want stereo::create_matcher with
+// MatcherKind::kSemiGlobal; this header exposes the building blocks so that tests can check
+// each one against the plain reference in semi_global_reference.h.
+
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "stereomap/core/image.h"
+#include "stereomap/stereo/matcher.h"
+
+namespace stereomap::stereo {
+
+/// The census cost of a pixel pair when the search position falls outside the right image (or
+/// above D): larger than any real cost, so such a disparity never wins.
+inline constexpr std::uint8_t kSgmInvalidCost = 255;
+
+/// Side lengths of a census window.
+struct CensusShape {
+  int width = 9;
+  int height = 7;
+};
+CensusShape census_shape(CensusWindow window);
+
+/// The census transform of `image` (Zabih & Woodfill): one bit per window pixel other than the
+/// centre, set where that pixel is darker than the centre, row by row from the window's top
+/// left. Pixels outside the image repeat the nearest border pixel. `out` has the image's size.
+void census_transform(GrayView image, CensusWindow window, ImageView<std::uint64_t> out);
+
+/// The path penalty for a disparity jump of more than one level between neighbours p and q of
+/// a path: `p2` where the images are flat, and with kIntensity p2 / |I(p) − I(q)| where they
+/// step (an intensity edge often is a depth edge), never below p1.
+inline int sgm_jump_penalty(int p1, int p2, P2Adaptation mode, int intensity_step) {
+  if (mode == P2Adaptation::kConstant || intensity_step <= 1) return p2;
+  const int adapted = p2 / intensity_step;
+  return adapted > p1 ? adapted : p1;
+}
+
+/// Fills each row's runs of missing pixels (0) that lie between two estimates, or between one
+/// estimate and the row's end, with the smaller (the farther) of the estimates at their ends:
+/// a textureless stretch usually belongs to the background of its borders (Hirschmüller 2008,
+/// §3.6). Runs wider than `max_width` pixels are left alone unless `max_width` is 0. Where
+/// `filled` is given (same size) it is set to 1 on each filled pixel and 0 elsewhere. Returns the
+/// number of pixels filled. Works on any disparity image type.
+template <typename T>
+long fill_missing_background(ImageView<T> disparity, int max_width,
+                             ImageView<std::uint8_t> filled = {});
+
+/// The semi-global matcher's stages with its scratch memory, sized on the first image and reused
+/// while the size and options stay the same. Inputs are assumed checked (Matcher does that).
+class SemiGlobal {
+ public:
+  /// `options` must have passed validate().
+  SemiGlobal(int max_disparity, const SemiGlobalOptions& options);
+  ~SemiGlobal();
+  SemiGlobal(const SemiGlobal&) = delete;
+  SemiGlobal& operator=(const SemiGlobal&) = delete;
+
+  /// Matches a rectified pair and writes disparity × 16 per pixel (0 = no estimate), with the
+  /// sub-pixel, left–right, median, speckle and fill steps that the options ask for.
+  void compute(GrayView left, GrayView right, ImageView<std::uint16_t> out);
+
+  /// 1 where the last compute() filled a pixel rather than measured it, else 0.
+  [[nodiscard]] ConstDisparityView filled() const { return filled_.view(); }
+
+  /// How many image rows each band of the aggregation holds for an image of this size (the
+  /// whole height when the working memory allows): vertical and diagonal paths of a band start
+  /// `band_overlap_rows` above and below it.
+  [[nodiscard]] int band_rows(int width, int height) const;
+  /// Bytes of working memory that compute() holds for an image of this size.
+  [[nodiscard]] std::size_t working_bytes(int width, int height) const;
+
+ private:
+  struct Worker;
+  void prepare(int width, int height);
+
+  int max_disparity_;
+  SemiGlobalOptions options_;
+  int threads_ = 1;
+  int width_ = 0;
+  int height_ = 0;
+  Image<std::uint64_t> census_left_;
+  Image<std::uint64_t> census_right_;
+  Disparity filled_;
+  std::vector<std::unique_ptr<Worker>> workers_;
+  cv::Mat median_;
+  cv::Mat signed16_;
+  cv::Mat speckle_buffer_;
+};
+
+}  // namespace stereomap::stereo

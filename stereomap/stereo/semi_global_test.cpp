@@ -1,0 +1,361 @@
+#include "stereomap/stereo/semi_global.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include "stereomap/core/cv_interop.h"
+#include "stereomap/stereo/semi_global_reference.h"
+
+namespace stereomap::stereo {
+namespace {
+
+using Gray = Image<std::uint8_t>;
+using Sixteenths = Image<std::uint16_t>;
+
+Gray random_image(int w, int h, unsigned seed, int lo = 0, int hi = 255) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> v(lo, hi);
+  Gray img(w, h);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) img(x, y) = static_cast<std::uint8_t>(v(rng));
+  }
+  return img;
+}
+
+// A textured plane at `shift` pixels, smoothed a little: R(k) = L(k + shift), plus noise.
+void shifted_pair(int w, int h, double shift, unsigned seed, Gray& left, Gray& right,
+                  double noise = 0.0) {
+  const int margin = static_cast<int>(shift) + 2;
+  Gray wide = random_image(w + margin, h, seed);
+  cv::Mat m = as_mat(wide);
+  cv::GaussianBlur(m, m, cv::Size(3, 3), 0.8);
+  left = Gray(w, h);
+  right = Gray(w, h);
+  cv::Mat shifted;
+  const cv::Mat affine = (cv::Mat_<double>(2, 3) << 1, 0, -shift, 0, 1, 0);
+  cv::Mat wide_f;
+  m.convertTo(wide_f, CV_32F);
+  cv::warpAffine(wide_f, shifted, affine, wide_f.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  std::mt19937 rng(seed + 1);
+  std::normal_distribution<double> n(0.0, noise);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      left(x, y) = wide(x, y);
+      const double v = shifted.at<float>(y, x) + (noise > 0 ? n(rng) : 0.0);
+      right(x, y) = static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
+    }
+  }
+}
+
+SemiGlobalOptions raw_options() {
+  SemiGlobalOptions o;
+  o.median = MedianMode::kOff;
+  o.speckle_window_size = 0;
+  o.fill = FillMode::kNone;
+  o.threads = 1;
+  return o;
+}
+
+Sixteenths run_fast(const Gray& l, const Gray& r, int d, const SemiGlobalOptions& o) {
+  SemiGlobal sgm(d, o);
+  Sixteenths out(l.width(), l.height(), 0xbeef);
+  sgm.compute(l.view(), r.view(), out.view());
+  return out;
+}
+
+std::string first_difference(const Sixteenths& a, const Sixteenths& b, int y0 = 0, int y1 = -1) {
+  if (y1 < 0) y1 = a.height();
+  for (int y = y0; y < y1; ++y) {
+    for (int x = 0; x < a.width(); ++x) {
+      if (a(x, y) != b(x, y)) {
+        std::ostringstream text;
+        text << "(" << x << ", " << y << "): " << a(x, y) << " vs " << b(x, y);
+        return text.str();
+      }
+    }
+  }
+  return "";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Census
+// ---------------------------------------------------------------------------------------------
+
+TEST(Census, BitsAreTheDarkerNeighboursInRowOrder) {
+  // A 3×3 patch inside a 5×5 window: the centre 100, its right neighbour 50, the rest 200.
+  Gray img(5, 5, 200);
+  img(2, 2) = 100;
+  img(3, 2) = 50;
+  Image<std::uint64_t> out(5, 5);
+  census_transform(img.view(), CensusWindow::k5x5, out.view());
+  // Window of (2, 2): bit k for the k-th pixel in row order, the centre skipped; (3, 2) comes
+  // after the two rows above (10 pixels) and two pixels of its own row: bit 12.
+  int bit = 0;
+  std::uint64_t expected = 0;
+  for (int dy = -2; dy <= 2; ++dy) {
+    for (int dx = -2; dx <= 2; ++dx) {
+      if (dx == 0 && dy == 0) continue;
+      if (dx == 1 && dy == 0) expected |= std::uint64_t{1} << bit;
+      ++bit;
+    }
+  }
+  EXPECT_EQ(bit, 24);
+  EXPECT_EQ(out(2, 2), expected);
+  EXPECT_EQ(expected, std::uint64_t{1} << 12);
+  // The dark pixel itself sees nothing darker.
+  EXPECT_EQ(out(3, 2), 0u);
+}
+
+TEST(Census, EqualsThePlainVersionOnRandomImagesAtTheBorders) {
+  for (auto window : {CensusWindow::k5x5, CensusWindow::k7x7, CensusWindow::k9x7}) {
+    const Gray img = random_image(23, 11, 5, 0, 7);  // few grey levels: many ties
+    Image<std::uint64_t> out(23, 11);
+    census_transform(img.view(), window, out.view());
+    for (int y = 0; y < 11; ++y) {
+      for (int x = 0; x < 23; ++x) {
+        ASSERT_EQ(out(x, y), reference::census_at(img.view(), window, x, y))
+            << "window " << census_shape(window).width << " at " << x << ", " << y;
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The fast matcher equals the plain reference
+// ---------------------------------------------------------------------------------------------
+
+struct EqualCase {
+  std::string name;
+  int width, height, max_disparity;
+  std::function<void(SemiGlobalOptions&)> change;
+};
+
+class SemiGlobalEqualsReference : public ::testing::TestWithParam<EqualCase> {};
+
+TEST_P(SemiGlobalEqualsReference, OnRandomImagesOfOddSizes) {
+  const EqualCase& c = GetParam();
+  SemiGlobalOptions o = raw_options();
+  c.change(o);
+  for (unsigned seed : {1u, 2u}) {
+    // A shifted texture, so that there is a real match, and pure noise, so that there is none.
+    Gray l, r;
+    shifted_pair(c.width, c.height, 3.4, seed, l, r, 4.0);
+    if (seed == 2) r = random_image(c.width, c.height, 99, 0, 40);
+    const Sixteenths fast = run_fast(l, r, c.max_disparity, o);
+    const Sixteenths ref =
+        reference::semi_global(l.view(), r.view(), c.max_disparity, o, 0, c.height);
+    EXPECT_EQ(first_difference(fast, ref), "") << "seed " << seed;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Options, SemiGlobalEqualsReference,
+    ::testing::Values(
+        EqualCase{"Defaults8Paths", 37, 19, 9, [](SemiGlobalOptions&) {}},
+        EqualCase{"FourPaths", 41, 13, 12, [](SemiGlobalOptions& o) { o.paths = 4; }},
+        EqualCase{"Census5x5", 29, 17, 7, [](SemiGlobalOptions& o) { o.census = CensusWindow::k5x5; }},
+        EqualCase{"Census7x7", 31, 15, 15, [](SemiGlobalOptions& o) { o.census = CensusWindow::k7x7; }},
+        EqualCase{"ConstantP2", 33, 11, 8,
+                  [](SemiGlobalOptions& o) { o.p2_adaptation = P2Adaptation::kConstant; }},
+        EqualCase{"LargePenalties", 27, 14, 16,
+                  [](SemiGlobalOptions& o) {
+                    o.p1 = 255;
+                    o.p2 = 2000;
+                  }},
+        EqualCase{"NoUniquenessNoLrNoSubpixel", 35, 12, 10,
+                  [](SemiGlobalOptions& o) {
+                    o.uniqueness_ratio = 0;
+                    o.lr_max_diff = -1;
+                    o.subpixel = SubpixelMode::kNone;
+                  }},
+        EqualCase{"StrictChecks", 30, 9, 11,
+                  [](SemiGlobalOptions& o) {
+                    o.uniqueness_ratio = 30;
+                    o.lr_max_diff = 0;
+                  }},
+        EqualCase{"DisparityNearWidth", 18, 10, 17, [](SemiGlobalOptions&) {}},
+        EqualCase{"TwoThreads", 39, 21, 13, [](SemiGlobalOptions& o) { o.threads = 2; }},
+        EqualCase{"ThreeThreads", 39, 21, 13, [](SemiGlobalOptions& o) { o.threads = 3; }}),
+    [](const ::testing::TestParamInfo<EqualCase>& p) { return p.param.name; });
+
+TEST(SemiGlobalBands, EachBandEqualsTheReferenceWithPathsStartingAtItsOverlap) {
+  // Little memory, so that the image is matched in several bands; with one and two threads.
+  const int w = 300;
+  const int h = 151;
+  const int d = 60;
+  Gray l, r;
+  shifted_pair(w, h, 9.3, 4, l, r, 3.0);
+  // One thread; four: two bands at once, each with its two passes on two threads.
+  for (int threads : {1, 4}) {
+    SemiGlobalOptions o = raw_options();
+    o.threads = threads;
+    o.memory_mib = 4;
+    o.band_overlap_rows = 5;
+    SemiGlobal sgm(d, o);
+    const int rows = sgm.band_rows(w, h);
+    ASSERT_LT(rows, h) << "the test needs several bands (threads " << threads << ")";
+    const Sixteenths fast = run_fast(l, r, d, o);
+    const int bands = (h + rows - 1) / rows;
+    const int band_height = (h + bands - 1) / bands;
+    for (int b = 0; b < bands; ++b) {
+      const int y0 = b * band_height;
+      const int y1 = std::min(h, y0 + band_height);
+      const Sixteenths ref = reference::semi_global(l.view(), r.view(), d, o, std::max(0, y0 - 5),
+                                                    std::min(h, y1 + 5));
+      EXPECT_EQ(first_difference(fast, ref, y0, y1), "")
+          << "band " << b << " of " << bands << ", threads " << threads;
+    }
+  }
+}
+
+TEST(SemiGlobalBands, WorkingMemoryStaysWithinTheBudget) {
+  SemiGlobalOptions o;
+  o.threads = 2;
+  o.memory_mib = 64;
+  SemiGlobal sgm(128, o);
+  EXPECT_LE(sgm.working_bytes(1280, 1024), std::size_t{64} << 20);
+  EXPECT_LT(sgm.band_rows(1280, 1024), 1024);
+  // A small image fits whole.
+  EXPECT_EQ(sgm.band_rows(320, 240), 240);
+}
+
+// ---------------------------------------------------------------------------------------------
+// What it finds
+// ---------------------------------------------------------------------------------------------
+
+double share_within(const Sixteenths& d, double truth, double tol_px, int x0, int margin) {
+  long n = 0;
+  long hit = 0;
+  for (int y = margin; y < d.height() - margin; ++y) {
+    for (int x = x0; x < d.width() - margin; ++x) {
+      ++n;
+      hit += d(x, y) != 0 && std::abs(d(x, y) / 16.0 - truth) <= tol_px ? 1 : 0;
+    }
+  }
+  return static_cast<double>(hit) / static_cast<double>(n);
+}
+
+TEST(SemiGlobal, RecoversAFractionalShift) {
+  Gray l, r;
+  shifted_pair(160, 80, 6.25, 7, l, r, 1.0);
+  SemiGlobalOptions o;
+  const Sixteenths out = run_fast(l, r, 24, o);
+  // Measured: 100 % within 0.5 px, mean error about 0.1 px (parabola fitting's bias on census).
+  EXPECT_GE(share_within(out, 6.25, 0.5, 10, 6), 0.98);
+  double err = 0;
+  long n = 0;
+  for (int y = 6; y < 74; ++y) {
+    for (int x = 10; x < 154; ++x) {
+      err += std::abs(out(x, y) / 16.0 - 6.25);
+      ++n;
+    }
+  }
+  EXPECT_LT(err / static_cast<double>(n), 0.25);
+}
+
+TEST(SemiGlobal, SearchesTheLeftBandInsteadOfBlankingIt) {
+  // Columns x < D: a pixel with x ≥ its true disparity still has its match in the right image.
+  Gray l, r;
+  shifted_pair(120, 60, 5, 8, l, r);
+  SemiGlobalOptions o;
+  o.fill = FillMode::kNone;
+  const Sixteenths out = run_fast(l, r, 40, o);
+  long found = 0;
+  long n = 0;
+  for (int y = 5; y < 55; ++y) {
+    for (int x = 8; x < 40; ++x) {
+      ++n;
+      found += std::abs(out(x, y) - 5 * 16) <= 8 ? 1 : 0;
+    }
+  }
+  EXPECT_GE(static_cast<double>(found) / static_cast<double>(n), 0.95);
+}
+
+TEST(SemiGlobal, FlatWallBetweenTexturedEdgesGetsTheEdgesDisparity) {
+  // A plane at d = 12 whose middle is a flat wall: census sees nothing there, the paths carry
+  // the edges' disparity across and the fill takes what they leave. `filled` marks exactly the
+  // pixels that the matcher without fill left empty.
+  Gray l, r;
+  shifted_pair(200, 40, 12, 9, l, r);
+  for (int y = 0; y < 40; ++y) {
+    for (int x = 70; x < 150; ++x) l(x, y) = 128;
+    for (int x = 58; x < 138; ++x) r(x, y) = 128;
+  }
+  SemiGlobalOptions o;
+  o.fill = FillMode::kNone;
+  const Sixteenths raw = run_fast(l, r, 30, o);
+  o.fill = FillMode::kBackground;
+  SemiGlobal sgm(30, o);
+  Sixteenths out(200, 40);
+  sgm.compute(l.view(), r.view(), out.view());
+  long near = 0;
+  long n = 0;
+  for (int y = 0; y < 40; ++y) {
+    for (int x = 0; x < 200; ++x) {
+      const bool was_empty = raw(x, y) == 0;
+      ASSERT_EQ(sgm.filled()(x, y), was_empty && out(x, y) != 0 ? 1 : 0) << x << ", " << y;
+      if (!was_empty) {
+        ASSERT_EQ(out(x, y), raw(x, y)) << x << ", " << y;
+      }
+      if (y >= 5 && y < 35 && x >= 70 && x < 150) {
+        ++n;
+        near += std::abs(out(x, y) - 12 * 16) <= 16 ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GE(static_cast<double>(near) / static_cast<double>(n), 0.95);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The background fill
+// ---------------------------------------------------------------------------------------------
+
+TEST(FillMissingBackground, RunsTakeTheSmallerEndAndRowEndsTheirOneEnd) {
+  Image<std::uint8_t> d(12, 3, 0);
+  // row 0: 0 0 5 0 0 9 0 9 0 0 0 0
+  const std::uint8_t r0[12] = {0, 0, 5, 0, 0, 9, 0, 9, 0, 0, 0, 0};
+  const std::uint8_t r1[12] = {4, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2};
+  for (int x = 0; x < 12; ++x) {
+    d(x, 0) = r0[x];
+    d(x, 1) = r1[x];
+  }
+  Image<std::uint8_t> mark(12, 3, 7);
+  const long n = fill_missing_background(d.view(), 0, mark.view());
+  const std::uint8_t e0[12] = {5, 5, 5, 5, 5, 9, 9, 9, 9, 9, 9, 9};
+  const std::uint8_t e1[12] = {4, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2};
+  for (int x = 0; x < 12; ++x) {
+    EXPECT_EQ(d(x, 0), e0[x]) << x;
+    EXPECT_EQ(d(x, 1), e1[x]) << x;
+    EXPECT_EQ(d(x, 2), 0) << "an empty row stays empty";
+    EXPECT_EQ(mark(x, 0), r0[x] == 0 ? 1 : 0) << x;
+    EXPECT_EQ(mark(x, 2), 0) << x;
+  }
+  EXPECT_EQ(n, 9 + 10);
+}
+
+TEST(FillMissingBackground, WideRunsAreLeftWhenLimited) {
+  Image<std::uint16_t> d(10, 1, 0);
+  d(0, 0) = 80;
+  d(9, 0) = 48;
+  d(3, 0) = 64;
+  // Runs: [1, 3) width 2 between 80 and 64; [4, 9) width 5 between 64 and 48.
+  EXPECT_EQ(fill_missing_background(d.view(), 3), 2);
+  EXPECT_EQ(d(1, 0), 64);
+  EXPECT_EQ(d(2, 0), 64);
+  EXPECT_EQ(d(5, 0), 0);
+}
+
+TEST(SgmJumpPenalty, FollowsTheIntensityStepAndStopsAtP1) {
+  EXPECT_EQ(sgm_jump_penalty(7, 100, P2Adaptation::kConstant, 50), 100);
+  EXPECT_EQ(sgm_jump_penalty(7, 100, P2Adaptation::kIntensity, 0), 100);
+  EXPECT_EQ(sgm_jump_penalty(7, 100, P2Adaptation::kIntensity, 1), 100);
+  EXPECT_EQ(sgm_jump_penalty(7, 100, P2Adaptation::kIntensity, 4), 25);
+  EXPECT_EQ(sgm_jump_penalty(7, 100, P2Adaptation::kIntensity, 50), 7);
+}
+
+}  // namespace
+}  // namespace stereomap::stereo
