@@ -27,7 +27,7 @@ struct DisparityArgs {
   std::string output;
   std::string display;
   std::string calib;
-  std::string matcher = "bt";
+  std::string matcher = "sgm";
   std::string preset;
   std::string scale = "1";
   int max_disparity = stereo::MatcherOptions{}.max_disparity;
@@ -103,6 +103,8 @@ Status with_flag_names(Status st) {
 // The options as the user gave them: a preset first, then every option given explicitly.
 Expected<stereo::MatcherOptions> build_options(const DisparityArgs& a, const CLI::App& sub) {
   stereo::MatcherOptions o;
+  // Without a config the matcher's settings are the default run preset's (sgm, its settings).
+  o.sgm = stereo::MatcherOptions{}.sgm;
   if (!a.config.empty()) {
     // The matcher section of a run configuration (docs/configuration.md), then the flags.
     auto c = pipeline::load_config(a.config);

@@ -130,12 +130,15 @@ const std::vector<std::pair<const char*, stereo::FillMode>> kFillNames = {
 
 Status apply_sgm_yaml(const YAML::Node& g, const Reader& r, stereo::SemiGlobalOptions& o) {
   const std::string path = "matcher.sgm";
-  STEREOMAP_RETURN_IF_ERROR(r.only(g, path, {"census", "paths", "p1", "p2", "p2_adaptation",
+  STEREOMAP_RETURN_IF_ERROR(r.only(g, path, {"census", "prefilter_sigma_px", "intensity_weight", "intensity_cap", "paths", "p1", "p2", "p2_adaptation",
                                              "uniqueness_ratio", "subpixel", "lr_max_diff",
                                              "median", "speckle_window_size", "speckle_range_px",
                                              "fill", "fill_max_width_px", "threads", "memory_mib",
                                              "band_overlap_rows"}));
   STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "census", path, kCensusNames, o.census));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "prefilter_sigma_px", path, o.prefilter_sigma_px));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "intensity_weight", path, o.intensity_weight));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "intensity_cap", path, o.intensity_cap));
   STEREOMAP_RETURN_IF_ERROR(r.get(g, "paths", path, o.paths));
   STEREOMAP_RETURN_IF_ERROR(r.get(g, "p1", path, o.p1));
   STEREOMAP_RETURN_IF_ERROR(r.get(g, "p2", path, o.p2));
@@ -154,6 +157,29 @@ Status apply_sgm_yaml(const YAML::Node& g, const Reader& r, stereo::SemiGlobalOp
   return Status::ok();
 }
 
+const std::vector<std::pair<const char*, stereo::SgbmMode>> kSgbmModeNames = {
+    {"sgbm", stereo::SgbmMode::kFivePaths},
+    {"hh", stereo::SgbmMode::kEightPaths},
+    {"3way", stereo::SgbmMode::kThreeWay}};
+
+// OpenCV SGBM's settings, for measuring it as a peer with its best settings.
+Status apply_sgbm_yaml(const YAML::Node& g, const Reader& r, stereo::OpenCvSGBMOptions& o) {
+  const std::string path = "matcher.sgbm";
+  STEREOMAP_RETURN_IF_ERROR(r.only(g, path, {"block_size", "p1", "p2", "pre_filter_cap",
+                                             "uniqueness_ratio", "speckle_window_size",
+                                             "speckle_range", "disp12_max_diff", "mode"}));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "block_size", path, o.block_size));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "p1", path, o.p1));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "p2", path, o.p2));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "pre_filter_cap", path, o.pre_filter_cap));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "uniqueness_ratio", path, o.uniqueness_ratio));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "speckle_window_size", path, o.speckle_window_size));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "speckle_range", path, o.speckle_range));
+  STEREOMAP_RETURN_IF_ERROR(r.get(g, "disp12_max_diff", path, o.disp12_max_diff));
+  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "mode", path, kSgbmModeNames, o.mode));
+  return Status::ok();
+}
+
 Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
   STEREOMAP_RETURN_IF_ERROR(r.only(root, "", {"preset", "matcher", "floor", "hss", "meld",
                                               "planes", "distance", "projection", "grid",
@@ -164,7 +190,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
                                                     "occlusion_penalty", "match_reward",
                                                     "resist_min_run", "propagate_min_run",
                                                     "overrun_step_min_run", "dissimilarity",
-                                                    "sgm"}));
+                                                    "sgm", "sgbm"}));
     std::string preset_name;
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "preset", "matcher", preset_name));
     if (!preset_name.empty()) {
@@ -191,6 +217,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     else if (dis == "symmetric") c.matcher.bt.dissimilarity = stereo::DissimilarityMode::kSymmetric;
     else if (!dis.empty()) return r.fail("matcher.dissimilarity", "'" + dis + "': must be one-sided or symmetric");
     if (const YAML::Node g = m["sgm"]) STEREOMAP_RETURN_IF_ERROR(apply_sgm_yaml(g, r, c.matcher.sgm));
+    if (const YAML::Node g = m["sgbm"]) STEREOMAP_RETURN_IF_ERROR(apply_sgbm_yaml(g, r, c.matcher.sgbm));
   }
   if (const YAML::Node f = root["floor"]) {
     STEREOMAP_RETURN_IF_ERROR(r.only(f, "floor", {"mode", "tolerance_levels",
@@ -306,17 +333,21 @@ Expected<PipelineConfig> preset(const std::string& name) {
   if (name == "default") {
     PipelineConfig c;
     c.preset = name;
-    // The thesis's matcher parameters (occlusion 5, reward 12: they beat Birchfield's own 25/5
-    // on every simulated scene, docs/results.md) with enough disparity range to see 0.5 m with
-    // the default rig (fx·B = 22 500 px·mm): d = 22 500 / Z.
+    // Our semi-global matcher (docs/accuracy.md has the comparison with bt and OpenCV SGBM),
+    // with enough disparity range to see 0.5 m with the default rig (fx·B = 22 500 px·mm):
+    // d = 22 500 / Z. The bt settings stay the thesis's, for --matcher bt.
     c.matcher = *stereo::apply_matcher_preset("thesis");
+    c.matcher.kind = stereo::MatcherKind::kSemiGlobal;
     c.matcher.max_disparity = 48;
+    // Maps prefer the measured pixels only: with sgm's fill the forward corridor maps at F1
+    // 0.72 instead of 0.89 (docs/accuracy.md, "Matchers in the maps"); `disparity` keeps it.
+    c.matcher.sgm.fill = stereo::FillMode::kNone;
     c.vision = *vision::vision_preset("default");
-    // Keep what is nearer than about 2.25 m (level 10 with the default rig): far planes are
-    // where the matcher is least reliable (docs/results.md has the sweep).
-    c.vision.meld.mask_level = 10;
-    c.vision.labels.min_level = 10;
-    c.vision.planes.min_pixels = 20;
+    // Keep what is nearer than about 1.9 m (level 12 with the default rig) and planes of at
+    // least 120 pixels: measured on the corridor both ways (docs/accuracy.md has the sweep).
+    c.vision.meld.mask_level = 12;
+    c.vision.labels.min_level = 12;
+    c.vision.planes.min_pixels = 120;
     c.distance = DistanceSource::kPinhole;
     c.projection.max_range_mm = 5000.0;
     // Columns where nothing was matched carve free space only this far: less than a corridor's
@@ -419,6 +450,9 @@ nlohmann::json to_json(const PipelineConfig& c, const StereoRig& rig, const Moun
                   {"overrun_step_min_run", bt.overrun_step_min_run}};
   const auto& sg = c.matcher.sgm;
   j["matcher"]["sgm"] = {{"census", name_of(kCensusNames, sg.census)},
+                         {"prefilter_sigma_px", sg.prefilter_sigma_px},
+                         {"intensity_weight", sg.intensity_weight},
+                         {"intensity_cap", sg.intensity_cap},
                          {"paths", sg.paths},
                          {"p1", sg.p1},
                          {"p2", sg.p2},

@@ -257,6 +257,12 @@ Status validate(const MatcherOptions& o) {
   if (sm.paths != 4 && sm.paths != 8) {
     return Status::error("matcher.sgm.paths = " + std::to_string(sm.paths) + ": must be 4 or 8");
   }
+  if (!(sm.prefilter_sigma_px >= 0.0 && sm.prefilter_sigma_px <= 5.0)) {
+    return Status::error("matcher.sgm.prefilter_sigma_px = " + std::to_string(sm.prefilter_sigma_px) +
+                         ": must be in [0, 5]");
+  }
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgm.intensity_weight", sm.intensity_weight, 0, 64));
+  STEREOMAP_RETURN_IF_ERROR(check_range("sgm.intensity_cap", sm.intensity_cap, 0, 190));
   STEREOMAP_RETURN_IF_ERROR(check_range("sgm.p1", sm.p1, 1, 255));
   STEREOMAP_RETURN_IF_ERROR(check_range("sgm.p2", sm.p2, 2, 2000));
   if (sm.p2 <= sm.p1) {

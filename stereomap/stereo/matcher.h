@@ -124,9 +124,16 @@ enum class FillMode {
 /// P1 and P2 are in bits. Defaults: measured on the project's data (docs/accuracy.md).
 struct SemiGlobalOptions {
   CensusWindow census = CensusWindow::k9x7;
+  /// Gaussian smoothing of both images before the census, sigma in pixels; 0 = off. [0, 5].
+  double prefilter_sigma_px = 1.2;
+  /// Cost per intensity level of the Birchfield–Tomasi intensity term added to census
+  /// (AD-census); 0 = census only. Bits per level, [0, 64].
+  int intensity_weight = 4;
+  /// Largest intensity term, bits; census bits + cap ≤ 254. [0, 190].
+  int intensity_cap = 96;
   int paths = 8;                 ///< aggregation directions: 4 (rows, columns) or 8 (+ diagonals)
-  int p1 = 7;                    ///< penalty for a ±1 disparity change, bits, [1, 255]
-  int p2 = 100;                  ///< penalty for larger changes, bits, (p1, 2000]
+  int p1 = 50;                   ///< penalty for a ±1 disparity change, bits, [1, 255]
+  int p2 = 700;                  ///< penalty for larger changes, bits, (p1, 2000]
   P2Adaptation p2_adaptation = P2Adaptation::kIntensity;
   int uniqueness_ratio = 5;      ///< best cost × 100 / (100 − r) must not exceed the second best (|Δd| > 1), percent, [0, 99]
   SubpixelMode subpixel = SubpixelMode::kParabola;

@@ -62,6 +62,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadOption{"OverrunStepMinRunHuge",
                   [](MatcherOptions& o) { o.bt.overrun_step_min_run = 70000; },
                   "matcher.bt.overrun_step_min_run = 70000: must be in [1, 65535]"},
+        BadOption{"SgmIntensityCap", [](MatcherOptions& o) { o.sgm.intensity_cap = 191; },
+                  "matcher.sgm.intensity_cap = 191: must be in [0, 190]"},
         BadOption{"SgmPaths", [](MatcherOptions& o) { o.sgm.paths = 6; },
                   "matcher.sgm.paths = 6: must be 4 or 8"},
         BadOption{"SgmP1AboveP2",

@@ -8,8 +8,10 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
+#include <utility>
 
 #include "stereomap/core/cv_interop.h"
+#include "stereomap/stereo/birchfield_tomasi.h"
 
 namespace stereomap::stereo {
 namespace {
@@ -155,18 +157,47 @@ void path_row_any(SumMode mode, int paths, const PathRow& r) {
   return paths == 3 ? path_row_add3(r) : path_row_add1(r);
 }
 
-// The matching cost of one row: C(x, d) = popcount(census_L(x) ^ census_R(x − d)) for
-// d ≤ min(D, x) — near the left edge only the disparities that fit are searched — and
-// kSgmInvalidCost for the others up to the padded level count n.
+// The intensities of one row pair with Birchfield and Tomasi's interpolated ranges, for the
+// intensity term of the cost.
+struct IntensityRows {
+  const std::uint8_t* left;
+  const std::uint8_t* left_lo;
+  const std::uint8_t* left_hi;
+  const std::uint8_t* right;
+  const std::uint8_t* right_lo;
+  const std::uint8_t* right_hi;
+  int weight;  // cost per intensity level; 0: census only
+  int cap;     // largest intensity term
+};
+
+// The matching cost of one row (AD-census, Mei et al. 2011, with integer weights):
+//   C(x, d) = popcount(census_L(x) ^ census_R(x − d)) + min(weight · BT(x, x − d), cap)
+// for d ≤ min(D, x) — near the left edge only the disparities that fit are searched — and
+// kSgmInvalidCost for the others up to the padded level count n. BT is Birchfield and Tomasi's
+// symmetric sampling-insensitive dissimilarity: on a smooth intensity ramp (a lit white wall,
+// where census sees only noise) it is not fooled by the half-pixel offsets of whole disparities.
+// validate() keeps census + cap ≤ 254.
 STEREOMAP_SGM_POPCNT_CLONES void cost_row(const std::uint64_t* cl, const std::uint64_t* cr,
-                                          int width, int max_disparity, int n,
-                                          std::uint8_t* out) {
+                                          const IntensityRows& in, int width, int max_disparity,
+                                          int n, std::uint8_t* out) {
   for (int x = 0; x < width; ++x) {
     std::uint8_t* c = out + static_cast<std::ptrdiff_t>(x) * n;
     const int top = std::min(max_disparity, x);
     const std::uint64_t l = cl[x];
     for (int d = 0; d <= top; ++d) {
       c[d] = static_cast<std::uint8_t>(__builtin_popcountll(l ^ cr[x - d]));
+    }
+    if (in.weight > 0) {
+      const int lv = in.left[x];
+      const int llo = in.left_lo[x];
+      const int lhi = in.left_hi[x];
+      for (int d = 0; d <= top; ++d) {
+        const int k = x - d;
+        const int rv = in.right[k];
+        const int a = std::max({0, lv - in.right_hi[k], in.right_lo[k] - lv});
+        const int b = std::max({0, rv - lhi, llo - rv});
+        c[d] = static_cast<std::uint8_t>(c[d] + std::min(in.weight * std::min(a, b), in.cap));
+      }
     }
     for (int d = top + 1; d < n; ++d) c[d] = kSgmInvalidCost;
   }
@@ -214,13 +245,16 @@ STEREOMAP_SGM_CLONES int first_index_of(const std::uint16_t* s, int n, std::uint
 }
 
 // The winner of one pixel's aggregated costs s[0..top]: the smallest cost (the lowest level of
-// a tie), its second best away from it (|Δd| > 1) for the uniqueness test, and the parabola's
+// a tie) unless it is at the search's end, its second best away from it (|Δd| > 1) for the uniqueness test, and the parabola's
 // vertex for sub-pixel refinement. Returns disparity × 16, or 0 for no estimate.
 std::uint16_t select_disparity(const std::uint16_t* s, int top, const SemiGlobalOptions& o,
                                int* level) {
   const std::uint16_t best = min_of(s, 0, top + 1);
   const int d = first_index_of(s, top + 1, best);
   *level = d;
+  // A winner at the end of the search (D, or x near the left edge where the search is cut
+  // short) may be a minimum that lies beyond it: no estimate, rather than a wrong one.
+  if (d == top) return 0;
   if (o.uniqueness_ratio > 0) {
     const std::uint16_t second =
         std::min(min_of(s, 0, std::max(0, d - 1)), min_of(s, std::min(top + 1, d + 2), top + 1));
@@ -445,10 +479,19 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   const std::size_t unit = lay.unit;
   const std::size_t vec_len = static_cast<std::size_t>(n + 2);
 
-  // Census of both images, split over two threads when there are.
+  // Census of both images, split over two threads when there are; of the images smoothed
+  // first when asked (texture near the Nyquist frequency aliases census at whole disparities).
   run_parallel(std::min(threads_, 2), [&](int i) {
-    if (i == 0) census_transform(left, o.census, census_left_.view());
-    if (i == 1 || threads_ < 2) census_transform(right, o.census, census_right_.view());
+    auto one = [&](GrayView image, cv::Mat& smoothed, Image<std::uint64_t>& census) {
+      if (o.prefilter_sigma_px > 0) {
+        cv::GaussianBlur(as_mat(image), smoothed, cv::Size(0, 0), o.prefilter_sigma_px);
+        census_transform(as_view<std::uint8_t>(std::as_const(smoothed)), o.census, census.view());
+      } else {
+        census_transform(image, o.census, census.view());
+      }
+    };
+    if (i == 0) one(left, smoothed_left_, census_left_);
+    if (i == 1 || threads_ < 2) one(right, smoothed_right_, census_right_);
   });
 
   const int rows = band_rows(w, h);
@@ -602,8 +645,23 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       const int r0 = band.ys + span * half / halves;
       const int r1 = band.ys + span * (half + 1) / halves;
       Worker& wk = *workers_[static_cast<std::size_t>(t / halves)];
+      std::vector<std::uint8_t> ranges(static_cast<std::size_t>(4 * w));
+      IntensityRows in{nullptr,
+                       ranges.data(),
+                       ranges.data() + w,
+                       nullptr,
+                       ranges.data() + 2 * w,
+                       ranges.data() + 3 * w,
+                       o.intensity_weight,
+                       o.intensity_cap};
       for (int y = r0; y < r1; ++y) {
-        cost_row(census_left_.row(y), census_right_.row(y), w, max_disparity_, n,
+        in.left = left.row(y);
+        in.right = right.row(y);
+        if (in.weight > 0) {
+          bt_interpolated_range(in.left, w, ranges.data(), ranges.data() + w);
+          bt_interpolated_range(in.right, w, ranges.data() + 2 * w, ranges.data() + 3 * w);
+        }
+        cost_row(census_left_.row(y), census_right_.row(y), in, w, max_disparity_, n,
                  wk.cost.data() + static_cast<std::size_t>(y - band.ys) * unit);
       }
     });

@@ -88,6 +88,8 @@ class SemiGlobal {
   Image<std::uint64_t> census_right_;
   Disparity filled_;
   std::vector<std::unique_ptr<Worker>> workers_;
+  cv::Mat smoothed_left_;
+  cv::Mat smoothed_right_;
   cv::Mat median_;
   cv::Mat signed16_;
   cv::Mat speckle_buffer_;

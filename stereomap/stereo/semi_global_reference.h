@@ -7,9 +7,14 @@
 #include <bit>
 #include <cstdint>
 #include <cstdlib>
+#include <opencv2/imgproc.hpp>
+#include <utility>
 #include <vector>
 
+#include "stereomap/core/cv_interop.h"
+
 #include "stereomap/core/image.h"
+#include "stereomap/stereo/birchfield_tomasi.h"
 #include "stereomap/stereo/semi_global.h"
 
 namespace stereomap::stereo::reference {
@@ -49,15 +54,31 @@ inline Image<std::uint16_t> semi_global(GrayView left, GrayView right, int max_d
   auto idx = [w, n](int x, int y, int d) {
     return (static_cast<std::size_t>(y) * w + x) * n + d;
   };
+  // The census sees the images smoothed when asked (OpenCV's Gaussian, as in the fast code);
+  // the intensity term sees them as they are.
+  cv::Mat smooth_left = as_mat(left).clone();
+  cv::Mat smooth_right = as_mat(right).clone();
+  if (o.prefilter_sigma_px > 0) {
+    cv::GaussianBlur(as_mat(left), smooth_left, cv::Size(0, 0), o.prefilter_sigma_px);
+    cv::GaussianBlur(as_mat(right), smooth_right, cv::Size(0, 0), o.prefilter_sigma_px);
+  }
+  const GrayView census_left_image = as_view<std::uint8_t>(std::as_const(smooth_left));
+  const GrayView census_right_image = as_view<std::uint8_t>(std::as_const(smooth_right));
   std::vector<int> cost(static_cast<std::size_t>(w) * h * n);
   std::vector<std::uint64_t> census_right(static_cast<std::size_t>(w));
   for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) census_right[x] = census_at(right, o.census, x, y);
+    for (int x = 0; x < w; ++x) census_right[x] = census_at(census_right_image, o.census, x, y);
     for (int x = 0; x < w; ++x) {
-      const std::uint64_t cl = census_at(left, o.census, x, y);
+      const std::uint64_t cl = census_at(census_left_image, o.census, x, y);
       for (int d = 0; d < n; ++d) {
-        cost[idx(x, y, d)] = d <= max_disparity && d <= x ? std::popcount(cl ^ census_right[x - d])
-                                                          : kSgmInvalidCost;
+        if (d > max_disparity || d > x) {
+          cost[idx(x, y, d)] = kSgmInvalidCost;
+          continue;
+        }
+        const int bt = bt_dissimilarity(left.row(y), right.row(y), w, x, d,
+                                        DissimilarityMode::kSymmetric);
+        cost[idx(x, y, d)] = std::popcount(cl ^ census_right[x - d]) +
+                             std::min(o.intensity_weight * bt, o.intensity_cap);
       }
     }
   }
@@ -106,7 +127,7 @@ inline Image<std::uint16_t> semi_global(GrayView left, GrayView right, int max_d
       }
       level[x] = d;
       const int best = sum[idx(x, y, d)];
-      bool unique = true;
+      bool unique = d < top;  // a winner at the search's end gives no estimate
       if (o.uniqueness_ratio > 0) {
         for (int k = 0; k <= top; ++k) {
           if (std::abs(k - d) > 1 && sum[idx(x, y, k)] * (100 - o.uniqueness_ratio) < best * 100) {

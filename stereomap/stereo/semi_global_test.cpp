@@ -156,6 +156,18 @@ INSTANTIATE_TEST_SUITE_P(
     Options, SemiGlobalEqualsReference,
     ::testing::Values(
         EqualCase{"Defaults8Paths", 37, 19, 9, [](SemiGlobalOptions&) {}},
+        EqualCase{"CensusOnly", 37, 19, 9, [](SemiGlobalOptions& o) { o.intensity_weight = 0; }},
+        EqualCase{"NoPrefilter", 37, 19, 9, [](SemiGlobalOptions& o) { o.prefilter_sigma_px = 0; }},
+        EqualCase{"SmallPenalties", 37, 19, 9,
+                  [](SemiGlobalOptions& o) {
+                    o.p1 = 7;
+                    o.p2 = 100;
+                  }},
+        EqualCase{"StrongIntensity", 37, 19, 9,
+                  [](SemiGlobalOptions& o) {
+                    o.intensity_weight = 4;
+                    o.intensity_cap = 190;
+                  }},
         EqualCase{"FourPaths", 41, 13, 12, [](SemiGlobalOptions& o) { o.paths = 4; }},
         EqualCase{"Census5x5", 29, 17, 7, [](SemiGlobalOptions& o) { o.census = CensusWindow::k5x5; }},
         EqualCase{"Census7x7", 31, 15, 15, [](SemiGlobalOptions& o) { o.census = CensusWindow::k7x7; }},

@@ -203,11 +203,11 @@ TEST_F(EvalCli, JsonHasEveryKeyWithValuesInRange) {
     expect_rate(rate, "exact");
     expect_rate(rate, "within_one_cell");
   }
-  // Measured on this run with the default preset (docs/accuracy.md, "Maps": F1 within one
-  // cell 82.8 %, detection rate 16.5 %; the camera sees one wall, the sonar both): a drop of a
-  // few points in what the default preset maps fails here.
-  EXPECT_GE(j["maps"]["map"]["within_one_cell"]["f1"].get<double>(), 0.78);
-  EXPECT_GE(j["detection_rate"]["map"]["within_one_cell"].get<double>(), 0.12);
+  // Measured on this run with the default preset (sgm; docs/accuracy.md, "Maps": F1 within
+  // one cell 1.000, detection rate 17.3 %; the camera sees one wall, the sonar both; with bt it
+  // was 0.828 and 16.5 %): a drop of a few points in what the default preset maps fails here.
+  EXPECT_GE(j["maps"]["map"]["within_one_cell"]["f1"].get<double>(), 0.95);
+  EXPECT_GE(j["detection_rate"]["map"]["within_one_cell"].get<double>(), 0.15);
 }
 
 TEST_F(EvalCli, TableNamesEveryMapAndTheGroundTruthDefaultsToTheRunsCopy) {
