@@ -41,6 +41,19 @@ add_test(NAME cli.disparity_writes_16bit_png
     ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties(cli.disparity_writes_16bit_png PROPERTIES LABELS cli)
 
+add_test(NAME cli.disparity_sgm_beats_sgbm_on_aloe
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disparity_sgm_aloe.sh $<TARGET_FILE:stereomap>
+    ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli/sgm)
+set_tests_properties(cli.disparity_sgm_beats_sgbm_on_aloe PROPERTIES LABELS cli)
+stereomap_cli_error(disparity_sgm_bad_paths
+  "^stereomap disparity: --paths = 6: must be 4 or 8$"
+  disparity ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused.png
+  --paths 6)
+stereomap_cli_error(disparity_sgm_p1_above_p2
+  "^stereomap disparity: --p2 = 40: must be greater than matcher.sgm.p1 = 50$"
+  disparity ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused.png
+  --p1 50 --p2 40)
+
 # The README's main job: `stereomap demo` in a fresh folder, twice.
 add_test(NAME cli.demo_maps_the_corridor
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/demo.sh $<TARGET_FILE:stereomap>
