@@ -158,14 +158,15 @@ void path_row_any(SumMode mode, int paths, const PathRow& r) {
 }
 
 // The intensities of one row pair with Birchfield and Tomasi's interpolated ranges, for the
-// intensity term of the cost.
+// intensity term of the cost; the right row's three arrays are stored reversed
+// (right_rev[W − 1 − k] = right[k]) so that the search over d reads them forwards.
 struct IntensityRows {
   const std::uint8_t* left;
   const std::uint8_t* left_lo;
   const std::uint8_t* left_hi;
-  const std::uint8_t* right;
-  const std::uint8_t* right_lo;
-  const std::uint8_t* right_hi;
+  const std::uint8_t* right_rev;
+  const std::uint8_t* right_lo_rev;
+  const std::uint8_t* right_hi_rev;
   int weight;  // cost per intensity level; 0: census only
   int cap;     // largest intensity term
 };
@@ -176,10 +177,11 @@ struct IntensityRows {
 // kSgmInvalidCost for the others up to the padded level count n. BT is Birchfield and Tomasi's
 // symmetric sampling-insensitive dissimilarity: on a smooth intensity ramp (a lit white wall,
 // where census sees only noise) it is not fooled by the half-pixel offsets of whole disparities.
-// validate() keeps census + cap ≤ 254.
-STEREOMAP_SGM_POPCNT_CLONES void cost_row(const std::uint64_t* cl, const std::uint64_t* cr,
-                                          const IntensityRows& in, int width, int max_disparity,
-                                          int n, std::uint8_t* out) {
+// validate() keeps census + cap ≤ 254. The census part here (scalar popcount), the intensity
+// part in add_intensity_row (vectorised over d).
+STEREOMAP_SGM_POPCNT_CLONES void census_cost_row(const std::uint64_t* cl, const std::uint64_t* cr,
+                                                 int width, int max_disparity, int n,
+                                                 std::uint8_t* out) {
   for (int x = 0; x < width; ++x) {
     std::uint8_t* c = out + static_cast<std::ptrdiff_t>(x) * n;
     const int top = std::min(max_disparity, x);
@@ -187,19 +189,31 @@ STEREOMAP_SGM_POPCNT_CLONES void cost_row(const std::uint64_t* cl, const std::ui
     for (int d = 0; d <= top; ++d) {
       c[d] = static_cast<std::uint8_t>(__builtin_popcountll(l ^ cr[x - d]));
     }
-    if (in.weight > 0) {
-      const int lv = in.left[x];
-      const int llo = in.left_lo[x];
-      const int lhi = in.left_hi[x];
-      for (int d = 0; d <= top; ++d) {
-        const int k = x - d;
-        const int rv = in.right[k];
-        const int a = std::max({0, lv - in.right_hi[k], in.right_lo[k] - lv});
-        const int b = std::max({0, rv - lhi, llo - rv});
-        c[d] = static_cast<std::uint8_t>(c[d] + std::min(in.weight * std::min(a, b), in.cap));
-      }
-    }
     for (int d = top + 1; d < n; ++d) c[d] = kSgmInvalidCost;
+  }
+}
+
+STEREOMAP_SGM_CLONES void add_intensity_row(const IntensityRows& in, int width, int max_disparity,
+                                            int n, std::uint8_t* out) {
+  const int weight = in.weight;
+  const int cap = in.cap;
+  for (int x = 0; x < width; ++x) {
+    std::uint8_t* c = out + static_cast<std::ptrdiff_t>(x) * n;
+    const int top = std::min(max_disparity, x);
+    const int lv = in.left[x];
+    const int llo = in.left_lo[x];
+    const int lhi = in.left_hi[x];
+    // Right pixel x − d sits at W − 1 − x + d of the reversed rows.
+    const std::ptrdiff_t base = width - 1 - x;
+    const std::uint8_t* rv = in.right_rev + base;
+    const std::uint8_t* rlo = in.right_lo_rev + base;
+    const std::uint8_t* rhi = in.right_hi_rev + base;
+    for (int d = 0; d <= top; ++d) {
+      const int r = rv[d];
+      const int a = std::max(std::max(0, lv - rhi[d]), rlo[d] - lv);
+      const int b = std::max(std::max(0, r - lhi), llo - r);
+      c[d] = static_cast<std::uint8_t>(c[d] + std::min(weight * std::min(a, b), cap));
+    }
   }
 }
 
@@ -645,24 +659,32 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       const int r0 = band.ys + span * half / halves;
       const int r1 = band.ys + span * (half + 1) / halves;
       Worker& wk = *workers_[static_cast<std::size_t>(t / halves)];
-      std::vector<std::uint8_t> ranges(static_cast<std::size_t>(4 * w));
-      IntensityRows in{nullptr,
-                       ranges.data(),
-                       ranges.data() + w,
-                       nullptr,
-                       ranges.data() + 2 * w,
-                       ranges.data() + 3 * w,
-                       o.intensity_weight,
-                       o.intensity_cap};
+      // Left lo, hi; right lo, hi; the right row and its lo, hi reversed.
+      std::vector<std::uint8_t> scratch(static_cast<std::size_t>(7 * w));
+      std::uint8_t* left_lo = scratch.data();
+      std::uint8_t* left_hi = left_lo + w;
+      std::uint8_t* right_lo = left_hi + w;
+      std::uint8_t* right_hi = right_lo + w;
+      std::uint8_t* right_rev = right_hi + w;
+      std::uint8_t* right_lo_rev = right_rev + w;
+      std::uint8_t* right_hi_rev = right_lo_rev + w;
+      const IntensityRows in{nullptr,      left_lo,      left_hi,           right_rev,
+                             right_lo_rev, right_hi_rev, o.intensity_weight, o.intensity_cap};
       for (int y = r0; y < r1; ++y) {
-        in.left = left.row(y);
-        in.right = right.row(y);
-        if (in.weight > 0) {
-          bt_interpolated_range(in.left, w, ranges.data(), ranges.data() + w);
-          bt_interpolated_range(in.right, w, ranges.data() + 2 * w, ranges.data() + 3 * w);
+        std::uint8_t* c = wk.cost.data() + static_cast<std::size_t>(y - band.ys) * unit;
+        census_cost_row(census_left_.row(y), census_right_.row(y), w, max_disparity_, n, c);
+        if (in.weight == 0) continue;
+        const std::uint8_t* r = right.row(y);
+        bt_interpolated_range(left.row(y), w, left_lo, left_hi);
+        bt_interpolated_range(r, w, right_lo, right_hi);
+        for (int k = 0; k < w; ++k) {
+          right_rev[w - 1 - k] = r[k];
+          right_lo_rev[w - 1 - k] = right_lo[k];
+          right_hi_rev[w - 1 - k] = right_hi[k];
         }
-        cost_row(census_left_.row(y), census_right_.row(y), in, w, max_disparity_, n,
-                 wk.cost.data() + static_cast<std::size_t>(y - band.ys) * unit);
+        IntensityRows row = in;
+        row.left = left.row(y);
+        add_intensity_row(row, w, max_disparity_, n, c);
       }
     });
     run_parallel(tasks, [&](int t) {
