@@ -103,24 +103,21 @@ class OpenCvBMMatcher final : public Matcher {
   }
 
   Status compute(GrayView left, GrayView right, DisparityView out) override {
-    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out));
-    const int block = options().bm.block_size;
-    if (block > left.width() || block > left.height()) {
-      return Status::error("matcher.bm.block_size = " + std::to_string(block) +
-                           ": must not exceed the image size " +
-                           size_text(left.width(), left.height()));
-    }
-    try {
-      bm_->compute(as_mat(left), as_mat(right), fixed16_);
-    } catch (const cv::Exception& e) {
-      return Status::error(std::string("opencv-bm: ") + e.what());
-    }
+    STEREOMAP_RETURN_IF_ERROR(run(left, right, out.width(), out.height()));
     to_levels(fixed16_, options().max_disparity, out);
     return Status::ok();
   }
 
   Status compute_subpixel(GrayView left, GrayView right, ImageView<std::uint16_t> out) override {
-    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out.width(), out.height()));
+    STEREOMAP_RETURN_IF_ERROR(run(left, right, out.width(), out.height()));
+    to_sixteenths(fixed16_, options().max_disparity, out);
+    return Status::ok();
+  }
+
+ private:
+  // The checks and cv::StereoBM into fixed16_ (disparity × 16, negative = none).
+  Status run(GrayView left, GrayView right, int out_width, int out_height) {
+    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out_width, out_height));
     const int block = options().bm.block_size;
     if (block > left.width() || block > left.height()) {
       return Status::error("matcher.bm.block_size = " + std::to_string(block) +
@@ -132,11 +129,9 @@ class OpenCvBMMatcher final : public Matcher {
     } catch (const cv::Exception& e) {
       return Status::error(std::string("opencv-bm: ") + e.what());
     }
-    to_sixteenths(fixed16_, options().max_disparity, out);
     return Status::ok();
   }
 
- private:
   cv::Ptr<cv::StereoBM> bm_;
   cv::Mat fixed16_;
 };
@@ -155,28 +150,29 @@ class OpenCvSGBMMatcher final : public Matcher {
   }
 
   Status compute(GrayView left, GrayView right, DisparityView out) override {
-    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out));
-    try {
-      sgbm_->compute(as_mat(left), as_mat(right), fixed16_);
-    } catch (const cv::Exception& e) {
-      return Status::error(std::string("opencv-sgbm: ") + e.what());
-    }
+    STEREOMAP_RETURN_IF_ERROR(run(left, right, out.width(), out.height()));
     to_levels(fixed16_, options().max_disparity, out);
     return Status::ok();
   }
 
   Status compute_subpixel(GrayView left, GrayView right, ImageView<std::uint16_t> out) override {
-    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out.width(), out.height()));
-    try {
-      sgbm_->compute(as_mat(left), as_mat(right), fixed16_);
-    } catch (const cv::Exception& e) {
-      return Status::error(std::string("opencv-sgbm: ") + e.what());
-    }
+    STEREOMAP_RETURN_IF_ERROR(run(left, right, out.width(), out.height()));
     to_sixteenths(fixed16_, options().max_disparity, out);
     return Status::ok();
   }
 
  private:
+  // The checks and cv::StereoSGBM into fixed16_ (disparity × 16, negative = none).
+  Status run(GrayView left, GrayView right, int out_width, int out_height) {
+    STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out_width, out_height));
+    try {
+      sgbm_->compute(as_mat(left), as_mat(right), fixed16_);
+    } catch (const cv::Exception& e) {
+      return Status::error(std::string("opencv-sgbm: ") + e.what());
+    }
+    return Status::ok();
+  }
+
   cv::Ptr<cv::StereoSGBM> sgbm_;
   cv::Mat fixed16_;
 };

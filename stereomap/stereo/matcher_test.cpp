@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -403,6 +404,43 @@ TEST(Matchers, ReuseAcrossImageSizes) {
     ASSERT_TRUE((*m)->compute(l2.view(), r2.view(), b.view()).is_ok());
     ASSERT_TRUE((*m)->compute(l1.view(), r1.view(), c.view()).is_ok());
     EXPECT_EQ(a, c) << to_string(kind);
+  }
+}
+
+TEST(Matchers, SubpixelOutputRoundsToTheLevels) {
+  // compute_subpixel gives disparity × 16; rounded, it is what compute() gives (bt: exactly
+  // 16 × its levels; the others keep fractions).
+  Gray l, r;
+  plane_pair(160, 80, 7, l, r);
+  for (auto kind : {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM,
+                    MatcherKind::kOpenCvSGBM, MatcherKind::kSemiGlobal}) {
+    MatcherOptions o;
+    o.kind = kind;
+    o.max_disparity = 20;
+    auto m = create_matcher(o);
+    ASSERT_TRUE(m.has_value());
+    Disparity levels(160, 80);
+    Image<std::uint16_t> sixteenths(160, 80);
+    ASSERT_TRUE((*m)->compute(l.view(), r.view(), levels.view()).is_ok());
+    ASSERT_TRUE((*m)->compute_subpixel(l.view(), r.view(), sixteenths.view()).is_ok());
+    long estimated = 0;
+    for (int y = 0; y < 80; ++y) {
+      for (int x = 0; x < 160; ++x) {
+        const int v = sixteenths(x, y);
+        if (kind == MatcherKind::kBirchfieldTomasi) {
+          ASSERT_EQ(v, 16 * levels(x, y)) << x << ", " << y;
+        } else if (v == 0) {
+          ASSERT_EQ(levels(x, y), 0) << to_string(kind) << " " << x << ", " << y;
+        } else {
+          ASSERT_EQ(levels(x, y), std::clamp((v + 8) / 16, 1, 20))
+              << to_string(kind) << " " << x << ", " << y;
+          ++estimated;
+        }
+      }
+    }
+    if (kind != MatcherKind::kBirchfieldTomasi) {
+      EXPECT_GT(estimated, 5000) << to_string(kind);
+    }
   }
 }
 
