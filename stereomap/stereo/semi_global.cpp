@@ -252,19 +252,24 @@ STEREOMAP_SGM_CLONES std::uint16_t min_of(const std::uint16_t* s, int begin, int
   return m;
 }
 
-STEREOMAP_SGM_CLONES int first_index_of(const std::uint16_t* s, int n, std::uint16_t value) {
-  int first = n;
-  for (int d = n - 1; d >= 0; --d) first = s[d] == value ? d : first;
-  return first;
+// The smallest of s[0..n) and its lowest level in one pass: the minimum of cost · 256 + level
+// (costs are below 2^15, levels below 256, so the key fits 32 bits and orders by cost first).
+STEREOMAP_SGM_CLONES std::uint32_t min_key(const std::uint16_t* s, int n) {
+  std::uint32_t m = 0xffffffffu;
+  for (int d = 0; d < n; ++d) {
+    m = std::min(m, (static_cast<std::uint32_t>(s[d]) << 8) | static_cast<std::uint32_t>(d));
+  }
+  return m;
 }
 
 // The winner of one pixel's aggregated costs s[0..top]: the smallest cost (the lowest level of
-// a tie) unless it is at the search's end, its second best away from it (|Δd| > 1) for the uniqueness test, and the parabola's
-// vertex for sub-pixel refinement. Returns disparity × 16, or 0 for no estimate.
+// a tie) unless it is at the search's end, its second best away from it (|Δd| > 1) for the
+// uniqueness test, and the parabola's vertex for sub-pixel refinement. Returns disparity × 16, or 0 for no estimate.
 std::uint16_t select_disparity(const std::uint16_t* s, int top, const SemiGlobalOptions& o,
                                int* level) {
-  const std::uint16_t best = min_of(s, 0, top + 1);
-  const int d = first_index_of(s, top + 1, best);
+  const std::uint32_t key = min_key(s, top + 1);
+  const auto best = static_cast<std::uint16_t>(key >> 8);
+  const int d = static_cast<int>(key & 0xff);
   *level = d;
   // A winner at the end of the search (D, or x near the left edge where the search is cut
   // short) may be a minimum that lies beyond it: no estimate, rather than a wrong one.
