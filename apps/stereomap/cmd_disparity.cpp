@@ -235,16 +235,10 @@ Status run(const DisparityArgs& a, const CLI::App& sub) {
     stereo::fill_missing_background(sixteenths.view(), 0);
   }
   // Sub-pixel values on disk (× 256), whole levels for the view.
-  cv::Mat as_float(sixteenths.height(), sixteenths.width(), CV_32FC1);
+  cv::Mat as_float;
+  as_mat(sixteenths).convertTo(as_float, CV_32F, 1.0 / 16.0);
   Disparity disparity(left->cols, left->rows);
-  for (int y = 0; y < disparity.height(); ++y) {
-    for (int x = 0; x < disparity.width(); ++x) {
-      const int v = sixteenths(x, y);
-      as_float.at<float>(y, x) = static_cast<float>(v) / 16.0f;
-      disparity(x, y) = v == 0 ? std::uint8_t{0}
-                               : static_cast<std::uint8_t>(std::clamp((v + 8) >> 4, 1, 255));
-    }
-  }
+  stereo::sixteenths_to_levels(sixteenths.view(), options->max_disparity, disparity.view());
   STEREOMAP_RETURN_IF_ERROR(io::write_disparity_png(a.output, as_float));
   if (!a.display.empty()) {
     STEREOMAP_RETURN_IF_ERROR(

@@ -60,7 +60,8 @@ void to_sixteenths(const cv::Mat& fixed16, int max_disparity, ImageView<std::uin
   }
 }
 
-// Whole levels from disparity × 16, rounded; 0 stays 0 (no estimate).
+}  // namespace
+
 void sixteenths_to_levels(ImageView<const std::uint16_t> in, int max_disparity, DisparityView out) {
   for (int y = 0; y < out.height(); ++y) {
     const std::uint16_t* s = in.row(y);
@@ -72,6 +73,31 @@ void sixteenths_to_levels(ImageView<const std::uint16_t> in, int max_disparity, 
     }
   }
 }
+
+namespace {
+
+// OpenCV's matchers write CV_16S disparity × 16 into fixed16_ (run()); whole levels and
+// sixteenths are both read from it.
+class OpenCvMatcher : public Matcher {
+ public:
+  Status compute(GrayView left, GrayView right, DisparityView out) final {
+    STEREOMAP_RETURN_IF_ERROR(run(left, right, out.width(), out.height()));
+    to_levels(fixed16_, options().max_disparity, out);
+    return Status::ok();
+  }
+
+  Status compute_subpixel(GrayView left, GrayView right, ImageView<std::uint16_t> out) final {
+    STEREOMAP_RETURN_IF_ERROR(run(left, right, out.width(), out.height()));
+    to_sixteenths(fixed16_, options().max_disparity, out);
+    return Status::ok();
+  }
+
+ protected:
+  explicit OpenCvMatcher(const MatcherOptions& options) : Matcher(options) {}
+  /// The checks and the OpenCV call into fixed16_ (negative = none).
+  virtual Status run(GrayView left, GrayView right, int out_width, int out_height) = 0;
+  cv::Mat fixed16_;
+};
 
 class BirchfieldTomasiMatcher final : public Matcher {
  public:
@@ -88,9 +114,9 @@ class BirchfieldTomasiMatcher final : public Matcher {
   BirchfieldTomasi bt_;
 };
 
-class OpenCvBMMatcher final : public Matcher {
+class OpenCvBMMatcher final : public OpenCvMatcher {
  public:
-  explicit OpenCvBMMatcher(const MatcherOptions& options) : Matcher(options) {
+  explicit OpenCvBMMatcher(const MatcherOptions& options) : OpenCvMatcher(options) {
     const auto& o = options.bm;
     bm_ = cv::StereoBM::create(opencv_num_disparities(options.max_disparity), o.block_size);
     bm_->setPreFilterCap(o.pre_filter_cap);
@@ -102,21 +128,8 @@ class OpenCvBMMatcher final : public Matcher {
     bm_->setMinDisparity(0);
   }
 
-  Status compute(GrayView left, GrayView right, DisparityView out) override {
-    STEREOMAP_RETURN_IF_ERROR(run(left, right, out.width(), out.height()));
-    to_levels(fixed16_, options().max_disparity, out);
-    return Status::ok();
-  }
-
-  Status compute_subpixel(GrayView left, GrayView right, ImageView<std::uint16_t> out) override {
-    STEREOMAP_RETURN_IF_ERROR(run(left, right, out.width(), out.height()));
-    to_sixteenths(fixed16_, options().max_disparity, out);
-    return Status::ok();
-  }
-
  private:
-  // The checks and cv::StereoBM into fixed16_ (disparity × 16, negative = none).
-  Status run(GrayView left, GrayView right, int out_width, int out_height) {
+  Status run(GrayView left, GrayView right, int out_width, int out_height) override {
     STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out_width, out_height));
     const int block = options().bm.block_size;
     if (block > left.width() || block > left.height()) {
@@ -133,12 +146,11 @@ class OpenCvBMMatcher final : public Matcher {
   }
 
   cv::Ptr<cv::StereoBM> bm_;
-  cv::Mat fixed16_;
 };
 
-class OpenCvSGBMMatcher final : public Matcher {
+class OpenCvSGBMMatcher final : public OpenCvMatcher {
  public:
-  explicit OpenCvSGBMMatcher(const MatcherOptions& options) : Matcher(options) {
+  explicit OpenCvSGBMMatcher(const MatcherOptions& options) : OpenCvMatcher(options) {
     const auto& o = options.sgbm;
     int mode = cv::StereoSGBM::MODE_SGBM;
     if (o.mode == SgbmMode::kEightPaths) mode = cv::StereoSGBM::MODE_HH;
@@ -149,21 +161,8 @@ class OpenCvSGBMMatcher final : public Matcher {
                                o.speckle_window_size, o.speckle_range, mode);
   }
 
-  Status compute(GrayView left, GrayView right, DisparityView out) override {
-    STEREOMAP_RETURN_IF_ERROR(run(left, right, out.width(), out.height()));
-    to_levels(fixed16_, options().max_disparity, out);
-    return Status::ok();
-  }
-
-  Status compute_subpixel(GrayView left, GrayView right, ImageView<std::uint16_t> out) override {
-    STEREOMAP_RETURN_IF_ERROR(run(left, right, out.width(), out.height()));
-    to_sixteenths(fixed16_, options().max_disparity, out);
-    return Status::ok();
-  }
-
  private:
-  // The checks and cv::StereoSGBM into fixed16_ (disparity × 16, negative = none).
-  Status run(GrayView left, GrayView right, int out_width, int out_height) {
+  Status run(GrayView left, GrayView right, int out_width, int out_height) override {
     STEREOMAP_RETURN_IF_ERROR(check_inputs(left, right, out_width, out_height));
     try {
       sgbm_->compute(as_mat(left), as_mat(right), fixed16_);
@@ -174,7 +173,6 @@ class OpenCvSGBMMatcher final : public Matcher {
   }
 
   cv::Ptr<cv::StereoSGBM> sgbm_;
-  cv::Mat fixed16_;
 };
 
 class SemiGlobalMatcher final : public Matcher {

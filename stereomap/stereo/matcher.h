@@ -177,6 +177,10 @@ std::vector<std::string> matcher_preset_names();
 /// are an error that lists the known ones.
 Expected<MatcherOptions> apply_matcher_preset(std::string_view name, MatcherOptions base = {});
 
+/// Whole levels from disparity × 16, rounded and kept in [1, max_disparity]; 0 stays 0 (no
+/// estimate).
+void sixteenths_to_levels(ImageView<const std::uint16_t> in, int max_disparity, DisparityView out);
+
 /// The number of disparities an OpenCV matcher searches for `max_disparity` (a multiple of 16).
 int opencv_num_disparities(int max_disparity);
 

@@ -444,7 +444,6 @@ Layout make_layout(int width, int height, int max_disparity, int threads) {
                         static_cast<std::size_t>(width) * 6);
   // Census of both images, the fill mark and the output's scratch.
   l.fixed_shared = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * (16 + 1 + 4);
-  (void)height;
   return l;
 }
 }  // namespace
