@@ -49,6 +49,8 @@ const char* state_name(mapping::DoorwayState s) {
       return "closed";
     case mapping::DoorwayState::kNotEvaluable:
       return "not evaluable";
+    case mapping::DoorwayState::kUnseen:
+      return "unseen";
   }
   return "?";
 }
@@ -99,10 +101,12 @@ json layer_json(const Layer& l, bool has_doorways) {
                       {"cells", d.cells},
                       {"occupied_cells", d.occupied_cells},
                       {"free_cells", d.free_cells},
+                      {"seen_cells", d.seen_cells},
                       {"state", state_name(d.state)}});
     }
     j["doorways"] = {{"open", s.doorways_open},
                      {"evaluated", s.doorways_evaluated},
+                     {"unseen", s.doorways_unseen},
                      {"total", static_cast<long>(s.doorways.size())},
                      {"each", each}};
   } else {
@@ -200,7 +204,10 @@ void print_table(const EvalArgs& a, const io::GroundTruthInput& gt,
   });
   if (gt.has_doorways) {
     row("doorways open", layers, [](const Layer& l) {
-      return count(l.scores.doorways_open) + " / " + count(l.scores.doorways_evaluated);
+      return count(l.scores.doorways_open) + " / " + count(l.scores.doorways_evaluated) +
+             (l.scores.doorways_unseen > 0
+                  ? " (" + count(l.scores.doorways_unseen) + " unseen)"
+                  : std::string());
     });
   }
   const bool sonar = layers.back().key == "sonar";

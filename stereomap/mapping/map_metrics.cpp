@@ -281,8 +281,12 @@ Expected<MapScores> evaluate_map(const CellMap& run, const GroundTruthMaps& trut
       const CellState state = run.at(c);
       r.occupied_cells += state == CellState::kOccupied ? 1 : 0;
       r.free_cells += state == CellState::kFree ? 1 : 0;
+      r.seen_cells += truth.visible.at(c) == CellState::kFree ? 1 : 0;
     }
-    if (r.cells > 0) {
+    if (r.cells > 0 && r.seen_cells == 0) {
+      r.state = DoorwayState::kUnseen;
+      ++s.doorways_unseen;
+    } else if (r.cells > 0) {
       r.state = r.occupied_cells == 0 ? DoorwayState::kOpen : DoorwayState::kClosed;
       ++s.doorways_evaluated;
       s.doorways_open += r.state == DoorwayState::kOpen ? 1 : 0;

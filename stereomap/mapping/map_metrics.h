@@ -13,7 +13,8 @@
 //     is true free space and whether a true obstacle lies in its 3×3 neighbourhood; on free
 //     space with no obstacle near is the floor band (only floor was there to be seen);
 //   free-space IoU of the run's free cells with gt/map's free cells (the floor inside the walls);
-//   doorways: open when no cell of the opening is occupied in the run.
+//   doorways: open when no cell of the opening is occupied in the run, judged only for doorways
+//     the camera saw through (a cell of the opening is free in gt/visible); the others unseen.
 // All rasters are aligned by world cell (contracts.md), so maps of different extents and
 // origins compare cell by cell; maps of different resolutions cannot be compared.
 
@@ -112,6 +113,7 @@ enum class DoorwayState {
   kOpen,          ///< no cell of the opening is occupied in the run
   kClosed,        ///< at least one is
   kNotEvaluable,  ///< the opening has no cell of its own (every cell it touches is a jamb)
+  kUnseen,        ///< the camera never saw through it: none of its cells is free in gt/visible
 };
 
 /// One doorway's result.
@@ -119,7 +121,8 @@ struct DoorwayResult {
   Doorway doorway;
   int cells = 0;           ///< cells of the opening: touched by its segment, not occupied in gt/map
   int occupied_cells = 0;  ///< of those, occupied in the run
-  int free_cells = 0;      ///< of those, free in the run (an open doorway without any was not seen)
+  int free_cells = 0;      ///< of those, free in the run
+  int seen_cells = 0;      ///< of those, free in gt/visible (the camera saw floor there)
   DoorwayState state = DoorwayState::kNotEvaluable;
 };
 
@@ -135,7 +138,8 @@ struct MapScores {
   FreeSpaceScore free_space;
   std::vector<DoorwayResult> doorways;  ///< in the order of GroundTruthMaps::doorways
   int doorways_open = 0;
-  int doorways_evaluated = 0;  ///< open + closed (not-evaluable ones left out)
+  int doorways_evaluated = 0;  ///< open + closed (unseen and not-evaluable ones left out)
+  int doorways_unseen = 0;
 };
 
 /// Scores `run` against `truth` (definitions in the header comment). Fails when the maps'

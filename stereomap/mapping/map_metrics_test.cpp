@@ -274,7 +274,8 @@ TEST(MapMetrics, DoorwaysOpenClosedAndJambsOnly) {
                  "..........",
                  ".........."});
   // clang-format on
-  t.visible = draw({"----------"}, {0, 4});
+  // The camera saw the wall and, through the opening, the floor in it.
+  t.visible = draw({"####.#####"}, {0, 3});
   t.doorways = {{0, {320, 350}, {580, 350}}, {0, {720, 350}, {780, 350}}};
   // The run draws the whole wall except the doorway: open.
   // clang-format off
@@ -308,6 +309,15 @@ TEST(MapMetrics, DoorwaysOpenClosedAndJambsOnly) {
   EXPECT_EQ(s->doorways[0].occupied_cells, 1);
   EXPECT_EQ(s->doorways[0].state, DoorwayState::kClosed);
   EXPECT_EQ(s->doorways_open, 0);
+  EXPECT_EQ(s->doorways[0].seen_cells, 1);
+  // A doorway the camera never saw through is neither open nor closed.
+  t.visible = draw({"####-#####"}, {0, 3});
+  s = evaluate_map(run, t);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->doorways[0].state, DoorwayState::kUnseen);
+  EXPECT_EQ(s->doorways_unseen, 1);
+  EXPECT_EQ(s->doorways_evaluated, 0);
+  EXPECT_EQ(s->doorways_open, 0);
 }
 
 TEST(MapMetrics, DoorwayOnACellBoundaryTakesBothSides) {
@@ -322,7 +332,7 @@ TEST(MapMetrics, DoorwayOnACellBoundaryTakesBothSides) {
                  ".##."},
                 {-2, 1});
   // clang-format on
-  t.visible = draw({"-"});
+  t.visible = draw({".."}, {-1, 4});  // the camera saw the floor in the opening
   t.doorways = {{3, {0, 300}, {0, 600}}};
   CellMap run = draw({"-#"}, {-1, 4});  // (0,4): the middle row, right side of the wall
   auto s = evaluate_map(run, t);

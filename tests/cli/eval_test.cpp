@@ -160,7 +160,7 @@ void check_map(const json& m, const std::string& key, const json& truth) {
   const long total_doors = count_of(doors, "total");
   EXPECT_EQ(total_doors, 2);  // the corridor's two doorways
   EXPECT_LE(count_of(doors, "open"), count_of(doors, "evaluated"));
-  EXPECT_LE(doors["evaluated"].get<long>(), total_doors);
+  EXPECT_EQ(doors["evaluated"].get<long>() + count_of(doors, "unseen"), total_doors);
   ASSERT_EQ(static_cast<long>(doors["each"].size()), total_doors);
   for (const json& e : doors["each"]) {
     for (const char* k : {"x0_mm", "y0_mm", "x1_mm", "y1_mm"}) EXPECT_TRUE(e[k].is_number()) << k;
@@ -168,8 +168,10 @@ void check_map(const json& m, const std::string& key, const json& truth) {
     const long cells = count_of(e, "cells");
     EXPECT_GT(cells, 0);  // 915 mm openings, 100 mm cells
     EXPECT_LE(count_of(e, "occupied_cells") + count_of(e, "free_cells"), cells);
+    const long seen = count_of(e, "seen_cells");
+    EXPECT_LE(seen, cells);
     const std::string state = e["state"].get<std::string>();
-    EXPECT_TRUE(state == "open" || state == "closed") << state;
+    EXPECT_TRUE(seen > 0 ? state == "open" || state == "closed" : state == "unseen") << state;
   }
 }
 
