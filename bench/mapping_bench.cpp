@@ -38,6 +38,7 @@ std::vector<Plane> typical_planes(unsigned seed) {
   for (int i = 0; i < 10; ++i) {
     Plane p;
     p.level = level(rng);
+    p.disparity_px = p.level;
     p.min_x = left(rng);
     p.max_x = std::min(319, p.min_x + width(rng));
     p.min_y = 60;

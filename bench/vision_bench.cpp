@@ -31,7 +31,8 @@ namespace {
 // (pixels) are then quantised to levels 1..D with D = 20 · width / 320 (the thesis's 20 at
 // 320×240): level = ceil(d · D / d_max), so the nearest leaves get level D as the nearest object
 // did in the thesis's images.
-Disparity aloe_disparity_levels(int width, int height) {
+// The Aloe pair (opencv-doc) in gray, resized to width×height; exits when it is missing.
+std::pair<cv::Mat, cv::Mat> aloe_pair(int width, int height) {
   const std::string dir = STEREOMAP_OPENCV_DATA;
   cv::Mat left = cv::imread(dir + "/aloeL.jpg", cv::IMREAD_GRAYSCALE);
   cv::Mat right = cv::imread(dir + "/aloeR.jpg", cv::IMREAD_GRAYSCALE);
@@ -42,6 +43,11 @@ Disparity aloe_disparity_levels(int width, int height) {
   }
   cv::resize(left, left, cv::Size(width, height), 0, 0, cv::INTER_AREA);
   cv::resize(right, right, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  return {left, right};
+}
+
+Disparity aloe_disparity_levels(int width, int height) {
+  const auto [left, right] = aloe_pair(width, height);
   const double d_max = 211.0 * width / 1282.0;
   const int levels = 20 * width / 320;
   stereo::MatcherOptions options = *stereo::apply_matcher_preset("birchfield");
@@ -235,6 +241,70 @@ void BM_VisionStages(benchmark::State& state, const char* preset, bool with_floo
       100.0 * (result.stats.spikes.pixels_erased + result.stats.meld.pixels_changed()) /
       (width * height);
 }
+
+// The default preset's stages on sub-pixel input: our semi-global matcher's disparity × 16 on
+// Aloe at 320×240 (D = 64, Aloe's range at that size), floor removal on, a 5 m range mask, planes
+// of 120 pixels or more; the stages run on 100 mm depth bins (run_subpixel) or, in the same run,
+// on the same disparity rounded to whole levels (run), as before sub-pixel bins.
+struct SubpixelFixture {
+  Image<std::uint16_t> sixteenths;
+  Disparity levels;
+  FloorGeometry camera;
+};
+
+const SubpixelFixture& subpixel_fixture() {
+  static const SubpixelFixture f = [] {
+    SubpixelFixture s;
+    const int width = 320, height = 240;
+    const auto [left, right] = aloe_pair(width, height);
+    stereo::MatcherOptions options;
+    options.kind = stereo::MatcherKind::kSemiGlobal;
+    options.max_disparity = 64;
+    options.sgm.threads = 1;
+    auto matcher = stereo::create_matcher(options);
+    s.sixteenths = Image<std::uint16_t>(width, height);
+    if (!matcher || !(*matcher)->compute_subpixel(as_view<std::uint8_t>(left),
+                                                  as_view<std::uint8_t>(right),
+                                                  s.sixteenths.view())) {
+      std::fprintf(stderr, "vision_bench: sgm on Aloe failed\n");
+      std::exit(2);
+    }
+    s.levels = Disparity(width, height);
+    stereo::sixteenths_to_levels(s.sixteenths.view(), 64, s.levels.view());
+    s.camera.rig.intrinsics = {.fx = 400, .fy = 400, .cx = 159.5, .cy = 119.5, .width = width,
+                               .height = height};
+    s.camera.rig.baseline_mm = 90;
+    s.camera.mount.height_mm = 470;
+    return s;
+  }();
+  return f;
+}
+
+void BM_VisionStagesDefault(benchmark::State& state, bool subpixel) {
+  const SubpixelFixture& f = subpixel_fixture();
+  VisionOptions o;
+  o.bins = {.mode = BinMode::kDepth, .step_px = 0.25, .depth_step_mm = 100};
+  o.range = {.min_range_mm = 0, .max_range_mm = 5000};
+  o.planes.min_pixels = 120;
+  const VisionInput input{.max_disparity = 64,
+                          .camera = {f.camera.rig.intrinsics.fx * f.camera.rig.baseline_mm, 0.0}};
+  auto stages = VisionStages::create(o, f.camera, input);
+  if (!stages) {
+    state.SkipWithError(stages.status().message().c_str());
+    return;
+  }
+  VisionResult result;
+  for (auto _ : state) {
+    const Status st = subpixel ? stages->run_subpixel(f.sixteenths.view(), result)
+                               : stages->run(f.levels.view(), result);
+    benchmark::DoNotOptimize(st);
+    benchmark::DoNotOptimize(result.planes.data());
+  }
+  set_items(state, f.levels);
+  state.counters["planes"] = static_cast<double>(result.planes.size());
+}
+BENCHMARK_CAPTURE(BM_VisionStagesDefault, levels/320x240, false);
+BENCHMARK_CAPTURE(BM_VisionStagesDefault, depth_bins/320x240, true);
 
 #define STAGE_BENCH(name, stage, impl)                                       \
   BENCHMARK_CAPTURE(BM_Stage, name/320x240, stage, impl, 320, 240);         \

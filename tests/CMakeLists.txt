@@ -36,6 +36,13 @@ stereomap_cli_error(eval_sizes_differ
   "^stereomap eval-disparity: .*/aloeGT.png is 1282x1110 but .*/left01.jpg is 640x480: sizes must be equal"
   eval-disparity ${STEREOMAP_TEST_DATA}/left01.jpg --gt ${STEREOMAP_TEST_DATA}/aloeGT.png)
 
+stereomap_cli_error(run_ground_truth_needs_a_data_set
+  "^stereomap run: .*/aloeL.jpg: not a data set. --matcher ground-truth needs a simulated data set with gt/disparity$"
+  run ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused-run --matcher ground-truth)
+stereomap_cli_error(run_ground_truth_names_the_missing_folder
+  "^stereomap run: .*/data/gt/disparity: no such folder. --matcher ground-truth needs a simulated data set with gt/disparity$"
+  run ${STEREOMAP_TEST_DATA} -o unused-run --matcher ground-truth)
+
 add_test(NAME cli.disparity_writes_16bit_png
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disparity_png.sh $<TARGET_FILE:stereomap>
     ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli)

@@ -189,7 +189,7 @@ const CommandSpec kRun{
                      "default | thesis-corridor | thesis-lowlight | thesis-open-area");
       sub.add_option("--calib", a->calib, "calib.yaml for a stereo pair or a video");
       sub.add_option("--poses", a->poses, "Odometry CSV (poses.csv layout) for a video");
-      sub.add_option("--matcher", a->matcher, "sgm | bt | opencv-bm | opencv-sgbm (overrides the config)");
+      sub.add_option("--matcher", a->matcher, "sgm | bt | opencv-bm | opencv-sgbm | ground-truth (a simulated data set's gt/disparity; overrides the config)");
       sub.add_option("--max-disparity", a->max_disparity, "D, [1, 255] (overrides the config)");
       sub.add_option("--mount-yaw-deg", a->mount_yaw_deg,
                      "Camera yaw on the robot: 0 forward, 90 left, 270 right (overrides the input)");

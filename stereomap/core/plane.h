@@ -13,9 +13,16 @@ struct PixelPoint {
   friend bool operator==(const PixelPoint&, const PixelPoint&) = default;
 };
 
-/// One labelled object reduced to a fronto-parallel rectangle at one disparity level.
+/// One labelled object reduced to a fronto-parallel rectangle at one disparity.
 struct Plane {
-  int level = 0;        ///< disparity level of the object's pixels, 1..D
+  /// The object's step: its disparity level (thesis presets), or its bin (vision::DisparityBins)
+  /// when the stages ran on sub-pixel bins.
+  int level = 0;
+  /// Its disparity in pixels, from which the mapping takes its range: the level itself on whole
+  /// levels, the mean of its pixels' sub-pixel disparities on bins.
+  double disparity_px = 0.0;
+  /// Standard deviation of its pixels' disparities, px (0 on whole levels).
+  double disparity_spread_px = 0.0;
   int min_x = 0;        ///< leftmost column, inclusive (left image)
   int max_x = 0;        ///< rightmost column, inclusive
   int min_y = 0;        ///< top row, inclusive

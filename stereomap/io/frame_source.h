@@ -23,6 +23,9 @@ struct StereoFrame {
   std::optional<Pose2D> odometry;  ///< robot pose from odometry; none for a static camera
   std::optional<Pose2D> truth;     ///< true robot pose, when the input knows it (simulator)
   std::vector<double> sonar_mm;    ///< sonar ring ranges (0 = no echo); empty without sonar
+  /// True disparity (CV_32F, px, 0 = unknown) from a simulated data set's gt/disparity; read
+  /// only for `--matcher ground-truth`, else empty.
+  cv::Mat gt_disparity;
   std::string name;       ///< what to call the frame in messages, e.g. "left/000012.png"
 };
 

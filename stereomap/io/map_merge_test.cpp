@@ -38,6 +38,7 @@ class MapMerge : public testing::TempDirTest {
     auto cd = PlaneDataWriter::create(out / "map.cd", 100).value();
     Plane wall;
     wall.level = 30;
+    wall.disparity_px = 30;
     wall.min_x = 0;
     wall.max_x = 319;
     wall.min_y = 60;

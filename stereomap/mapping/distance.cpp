@@ -95,6 +95,22 @@ Expected<DistanceModel> DistanceModel::create(const DistanceModelOptions& option
   return m;
 }
 
+std::optional<double> DistanceModel::range_at_mm(double disparity_px) const {
+  if (!(disparity_px > 0) || !(disparity_px <= kMaxDisparityLevel)) return std::nullopt;
+  const double whole = std::floor(disparity_px);
+  if (whole == disparity_px) return range_mm(static_cast<int>(whole));
+  if (options_.kind == DistanceModelKind::kPinhole) {
+    const double d = disparity_px + options_.disparity_offset_px;
+    if (!(d > 0)) return std::nullopt;
+    return options_.focal_baseline_px_mm / d;
+  }
+  const auto lo = range_mm(static_cast<int>(whole));
+  const auto hi = range_mm(static_cast<int>(whole) + 1);
+  if (!lo || !hi) return std::nullopt;
+  const double t = disparity_px - whole;
+  return *lo + t * (*hi - *lo);
+}
+
 DistanceModelOptions DistanceFit::as_pinhole() const {
   DistanceModelOptions o;
   o.kind = DistanceModelKind::kPinhole;

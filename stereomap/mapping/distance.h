@@ -55,6 +55,11 @@ class DistanceModel {
     if (!(r > 0)) return std::nullopt;
     return r;
   }
+  /// Range in mm of a sub-pixel disparity: at whole values exactly range_mm(level); between
+  /// them the pinhole model's f·B / (d + d0), and a table's ranges interpolated linearly between
+  /// the two levels around d. Nothing where range_mm has nothing at either neighbour, for
+  /// d <= 0 or d + d0 <= 0, or for a value that is not finite.
+  [[nodiscard]] std::optional<double> range_at_mm(double disparity_px) const;
   [[nodiscard]] const DistanceModelOptions& options() const { return options_; }
 
  private:

@@ -114,3 +114,31 @@ TEST(FitDistance, RejectsDegenerateInput) {
 
 }  // namespace
 }  // namespace stereomap::mapping
+
+namespace stereomap::mapping {
+namespace {
+
+TEST(DistanceModel, SubpixelRangesAgreeWithLevelsAndInterpolateTables) {
+  DistanceModelOptions o;
+  o.focal_baseline_px_mm = 22500;
+  o.disparity_offset_px = 0.5;
+  auto pin = DistanceModel::create(o);
+  ASSERT_TRUE(pin.has_value());
+  for (int level = 1; level <= 255; ++level) {
+    ASSERT_EQ(pin->range_at_mm(level), pin->range_mm(level)) << level;
+  }
+  EXPECT_DOUBLE_EQ(*pin->range_at_mm(11.25), 22500 / 11.75);
+  EXPECT_DOUBLE_EQ(*pin->range_at_mm(0.25), 22500 / 0.75);
+  EXPECT_FALSE(pin->range_at_mm(0.0).has_value());
+  EXPECT_FALSE(pin->range_at_mm(std::nan("")).has_value());
+  EXPECT_FALSE(pin->range_at_mm(300.0).has_value());
+  auto table = DistanceModel::create(thesis_distance_table());
+  ASSERT_TRUE(table.has_value());
+  const double l3 = *table->range_mm(3), l4 = *table->range_mm(4);
+  EXPECT_DOUBLE_EQ(*table->range_at_mm(3.25), l3 + 0.25 * (l4 - l3));
+  EXPECT_FALSE(table->range_at_mm(20.5).has_value());  // past the table's last level
+  EXPECT_FALSE(table->range_at_mm(0.5).has_value());   // below level 1
+}
+
+}  // namespace
+}  // namespace stereomap::mapping

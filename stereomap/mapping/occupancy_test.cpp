@@ -198,6 +198,7 @@ StereoRig thesis_rig() {
 Plane plane(int level, int min_x, int max_x) {
   Plane p;
   p.level = level;
+  p.disparity_px = level;
   p.min_x = min_x;
   p.max_x = max_x;
   p.min_y = 100;

@@ -138,7 +138,7 @@ Status Projector::project(std::span<const Plane> planes, const DistanceModel& di
     // Every plane shadows its columns from the no-plane free rays, even when it is not drawn:
     // something is there, only its range is not trusted.
     std::fill(covered_.begin() + plane.min_x, covered_.begin() + plane.max_x + 1, 1);
-    const std::optional<double> range = distance.range_mm(plane.level);
+    const std::optional<double> range = distance.range_at_mm(plane.disparity_px);
     if (!range) {
       ++out.stats.no_range;
       continue;

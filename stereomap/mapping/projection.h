@@ -53,7 +53,7 @@ struct ProjectionOptions {
 struct WorldSegment {
   Point2 a_mm;             ///< the plane's left image edge
   Point2 b_mm;             ///< the plane's right image edge
-  double range_mm = 0.0;   ///< the distance model's range for the plane's level
+  double range_mm = 0.0;   ///< the distance model's range for the plane's disparity_px
   int plane_index = 0;     ///< index of the plane in the frame's input
 };
 
@@ -61,7 +61,7 @@ struct WorldSegment {
 struct ProjectionStats {
   int planes = 0;          ///< planes given
   int projected = 0;       ///< segments produced
-  int no_range = 0;        ///< the distance model has no range for the level
+  int no_range = 0;        ///< the distance model has no range for the plane's disparity
   int out_of_range = 0;    ///< range outside [min_range_mm, max_range_mm]
   int invalid = 0;         ///< columns outside the image or min > max
 };

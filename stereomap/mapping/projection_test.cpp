@@ -33,6 +33,7 @@ DistanceModel model_2000_at_10() {
 Plane wall_ahead() {
   Plane p;
   p.level = 10;
+  p.disparity_px = 10;
   p.min_x = 110;
   p.max_x = 209;
   p.min_y = 100;
@@ -207,9 +208,9 @@ TEST(Projection, StatsCountDroppedPlanes) {
   Projector p = make(Mount{});
   DistanceModel table = *DistanceModel::create(thesis_distance_table());
   std::vector<Plane> planes(4, wall_ahead());
-  planes[1].level = 25;   // past Table 3.3
+  planes[1].disparity_px = 25;  // past Table 3.3
   planes[2].max_x = 320;  // outside a 320-wide image
-  planes[3].level = 1;    // 3231 mm: beyond max_range_mm below
+  planes[3].disparity_px = 1;   // 3231 mm: beyond max_range_mm below
   ProjectionOptions o;
   o.max_range_mm = 3000;
   o.free_range_mm = 1000;

@@ -125,6 +125,10 @@ const std::vector<std::pair<const char*, stereo::SubpixelMode>> kSubpixelNames =
     {"none", stereo::SubpixelMode::kNone}, {"parabola", stereo::SubpixelMode::kParabola}};
 const std::vector<std::pair<const char*, stereo::MedianMode>> kMedianNames = {
     {"off", stereo::MedianMode::kOff}, {"3x3", stereo::MedianMode::k3x3}};
+const std::vector<std::pair<const char*, vision::BinMode>> kBinModeNames = {
+    {"levels", vision::BinMode::kLevels},
+    {"fixed", vision::BinMode::kFixed},
+    {"depth", vision::BinMode::kDepth}};
 const std::vector<std::pair<const char*, stereo::FillMode>> kFillNames = {
     {"none", stereo::FillMode::kNone}, {"background", stereo::FillMode::kBackground}};
 
@@ -181,7 +185,7 @@ Status apply_sgbm_yaml(const YAML::Node& g, const Reader& r, stereo::OpenCvSGBMO
 }
 
 Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
-  STEREOMAP_RETURN_IF_ERROR(r.only(root, "", {"preset", "matcher", "floor", "hss", "meld",
+  STEREOMAP_RETURN_IF_ERROR(r.only(root, "", {"preset", "matcher", "bins", "floor", "hss", "meld",
                                               "planes", "distance", "projection", "grid",
                                               "overlay", "sonar", "mount", "camera",
                                               "checkpoint_every_frames"}));
@@ -219,6 +223,12 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     if (const YAML::Node g = m["sgm"]) STEREOMAP_RETURN_IF_ERROR(apply_sgm_yaml(g, r, c.matcher.sgm));
     if (const YAML::Node g = m["sgbm"]) STEREOMAP_RETURN_IF_ERROR(apply_sgbm_yaml(g, r, c.matcher.sgbm));
   }
+  if (const YAML::Node b = root["bins"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(b, "bins", {"mode", "step_px", "depth_step_mm"}));
+    STEREOMAP_RETURN_IF_ERROR(get_choice(r, b, "mode", "bins", kBinModeNames, c.vision.bins.mode));
+    STEREOMAP_RETURN_IF_ERROR(r.get(b, "step_px", "bins", c.vision.bins.step_px));
+    STEREOMAP_RETURN_IF_ERROR(r.get(b, "depth_step_mm", "bins", c.vision.bins.depth_step_mm));
+  }
   if (const YAML::Node f = root["floor"]) {
     STEREOMAP_RETURN_IF_ERROR(r.only(f, "floor", {"mode", "tolerance_levels",
                                                   "min_obstacle_height_mm", "ceiling_height_mm"}));
@@ -234,20 +244,26 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
   }
   STEREOMAP_RETURN_IF_ERROR(r.get(root, "hss", "", c.vision.spikes.max_run));
   if (const YAML::Node m = root["meld"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(m, "meld", {"mask", "proximity", "variance"}));
+    STEREOMAP_RETURN_IF_ERROR(r.only(m, "meld", {"mask", "proximity", "variance",
+                                                 "min_range_mm", "max_range_mm"}));
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "mask", "meld", c.vision.meld.mask_level));
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "min_range_mm", "meld", c.vision.range.min_range_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get(m, "max_range_mm", "meld", c.vision.range.max_range_mm));
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "proximity", "meld", c.vision.meld.proximity_px));
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "variance", "meld", c.vision.meld.variance_levels));
     // Labelling starts where masking stops: levels below the mask are gone anyway.
     c.vision.labels.min_level = c.vision.meld.mask_level;
   }
   if (const YAML::Node p = root["planes"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(p, "planes", {"min_pixels", "hull"}));
+    // The hull never reached the map (a plane is drawn over its columns at one range, which the
+    // hull does not change: identical maps measured, docs/configuration.md), so `run` no longer
+    // takes it; `stereomap planes --hull` still computes it.
+    if (p["hull"]) {
+      return r.fail("planes.hull", "removed: the hull never changed the map (`stereomap planes "
+                                   "--hull` still computes it)");
+    }
+    STEREOMAP_RETURN_IF_ERROR(r.only(p, "planes", {"min_pixels"}));
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_pixels", "planes", c.vision.planes.min_pixels));
-    bool hull = c.vision.planes.shape == vision::PlaneShape::kRectangleAndHull;
-    STEREOMAP_RETURN_IF_ERROR(r.get(p, "hull", "planes", hull));
-    c.vision.planes.shape =
-        hull ? vision::PlaneShape::kRectangleAndHull : vision::PlaneShape::kRectangle;
   }
   if (const YAML::Node d = root["distance"]) {
     STEREOMAP_RETURN_IF_ERROR(r.only(d, "distance", {"model", "offset_px", "table_mm"}));
@@ -343,10 +359,14 @@ Expected<PipelineConfig> preset(const std::string& name) {
     // 0.72 instead of 0.89 (docs/accuracy.md, "Matchers in the maps"); `disparity` keeps it.
     c.matcher.sgm.fill = stereo::FillMode::kNone;
     c.vision = *vision::vision_preset("default");
-    // Keep what is nearer than about 1.9 m (level 12 with the default rig) and planes of at
-    // least 120 pixels: measured on the corridor both ways (docs/accuracy.md has the sweep).
-    c.vision.meld.mask_level = 12;
-    c.vision.labels.min_level = 12;
+    // The stages run on the matcher's sub-pixel output in bins of 100 mm of range (one cell of
+    // the default grid), keep what lies within 5 m, and planes of at least 120 pixels: measured
+    // on the corridor both ways against whole levels, quarter-pixel bins and other depth steps
+    // (docs/accuracy.md, "Sub-pixel bins").
+    c.vision.bins = {.mode = vision::BinMode::kDepth, .step_px = 0.25, .depth_step_mm = 100.0};
+    c.vision.range = {.min_range_mm = 0.0, .max_range_mm = 5000.0};
+    c.vision.meld.mask_level = 1;
+    c.vision.labels.min_level = 1;
     c.vision.planes.min_pixels = 120;
     c.distance = DistanceSource::kPinhole;
     c.projection.max_range_mm = 5000.0;
@@ -474,12 +494,16 @@ nlohmann::json to_json(const PipelineConfig& c, const StereoRig& rig, const Moun
   j["floor"] = {{"mode", floor_mode},
                 {"tolerance_levels", c.vision.floor.tolerance_levels},
                 {"min_obstacle_height_mm", c.vision.floor.min_obstacle_height_mm}};
+  j["bins"] = {{"mode", name_of(kBinModeNames, c.vision.bins.mode)},
+               {"step_px", c.vision.bins.step_px},
+               {"depth_step_mm", c.vision.bins.depth_step_mm}};
   j["hss"] = c.vision.spikes.max_run;
   j["meld"] = {{"mask", c.vision.meld.mask_level},
                {"proximity", c.vision.meld.proximity_px},
-               {"variance", c.vision.meld.variance_levels}};
-  j["planes"] = {{"min_pixels", c.vision.planes.min_pixels},
-                 {"hull", c.vision.planes.shape == vision::PlaneShape::kRectangleAndHull}};
+               {"variance", c.vision.meld.variance_levels},
+               {"min_range_mm", c.vision.range.min_range_mm},
+               {"max_range_mm", c.vision.range.max_range_mm}};
+  j["planes"] = {{"min_pixels", c.vision.planes.min_pixels}};
   j["distance"] = {{"model", c.distance == DistanceSource::kPinhole       ? "pinhole"
                              : c.distance == DistanceSource::kThesisTable ? "thesis"
                                                                           : "table"},

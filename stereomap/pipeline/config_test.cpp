@@ -156,3 +156,39 @@ TEST(Config, SettingsJsonCarriesWhatTheViewerReads) {
 
 }  // namespace
 }  // namespace stereomap::pipeline
+
+namespace stereomap::pipeline {
+namespace {
+
+TEST(Config, DefaultRunsOnDepthBinsWithARangeMaskAndThesisPresetsOnLevels) {
+  auto d = preset("default");
+  ASSERT_TRUE(d.has_value());
+  EXPECT_EQ(d->vision.bins.mode, vision::BinMode::kDepth);
+  EXPECT_DOUBLE_EQ(d->vision.bins.depth_step_mm, 100);
+  EXPECT_DOUBLE_EQ(d->vision.range.max_range_mm, 5000);
+  for (const char* name : {"thesis-corridor", "thesis-lowlight", "thesis-open-area"}) {
+    auto t = preset(name);
+    ASSERT_TRUE(t.has_value());
+    EXPECT_EQ(t->vision.bins.mode, vision::BinMode::kLevels) << name;
+    EXPECT_FALSE(t->vision.range.enabled()) << name;
+  }
+  auto c = parse_config("bins: {mode: fixed, step_px: 0.5}\nmeld: {min_range_mm: 400, max_range_mm: 3000}\n",
+                        "bins.yaml");
+  ASSERT_TRUE(c.has_value()) << c.status().message();
+  EXPECT_EQ(c->vision.bins.mode, vision::BinMode::kFixed);
+  EXPECT_DOUBLE_EQ(c->vision.bins.step_px, 0.5);
+  EXPECT_DOUBLE_EQ(c->vision.range.min_range_mm, 400);
+  EXPECT_DOUBLE_EQ(c->vision.range.max_range_mm, 3000);
+  auto bad = parse_config("bins: {mode: quarter}\n", "bad.yaml");
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_EQ(bad.status().message(),
+            "bad.yaml: bins.mode: 'quarter': must be one of levels, fixed, depth");
+  auto inverted = parse_config("meld: {min_range_mm: 3000, max_range_mm: 2000}\n", "inv.yaml");
+  ASSERT_FALSE(inverted.has_value());
+  EXPECT_NE(inverted.status().message().find("meld.min_range_mm = 3000 and meld.max_range_mm = 2000"),
+            std::string::npos)
+      << inverted.status().message();
+}
+
+}  // namespace
+}  // namespace stereomap::pipeline

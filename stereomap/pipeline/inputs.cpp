@@ -23,7 +23,8 @@ constexpr double kKittiCameraHeightMm = 1650.0;
 
 class DatasetSource final : public io::FrameSource {
  public:
-  explicit DatasetSource(io::Dataset ds) : ds_(std::move(ds)) {
+  DatasetSource(io::Dataset ds, bool with_gt_disparity)
+      : ds_(std::move(ds)), with_gt_disparity_(with_gt_disparity) {
     for (std::size_t i = 0; i < ds_.sonar().size(); ++i) sonar_by_index_[ds_.sonar()[i].index] = i;
   }
   Expected<std::optional<io::StereoFrame>> next() override {
@@ -40,6 +41,11 @@ class DatasetSource final : public io::FrameSource {
     if (!pair) return pair.status();
     f.left = pair->left;
     f.right = pair->right;
+    if (with_gt_disparity_) {
+      auto gt = ds_.read_gt_disparity(i);
+      if (!gt) return gt.status();
+      f.gt_disparity = std::move(*gt);
+    }
     if (auto it = sonar_by_index_.find(meta.index); it != sonar_by_index_.end()) {
       for (double r : ds_.sonar()[it->second].ranges_mm) {
         f.sonar_mm.push_back(r == io::kNoEcho ? 0.0 : r);  // the grids' "no echo" is 0
@@ -57,6 +63,7 @@ class DatasetSource final : public io::FrameSource {
 
  private:
   io::Dataset ds_;
+  bool with_gt_disparity_ = false;
   int next_ = 0;
   std::map<int, std::size_t> sonar_by_index_;
 };
@@ -185,6 +192,18 @@ Expected<OpenedInput> open_input(const InputSpec& spec, const PipelineConfig& co
     return Status::error("INPUT: give a data set folder, a KITTI folder, a video, camera:N, "
                          "or LEFT RIGHT image files");
   }
+  // Only a simulated data set has true disparity; every other input is refused up front.
+  if (config.matcher.kind == stereo::MatcherKind::kGroundTruth &&
+      !(spec.paths.size() == 1 && fs::is_directory(spec.paths[0], ec) &&
+        is_dataset_dir(spec.paths[0]))) {
+    const fs::path where = spec.paths.size() == 1 && fs::is_directory(spec.paths[0], ec)
+                               ? fs::path(spec.paths[0]) / "gt" / "disparity"
+                               : fs::path(spec.paths[0]);
+    return Status::error(where.string() + (spec.paths.size() == 1 && fs::is_directory(spec.paths[0], ec)
+                                               ? ": no such folder; "
+                                               : ": not a data set; ") +
+                         "--matcher ground-truth needs a simulated data set with gt/disparity");
+  }
   if (spec.paths.size() == 2) {
     auto src = io::make_pair_source(spec.paths[0], spec.paths[1]);
     if (!src) return src.status();
@@ -220,7 +239,18 @@ Expected<OpenedInput> open_input(const InputSpec& spec, const PipelineConfig& co
         in.rig = r->rig();
         rect.emplace(std::move(*r));
       }
-      in.source = std::make_unique<DatasetSource>(std::move(*ds));
+      const bool gt = config.matcher.kind == stereo::MatcherKind::kGroundTruth;
+      if (gt && !ds->has_gt_disparity()) {
+        return Status::error((p / "gt" / "disparity").string() +
+                             ": no such folder; --matcher ground-truth needs a simulated data set "
+                             "with true disparity");
+      }
+      if (gt && raw) {
+        return Status::error((p / "calib.yaml").string() +
+                             ": --matcher ground-truth needs rectified images (gt/disparity is of "
+                             "the rectified pair)");
+      }
+      in.source = std::make_unique<DatasetSource>(std::move(*ds), gt);
       if (rect) in.source = std::make_unique<RectifyingSource>(std::move(in.source), std::move(*rect));
       in.kind = "dataset";
       in.name = p.string();

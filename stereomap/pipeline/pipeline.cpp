@@ -50,12 +50,17 @@ Expected<Pipeline> Pipeline::create(const PipelineConfig& config, const StereoRi
   p.config_ = config;
   p.rig_ = rig;
   p.mount_ = mount;
-  auto matcher = stereo::create_matcher(config.matcher);
-  if (!matcher) return matcher.status();
-  p.matcher_ = std::move(*matcher);
+  if (config.matcher.kind != stereo::MatcherKind::kGroundTruth) {
+    auto matcher = stereo::create_matcher(config.matcher);
+    if (!matcher) return matcher.status();
+    p.matcher_ = std::move(*matcher);
+  }
   std::optional<vision::FloorGeometry> floor;
   if (config.vision.floor.mode != vision::FloorMode::kOff) floor = vision::FloorGeometry{rig, mount};
-  auto vs = vision::VisionStages::create(config.vision, floor);
+  vision::VisionInput vision_input;
+  vision_input.max_disparity = config.matcher.max_disparity;
+  vision_input.camera = {in.fx * rig.baseline_mm, config.disparity_offset_px};
+  auto vs = vision::VisionStages::create(config.vision, floor, vision_input);
   if (!vs) return vs.status();
   p.vision_.emplace(std::move(*vs));
   auto distance = make_distance_model(config, rig);
@@ -97,10 +102,33 @@ Status Pipeline::process(const io::StereoFrame& frame, FrameResult& out,
   if (out.disparity.width() != in.width || out.disparity.height() != in.height) {
     out.disparity = Disparity(in.width, in.height);
   }
-  STEREOMAP_RETURN_IF_ERROR(matcher_->compute(as_view<std::uint8_t>(frame.left),
-                                              as_view<std::uint8_t>(frame.right),
-                                              out.disparity.view())
-                                .with_context(frame.name));
+  const bool subpixel = config_.vision.bins.mode != vision::BinMode::kLevels;
+  const int max_disparity = config_.matcher.max_disparity;
+  if (subpixel || !matcher_) {
+    if (out.subpixel.width() != in.width || out.subpixel.height() != in.height) {
+      out.subpixel = Image<std::uint16_t>(in.width, in.height);
+    }
+    if (matcher_) {
+      STEREOMAP_RETURN_IF_ERROR(matcher_->compute_subpixel(as_view<std::uint8_t>(frame.left),
+                                                           as_view<std::uint8_t>(frame.right),
+                                                           out.subpixel.view())
+                                    .with_context(frame.name));
+    } else {
+      if (frame.gt_disparity.empty()) {
+        return Status::error(frame.name + ": no ground-truth disparity for --matcher ground-truth");
+      }
+      STEREOMAP_RETURN_IF_ERROR(
+          stereo::ground_truth_sixteenths(frame.gt_disparity, max_disparity, out.subpixel.view())
+              .with_context(frame.name));
+    }
+    stereo::sixteenths_to_levels(out.subpixel.view(), max_disparity, out.disparity.view());
+  } else {
+    out.subpixel = {};
+    STEREOMAP_RETURN_IF_ERROR(matcher_->compute(as_view<std::uint8_t>(frame.left),
+                                                as_view<std::uint8_t>(frame.right),
+                                                out.disparity.view())
+                                  .with_context(frame.name));
+  }
   out.stage_ms["match"] = ms_since(t);
 
   Clock::time_point stage_start;
@@ -111,7 +139,12 @@ Status Pipeline::process(const io::StereoFrame& frame, FrameResult& out,
       out.stage_ms[std::string(vision::stage_name(stage))] = ms_since(stage_start);
     }
   };
-  STEREOMAP_RETURN_IF_ERROR(vision_->run(out.disparity.view(), out.vision, keep, observer));
+  if (subpixel) {
+    STEREOMAP_RETURN_IF_ERROR(vision_->run_subpixel(
+        ImageView<const std::uint16_t>(out.subpixel.view()), out.vision, keep, observer));
+  } else {
+    STEREOMAP_RETURN_IF_ERROR(vision_->run(out.disparity.view(), out.vision, keep, observer));
+  }
 
   t = Clock::now();
   STEREOMAP_RETURN_IF_ERROR(

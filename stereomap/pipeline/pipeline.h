@@ -24,7 +24,9 @@ namespace stereomap::pipeline {
 struct FrameResult {
   long index = 0;
   Pose2D robot;                     ///< the pose the frame was mapped from
-  Disparity disparity;              ///< the matcher's output
+  Disparity disparity;              ///< the matcher's output in whole levels
+  /// Disparity × 16 (0 = none), when the vision stages ran on sub-pixel bins; else empty.
+  Image<std::uint16_t> subpixel;
   vision::VisionResult vision;      ///< planes, stage statistics, optional intermediates
   mapping::ProjectedFrame projected;
   mapping::FrameCells cells;
@@ -40,7 +42,10 @@ class Pipeline {
                                    const Mount& mount);
 
   /// Maps one frame. `frame.left/right` must be 8-bit gray of the rig's size; without odometry
-  /// the robot is taken to be at the origin. Updates the grids.
+  /// the robot is taken to be at the origin. Updates the grids. With matcher.kind ground-truth
+  /// the disparity is frame.gt_disparity (an error when it is missing). With vision.bins.mode
+  /// levels the stages run on whole levels (Matcher::compute, the thesis's way), else on
+  /// sub-pixel bins (Matcher::compute_subpixel).
   Status process(const io::StereoFrame& frame, FrameResult& out,
                  vision::KeepIntermediates keep = vision::KeepIntermediates::kNo);
 
@@ -56,7 +61,7 @@ class Pipeline {
   PipelineConfig config_;
   StereoRig rig_;
   Mount mount_;
-  std::unique_ptr<stereo::Matcher> matcher_;
+  std::unique_ptr<stereo::Matcher> matcher_;  // null for ground truth
   std::optional<vision::VisionStages> vision_;
   std::optional<mapping::DistanceModel> distance_;
   std::optional<mapping::Projector> projector_;

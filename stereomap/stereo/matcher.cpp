@@ -1,6 +1,7 @@
 #include "stereomap/stereo/matcher.h"
 
 #include <algorithm>
+#include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
@@ -61,6 +62,30 @@ void to_sixteenths(const cv::Mat& fixed16, int max_disparity, ImageView<std::uin
 }
 
 }  // namespace
+
+Status ground_truth_sixteenths(const cv::Mat& disparity_px, int max_disparity,
+                               ImageView<std::uint16_t> out) {
+  if (disparity_px.type() != CV_32FC1) {
+    return Status::error("ground-truth disparity: must be one channel of 32-bit float");
+  }
+  if (disparity_px.cols != out.width() || disparity_px.rows != out.height()) {
+    return Status::error("ground-truth disparity is " + std::to_string(disparity_px.cols) + "x" +
+                         std::to_string(disparity_px.rows) + ", the images " +
+                         std::to_string(out.width()) + "x" + std::to_string(out.height()));
+  }
+  const float top = static_cast<float>(max_disparity);
+  for (int y = 0; y < out.height(); ++y) {
+    const float* s = disparity_px.ptr<float>(y);
+    std::uint16_t* d = out.row(y);
+    for (int x = 0; x < out.width(); ++x) {
+      const float v = s[x];
+      d[x] = v > 0 && v <= top
+                 ? static_cast<std::uint16_t>(std::max(1L, std::lround(v * 16.0f)))
+                 : std::uint16_t{0};
+    }
+  }
+  return Status::ok();
+}
 
 void sixteenths_to_levels(ImageView<const std::uint16_t> in, int max_disparity, DisparityView out) {
   for (int y = 0; y < out.height(); ++y) {
@@ -285,17 +310,19 @@ std::string_view to_string(MatcherKind kind) {
       return "opencv-sgbm";
     case MatcherKind::kSemiGlobal:
       return "sgm";
+    case MatcherKind::kGroundTruth:
+      return "ground-truth";
   }
   return "?";
 }
 
 Expected<MatcherKind> parse_matcher_kind(std::string_view name) {
   for (auto kind : {MatcherKind::kSemiGlobal, MatcherKind::kBirchfieldTomasi,
-                    MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM}) {
+                    MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM, MatcherKind::kGroundTruth}) {
     if (name == to_string(kind)) return kind;
   }
   return Status::error("matcher.kind = '" + std::string(name) +
-                       "': must be one of sgm, bt, opencv-bm, opencv-sgbm");
+                       "': must be one of sgm, bt, opencv-bm, opencv-sgbm, ground-truth");
 }
 
 std::vector<std::string> matcher_preset_names() { return {"birchfield", "thesis"}; }
@@ -385,6 +412,9 @@ Expected<std::unique_ptr<Matcher>> create_matcher(const MatcherOptions& options)
     case MatcherKind::kSemiGlobal:
       m = std::make_unique<SemiGlobalMatcher>(options);
       break;
+    case MatcherKind::kGroundTruth:
+      return Status::error("matcher.kind = ground-truth: not a matcher; it reads a simulated "
+                           "data set's gt/disparity, and only `stereomap run` takes it");
   }
   if (!m) return Status::error("matcher.kind: unknown value");
   return m;

@@ -22,6 +22,10 @@ enum class MatcherKind {
   kOpenCvBM,          ///< OpenCV's block matcher cv::StereoBM, "opencv-bm"
   kOpenCvSGBM,        ///< OpenCV's semi-global matcher cv::StereoSGBM, "opencv-sgbm"
   kSemiGlobal,        ///< our semi-global matcher (semi_global.h), "sgm"
+  /// Not a matcher: the simulator's true disparity (a data set's gt/disparity), the ceiling
+  /// every matcher is measured against; "ground-truth". Only pipeline::Pipeline takes it, from
+  /// io::StereoFrame::gt_disparity; create_matcher refuses it.
+  kGroundTruth,
 };
 
 /// How the sampling-insensitive dissimilarity of Birchfield & Tomasi is formed.
@@ -166,7 +170,8 @@ struct MatcherOptions {
 /// "matcher.max_disparity = 0: must be in [1, 255]".
 [[nodiscard]] Status validate(const MatcherOptions& options);
 
-/// The names accepted by parse_matcher_kind: "bt", "opencv-bm", "opencv-sgbm", "sgm".
+/// The names accepted by parse_matcher_kind: "bt", "opencv-bm", "opencv-sgbm", "sgm",
+/// "ground-truth".
 std::string_view to_string(MatcherKind kind);
 Expected<MatcherKind> parse_matcher_kind(std::string_view name);
 
@@ -180,6 +185,12 @@ Expected<MatcherOptions> apply_matcher_preset(std::string_view name, MatcherOpti
 /// Whole levels from disparity × 16, rounded and kept in [1, max_disparity]; 0 stays 0 (no
 /// estimate).
 void sixteenths_to_levels(ImageView<const std::uint16_t> in, int max_disparity, DisparityView out);
+
+/// Disparity × 16 from a true disparity in pixels (CV_32F, 0 = unknown), as a matcher searching
+/// 1..max_disparity would report it: rounded to a sixteenth, 0 where unknown, not finite or
+/// beyond max_disparity. Fails when the sizes differ or the type is not CV_32FC1.
+[[nodiscard]] Status ground_truth_sixteenths(const cv::Mat& disparity_px, int max_disparity,
+                                             ImageView<std::uint16_t> out);
 
 /// The number of disparities an OpenCV matcher searches for `max_disparity` (a multiple of 16).
 int opencv_num_disparities(int max_disparity);

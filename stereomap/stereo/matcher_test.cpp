@@ -207,6 +207,8 @@ INSTANTIATE_TEST_SUITE_P(AllMatchers, ComputeRejects,
                                return std::string("opencv_sgbm");
                              case MatcherKind::kSemiGlobal:
                                return std::string("sgm");
+                             case MatcherKind::kGroundTruth:
+                               break;
                            }
                            return std::string("unknown");
                          });
@@ -231,7 +233,7 @@ TEST(OpenCvBM, BlockLargerThanImageIsAnError) {
 
 TEST(MatcherKindNames, RoundTripAndUnknown) {
   for (auto k : {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM,
-                 MatcherKind::kSemiGlobal}) {
+                 MatcherKind::kSemiGlobal, MatcherKind::kGroundTruth}) {
     auto parsed = parse_matcher_kind(to_string(k));
     ASSERT_TRUE(parsed.has_value());
     EXPECT_EQ(*parsed, k);
@@ -239,7 +241,7 @@ TEST(MatcherKindNames, RoundTripAndUnknown) {
   auto bad = parse_matcher_kind("sad");
   ASSERT_FALSE(bad.has_value());
   EXPECT_EQ(bad.status().message(),
-            "matcher.kind = 'sad': must be one of sgm, bt, opencv-bm, opencv-sgbm");
+            "matcher.kind = 'sad': must be one of sgm, bt, opencv-bm, opencv-sgbm, ground-truth");
 }
 
 TEST(MatcherPresets, BirchfieldKeepsDAndSetsOpenCvDefaults) {
@@ -465,6 +467,32 @@ TEST(Matchers, StridedViewsAreRead) {
   ASSERT_TRUE((*m)->compute(l.view(), r.view(), packed.view()).is_ok());
   ASSERT_TRUE((*m)->compute(lv, rv, strided.view()).is_ok());
   EXPECT_EQ(packed, strided);
+}
+
+}  // namespace
+}  // namespace stereomap::stereo
+
+namespace stereomap::stereo {
+namespace {
+
+TEST(GroundTruth, SixteenthsAreRoundedAndKeptToTheSearchRange) {
+  cv::Mat gt(1, 7, CV_32F);
+  const float v[] = {0.0f, 10.03f, 10.04f, 47.99f, 48.5f, std::nanf(""), 0.01f};
+  for (int i = 0; i < 7; ++i) gt.at<float>(0, i) = v[i];
+  Image<std::uint16_t> out(7, 1);
+  ASSERT_TRUE(ground_truth_sixteenths(gt, 48, out.view()).is_ok());
+  const std::uint16_t want[] = {0, 160, 161, 768, 0, 0, 1};
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(out(i, 0), want[i]) << i;
+  Image<std::uint16_t> small(6, 1);
+  EXPECT_EQ(ground_truth_sixteenths(gt, 48, small.view()).message(),
+            "ground-truth disparity is 7x1, the images 6x1");
+  cv::Mat wrong(1, 7, CV_16U);
+  EXPECT_FALSE(ground_truth_sixteenths(wrong, 48, out.view()).is_ok());
+  MatcherOptions gt_options;
+  gt_options.kind = MatcherKind::kGroundTruth;
+  auto m = create_matcher(gt_options);
+  ASSERT_FALSE(m.has_value());
+  EXPECT_EQ(parse_matcher_kind("ground-truth").value(), MatcherKind::kGroundTruth);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 # Vision stages (thesis §3.6.1–3.6.4 plus floor removal): disparity levels in, planes out.
 stereomap_add_module(vision
   SOURCES
+    disparity_bins.cpp
     floor_removal.cpp
     spike_smoothing.cpp
     meld_mask.cpp
@@ -10,6 +11,7 @@ stereomap_add_module(vision
     debug_images.cpp
   DEPS stereomap::core opencv_core opencv_imgproc
   TESTS
+    disparity_bins_test.cpp
     floor_removal_test.cpp
     spike_smoothing_test.cpp
     meld_mask_test.cpp

@@ -83,6 +83,7 @@ Expected<FloorModel> FloorModel::create(const FloorOptions& options,
   FloorModel model;
   model.mode_ = options.mode;
   model.max_removed_level_.assign(static_cast<std::size_t>(in.height), 0);
+  model.max_removed_px_.assign(static_cast<std::size_t>(in.height), 0.0);
   model.first_floor_row_ = in.height;
   if (options.mode == FloorMode::kOff) return model;
 
@@ -124,26 +125,40 @@ Expected<FloorModel> FloorModel::create(const FloorOptions& options,
                   options.tolerance_levels;
     }
     model.max_removed_level_[static_cast<std::size_t>(v)] = to_level(threshold);
+    model.max_removed_px_[static_cast<std::size_t>(v)] = std::max(0.0, threshold);
   }
   return model;
 }
 
-FloorStats remove_floor(const FloorModel& model, DisparityView disparity) {
+std::vector<std::uint16_t> FloorModel::bin_thresholds(const DisparityBins& bins) const {
+  std::vector<std::uint16_t> out(max_removed_px_.size(), 0);
+  for (std::size_t v = 0; v < out.size(); ++v) {
+    if (max_removed_px_[v] > 0) {
+      out[v] = static_cast<std::uint16_t>(bins.last_at_or_below(max_removed_px_[v]));
+    }
+  }
+  return out;
+}
+
+namespace {
+
+template <typename T, typename Threshold>
+FloorStats remove(const FloorModel& model, Threshold threshold_of, ImageView<T> disparity) {
   assert(disparity.height() == model.rows());
   FloorStats stats;
   const int rows = std::min(disparity.height(), model.rows());
   const int width = disparity.width();
   for (int y = 0; y < rows; ++y) {
-    const auto threshold = static_cast<std::uint8_t>(model.max_removed_level(y));
+    const auto threshold = static_cast<T>(threshold_of(y));
     if (threshold == 0) continue;
-    std::uint8_t* row = disparity.row(y);
+    T* row = disparity.row(y);
     int removed = 0;
-    // 0 < v <= threshold  <=>  (v − 1) mod 256 < threshold: one unsigned compare, vectorised.
+    // 0 < v <= threshold  <=>  (v − 1) mod 2^bits < threshold: one unsigned compare, vectorised.
     for (int x = 0; x < width; ++x) {
-      const std::uint8_t v = row[x];
-      const bool erase = static_cast<std::uint8_t>(v - 1) < threshold;
+      const T v = row[x];
+      const bool erase = static_cast<T>(v - 1) < threshold;
       removed += erase;
-      row[x] = erase ? std::uint8_t{0} : v;
+      row[x] = erase ? T{0} : v;
     }
     if (y >= model.first_floor_row()) {
       stats.floor_pixels_removed += removed;
@@ -152,6 +167,18 @@ FloorStats remove_floor(const FloorModel& model, DisparityView disparity) {
     }
   }
   return stats;
+}
+
+}  // namespace
+
+FloorStats remove_floor(const FloorModel& model, DisparityView disparity) {
+  return remove(model, [&](int y) { return model.max_removed_level(y); }, disparity);
+}
+
+FloorStats remove_floor(const FloorModel& model, std::span<const std::uint16_t> thresholds,
+                        ImageView<std::uint16_t> bins) {
+  assert(thresholds.size() == static_cast<std::size_t>(model.rows()));
+  return remove(model, [&](int y) { return thresholds[static_cast<std::size_t>(y)]; }, bins);
 }
 
 }  // namespace stereomap::vision

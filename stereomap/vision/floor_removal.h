@@ -14,12 +14,15 @@
 // A point seen in row v with disparity d lies h − fx·B·g(v)/d above the floor. A ceiling at
 // height H_c is met, where g(v) < 0, at d_ceiling(v) = fx · B · (−g(v)) / (H_c − h).
 
+#include <cstdint>
+#include <span>
 #include <string_view>
 #include <vector>
 
 #include "stereomap/core/geometry.h"
 #include "stereomap/core/image.h"
 #include "stereomap/core/status.h"
+#include "stereomap/vision/disparity_bins.h"
 
 namespace stereomap::vision {
 
@@ -89,6 +92,12 @@ class FloorModel {
   /// term being the disparity of a point min_obstacle_height above the floor; in a ceiling row
   /// d_ceiling + tolerance rounded down; clamped to [0, 255].
   [[nodiscard]] int max_removed_level(int row) const { return max_removed_level_[row]; }
+  /// The threshold of `row` before rounding: pixels of disparity at or below it are erased;
+  /// 0 = none.
+  [[nodiscard]] double max_removed_px(int row) const { return max_removed_px_[row]; }
+  /// The same thresholds as bins, one per row: the largest bin whose centre is at or below
+  /// max_removed_px (equal to max_removed_level for level bins).
+  [[nodiscard]] std::vector<std::uint16_t> bin_thresholds(const DisparityBins& bins) const;
   /// The first row below the horizon (rows() when the floor is not seen).
   [[nodiscard]] int first_floor_row() const { return first_floor_row_; }
   [[nodiscard]] FloorMode mode() const { return mode_; }
@@ -97,6 +106,7 @@ class FloorModel {
   FloorModel() = default;
   FloorMode mode_ = FloorMode::kOff;
   std::vector<std::uint8_t> max_removed_level_;
+  std::vector<double> max_removed_px_;
   int first_floor_row_ = 0;
 };
 
@@ -104,5 +114,8 @@ class FloorModel {
 /// have model.rows() rows (VisionStages checks this; here it is asserted in debug builds, and
 /// extra rows are left alone).
 FloorStats remove_floor(const FloorModel& model, DisparityView disparity);
+/// The same on disparity bins with model.bin_thresholds(bins) as `thresholds`.
+FloorStats remove_floor(const FloorModel& model, std::span<const std::uint16_t> thresholds,
+                        ImageView<std::uint16_t> bins);
 
 }  // namespace stereomap::vision

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
+#include <limits>
 #include <string>
 
 #include "stereomap/vision/flag_scan.h"
@@ -15,20 +17,22 @@ namespace {
 // and at `level`; popping it fills the whole horizontal span through it and pushes one pixel per
 // unlabelled span of the same level in the rows above and below. The stack holds at most a few
 // entries per row of the object, so a 400×400 object costs a few kB, not a deep recursion.
-void fill_object(ConstDisparityView disparity, ImageView<std::int32_t> labels,
-                 std::vector<PixelPoint>& stack, LabelledObject& object) {
-  const auto level = static_cast<std::uint8_t>(object.level);
+template <typename T>
+void fill_object(ImageView<const T> disparity, ImageView<const std::uint16_t> values,
+                 ImageView<std::int32_t> labels, std::vector<PixelPoint>& stack,
+                 LabelledObject& object) {
+  const auto level = static_cast<T>(object.level);
   const std::int32_t id = object.label;
   const int width = disparity.width();
   const int height = disparity.height();
   // A pixel belongs to the fill when it is at `level` and not yet labelled; a labelled pixel at
   // `level` can only be this object's, since objects of one level are never 4-connected.
-  auto open = [&](const std::uint8_t* d, const std::int32_t* l, int x) {
+  auto open = [&](const T* d, const std::int32_t* l, int x) {
     return d[x] == level && l[x] == 0;
   };
   // Pushes one pixel for each run of open pixels in row y within columns [left, right].
   auto push_runs = [&](int y, int left, int right) {
-    const std::uint8_t* d = disparity.row(y);
+    const T* d = disparity.row(y);
     const std::int32_t* l = labels.row(y);
     int x = left;
     while (x <= right) {
@@ -44,7 +48,7 @@ void fill_object(ConstDisparityView disparity, ImageView<std::int32_t> labels,
   while (!stack.empty()) {
     const PixelPoint p = stack.back();
     stack.pop_back();
-    const std::uint8_t* d = disparity.row(p.y);
+    const T* d = disparity.row(p.y);
     std::int32_t* l = labels.row(p.y);
     if (l[p.x] != 0) continue;  // filled meanwhile through another entry of the same span
     int left = p.x;
@@ -53,6 +57,16 @@ void fill_object(ConstDisparityView disparity, ImageView<std::int32_t> labels,
     while (right + 1 < width && open(d, l, right + 1)) ++right;
     std::fill(l + left, l + right + 1, id);
     object.pixel_count += right - left + 1;
+    if (!values.empty()) {
+      const std::uint16_t* v = values.row(p.y);
+      std::uint64_t sum = 0, squares = 0;
+      for (int x = left; x <= right; ++x) {
+        sum += v[x];
+        squares += std::uint64_t{v[x]} * v[x];
+      }
+      object.value_sum += static_cast<double>(sum);
+      object.value_squares += static_cast<double>(squares);
+    }
     object.min_x = std::min(object.min_x, left);
     object.max_x = std::max(object.max_x, right);
     object.min_y = std::min(object.min_y, p.y);
@@ -62,18 +76,9 @@ void fill_object(ConstDisparityView disparity, ImageView<std::int32_t> labels,
   }
 }
 
-}  // namespace
-
-Status validate(const LabelOptions& options) {
-  if (options.min_level < 1 || options.min_level > 255) {
-    return Status::error("labels.min_level = " + std::to_string(options.min_level) +
-                         ": must be in [1, 255]");
-  }
-  return Status::ok();
-}
-
-LabelStats label_objects(const LabelOptions& options, ConstDisparityView disparity,
-                         Labelling& out) {
+template <typename T>
+LabelStats label(const LabelOptions& options, ImageView<const T> disparity,
+                 ImageView<const std::uint16_t> values, Labelling& out) {
   LabelStats stats;
   const int width = disparity.width();
   const int height = disparity.height();
@@ -83,7 +88,8 @@ LabelStats label_objects(const LabelOptions& options, ConstDisparityView dispari
     out.labels = Image<std::int32_t>(width, height, 0);  // zeroed once, not resized then filled
   }
   out.objects.clear();
-  const auto min_level = static_cast<std::uint8_t>(std::clamp(options.min_level, 1, 255));
+  const auto min_level =
+      static_cast<T>(std::clamp(options.min_level, 1, int{std::numeric_limits<T>::max()}));
   ImageView<std::int32_t> labels = out.labels.view();
 
   // One raster pass finds the seeds of all levels at once: objects of different levels never
@@ -96,9 +102,9 @@ LabelStats label_objects(const LabelOptions& options, ConstDisparityView dispari
   int candidates = 0;  // pixels at levels >= min_level
   int max_level = 0;
   for (int y = 0; y < height; ++y) {
-    const std::uint8_t* d = disparity.row(y);
+    const T* d = disparity.row(y);
     unsigned row_count = 0;
-    std::uint8_t row_max = 0;
+    T row_max = 0;
     for (int x = 0; x < width; ++x) {
       row_count += d[x] >= min_level;
       row_max = std::max(row_max, d[x]);
@@ -106,16 +112,16 @@ LabelStats label_objects(const LabelOptions& options, ConstDisparityView dispari
     candidates += static_cast<int>(row_count);
     max_level = std::max(max_level, static_cast<int>(row_max));
     if (y == 0 || y + 1 == height || row_count == 0) continue;
-    const std::uint8_t* up = disparity.row(y - 1);
-    const std::uint8_t* down = disparity.row(y + 1);
+    const T* up = disparity.row(y - 1);
+    const T* down = disparity.row(y + 1);
     const std::int32_t* l = labels.row(y);
     for (int x0 = 1; x0 + 1 < width; x0 += kChunk) {
       const int n = std::min(kChunk, width - 1 - x0);
-      const std::uint8_t* c = d + x0;
+      const T* c = d + x0;
       const std::int32_t* lc = l + x0;
       unsigned any = 0;
       for (int i = 0; i < n; ++i) {
-        const std::uint8_t v = c[i];
+        const T v = c[i];
         // Pixels already filled (the interior of objects found above) are left out here, in the
         // vector loop, rather than one by one below.
         seed[i] = static_cast<std::uint8_t>((v >= min_level) & (c[i - 1] == v) & (c[i + 1] == v) &
@@ -133,7 +139,7 @@ LabelStats label_objects(const LabelOptions& options, ConstDisparityView dispari
         object.min_x = object.max_x = x;
         object.min_y = object.max_y = y;
         object.seed = {x, y};
-        fill_object(disparity, labels, out.fill_stack, object);
+        fill_object(disparity, values, labels, out.fill_stack, object);
         stats.pixels_labelled += object.pixel_count;
         out.objects.push_back(object);
       });
@@ -146,6 +152,32 @@ LabelStats label_objects(const LabelOptions& options, ConstDisparityView dispari
   stats.pixels_unlabelled = candidates - stats.pixels_labelled;
   stats.levels_examined = max_level >= min_level ? max_level - min_level + 1 : 0;
   return stats;
+}
+
+}  // namespace
+
+Status validate(const LabelOptions& options) {
+  if (options.min_level < 1 || options.min_level > 255) {
+    return Status::error("labels.min_level = " + std::to_string(options.min_level) +
+                         ": must be in [1, 255]");
+  }
+  return Status::ok();
+}
+
+LabelStats label_objects(const LabelOptions& options, ConstDisparityView disparity,
+                         Labelling& out) {
+  return label(options, disparity, {}, out);
+}
+
+LabelStats label_objects(const LabelOptions& options, ImageView<const std::uint16_t> bins,
+                         Labelling& out) {
+  return label(options, bins, {}, out);
+}
+
+LabelStats label_objects(const LabelOptions& options, ImageView<const std::uint16_t> bins,
+                         ImageView<const std::uint16_t> values, Labelling& out) {
+  assert(values.width() == bins.width() && values.height() == bins.height());
+  return label(options, bins, values, out);
 }
 
 }  // namespace stereomap::vision

@@ -29,6 +29,10 @@ struct LabelledObject {
   int max_y = 0;
   int pixel_count = 0;
   PixelPoint seed;  ///< the first pixel in raster order whose 4 neighbours share its level
+  /// Sum and sum of squares of another image's values over the object's pixels, when
+  /// label_objects was given one (the sub-pixel disparity the bins came from); else 0.
+  double value_sum = 0.0;
+  double value_squares = 0.0;
 };
 
 /// The result of labelling, kept between frames so that its buffers are reused.
@@ -61,5 +65,13 @@ struct LabelStats {
 /// 4-connected to it, including pixels on the image border. O(W·H) plus the objects' pixels.
 LabelStats label_objects(const LabelOptions& options, ConstDisparityView disparity,
                          Labelling& out);
+/// The same on disparity bins (DisparityBins): objects are of one bin, `level` is their bin,
+/// and min_level may be up to 65535.
+LabelStats label_objects(const LabelOptions& options, ImageView<const std::uint16_t> bins,
+                         Labelling& out);
+/// The same, also summing `values` (same size) over each object into value_sum and
+/// value_squares while it is filled.
+LabelStats label_objects(const LabelOptions& options, ImageView<const std::uint16_t> bins,
+                         ImageView<const std::uint16_t> values, Labelling& out);
 
 }  // namespace stereomap::vision

@@ -198,3 +198,31 @@ TEST(MeldMask, CreatesNoValueThatItsColumnDidNotHold) {
 
 }  // namespace
 }  // namespace stereomap::vision
+
+namespace stereomap::vision {
+namespace {
+
+TEST(MeldMask, AnUpperLimitErasesAndMeldsLikeTheLowerOne) {
+  // Column: 5, 9 (above the limit 8), 5, 3 (below m = 4), 6.
+  Image<std::uint16_t> img(1, 5);
+  const std::uint16_t col[] = {5, 9, 5, 3, 6};
+  for (int y = 0; y < 5; ++y) img(0, y) = col[y];
+  MeldMaskOptions o{.mask_level = 4, .mask_max_level = 8, .proximity_px = 1, .variance_levels = 1};
+  ASSERT_TRUE(validate(o).is_ok());
+  const MeldMaskStats s = meld_and_mask(o, img.view());
+  // Both one-pixel gaps have bounds within 1 of each other: 9 becomes 5, 3 becomes 6.
+  const std::uint16_t want[] = {5, 5, 5, 6, 6};
+  for (int y = 0; y < 5; ++y) EXPECT_EQ(img(0, y), want[y]) << y;
+  EXPECT_EQ(s.gaps_filled, 2);
+  EXPECT_EQ(s.pixels_masked, 0);
+  o.proximity_px = 0;
+  Image<std::uint16_t> again(1, 5);
+  for (int y = 0; y < 5; ++y) again(0, y) = col[y];
+  EXPECT_EQ(meld_and_mask(o, again.view()).pixels_masked, 2);
+  EXPECT_EQ(again(0, 1), 0);
+  EXPECT_EQ(validate(MeldMaskOptions{.mask_level = 10, .mask_max_level = 9}).message(),
+            "meld.mask_max_level = 9: must be in [10, 65535]");
+}
+
+}  // namespace
+}  // namespace stereomap::vision

@@ -1,5 +1,8 @@
 #include "stereomap/vision/planes.h"
 
+#include <algorithm>
+#include <cassert>
+#include <cmath>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
@@ -56,8 +59,12 @@ Status validate(const PlaneOptions& options) {
   return Status::ok();
 }
 
-PlaneStats fit_planes(const PlaneOptions& options, const Labelling& labelling,
-                      std::vector<Plane>& planes) {
+namespace {
+
+// One Plane per object kept; `finish(object, plane)` completes each.
+template <typename Finish>
+PlaneStats fit(const PlaneOptions& options, const Labelling& labelling,
+               std::vector<Plane>& planes, Finish finish) {
   PlaneStats stats;
   planes.clear();
   std::vector<cv::Point> points;
@@ -74,6 +81,7 @@ PlaneStats fit_planes(const PlaneOptions& options, const Labelling& labelling,
     plane.min_y = object.min_y;
     plane.max_y = object.max_y;
     plane.pixel_count = object.pixel_count;
+    finish(object, plane);
     if (options.shape == PlaneShape::kRectangleAndHull) {
       object_hull(labelling, object, points, hull, plane.hull);
       stats.hull_points += static_cast<int>(plane.hull.size());
@@ -82,6 +90,25 @@ PlaneStats fit_planes(const PlaneOptions& options, const Labelling& labelling,
   }
   stats.planes = static_cast<int>(planes.size());
   return stats;
+}
+
+}  // namespace
+
+PlaneStats fit_planes(const PlaneOptions& options, const Labelling& labelling,
+                      std::vector<Plane>& planes) {
+  return fit(options, labelling, planes,
+             [](const LabelledObject& object, Plane& plane) { plane.disparity_px = object.level; });
+}
+
+PlaneStats fit_subpixel_planes(const PlaneOptions& options, const Labelling& labelling,
+                               std::vector<Plane>& planes) {
+  return fit(options, labelling, planes, [&](const LabelledObject& object, Plane& plane) {
+    const double n = object.pixel_count;
+    const double mean = object.value_sum / n;
+    const double var = std::max(0.0, object.value_squares / n - mean * mean);
+    plane.disparity_px = mean / 16.0;
+    plane.disparity_spread_px = std::sqrt(var) / 16.0;
+  });
 }
 
 }  // namespace stereomap::vision

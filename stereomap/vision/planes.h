@@ -2,9 +2,11 @@
 // Rectangle fitting (thesis §3.6.4, fig. 3.8) and, as its suggested extension §5.2.4, convex
 // hulls: each labelled object becomes a stereomap::Plane for the mapping stages.
 
+#include <cstdint>
 #include <string_view>
 #include <vector>
 
+#include "stereomap/core/image.h"
 #include "stereomap/core/plane.h"
 #include "stereomap/core/status.h"
 #include "stereomap/vision/labelling.h"
@@ -44,5 +46,10 @@ struct PlaneStats {
 /// clockwise as drawn on the screen, where y points down).
 PlaneStats fit_planes(const PlaneOptions& options, const Labelling& labelling,
                       std::vector<Plane>& planes);
+/// The same for objects labelled on bins with their sub-pixel disparities summed
+/// (label_objects with `values` = disparity × 16): each plane's disparity_px and
+/// disparity_spread_px are the mean and standard deviation of its pixels' disparities.
+PlaneStats fit_subpixel_planes(const PlaneOptions& options, const Labelling& labelling,
+                               std::vector<Plane>& planes);
 
 }  // namespace stereomap::vision

@@ -25,7 +25,10 @@ Status validate(const SpikeSmoothingOptions& options) {
   return Status::ok();
 }
 
-SpikeSmoothingStats smooth_spikes(const SpikeSmoothingOptions& options, DisparityView disparity) {
+namespace {
+
+template <typename T>
+SpikeSmoothingStats smooth(const SpikeSmoothingOptions& options, ImageView<T> disparity) {
   SpikeSmoothingStats stats;
   if (options.max_run <= 0 || disparity.empty()) return stats;
   const auto max_run = static_cast<std::uint8_t>(std::min(options.max_run, 254));
@@ -33,8 +36,8 @@ SpikeSmoothingStats smooth_spikes(const SpikeSmoothingOptions& options, Disparit
   const std::ptrdiff_t stride = disparity.stride();
 
   // Erases the `length` rows above row `end` in the column starting at `top`.
-  auto erase = [&](std::uint8_t* top, int end, int length) {
-    std::uint8_t* p = top + (end - length) * stride;
+  auto erase = [&](T* top, int end, int length) {
+    T* p = top + (end - length) * stride;
     for (int k = 0; k < length; ++k, p += stride) *p = 0;
     stats.pixels_erased += length;
     ++stats.runs_erased;
@@ -47,17 +50,17 @@ SpikeSmoothingStats smooth_spikes(const SpikeSmoothingOptions& options, Disparit
   // is erased upwards at once: later decisions read the run state, never the erased pixels.
   for (int x0 = 0; x0 < disparity.width(); x0 += kStrip) {
     const int n = std::min(kStrip, disparity.width() - x0);
-    std::uint8_t* strip_top = disparity.row(0) + x0;
-    std::array<std::uint8_t, kStrip> level{};   // level of the open run in each column
+    T* strip_top = disparity.row(0) + x0;
+    std::array<T, kStrip> level{};              // level of the open run in each column
     std::array<std::uint8_t, kStrip> length{};  // its length so far (saturating)
     std::array<std::uint8_t, kStrip> spike{};   // length of a spike closed at this row, or 0
     std::copy_n(strip_top, n, level.begin());
     std::fill_n(length.begin(), n, std::uint8_t{1});
     for (int y = 1; y < height; ++y) {
-      const std::uint8_t* row = strip_top + y * stride;
+      const T* row = strip_top + y * stride;
       unsigned any = 0;
       for (int i = 0; i < n; ++i) {
-        const std::uint8_t v = row[i];
+        const T v = row[i];
         const std::uint8_t len = length[i];
         const bool changed = v != level[i];
         const bool is_spike = changed && level[i] != 0 && len <= max_run;
@@ -76,6 +79,17 @@ SpikeSmoothingStats smooth_spikes(const SpikeSmoothingOptions& options, Disparit
     }
   }
   return stats;
+}
+
+}  // namespace
+
+SpikeSmoothingStats smooth_spikes(const SpikeSmoothingOptions& options, DisparityView disparity) {
+  return smooth(options, disparity);
+}
+
+SpikeSmoothingStats smooth_spikes(const SpikeSmoothingOptions& options,
+                                  ImageView<std::uint16_t> bins) {
+  return smooth(options, bins);
 }
 
 }  // namespace stereomap::vision

@@ -3,6 +3,8 @@
 // matcher shows up as a short horizontal streak, i.e. a few rows of equal disparity. Scanning each
 // column, every vertical run of one non-zero level that is at most `max_run` pixels tall is erased.
 
+#include <cstdint>
+
 #include "stereomap/core/image.h"
 #include "stereomap/core/status.h"
 
@@ -29,5 +31,8 @@ struct SpikeSmoothingStats {
 /// `options.max_run` pixels tall. Each maximal run is judged on the input image. O(W·H), one
 /// pass; the result is idempotent (every surviving run is taller than `max_run`).
 SpikeSmoothingStats smooth_spikes(const SpikeSmoothingOptions& options, DisparityView disparity);
+/// The same on disparity bins (DisparityBins): runs are of one bin.
+SpikeSmoothingStats smooth_spikes(const SpikeSmoothingOptions& options,
+                                  ImageView<std::uint16_t> bins);
 
 }  // namespace stereomap::vision

@@ -1,6 +1,9 @@
 #include "stereomap/vision/vision_stages.h"
 
+#include <algorithm>
 #include <array>
+#include <cmath>
+#include <sstream>
 #include <string>
 
 namespace stereomap::vision {
@@ -14,6 +17,7 @@ constexpr std::array<std::string_view, 4> kPresetNames = {"corridor", "default",
 // behaviour can be reproduced.
 VisionOptions thesis_preset(int max_run, int mask_level) {
   VisionOptions o;
+  o.bins.mode = BinMode::kLevels;
   o.floor.mode = FloorMode::kOff;
   o.spikes.max_run = max_run;
   o.meld.mask_level = mask_level;
@@ -30,9 +34,45 @@ void copy_into(ConstDisparityView src, Disparity& dst) {
   }
 }
 
+void levels_of_bins(const DisparityBins& bins, ImageView<const std::uint16_t> src,
+                    Disparity& dst) {
+  dst.resize(src.width(), src.height());
+  for (int y = 0; y < src.height(); ++y) {
+    const std::uint16_t* s = src.row(y);
+    std::uint8_t* d = dst.row(y);
+    for (int x = 0; x < src.width(); ++x) {
+      d[x] = s[x] == 0 ? 0
+                       : static_cast<std::uint8_t>(
+                             std::clamp(std::lround(bins.centre_px(s[x])), 1L, 255L));
+    }
+  }
+}
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
 }  // namespace
 
+Status validate(const RangeMaskOptions& o) {
+  if (!(o.max_range_mm >= 0 && o.max_range_mm <= 1e6)) {
+    return Status::error("meld.max_range_mm = " + num(o.max_range_mm) + ": must be in [0, 1e6]");
+  }
+  if (!(o.min_range_mm >= 0 && o.min_range_mm <= 1e6)) {
+    return Status::error("meld.min_range_mm = " + num(o.min_range_mm) + ": must be in [0, 1e6]");
+  }
+  if (o.max_range_mm > 0 && !(o.min_range_mm < o.max_range_mm)) {
+    return Status::error("meld.min_range_mm = " + num(o.min_range_mm) + " and meld.max_range_mm = " +
+                         num(o.max_range_mm) + ": the minimum must be below the maximum");
+  }
+  return Status::ok();
+}
+
 Status validate(const VisionOptions& options) {
+  STEREOMAP_RETURN_IF_ERROR(validate(options.bins));
+  STEREOMAP_RETURN_IF_ERROR(validate(options.range));
   STEREOMAP_RETURN_IF_ERROR(validate(options.floor));
   STEREOMAP_RETURN_IF_ERROR(validate(options.spikes));
   STEREOMAP_RETURN_IF_ERROR(validate(options.meld));
@@ -64,8 +104,44 @@ std::string_view stage_name(VisionStage stage) {
   return "?";
 }
 
+namespace {
+
+// The stage options of `options` in the units of `bins`.
+Expected<MeldMaskOptions> meld_in_bins(const VisionOptions& options, const DisparityBins& bins,
+                                       const DisparityToRange& camera, LabelOptions& labels) {
+  MeldMaskOptions meld = options.meld;
+  const RangeMaskOptions& range = options.range;
+  if (range.enabled()) {
+    if (!(camera.focal_baseline_px_mm > 0)) {
+      return Status::error("meld.min_range_mm/max_range_mm: masking by range needs the "
+                           "camera's fx and baseline");
+    }
+    meld.mask_level = range.max_range_mm > 0
+                          ? bins.first_at_or_above(camera.disparity_px(range.max_range_mm))
+                          : 1;
+    meld.mask_max_level = range.min_range_mm > 0
+                              ? bins.last_at_or_below(camera.disparity_px(range.min_range_mm))
+                              : 65535;
+    meld.mask_level = std::clamp(meld.mask_level, 1, 65535);
+    meld.mask_max_level = std::clamp(meld.mask_max_level, meld.mask_level, 65535);
+    labels.min_level = meld.mask_level;
+  } else {
+    meld.mask_level = std::min(bins.first_at_or_above(options.meld.mask_level), 65535);
+    labels.min_level = std::min(bins.first_at_or_above(options.labels.min_level), 65535);
+  }
+  if (bins.mode() != BinMode::kLevels) {
+    const double per_px = bins.per_px(bins.centre_px(std::min(meld.mask_level, bins.count())));
+    meld.variance_levels =
+        static_cast<int>(std::lround(options.meld.variance_levels * per_px));
+  }
+  return meld;
+}
+
+}  // namespace
+
 Expected<VisionStages> VisionStages::create(const VisionOptions& options,
-                                            const std::optional<FloorGeometry>& geometry) {
+                                            const std::optional<FloorGeometry>& geometry,
+                                            const VisionInput& input) {
   STEREOMAP_RETURN_IF_ERROR(validate(options));
   VisionStages stages;
   stages.options_ = options;
@@ -74,27 +150,93 @@ Expected<VisionStages> VisionStages::create(const VisionOptions& options,
     if (!model) return model.status();
     stages.floor_ = std::move(*model);
   }
+  // Whole levels for run(); thresholds on levels are the options themselves unless a range
+  // mask is set.
+  auto levels = DisparityBins::create({.mode = BinMode::kLevels}, 255);
+  if (!levels) return levels.status();
+  stages.levels_plan_.labels = options.labels;
+  if (options.range.enabled()) {
+    auto meld = meld_in_bins(options, *levels, input.camera, stages.levels_plan_.labels);
+    if (!meld) return meld.status();
+    stages.levels_plan_.meld = *meld;
+  } else {
+    stages.levels_plan_.meld = options.meld;
+  }
+  auto bins = DisparityBins::create(options.bins, input.max_disparity, input.camera);
+  if (!bins) return bins.status();
+  auto meld = meld_in_bins(options, *bins, input.camera, stages.bins_plan_.labels);
+  if (!meld) return meld.status();
+  stages.bins_plan_.meld = *meld;
+  if (stages.floor_) stages.bins_plan_.floor_thresholds = stages.floor_->bin_thresholds(*bins);
+  stages.bins_.emplace(std::move(*bins));
   return stages;
 }
 
-Status VisionStages::run(ConstDisparityView disparity, VisionResult& result,
-                         KeepIntermediates keep, const StageObserver& observer) {
-  if (floor_ && disparity.height() != floor_->rows()) {
-    return Status::error("disparity image has " + std::to_string(disparity.height()) +
+Status VisionStages::start(int height, VisionResult& result, KeepIntermediates keep) const {
+  if (floor_ && height != floor_->rows()) {
+    return Status::error("disparity image has " + std::to_string(height) +
                          " rows, the camera (rig.intrinsics.height) " +
                          std::to_string(floor_->rows()));
   }
-  auto notify = [&](VisionStage stage, StageEvent event) {
-    if (observer) observer(stage, event);
-  };
-  const bool keep_images = keep == KeepIntermediates::kYes;
-  if (keep_images) {
+  if (keep == KeepIntermediates::kYes) {
     if (!result.intermediates) result.intermediates.emplace();
-    copy_into(disparity, result.intermediates->input);
   } else {
     result.intermediates.reset();
   }
   result.stats = VisionStats{};
+  return Status::ok();
+}
+
+Status VisionStages::run_subpixel(ImageView<const std::uint16_t> sixteenths, VisionResult& result,
+                                  KeepIntermediates keep, const StageObserver& observer) {
+  STEREOMAP_RETURN_IF_ERROR(start(sixteenths.height(), result, keep));
+  auto notify = [&](VisionStage stage, StageEvent event) {
+    if (observer) observer(stage, event);
+  };
+  const bool keep_images = keep == KeepIntermediates::kYes;
+  result.stats.width = sixteenths.width();
+  result.stats.height = sixteenths.height();
+  work_bins_.resize(sixteenths.width(), sixteenths.height());
+  bins_->quantize(sixteenths, work_bins_.view());
+  if (keep_images) levels_of_bins(*bins_, work_bins_, result.intermediates->input);
+
+  if (floor_) {
+    notify(VisionStage::kFloor, StageEvent::kBegin);
+    result.stats.floor = remove_floor(*floor_, bins_plan_.floor_thresholds, work_bins_.view());
+    notify(VisionStage::kFloor, StageEvent::kEnd);
+  }
+  if (keep_images) levels_of_bins(*bins_, work_bins_, result.intermediates->after_floor);
+
+  notify(VisionStage::kSpikes, StageEvent::kBegin);
+  result.stats.spikes = smooth_spikes(options_.spikes, work_bins_.view());
+  notify(VisionStage::kSpikes, StageEvent::kEnd);
+  if (keep_images) levels_of_bins(*bins_, work_bins_, result.intermediates->after_spikes);
+
+  notify(VisionStage::kMeld, StageEvent::kBegin);
+  result.stats.meld = meld_and_mask(bins_plan_.meld, work_bins_.view());
+  notify(VisionStage::kMeld, StageEvent::kEnd);
+  if (keep_images) levels_of_bins(*bins_, work_bins_, result.intermediates->after_meld);
+
+  notify(VisionStage::kLabels, StageEvent::kBegin);
+  result.stats.labels =
+      label_objects(bins_plan_.labels, ImageView<const std::uint16_t>(work_bins_.view()),
+                    sixteenths, result.labelling);
+  notify(VisionStage::kLabels, StageEvent::kEnd);
+
+  notify(VisionStage::kPlanes, StageEvent::kBegin);
+  result.stats.planes = fit_subpixel_planes(options_.planes, result.labelling, result.planes);
+  notify(VisionStage::kPlanes, StageEvent::kEnd);
+  return Status::ok();
+}
+
+Status VisionStages::run(ConstDisparityView disparity, VisionResult& result,
+                         KeepIntermediates keep, const StageObserver& observer) {
+  STEREOMAP_RETURN_IF_ERROR(start(disparity.height(), result, keep));
+  auto notify = [&](VisionStage stage, StageEvent event) {
+    if (observer) observer(stage, event);
+  };
+  const bool keep_images = keep == KeepIntermediates::kYes;
+  if (keep_images) copy_into(disparity, result.intermediates->input);
   result.stats.width = disparity.width();
   result.stats.height = disparity.height();
   copy_into(disparity, work_);
@@ -112,12 +254,12 @@ Status VisionStages::run(ConstDisparityView disparity, VisionResult& result,
   if (keep_images) result.intermediates->after_spikes = work_;
 
   notify(VisionStage::kMeld, StageEvent::kBegin);
-  result.stats.meld = meld_and_mask(options_.meld, work_.view());
+  result.stats.meld = meld_and_mask(levels_plan_.meld, work_.view());
   notify(VisionStage::kMeld, StageEvent::kEnd);
   if (keep_images) result.intermediates->after_meld = work_;
 
   notify(VisionStage::kLabels, StageEvent::kBegin);
-  result.stats.labels = label_objects(options_.labels, work_.view(), result.labelling);
+  result.stats.labels = label_objects(levels_plan_.labels, work_.view(), result.labelling);
   notify(VisionStage::kLabels, StageEvent::kEnd);
 
   notify(VisionStage::kPlanes, StageEvent::kBegin);

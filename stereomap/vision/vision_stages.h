@@ -4,6 +4,7 @@
 // the thesis's experiment settings by name, and VisionStages runs them frame after frame on
 // buffers it keeps.
 
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <span>
@@ -13,6 +14,7 @@
 #include "stereomap/core/image.h"
 #include "stereomap/core/plane.h"
 #include "stereomap/core/status.h"
+#include "stereomap/vision/disparity_bins.h"
 #include "stereomap/vision/floor_removal.h"
 #include "stereomap/vision/labelling.h"
 #include "stereomap/vision/meld_mask.h"
@@ -21,15 +23,41 @@
 
 namespace stereomap::vision {
 
-/// The options of every vision stage. The defaults are the `default` preset.
+/// Masking by metric range instead of by level (new in stereomap; the thesis masks by level).
+struct RangeMaskOptions {
+  /// Pixels nearer than this are erased (and may be melded over); mm, [0, max_range_mm);
+  /// 0 = no near limit.
+  double min_range_mm = 0.0;
+  /// Pixels farther than this are erased; mm, [0, 1e6]; 0 = mask by meld.mask_level instead.
+  double max_range_mm = 0.0;
+  [[nodiscard]] bool enabled() const { return max_range_mm > 0 || min_range_mm > 0; }
+};
+
+/// The options of every vision stage. The defaults are the `default` preset's stage values
+/// (pipeline::preset("default") sets some of them again for its camera).
+///
+/// Units: the options are in pixels of disparity ("levels") and millimetres; when the stages
+/// run on bins (bins.mode fixed or depth), VisionStages converts them: a level threshold
+/// becomes the first bin whose centre reaches it, meld.variance_levels becomes as many bins as
+/// cover that many pixels, and a range mask the bins inside the range.
 struct VisionOptions {
+  /// What the stages label by: whole levels (the thesis) or sub-pixel bins.
+  BinOptions bins;
   FloorOptions floor;
   SpikeSmoothingOptions spikes;
   MeldMaskOptions meld;
+  RangeMaskOptions range;
   /// min_level is usually meld.mask_level (the presets set it so); after masking no lower level
   /// is left anyway, so a smaller value only matters when the mask is lowered.
   LabelOptions labels{.min_level = 17};
   PlaneOptions planes;
+};
+
+/// What the stages need to know about their input: the matcher's search range (bins cover
+/// 1..D) and, for depth bins and range masks, the camera's f·B and d0.
+struct VisionInput {
+  int max_disparity = 255;
+  DisparityToRange camera;
 };
 
 /// Checks every stage's options; the message names field, value and rule.
@@ -96,13 +124,22 @@ class VisionStages {
   /// Validates `options`; floor removal runs only when `geometry` is given and
   /// options.floor.mode is not kOff.
   static Expected<VisionStages> create(const VisionOptions& options,
-                                       const std::optional<FloorGeometry>& geometry = {});
+                                       const std::optional<FloorGeometry>& geometry = {},
+                                       const VisionInput& input = {});
 
-  /// Runs the stages on `disparity` into `result` (its buffers are reused). Fails when floor
-  /// removal runs and the image does not have the rig's height.
+  /// Runs the stages on whole levels (the thesis's way, whatever bins.mode says) into `result`
+  /// (its buffers are reused); planes' disparity_px are their levels. Fails when floor removal
+  /// runs and the image does not have the rig's height.
   Status run(ConstDisparityView disparity, VisionResult& result,
              KeepIntermediates keep = KeepIntermediates::kNo,
              const StageObserver& observer = {});
+
+  /// Runs the stages on disparity × 16 (Matcher::compute_subpixel), quantised into bins.mode's
+  /// bins; planes carry the mean and spread of their pixels' sub-pixel disparities. The
+  /// intermediates are kept as whole levels (each bin's centre rounded). The same failures.
+  Status run_subpixel(ImageView<const std::uint16_t> sixteenths, VisionResult& result,
+                      KeepIntermediates keep = KeepIntermediates::kNo,
+                      const StageObserver& observer = {});
 
   [[nodiscard]] const VisionOptions& options() const { return options_; }
   /// True when floor removal is part of the run.
@@ -110,9 +147,20 @@ class VisionStages {
 
  private:
   VisionStages() = default;
+  // The stage options in the units of one kind of image (levels or bins).
+  struct Plan {
+    MeldMaskOptions meld;
+    LabelOptions labels;
+    std::vector<std::uint16_t> floor_thresholds;  // per row; bins plan only
+  };
+  Status start(int height, VisionResult& result, KeepIntermediates keep) const;
   VisionOptions options_;
   std::optional<FloorModel> floor_;
+  std::optional<DisparityBins> bins_;  // of options_.bins, for run_subpixel
+  Plan levels_plan_;
+  Plan bins_plan_;
   Disparity work_;
+  Image<std::uint16_t> work_bins_;
 };
 
 /// One frame, without keeping buffers: stages 2–5, and 1 when `geometry` is given (and the
@@ -121,5 +169,8 @@ class VisionStages {
     const VisionOptions& options, ConstDisparityView disparity,
     const std::optional<FloorGeometry>& geometry = {},
     KeepIntermediates keep = KeepIntermediates::kNo);
+
+/// Checks the range mask: both finite, min in [0, max) when max is set.
+[[nodiscard]] Status validate(const RangeMaskOptions& options);
 
 }  // namespace stereomap::vision

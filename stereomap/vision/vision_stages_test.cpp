@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <set>
+#include <tuple>
 
 #include "stereomap/vision/test_images.h"
 
@@ -217,6 +218,137 @@ TEST(VisionStages, StageNames) {
   EXPECT_EQ(floor_mode_name(FloorMode::kFloorAndCeiling), "floor+ceiling");
   EXPECT_EQ(plane_shape_name(PlaneShape::kRectangle), "rectangle");
   EXPECT_EQ(plane_shape_name(PlaneShape::kRectangleAndHull), "hull");
+}
+
+}  // namespace
+}  // namespace stereomap::vision
+
+namespace stereomap::vision {
+namespace {
+
+Image<std::uint16_t> times16(ConstDisparityView levels, int offset = 0) {
+  Image<std::uint16_t> out(levels.width(), levels.height());
+  for (int y = 0; y < levels.height(); ++y) {
+    for (int x = 0; x < levels.width(); ++x) {
+      const int v = levels(x, y);
+      // A fraction that still rounds to the level, varying over the image.
+      const int frac = offset == 0 ? 0 : ((x * 7 + y * 3) % (2 * offset + 1)) - offset;
+      out(x, y) = static_cast<std::uint16_t>(v == 0 ? 0 : 16 * v + frac);
+    }
+  }
+  return out;
+}
+
+TEST(VisionStages, LevelBinsOnSixteenthsGiveTheLevelRunsPlanes) {
+  FloorGeometry g;
+  g.rig.intrinsics = {.fx = 40, .fy = 40, .cx = 36, .cy = 10, .width = 73, .height = 51};
+  g.rig.baseline_mm = 90;
+  g.mount.height_mm = 470;
+  for (std::uint32_t seed = 40; seed < 52; ++seed) {
+    VisionOptions o = *vision_preset(seed % 2 ? "open-area" : "default");
+    o.bins.mode = BinMode::kLevels;
+    auto stages = VisionStages::create(o, g, {.max_disparity = 20, .camera = {}});
+    ASSERT_TRUE(stages.has_value());
+    const Disparity img = testing::random_levels(73, 51, 20, seed, 12, 0.25);
+    VisionResult by_levels, by_bins;
+    ASSERT_TRUE(stages->run(img.view(), by_levels).is_ok());
+    // Fractions of up to ±7/16 round to the same levels: the same objects.
+    const Image<std::uint16_t> fine = times16(img.view(), seed % 3 == 0 ? 0 : 7);
+    ASSERT_TRUE(stages->run_subpixel(fine.view(), by_bins).is_ok());
+    EXPECT_EQ(by_bins.labelling.labels, by_levels.labelling.labels) << seed;
+    ASSERT_EQ(by_bins.planes.size(), by_levels.planes.size()) << seed;
+    EXPECT_EQ(by_bins.stats.meld.pixels_changed(), by_levels.stats.meld.pixels_changed());
+    EXPECT_EQ(by_bins.stats.floor.has_value(), by_levels.stats.floor.has_value());
+    for (std::size_t i = 0; i < by_bins.planes.size(); ++i) {
+      const Plane& a = by_bins.planes[i];
+      const Plane& b = by_levels.planes[i];
+      EXPECT_EQ(a.level, b.level);
+      EXPECT_EQ(std::tie(a.min_x, a.max_x, a.min_y, a.max_y, a.pixel_count),
+                std::tie(b.min_x, b.max_x, b.min_y, b.max_y, b.pixel_count));
+      EXPECT_EQ(b.disparity_px, b.level);
+      EXPECT_NEAR(a.disparity_px, a.level, 7.0 / 16 + 1e-12);
+      if (seed % 3 == 0) {
+        EXPECT_EQ(a.disparity_px, a.level);
+      }
+    }
+  }
+}
+
+TEST(VisionStages, SubpixelPlanesCarryTheMeanAndSpreadOfTheirPixels) {
+  VisionOptions o;
+  o.floor.mode = FloorMode::kOff;
+  o.spikes.max_run = 0;
+  o.meld.mask_level = 1;
+  o.labels.min_level = 1;
+  o.bins = {.mode = BinMode::kFixed, .step_px = 0.5};
+  auto stages = VisionStages::create(o, {}, {.max_disparity = 20, .camera = {}});
+  ASSERT_TRUE(stages.has_value());
+  // A 20×10 block of 10 px and 10.125 px in a checkerboard: one bin (20), one plane.
+  Image<std::uint16_t> img(30, 14, 0);
+  for (int y = 2; y < 12; ++y) {
+    for (int x = 5; x < 25; ++x) img(x, y) = (x + y) % 2 ? 160 : 162;
+  }
+  VisionResult r;
+  ASSERT_TRUE(stages->run_subpixel(img.view(), r).is_ok());
+  ASSERT_EQ(r.planes.size(), 1u);
+  EXPECT_EQ(r.planes[0].level, 20);
+  EXPECT_DOUBLE_EQ(r.planes[0].disparity_px, 10.0625);
+  EXPECT_DOUBLE_EQ(r.planes[0].disparity_spread_px, 0.0625);
+  EXPECT_EQ(r.planes[0].pixel_count, 200);
+}
+
+TEST(VisionStages, TheRangeMaskKeepsOnlyWhatLiesInTheRange) {
+  VisionOptions o;
+  o.floor.mode = FloorMode::kOff;
+  o.spikes.max_run = 0;
+  o.meld.proximity_px = 0;
+  o.range = {.min_range_mm = 100, .max_range_mm = 200};  // f·B = 1000: d in [5, 10]
+  o.bins = {.mode = BinMode::kFixed, .step_px = 0.25};
+  auto stages = VisionStages::create(o, {}, {.max_disparity = 20, .camera = {1000.0, 0.0}});
+  ASSERT_TRUE(stages.has_value());
+  Disparity levels(40, 10, 0);
+  for (int y = 1; y < 9; ++y) {
+    for (int x = 1; x < 39; ++x) levels(x, y) = static_cast<std::uint8_t>(x < 13 ? 4 : x < 26 ? 7 : 12);
+  }
+  const Image<std::uint16_t> fine = times16(levels.view());
+  VisionResult r;
+  ASSERT_TRUE(stages->run_subpixel(fine.view(), r).is_ok());
+  ASSERT_EQ(r.planes.size(), 1u);
+  EXPECT_EQ(r.planes[0].disparity_px, 7.0);
+  EXPECT_EQ(r.stats.meld.pixels_masked, (12 + 13) * 8);  // the 4 px and 12 px blocks
+  // The level run converts the same range into levels.
+  VisionResult l;
+  ASSERT_TRUE(stages->run(levels.view(), l).is_ok());
+  ASSERT_EQ(l.planes.size(), 1u);
+  EXPECT_EQ(l.planes[0].level, 7);
+  // Edges: 5 and 10 px are kept, 4.75 and 10.25 are not.
+  o.bins.mode = BinMode::kFixed;
+  Image<std::uint16_t> edges(4, 1);
+  edges(0, 0) = 76;
+  edges(1, 0) = 80;
+  edges(2, 0) = 160;
+  edges(3, 0) = 164;
+  auto s2 = VisionStages::create(o, {}, {.max_disparity = 20, .camera = {1000.0, 0.0}});
+  VisionResult e;
+  ASSERT_TRUE(s2->run_subpixel(edges.view(), e, KeepIntermediates::kYes).is_ok());
+  const Disparity& after = e.intermediates->after_meld;
+  EXPECT_EQ(after(0, 0), 0);
+  EXPECT_EQ(after(1, 0), 5);
+  EXPECT_EQ(after(2, 0), 10);
+  EXPECT_EQ(after(3, 0), 0);
+}
+
+TEST(VisionStages, RangeMaskErrorsNameTheKeys) {
+  VisionOptions o;
+  o.range = {.min_range_mm = 3000, .max_range_mm = 3000};
+  EXPECT_EQ(validate(o).message(),
+            "meld.min_range_mm = 3000 and meld.max_range_mm = 3000: the minimum must be below "
+            "the maximum");
+  o.range = {.min_range_mm = 0, .max_range_mm = 3000};
+  auto no_camera = VisionStages::create(o, {}, {.max_disparity = 20, .camera = {}});
+  ASSERT_FALSE(no_camera.has_value());
+  EXPECT_EQ(no_camera.status().message(),
+            "meld.min_range_mm/max_range_mm: masking by range needs the camera's fx and baseline");
 }
 
 }  // namespace
