@@ -281,7 +281,14 @@ Expected<MapScores> evaluate_map(const CellMap& run, const GroundTruthMaps& trut
       const CellState state = run.at(c);
       r.occupied_cells += state == CellState::kOccupied ? 1 : 0;
       r.free_cells += state == CellState::kFree ? 1 : 0;
-      r.seen_cells += truth.visible.at(c) == CellState::kFree ? 1 : 0;
+      // Seen: floor was seen in the opening or just beyond it (through it, on either side).
+      bool floor_seen = false;
+      for (int dy = -kDoorwaySeenCells; dy <= kDoorwaySeenCells && !floor_seen; ++dy) {
+        for (int dx = -kDoorwaySeenCells; dx <= kDoorwaySeenCells && !floor_seen; ++dx) {
+          floor_seen = truth.visible.at({c.x + dx, c.y + dy}) == CellState::kFree;
+        }
+      }
+      r.seen_cells += floor_seen ? 1 : 0;
     }
     if (r.cells > 0 && r.seen_cells == 0) {
       r.state = DoorwayState::kUnseen;

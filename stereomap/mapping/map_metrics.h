@@ -14,7 +14,8 @@
 //     space with no obstacle near is the floor band (only floor was there to be seen);
 //   free-space IoU of the run's free cells with gt/map's free cells (the floor inside the walls);
 //   doorways: open when no cell of the opening is occupied in the run, judged only for doorways
-//     the camera saw through (a cell of the opening is free in gt/visible); the others unseen.
+//     the camera saw through: gt/visible has floor in the opening or within kDoorwaySeenCells
+//     of it (through the opening the camera sees the floor behind); the others are unseen.
 // All rasters are aligned by world cell (contracts.md), so maps of different extents and
 // origins compare cell by cell; maps of different resolutions cannot be compared.
 
@@ -113,8 +114,11 @@ enum class DoorwayState {
   kOpen,          ///< no cell of the opening is occupied in the run
   kClosed,        ///< at least one is
   kNotEvaluable,  ///< the opening has no cell of its own (every cell it touches is a jamb)
-  kUnseen,        ///< the camera never saw through it: none of its cells is free in gt/visible
+  kUnseen,        ///< the camera never saw through it: no free gt/visible cell near its cells
 };
+
+/// How far from an opening's cells (Chebyshev, cells) seen floor counts as seeing through it.
+inline constexpr int kDoorwaySeenCells = 3;
 
 /// One doorway's result.
 struct DoorwayResult {
@@ -122,7 +126,7 @@ struct DoorwayResult {
   int cells = 0;           ///< cells of the opening: touched by its segment, not occupied in gt/map
   int occupied_cells = 0;  ///< of those, occupied in the run
   int free_cells = 0;      ///< of those, free in the run
-  int seen_cells = 0;      ///< of those, free in gt/visible (the camera saw floor there)
+  int seen_cells = 0;      ///< of those, with a free gt/visible cell within kDoorwaySeenCells
   DoorwayState state = DoorwayState::kNotEvaluable;
 };
 
