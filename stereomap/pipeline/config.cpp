@@ -368,6 +368,11 @@ Expected<PipelineConfig> preset(const std::string& name) {
     c.vision.meld.mask_level = 1;
     c.vision.labels.min_level = 1;
     c.vision.planes.min_pixels = 120;
+    // A height band: only what lies between 50 mm and 2 m above the floor is in a ground
+    // robot's way. Above 2 m sit ceilings, lamps and door lintels; the lintels closed the
+    // forward corridor's doorways (docs/accuracy.md, "Sub-pixel bins").
+    c.vision.floor.mode = vision::FloorMode::kFloorAndCeiling;
+    c.vision.floor.ceiling_height_mm = 2000.0;
     c.distance = DistanceSource::kPinhole;
     c.projection.max_range_mm = 5000.0;
     // Columns where nothing was matched carve free space only this far: less than a corridor's
@@ -493,7 +498,8 @@ nlohmann::json to_json(const PipelineConfig& c, const StereoRig& rig, const Moun
                                                                               : "floor-and-ceiling";
   j["floor"] = {{"mode", floor_mode},
                 {"tolerance_levels", c.vision.floor.tolerance_levels},
-                {"min_obstacle_height_mm", c.vision.floor.min_obstacle_height_mm}};
+                {"min_obstacle_height_mm", c.vision.floor.min_obstacle_height_mm},
+                {"ceiling_height_mm", c.vision.floor.ceiling_height_mm}};
   j["bins"] = {{"mode", name_of(kBinModeNames, c.vision.bins.mode)},
                {"step_px", c.vision.bins.step_px},
                {"depth_step_mm", c.vision.bins.depth_step_mm}};

@@ -166,6 +166,8 @@ TEST(Config, DefaultRunsOnDepthBinsWithARangeMaskAndThesisPresetsOnLevels) {
   EXPECT_EQ(d->vision.bins.mode, vision::BinMode::kDepth);
   EXPECT_DOUBLE_EQ(d->vision.bins.depth_step_mm, 100);
   EXPECT_DOUBLE_EQ(d->vision.range.max_range_mm, 5000);
+  EXPECT_EQ(d->vision.floor.mode, vision::FloorMode::kFloorAndCeiling);
+  EXPECT_DOUBLE_EQ(d->vision.floor.ceiling_height_mm, 2000);
   for (const char* name : {"thesis-corridor", "thesis-lowlight", "thesis-open-area"}) {
     auto t = preset(name);
     ASSERT_TRUE(t.has_value());

@@ -140,6 +140,15 @@ std::vector<std::uint16_t> FloorModel::bin_thresholds(const DisparityBins& bins)
   return out;
 }
 
+std::vector<std::uint16_t> FloorModel::sixteenths_thresholds() const {
+  std::vector<std::uint16_t> out(max_removed_px_.size(), 0);
+  for (std::size_t v = 0; v < out.size(); ++v) {
+    out[v] = static_cast<std::uint16_t>(
+        std::clamp(std::floor(16.0 * max_removed_px_[v] + 1e-9), 0.0, 65535.0));
+  }
+  return out;
+}
+
 namespace {
 
 template <typename T, typename Threshold>

@@ -98,6 +98,8 @@ class FloorModel {
   /// The same thresholds as bins, one per row: the largest bin whose centre is at or below
   /// max_removed_px (equal to max_removed_level for level bins).
   [[nodiscard]] std::vector<std::uint16_t> bin_thresholds(const DisparityBins& bins) const;
+  /// The same thresholds on disparity × 16, one per row: floor(16 · max_removed_px).
+  [[nodiscard]] std::vector<std::uint16_t> sixteenths_thresholds() const;
   /// The first row below the horizon (rows() when the floor is not seen).
   [[nodiscard]] int first_floor_row() const { return first_floor_row_; }
   [[nodiscard]] FloorMode mode() const { return mode_; }

@@ -167,7 +167,16 @@ Expected<VisionStages> VisionStages::create(const VisionOptions& options,
   auto meld = meld_in_bins(options, *bins, input.camera, stages.bins_plan_.labels);
   if (!meld) return meld.status();
   stages.bins_plan_.meld = *meld;
-  if (stages.floor_) stages.bins_plan_.floor_thresholds = stages.floor_->bin_thresholds(*bins);
+  if (stages.floor_) {
+    if (options.bins.mode == BinMode::kLevels) {
+      stages.bins_plan_.floor_thresholds = stages.floor_->bin_thresholds(*bins);
+    } else {
+      // On sub-pixel bins the floor goes before quantising, by each pixel's own disparity: a
+      // depth bin near the camera is pixels wide, and judging it by its centre would keep floor
+      // pixels below the threshold.
+      stages.bins_plan_.floor_thresholds = stages.floor_->sixteenths_thresholds();
+    }
+  }
   stages.bins_.emplace(std::move(*bins));
   return stages;
 }
@@ -197,12 +206,27 @@ Status VisionStages::run_subpixel(ImageView<const std::uint16_t> sixteenths, Vis
   result.stats.width = sixteenths.width();
   result.stats.height = sixteenths.height();
   work_bins_.resize(sixteenths.width(), sixteenths.height());
+  const bool floor_first = floor_ && bins_->mode() != BinMode::kLevels;
+  ImageView<const std::uint16_t> values = sixteenths;
+  if (floor_first) {
+    work_fine_.resize(sixteenths.width(), sixteenths.height());
+    for (int y = 0; y < sixteenths.height(); ++y) {
+      std::copy_n(sixteenths.row(y), sixteenths.width(), work_fine_.row(y));
+    }
+    values = work_fine_.view();
+  }
   bins_->quantize(sixteenths, work_bins_.view());
   if (keep_images) levels_of_bins(*bins_, work_bins_, result.intermediates->input);
 
   if (floor_) {
     notify(VisionStage::kFloor, StageEvent::kBegin);
-    result.stats.floor = remove_floor(*floor_, bins_plan_.floor_thresholds, work_bins_.view());
+    if (floor_first) {
+      result.stats.floor =
+          remove_floor(*floor_, bins_plan_.floor_thresholds, work_fine_.view());
+      bins_->quantize(work_fine_.view(), work_bins_.view());
+    } else {
+      result.stats.floor = remove_floor(*floor_, bins_plan_.floor_thresholds, work_bins_.view());
+    }
     notify(VisionStage::kFloor, StageEvent::kEnd);
   }
   if (keep_images) levels_of_bins(*bins_, work_bins_, result.intermediates->after_floor);
@@ -220,7 +244,7 @@ Status VisionStages::run_subpixel(ImageView<const std::uint16_t> sixteenths, Vis
   notify(VisionStage::kLabels, StageEvent::kBegin);
   result.stats.labels =
       label_objects(bins_plan_.labels, ImageView<const std::uint16_t>(work_bins_.view()),
-                    sixteenths, result.labelling);
+                    values, result.labelling);
   notify(VisionStage::kLabels, StageEvent::kEnd);
 
   notify(VisionStage::kPlanes, StageEvent::kBegin);

@@ -161,6 +161,7 @@ class VisionStages {
   Plan bins_plan_;
   Disparity work_;
   Image<std::uint16_t> work_bins_;
+  Image<std::uint16_t> work_fine_;  // the input after floor removal, on sub-pixel bins
 };
 
 /// One frame, without keeping buffers: stages 2–5, and 1 when `geometry` is given (and the
