@@ -215,7 +215,7 @@ Status VisionStages::run_subpixel(ImageView<const std::uint16_t> sixteenths, Vis
     }
     values = work_fine_.view();
   }
-  bins_->quantize(sixteenths, work_bins_.view());
+  if (!floor_first || keep_images) bins_->quantize(sixteenths, work_bins_.view());
   if (keep_images) levels_of_bins(*bins_, work_bins_, result.intermediates->input);
 
   if (floor_) {
