@@ -45,6 +45,9 @@ Status validate(const ProjectionOptions& o) {
   if (!(o.free_range_mm >= 0 && o.free_range_mm <= o.max_range_mm)) {
     return range_error("free_range_mm", o.free_range_mm, "[0, max_range_mm]");
   }
+  if (!(o.min_plane_height_mm >= 0 && o.min_plane_height_mm <= 10000)) {
+    return range_error("min_plane_height_mm", o.min_plane_height_mm, "[0, 10000]");
+  }
   if (!(o.free_ray_spacing_mm > 0 && o.free_ray_spacing_mm <= 1000)) {
     return range_error("free_ray_spacing_mm", o.free_ray_spacing_mm, "(0, 1000]");
   }
@@ -147,6 +150,12 @@ Status Projector::project(std::span<const Plane> planes, const DistanceModel& di
         (options_.scaling == LateralScaling::kThesis &&
          2.0 * *range * thesis_tan_half_fov_ <= rig_.baseline_mm)) {
       ++out.stats.out_of_range;
+      continue;
+    }
+    if (options_.min_plane_height_mm > 0 &&
+        (plane.max_y - plane.min_y + 1) * *range / rig_.intrinsics.fy <
+            options_.min_plane_height_mm) {
+      ++out.stats.too_small;
       continue;
     }
     const auto [left, right] = camera_segment(plane, *range);

@@ -37,6 +37,10 @@ struct ProjectionOptions {
   double min_range_mm = 0.0;
   /// Planes further than this are dropped; mm, (0, 1e6]. The thesis trusted its table to 11 ft.
   double max_range_mm = 10000.0;
+  /// Planes shorter than this at their range, (rows) · Z / fy, are dropped: too small for
+  /// their range to be an obstacle worth drawing (specks of mismatches far away look as tall
+  /// in pixels as a real box near by). mm, [0, 10000]; 0 = off.
+  double min_plane_height_mm = 0.0;
   /// Image columns that no plane covers carve free space up to this distance from the camera
   /// (rays with no hit at the end), so a doorway with nothing behind it still opens while an
   /// undetected low-texture wall further away is left alone; mm, [0, max_range_mm]; 0 = off.
@@ -63,6 +67,7 @@ struct ProjectionStats {
   int projected = 0;       ///< segments produced
   int no_range = 0;        ///< the distance model has no range for the plane's disparity
   int out_of_range = 0;    ///< range outside [min_range_mm, max_range_mm]
+  int too_small = 0;       ///< shorter than min_plane_height_mm at their range
   int invalid = 0;         ///< columns outside the image or min > max
 };
 

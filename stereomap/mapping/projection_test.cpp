@@ -289,3 +289,28 @@ TEST(Projection, BadInputIsReportedNotProjected) {
 
 }  // namespace
 }  // namespace stereomap::mapping
+
+namespace stereomap::mapping {
+namespace {
+
+TEST(Projection, PlanesTooShortForTheirRangeAreDropped) {
+  // wall_ahead is 40 rows tall at 2 m: 40 · 2000 / fy mm.
+  const DistanceModel dist = model_2000_at_10();
+  const Plane plane = wall_ahead();
+  for (const double min_mm : {0.0, 100.0, 1000.0}) {
+    ProjectionOptions o;
+    o.min_plane_height_mm = min_mm;
+    Projector p = make(Mount{}, o);
+    const double height = 40 * 2000.0 / p.rig().intrinsics.fy;
+    ProjectedFrame f;
+    ASSERT_TRUE(p.project(std::vector<Plane>{plane}, dist, {}, f).is_ok());
+    EXPECT_EQ(f.stats.too_small, height < min_mm ? 1 : 0) << min_mm;
+    EXPECT_EQ(f.stats.projected, height < min_mm ? 0 : 1) << min_mm;
+  }
+  ProjectionOptions bad;
+  bad.min_plane_height_mm = -1;
+  EXPECT_EQ(validate(bad).message(), "projection.min_plane_height_mm = -1: must be in [0, 10000]");
+}
+
+}  // namespace
+}  // namespace stereomap::mapping

@@ -262,8 +262,9 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
       return r.fail("planes.hull", "removed: the hull never changed the map (`stereomap planes "
                                    "--hull` still computes it)");
     }
-    STEREOMAP_RETURN_IF_ERROR(r.only(p, "planes", {"min_pixels"}));
+    STEREOMAP_RETURN_IF_ERROR(r.only(p, "planes", {"min_pixels", "max_spread_px"}));
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_pixels", "planes", c.vision.planes.min_pixels));
+    STEREOMAP_RETURN_IF_ERROR(r.get(p, "max_spread_px", "planes", c.vision.planes.max_spread_px));
   }
   if (const YAML::Node d = root["distance"]) {
     STEREOMAP_RETURN_IF_ERROR(r.only(d, "distance", {"model", "offset_px", "table_mm"}));
@@ -280,7 +281,8 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
   }
   if (const YAML::Node p = root["projection"]) {
     STEREOMAP_RETURN_IF_ERROR(r.only(p, "projection", {"scaling", "min_range_mm", "max_range_mm",
-                                                       "free_range_mm", "free_ray_spacing_mm"}));
+                                                       "free_range_mm", "free_ray_spacing_mm",
+                                                       "min_plane_height_mm"}));
     std::string scaling;
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "scaling", "projection", scaling));
     if (scaling == "pinhole") c.projection.scaling = mapping::LateralScaling::kPinhole;
@@ -290,6 +292,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "max_range_mm", "projection", c.projection.max_range_mm));
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "free_range_mm", "projection", c.projection.free_range_mm));
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "free_ray_spacing_mm", "projection", c.projection.free_ray_spacing_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_plane_height_mm", "projection", c.projection.min_plane_height_mm));
   }
   if (const YAML::Node g = root["grid"]) {
     STEREOMAP_RETURN_IF_ERROR(r.only(g, "grid", {"resolution_mm"}));
@@ -509,7 +512,8 @@ nlohmann::json to_json(const PipelineConfig& c, const StereoRig& rig, const Moun
                {"variance", c.vision.meld.variance_levels},
                {"min_range_mm", c.vision.range.min_range_mm},
                {"max_range_mm", c.vision.range.max_range_mm}};
-  j["planes"] = {{"min_pixels", c.vision.planes.min_pixels}};
+  j["planes"] = {{"min_pixels", c.vision.planes.min_pixels},
+                 {"max_spread_px", c.vision.planes.max_spread_px}};
   j["distance"] = {{"model", c.distance == DistanceSource::kPinhole       ? "pinhole"
                              : c.distance == DistanceSource::kThesisTable ? "thesis"
                                                                           : "table"},
@@ -520,7 +524,8 @@ nlohmann::json to_json(const PipelineConfig& c, const StereoRig& rig, const Moun
                                      : "thesis"},
                      {"min_range_mm", c.projection.min_range_mm},
                      {"max_range_mm", c.projection.max_range_mm},
-                     {"free_range_mm", c.projection.free_range_mm}};
+                     {"free_range_mm", c.projection.free_range_mm},
+                     {"min_plane_height_mm", c.projection.min_plane_height_mm}};
   j["grid"] = {{"resolution_mm", c.grid.resolution_mm}};
   j["overlay"] = {{"enabled", c.overlay},
                   {"hit_probability", c.occupancy.hit_probability},

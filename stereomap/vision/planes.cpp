@@ -48,6 +48,10 @@ std::string_view plane_shape_name(PlaneShape shape) {
 }
 
 Status validate(const PlaneOptions& options) {
+  if (!(options.max_spread_px >= 0 && options.max_spread_px <= 255)) {
+    return Status::error("planes.max_spread_px = " + std::to_string(options.max_spread_px) +
+                         ": must be in [0, 255]");
+  }
   if (options.min_pixels < 0) {
     return Status::error("planes.min_pixels = " + std::to_string(options.min_pixels) +
                          ": must be >= 0");
@@ -82,6 +86,10 @@ PlaneStats fit(const PlaneOptions& options, const Labelling& labelling,
     plane.max_y = object.max_y;
     plane.pixel_count = object.pixel_count;
     finish(object, plane);
+    if (options.max_spread_px > 0 && plane.disparity_spread_px > options.max_spread_px) {
+      ++stats.spread_dropped;
+      continue;
+    }
     if (options.shape == PlaneShape::kRectangleAndHull) {
       object_hull(labelling, object, points, hull, plane.hull);
       stats.hull_points += static_cast<int>(plane.hull.size());

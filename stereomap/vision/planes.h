@@ -28,12 +28,17 @@ struct PlaneOptions {
   /// Objects with fewer pixels are dropped (specks). Pixels; range [0, 2^31 - 1]; default 0
   /// (keep all: labelling already requires a 3×3 cross per object).
   int min_pixels = 0;
+  /// Planes whose pixels' disparities spread (standard deviation) more than this are dropped:
+  /// not one fronto-parallel surface. Only on sub-pixel bins (whole levels have no spread).
+  /// Pixels of disparity; range [0, 255]; default 0 (off).
+  double max_spread_px = 0.0;
 };
 
 /// What plane fitting produced.
 struct PlaneStats {
   int planes = 0;           ///< planes returned
   int objects_dropped = 0;  ///< objects below min_pixels
+  int spread_dropped = 0;   ///< objects whose disparity spread exceeds max_spread_px
   int hull_points = 0;      ///< vertices of all hulls
 };
 

@@ -151,3 +151,38 @@ TEST(Planes, ValidateNamesFieldValueAndRule) {
 
 }  // namespace
 }  // namespace stereomap::vision
+
+namespace stereomap::vision {
+namespace {
+
+TEST(Planes, SubpixelPlanesSpreadingTooMuchAreDropped) {
+  // Two 10×10 objects on bin 1 (fixed 1 px bins): one at 5 px exactly, one whose pixels are
+  // 4.6 and 5.4 px (spread 0.4 px).
+  Image<std::uint16_t> bins(24, 12, 0), sixteenths(24, 12, 0);
+  for (int y = 1; y < 11; ++y) {
+    for (int x = 1; x < 11; ++x) {
+      bins(x, y) = 5;
+      sixteenths(x, y) = 80;
+      bins(x + 12, y) = 6;
+      sixteenths(x + 12, y) = static_cast<std::uint16_t>((x + y) % 2 ? 90 : 102);
+    }
+  }
+  Labelling l;
+  label_objects({}, ImageView<const std::uint16_t>(bins.view()),
+                ImageView<const std::uint16_t>(sixteenths.view()), l);
+  ASSERT_EQ(l.objects.size(), 2u);
+  std::vector<Plane> planes;
+  PlaneStats s = fit_subpixel_planes({}, l, planes);
+  ASSERT_EQ(planes.size(), 2u);
+  EXPECT_DOUBLE_EQ(planes[0].disparity_px, 6.0);  // larger bin first
+  EXPECT_DOUBLE_EQ(planes[0].disparity_spread_px, 6.0 / 16);
+  EXPECT_DOUBLE_EQ(planes[1].disparity_spread_px, 0.0);
+  s = fit_subpixel_planes({.max_spread_px = 0.3}, l, planes);
+  ASSERT_EQ(planes.size(), 1u);
+  EXPECT_EQ(planes[0].level, 5);
+  EXPECT_EQ(s.spread_dropped, 1);
+  EXPECT_FALSE(validate(PlaneOptions{.max_spread_px = -1}).is_ok());
+}
+
+}  // namespace
+}  // namespace stereomap::vision
