@@ -68,7 +68,10 @@ Expected<pipeline::PipelineConfig> build_config(const RunArgs& a) {
     if (!k) return Status::error("--matcher: " + k.status().message());
     config.matcher.kind = *k;
   }
-  if (a.max_disparity > 0) config.matcher.max_disparity = a.max_disparity;
+  if (a.max_disparity > 0) {
+    config.matcher.max_disparity = a.max_disparity;
+    config.window.derive_max_disparity = false;
+  }
   if (a.mount_yaw_deg) config.mount_yaw_deg = a.mount_yaw_deg;
   STEREOMAP_RETURN_IF_ERROR(pipeline::validate(config));
   return config;
@@ -119,7 +122,7 @@ Status run_command(const RunArgs& a) {
     const StereoRig& rig = input->rig;
     live->set_camera_fov({rad_to_deg(input->mount.yaw_rad),
                           rad_to_deg(2 * std::atan(rig.intrinsics.width / (2 * rig.intrinsics.fx))),
-                          config->projection.max_range_mm});
+                          pipe->config().projection.max_range_mm});
     viewer::ServerOptions so;
     so.outdir = a.outdir;
     so.port = a.port;
@@ -132,7 +135,7 @@ Status run_command(const RunArgs& a) {
     if (!s) return s.status();
     server = std::move(*s);
     std::cerr << "stereomap run: live map at " << server->url() << "\n";
-    const int max_d = config->matcher.max_disparity;
+    const int max_d = pipe->config().matcher.max_disparity;
     options.on_frame = [live, max_d](const io::StereoFrame& frame,
                                      const pipeline::FrameResult& r, const io::CdFrame& cd) {
       viewer::LiveFrame lf;

@@ -1,6 +1,8 @@
 #include "stereomap/pipeline/config.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -12,6 +14,12 @@
 namespace stereomap::pipeline {
 
 namespace {
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
 
 PipelineConfig thesis_base(const std::string& name, const std::string& vision_preset_name) {
   PipelineConfig c;
@@ -186,7 +194,7 @@ Status apply_sgbm_yaml(const YAML::Node& g, const Reader& r, stereo::OpenCvSGBMO
 
 Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
   STEREOMAP_RETURN_IF_ERROR(r.only(root, "", {"preset", "matcher", "bins", "floor", "hss", "meld",
-                                              "planes", "distance", "projection", "grid",
+                                              "planes", "distance", "projection", "window", "grid",
                                               "overlay", "sonar", "mount", "camera",
                                               "checkpoint_every_frames"}));
   if (const YAML::Node m = root["matcher"]) {
@@ -209,6 +217,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
       if (!k) return r.fail("matcher.kind", k.status().message());
       c.matcher.kind = *k;
     }
+    if (m["max_disparity"]) c.window.derive_max_disparity = false;
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "max_disparity", "matcher", c.matcher.max_disparity));
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "occlusion_penalty", "matcher", c.matcher.bt.occlusion_penalty));
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "match_reward", "matcher", c.matcher.bt.match_reward));
@@ -248,6 +257,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
                                                  "min_range_mm", "max_range_mm"}));
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "mask", "meld", c.vision.meld.mask_level));
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "min_range_mm", "meld", c.vision.range.min_range_mm));
+    if (m["max_range_mm"]) c.window.derive_mask_range = false;
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "max_range_mm", "meld", c.vision.range.max_range_mm));
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "proximity", "meld", c.vision.meld.proximity_px));
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "variance", "meld", c.vision.meld.variance_levels));
@@ -289,10 +299,22 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     else if (scaling == "thesis") c.projection.scaling = mapping::LateralScaling::kThesis;
     else if (!scaling.empty()) return r.fail("projection.scaling", "'" + scaling + "': must be pinhole or thesis");
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_range_mm", "projection", c.projection.min_range_mm));
+    if (p["max_range_mm"]) c.window.derive_projection_range = false;
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "max_range_mm", "projection", c.projection.max_range_mm));
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "free_range_mm", "projection", c.projection.free_range_mm));
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "free_ray_spacing_mm", "projection", c.projection.free_ray_spacing_mm));
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_plane_height_mm", "projection", c.projection.min_plane_height_mm));
+  }
+  if (const YAML::Node w = root["window"]) {
+    STEREOMAP_RETURN_IF_ERROR(r.only(w, "window", {"enabled", "near_mm", "max_disparity_cap",
+                                                   "disparity_error_px", "depth_error_mm",
+                                                   "far_cap_mm"}));
+    STEREOMAP_RETURN_IF_ERROR(r.get(w, "enabled", "window", c.window.enabled));
+    STEREOMAP_RETURN_IF_ERROR(r.get(w, "near_mm", "window", c.window.near_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get(w, "max_disparity_cap", "window", c.window.max_disparity_cap));
+    STEREOMAP_RETURN_IF_ERROR(r.get(w, "disparity_error_px", "window", c.window.disparity_error_px));
+    STEREOMAP_RETURN_IF_ERROR(r.get(w, "depth_error_mm", "window", c.window.depth_error_mm));
+    STEREOMAP_RETURN_IF_ERROR(r.get(w, "far_cap_mm", "window", c.window.far_cap_mm));
   }
   if (const YAML::Node g = root["grid"]) {
     STEREOMAP_RETURN_IF_ERROR(r.only(g, "grid", {"resolution_mm"}));
@@ -376,6 +398,9 @@ Expected<PipelineConfig> preset(const std::string& name) {
     // forward corridor's doorways (docs/accuracy.md, "Sub-pixel bins").
     c.vision.floor.mode = vision::FloorMode::kFloorAndCeiling;
     c.vision.floor.ceiling_height_mm = 2000.0;
+    // D and the far ranges above are the simulated rig's (fx·B = 22 500 px·mm); on any other
+    // rig they are derived from the window (derive_for_rig).
+    c.window.enabled = true;
     c.distance = DistanceSource::kPinhole;
     c.projection.max_range_mm = 5000.0;
     // Columns where nothing was matched carve free space only this far: less than a corridor's
@@ -441,6 +466,25 @@ Status validate(const PipelineConfig& c) {
     d.table_mm = c.distance_table_mm;
     STEREOMAP_RETURN_IF_ERROR(mapping::validate(d));
   }
+  const RangeWindow& w = c.window;
+  if (!(w.near_mm > 0 && w.near_mm <= 1e6)) {
+    return Status::error("window.near_mm = " + num(w.near_mm) + ": must be in (0, 1e6]");
+  }
+  if (w.max_disparity_cap < 16 || w.max_disparity_cap > 255) {
+    return Status::error("window.max_disparity_cap = " + std::to_string(w.max_disparity_cap) +
+                         ": must be in [16, 255]");
+  }
+  if (!(w.disparity_error_px > 0 && w.disparity_error_px <= 4)) {
+    return Status::error("window.disparity_error_px = " + num(w.disparity_error_px) +
+                         ": must be in (0, 4]");
+  }
+  if (!(w.depth_error_mm > 0 && w.depth_error_mm <= 10000)) {
+    return Status::error("window.depth_error_mm = " + num(w.depth_error_mm) +
+                         ": must be in (0, 10000]");
+  }
+  if (!(w.far_cap_mm > 0 && w.far_cap_mm <= 1e6)) {
+    return Status::error("window.far_cap_mm = " + num(w.far_cap_mm) + ": must be in (0, 1e6]");
+  }
   if (c.checkpoint_every_frames < 1 || c.checkpoint_every_frames > 100000) {
     return Status::error("checkpoint_every_frames = " + std::to_string(c.checkpoint_every_frames) +
                          ": must be in [1, 100000]");
@@ -450,6 +494,56 @@ Status validate(const PipelineConfig& c) {
   }
   if (c.mount_height_mm && !(*c.mount_height_mm >= 0)) {
     return Status::error("mount.height_mm: must be >= 0");
+  }
+  return Status::ok();
+}
+
+Status derive_for_rig(PipelineConfig& c, const StereoRig& rig) {
+  RangeWindow& w = c.window;
+  w.derived.clear();
+  if (!w.enabled) return Status::ok();
+  const double fb = rig.intrinsics.fx * rig.baseline_mm;
+  if (!(fb > 0)) return Status::error("camera: fx·B must be > 0 to derive the range window");
+  const double d0 = c.disparity_offset_px;
+  const std::string rig_text = "fx·B = " + num(fb) + " px·mm";
+  if (w.derive_max_disparity) {
+    const int wanted = static_cast<int>(std::ceil(fb / w.near_mm - d0));
+    const int width_limit = std::max(1, rig.intrinsics.width - 1);
+    const int d = std::clamp(wanted, 1, std::min(w.max_disparity_cap, width_limit));
+    c.matcher.max_disparity = d;
+    w.derived.push_back("matcher.max_disparity = " + std::to_string(d) + ": sees from " +
+                        num(std::round(fb / (d + d0))) + " mm (window.near_mm " +
+                        num(w.near_mm) + " wants D = " + std::to_string(wanted) +
+                        ", at most window.max_disparity_cap " +
+                        std::to_string(w.max_disparity_cap) + "; " + rig_text + ")");
+  }
+  const double far =
+      std::round(std::min(w.far_cap_mm, std::sqrt(w.depth_error_mm * fb / w.disparity_error_px)) /
+                 10.0) * 10.0;
+  const std::string why = ": a disparity error of " + num(w.disparity_error_px) +
+                          " px moves a point " + num(w.depth_error_mm) +
+                          " mm there (window.disparity_error_px, window.depth_error_mm; at most "
+                          "window.far_cap_mm " + num(w.far_cap_mm) + "; " + rig_text + ")";
+  if (w.derive_mask_range) {
+    c.vision.range.max_range_mm = far;
+    w.derived.push_back("meld.max_range_mm = " + num(far) + why);
+  }
+  if (w.derive_projection_range) {
+    c.projection.max_range_mm = far;
+    c.projection.free_range_mm = std::min(c.projection.free_range_mm, far);
+    w.derived.push_back("projection.max_range_mm = " + num(far) + why);
+  }
+  const double nearest = c.matcher.max_disparity + d0 > 0
+                             ? fb / (c.matcher.max_disparity + d0)
+                             : std::numeric_limits<double>::infinity();
+  const double farthest = std::min(c.projection.max_range_mm,
+                                   c.vision.range.max_range_mm > 0 ? c.vision.range.max_range_mm
+                                                                   : c.projection.max_range_mm);
+  if (!(nearest < farthest)) {
+    return Status::error("matcher.max_disparity = " + std::to_string(c.matcher.max_disparity) +
+                         " sees nothing nearer than " + num(std::round(nearest)) +
+                         " mm, beyond meld.max_range_mm/projection.max_range_mm = " +
+                         num(farthest) + " mm: nothing would be mapped (" + rig_text + ")");
   }
   return Status::ok();
 }
@@ -526,6 +620,13 @@ nlohmann::json to_json(const PipelineConfig& c, const StereoRig& rig, const Moun
                      {"max_range_mm", c.projection.max_range_mm},
                      {"free_range_mm", c.projection.free_range_mm},
                      {"min_plane_height_mm", c.projection.min_plane_height_mm}};
+  j["window"] = {{"enabled", c.window.enabled},
+                 {"near_mm", c.window.near_mm},
+                 {"max_disparity_cap", c.window.max_disparity_cap},
+                 {"disparity_error_px", c.window.disparity_error_px},
+                 {"depth_error_mm", c.window.depth_error_mm},
+                 {"far_cap_mm", c.window.far_cap_mm},
+                 {"derived", c.window.derived}};
   j["grid"] = {{"resolution_mm", c.grid.resolution_mm}};
   j["overlay"] = {{"enabled", c.overlay},
                   {"hit_probability", c.occupancy.hit_probability},

@@ -37,6 +37,27 @@ struct CameraOverride {
   double baseline_mm = 0;
 };
 
+/// What the `default` preset asks of any rig, in millimetres: the matcher's D and the ranges
+/// mapped are derived from it and the rig's fx·B by derive_for_rig (Pipeline::create calls it)
+/// unless the user set them. Formulas in docs/configuration.md#rig-aware-defaults.
+struct RangeWindow {
+  bool enabled = false;            ///< the default preset: true; the thesis presets: false
+  /// Nearest range to see: D = ceil(fx·B / near_mm − d0), at most max_disparity_cap. mm, > 0.
+  double near_mm = 470.0;
+  int max_disparity_cap = 128;     ///< [16, 255]: matching time grows with D
+  /// The matcher's typical disparity error and the depth error worth mapping with: ranges are
+  /// kept out to Z = sqrt(depth_error_mm · fx·B / disparity_error_px), where an error of
+  /// disparity_error_px moves a point by depth_error_mm. px (0, 4]; mm (0, 10000].
+  double disparity_error_px = 0.25;
+  double depth_error_mm = 250.0;
+  double far_cap_mm = 40000.0;     ///< and never farther; mm, (0, 1e6]
+  bool derive_max_disparity = true;  ///< false once matcher.max_disparity is set explicitly
+  bool derive_mask_range = true;        ///< false once meld.max_range_mm is set explicitly
+  bool derive_projection_range = true;  ///< false once projection.max_range_mm is set
+  /// What derive_for_rig set and why, for summary.json; empty before.
+  std::vector<std::string> derived;
+};
+
 struct PipelineConfig {
   std::string preset = "default";  ///< the preset the fields started from
   stereo::MatcherOptions matcher;
@@ -55,6 +76,7 @@ struct PipelineConfig {
   std::optional<double> mount_yaw_deg, mount_offset_x_mm, mount_offset_y_mm, mount_height_mm,
       mount_tilt_deg;
   CameraOverride camera;
+  RangeWindow window;
   /// Rewrite the whole-run maps every this many frames, so a killed run still leaves a map of
   /// what it processed; [1, 100000].
   int checkpoint_every_frames = 50;
@@ -73,6 +95,12 @@ Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::s
 
 /// Checks every field through the stages' own validate().
 Status validate(const PipelineConfig& config);
+
+/// With config.window enabled: sets matcher.max_disparity (unless set explicitly) and the far
+/// range of the range mask and of the projection (unless set) from the rig's fx·B, and records
+/// each in window.derived. Fails, naming the keys and the rig's numbers, when the window is
+/// empty: the nearest range D sees lies beyond the farthest range mapped.
+Status derive_for_rig(PipelineConfig& config, const StereoRig& rig);
 
 /// The mount after applying the config's overrides to the input's mount.
 Mount effective_mount(const PipelineConfig& config, const Mount& from_input);

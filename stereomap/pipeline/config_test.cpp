@@ -194,3 +194,63 @@ TEST(Config, DefaultRunsOnDepthBinsWithARangeMaskAndThesisPresetsOnLevels) {
 
 }  // namespace
 }  // namespace stereomap::pipeline
+
+namespace stereomap::pipeline {
+namespace {
+
+StereoRig rig_of(double fx, double baseline_mm, int width = 1226, int height = 370) {
+  StereoRig rig;
+  rig.intrinsics = {.fx = fx, .fy = fx, .cx = width / 2.0, .cy = height / 2.0, .width = width,
+                    .height = height};
+  rig.baseline_mm = baseline_mm;
+  return rig;
+}
+
+TEST(RigWindow, DefaultDerivesDAndTheFarRangeFromFxB) {
+  // The simulated rig: fx·B = 22 500 px·mm keeps the preset's D = 48.
+  auto sim = preset("default");
+  ASSERT_TRUE(derive_for_rig(*sim, rig_of(250, 90, 320, 240)).is_ok());
+  EXPECT_EQ(sim->matcher.max_disparity, 48);
+  EXPECT_DOUBLE_EQ(sim->vision.range.max_range_mm, 4740);  // sqrt(250 · 22 500 / 0.25)
+  EXPECT_DOUBLE_EQ(sim->projection.max_range_mm, 4740);
+  EXPECT_EQ(sim->window.derived.size(), 3u);
+  // KITTI: fx·B = 707.09 px · 537.2 mm.
+  auto kitti = preset("default");
+  ASSERT_TRUE(derive_for_rig(*kitti, rig_of(707.09, 537.2)).is_ok());
+  EXPECT_EQ(kitti->matcher.max_disparity, 128);  // the cap: 809 wanted for 0.47 m
+  EXPECT_NEAR(kitti->vision.range.max_range_mm, 19490, 10);
+  EXPECT_NE(kitti->window.derived[0].find("wants D = 809"), std::string::npos)
+      << kitti->window.derived[0];
+  // Thesis presets derive nothing.
+  auto thesis = preset("thesis-corridor");
+  ASSERT_TRUE(derive_for_rig(*thesis, rig_of(707.09, 537.2)).is_ok());
+  EXPECT_EQ(thesis->matcher.max_disparity, 20);
+  EXPECT_TRUE(thesis->window.derived.empty());
+}
+
+TEST(RigWindow, ExplicitKeysAreKeptAndAnEmptyWindowIsAnError) {
+  auto c = parse_config("matcher: {max_disparity: 64}\nprojection: {max_range_mm: 8000}\n", "k.yaml");
+  ASSERT_TRUE(c.has_value()) << c.status().message();
+  ASSERT_TRUE(derive_for_rig(*c, rig_of(707.09, 537.2)).is_ok());
+  EXPECT_EQ(c->matcher.max_disparity, 64);
+  EXPECT_DOUBLE_EQ(c->projection.max_range_mm, 8000);
+  EXPECT_NEAR(c->vision.range.max_range_mm, 19490, 10);  // not set: derived
+  ASSERT_EQ(c->window.derived.size(), 1u);
+  // D = 16 on KITTI sees from 23.7 m; the mapped range stops at 8 m.
+  auto empty = parse_config("matcher: {max_disparity: 16}\nmeld: {max_range_mm: 8000}\n"
+                            "projection: {max_range_mm: 8000}\n",
+                            "e.yaml");
+  ASSERT_TRUE(empty.has_value());
+  const Status st = derive_for_rig(*empty, rig_of(707.09, 537.2));
+  ASSERT_FALSE(st.is_ok());
+  EXPECT_EQ(st.message(),
+            "matcher.max_disparity = 16 sees nothing nearer than 23741 mm, beyond "
+            "meld.max_range_mm/projection.max_range_mm = 8000 mm: nothing would be mapped "
+            "(fx·B = 379849 px·mm)");
+  auto bad = parse_config("window: {near_mm: 0}\n", "w.yaml");
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_EQ(bad.status().message(), "w.yaml: window.near_mm = 0: must be in (0, 1e6]");
+}
+
+}  // namespace
+}  // namespace stereomap::pipeline

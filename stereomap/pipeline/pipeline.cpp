@@ -34,14 +34,17 @@ Expected<mapping::DistanceModel> make_distance_model(const PipelineConfig& confi
   return mapping::DistanceModel::create(d);
 }
 
-Expected<Pipeline> Pipeline::create(const PipelineConfig& config, const StereoRig& rig,
+Expected<Pipeline> Pipeline::create(const PipelineConfig& given, const StereoRig& rig,
                                     const Mount& mount) {
-  STEREOMAP_RETURN_IF_ERROR(validate(config));
+  STEREOMAP_RETURN_IF_ERROR(validate(given));
   const Intrinsics& in = rig.intrinsics;
   if (in.width <= 0 || in.height <= 0 || !(in.fx > 0) || !(rig.baseline_mm > 0)) {
     return Status::error("camera: needs an image size, fx > 0 and baseline_mm > 0 (from "
                          "calib.yaml or the config's camera section)");
   }
+  PipelineConfig config = given;
+  STEREOMAP_RETURN_IF_ERROR(derive_for_rig(config, rig));
+  STEREOMAP_RETURN_IF_ERROR(validate(config));
   if (config.matcher.max_disparity >= in.width) {
     return Status::error("matcher.max_disparity = " + std::to_string(config.matcher.max_disparity) +
                          ": must be below the image width " + std::to_string(in.width));

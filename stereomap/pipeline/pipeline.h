@@ -37,7 +37,8 @@ struct FrameResult {
 
 class Pipeline {
  public:
-  /// Validates the config against the camera and builds every stage.
+  /// Validates the config against the camera, derives what its range window leaves to the rig
+  /// (derive_for_rig; config() then holds the derived values) and builds every stage.
   static Expected<Pipeline> create(const PipelineConfig& config, const StereoRig& rig,
                                    const Mount& mount);
 
