@@ -43,6 +43,10 @@ stereomap_cli_error(run_ground_truth_names_the_missing_folder
   "^stereomap run: .*/data/gt/disparity: no such folder. --matcher ground-truth needs a simulated data set with gt/disparity$"
   run ${STEREOMAP_TEST_DATA} -o unused-run --matcher ground-truth)
 
+stereomap_cli_error(run_empty_range_window
+  "^stereomap run: matcher.max_disparity = 16 sees nothing nearer than 23738 mm, beyond meld.max_range_mm/projection.max_range_mm = 19490 mm: nothing would be mapped \\(fx·B = 379814 px·mm\\)$"
+  run ${CMAKE_CURRENT_SOURCE_DIR}/data/kitti-excerpt -o unused-run --max-disparity 16)
+
 add_test(NAME cli.disparity_writes_16bit_png
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disparity_png.sh $<TARGET_FILE:stereomap>
     ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli)
@@ -71,7 +75,8 @@ set_tests_properties(cli.demo_maps_the_corridor PROPERTIES LABELS cli)
 add_executable(run_e2e_test e2e/run_e2e_test.cpp)
 target_link_libraries(run_e2e_test PRIVATE stereomap::io nlohmann_json::nlohmann_json
   GTest::gtest_main stereomap_flags)
-target_compile_definitions(run_e2e_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
+target_compile_definitions(run_e2e_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>"
+  STEREOMAP_TEST_KITTI="${CMAKE_CURRENT_SOURCE_DIR}/data/kitti-excerpt")
 add_dependencies(run_e2e_test stereomap)
 gtest_discover_tests(run_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
 # `stereomap eval` on a short simulated corridor mapped by `run`: JSON keys and ranges, the

@@ -263,3 +263,61 @@ TEST_F(RunE2E, KittiLayoutWrittenByTheTest) {
 
 }  // namespace
 }  // namespace stereomap
+
+namespace stereomap {
+namespace {
+
+// Five real KITTI frames (tests/data/kitti-excerpt, 1226×370, fx·B ≈ 380 000 px·mm) with the
+// `default` preset and nothing else: the rig window must derive a D and a range that map the
+// street. Measured (docs/results.md, "A real street"): 152 occupied cells, none within 1.5 m of
+// the driven path, 40 left and 111 right of it beyond 1.5 m.
+TEST(RealKitti, DefaultMapsTheStreetOnBothSidesAndNothingOnTheRoad) {
+  const fs::path out = fs::temp_directory_path() / ("stereomap_kitti_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const Result r = run_cli("run " + std::string(STEREOMAP_TEST_KITTI) + " -o " + out.string() + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
+  EXPECT_EQ(summary["frames"], 5);
+  EXPECT_EQ(summary["settings"]["matcher"]["max_disparity"], 128);
+  EXPECT_EQ(summary["settings"]["window"]["derived"].size(), 3u);
+  auto map = io::read_ros_map(out / "map.yaml");
+  ASSERT_TRUE(map.has_value()) << map.status().message();
+  auto cd = io::read_plane_data(out / "map.cd");
+  ASSERT_TRUE(cd.has_value());
+  ASSERT_EQ(cd->frames.size(), 5u);
+  // The driven path: the robot's cells, joined by straight lines (x forward).
+  std::vector<std::pair<int, int>> path;
+  for (const io::CdFrame& f : cd->frames) path.emplace_back(f.robot_x, f.robot_y);
+  ASSERT_GT(path.back().first - path.front().first, 400);  // more than 40 m driven
+  auto path_y = [&](int x) {
+    for (std::size_t i = 1; i < path.size(); ++i) {
+      const auto [x0, y0] = path[i - 1];
+      const auto [x1, y1] = path[i];
+      if (x >= x0 && x <= x1) return y0 + (y1 - y0) * double(x - x0) / std::max(1, x1 - x0);
+    }
+    return double(path.back().second);
+  };
+  const double res_mm = map->resolution_m * 1000;
+  const int ox = static_cast<int>(std::lround(map->origin_x_m * 1000 / res_mm));
+  const int oy = static_cast<int>(std::lround(map->origin_y_m * 1000 / res_mm));
+  int occupied = 0, on_road = 0, left = 0, right = 0;
+  for (int y = 0; y < map->cells.height(); ++y) {
+    for (int x = 0; x < map->cells.width(); ++x) {
+      if (map->cells(x, y) != io::kPgmOccupied) continue;
+      ++occupied;
+      const int cx = ox + x, cy = oy + y;
+      const double lateral = cy - path_y(cx);
+      if (cx >= path.front().first && cx <= path.back().first && std::abs(lateral) <= 15) ++on_road;
+      if (lateral > 15) ++left;
+      if (lateral < -15) ++right;
+    }
+  }
+  EXPECT_GE(occupied, 100);
+  EXPECT_EQ(on_road, 0);
+  EXPECT_GE(left, 25);
+  EXPECT_GE(right, 70);
+  fs::remove_all(out);
+}
+
+}  // namespace
+}  // namespace stereomap
