@@ -121,24 +121,40 @@ Expected<KittiSequence> read_kitti(const fs::path& dir) {
   seq.left = std::move(*left);
   seq.right = std::move(*right);
 
-  // calib.txt: "P0: 12 numbers" and "P1: 12 numbers" (other lines ignored).
+  // calib.txt: "P0: 12 numbers" and "P1: 12 numbers" (other named lines ignored). Excerpts
+  // often drop the names: without any "P0:" line, the first two lines of exactly 12 numbers are
+  // P0 and P1 (the benchmark's order P0, P1, P2, P3).
   const fs::path calib = dir / "calib.txt";
   std::ifstream in(calib);
   if (!in) return Status::error(calib.string() + ": cannot open");
   std::vector<double> p0, p1;
+  std::vector<std::vector<double>> bare;
   std::string line;
   for (int n = 1; std::getline(in, line); ++n) {
     std::istringstream ls(line);
     std::string key;
     if (!(ls >> key)) continue;
-    if (key != "P0:" && key != "P1:") continue;
+    if (key != "P0:" && key != "P1:") {
+      std::istringstream whole(line);
+      std::vector<double> v;
+      if (parse_numbers(whole, v) && v.size() == 12) bare.push_back(std::move(v));
+      continue;
+    }
     std::vector<double> v;
     if (!parse_numbers(ls, v) || v.size() != 12) {
       return line_error(calib, n, key + " needs 12 finite numbers");
     }
     (key == "P0:" ? p0 : p1) = v;
   }
-  if (p0.empty() || p1.empty()) return Status::error(calib.string() + ": needs P0: and P1:");
+  if (p0.empty() && p1.empty() && bare.size() >= 2) {
+    p0 = bare[0];
+    p1 = bare[1];
+  }
+  if (p0.empty() || p1.empty()) {
+    return Status::error(calib.string() +
+                         ": needs P0: and P1: (or, without names, two rows of 12 numbers: P0 "
+                         "then P1)");
+  }
   if (!(p0[0] > 0) || !(p1[0] > 0)) {
     return Status::error(calib.string() + ": focal length (P0/P1 first value) must be > 0");
   }

@@ -135,3 +135,28 @@ TEST(Kitti, NotAKittiFolder) {
 
 }  // namespace
 }  // namespace stereomap::io
+
+namespace stereomap::io {
+namespace {
+
+TEST_F(KittiTest, BareCalibrationRowsAreP0ThenP1) {
+  std::ofstream(dir_ / "calib.txt") << "700 0 300 0 0 710 200 0 0 0 1 0\n"
+                                    << "700 0 300 -350 0 710 200 0 0 0 1 0\n"
+                                    << "1 0 0 0 0 1 0 0 0 0 1 0\n"
+                                    << "1 0 0 0 0 1 0 0 0 0 1 0\n";
+  auto seq = read_kitti(dir_);
+  ASSERT_TRUE(seq.has_value()) << seq.status().message();
+  EXPECT_DOUBLE_EQ(seq->rig.intrinsics.fx, 700);
+  EXPECT_DOUBLE_EQ(seq->rig.baseline_mm, 500);
+  // One bare row is not a pair.
+  std::ofstream(dir_ / "calib.txt") << "700 0 300 0 0 710 200 0 0 0 1 0\n";
+  auto one = read_kitti(dir_);
+  ASSERT_FALSE(one.has_value());
+  EXPECT_NE(one.status().message().find(
+                "needs P0: and P1: (or, without names, two rows of 12 numbers: P0 then P1)"),
+            std::string::npos)
+      << one.status().message();
+}
+
+}  // namespace
+}  // namespace stereomap::io
