@@ -22,3 +22,5 @@ stereomap_add_benchmark(sim_bench sim_bench.cpp)
 target_link_libraries(sim_bench PRIVATE stereomap::sim)
 stereomap_add_benchmark(pipeline_bench pipeline_bench.cpp)
 target_link_libraries(pipeline_bench PRIVATE stereomap::pipeline stereomap::sim)
+target_compile_definitions(pipeline_bench PRIVATE
+  STEREOMAP_TEST_KITTI="${PROJECT_SOURCE_DIR}/tests/data/kitti-excerpt")

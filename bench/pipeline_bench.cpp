@@ -5,6 +5,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <unistd.h>
@@ -70,6 +72,7 @@ void BM_Pipeline(benchmark::State& state, stereo::MatcherKind kind) {
   const bool ours = kind == stereo::MatcherKind::kBirchfieldTomasi ||
                     kind == stereo::MatcherKind::kSemiGlobal;
   config.matcher.max_disparity = ours ? d : (d + 15) / 16 * 16;
+  config.window.derive_max_disparity = false;  // the D given here, not the rig's
   config.matcher.sgm.threads = 1;
   auto p = pipeline::Pipeline::create(config, f.rig, f.mount);
   if (!p) {
@@ -85,6 +88,48 @@ void BM_Pipeline(benchmark::State& state, stereo::MatcherKind kind) {
   }
   state.SetItemsProcessed(state.iterations());  // items = frames: items_per_second is fps
 }
+
+// Real frames: the five KITTI pairs of tests/data/kitti-excerpt (1226×370), the `default`
+// preset with what its window derives for that rig (D = 128, 19.5 m), sgm on 1 or 2 threads.
+void BM_PipelineKitti(benchmark::State& state) {
+  cv::setNumThreads(1);
+  static const Frames f = [] {
+    auto config = pipeline::preset("default");
+    pipeline::InputSpec spec;
+    spec.paths = {STEREOMAP_TEST_KITTI};
+    auto input = pipeline::open_input(spec, *config);
+    if (!input) {
+      std::fprintf(stderr, "pipeline_bench: %s\n", input.status().message().c_str());
+      std::exit(2);
+    }
+    Frames out;
+    out.rig = input->rig;
+    out.mount = input->mount;
+    for (;;) {
+      auto next = input->source->next();
+      if (!next || !next->has_value()) break;
+      out.frames.push_back(std::move(**next));
+    }
+    return out;
+  }();
+  auto config = *pipeline::preset("default");
+  config.matcher.sgm.threads = static_cast<int>(state.range(0));
+  auto p = pipeline::Pipeline::create(config, f.rig, f.mount);
+  if (!p) {
+    state.SkipWithError(p.status().message().c_str());
+    return;
+  }
+  pipeline::FrameResult result;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Status st = p->process(f.frames[i++ % f.frames.size()], result);
+    benchmark::DoNotOptimize(result.cells.segment_cells.data());
+    if (!st) state.SkipWithError(st.message().c_str());
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["D"] = p->config().matcher.max_disparity;
+}
+BENCHMARK(BM_PipelineKitti)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_CAPTURE(BM_Pipeline, sgm, stereo::MatcherKind::kSemiGlobal)
     ->Args({320, 20})->Args({320, 48})->Args({640, 64})->Unit(benchmark::kMillisecond);

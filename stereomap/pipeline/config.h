@@ -51,7 +51,9 @@ struct RangeWindow {
   double disparity_error_px = 0.25;
   double depth_error_mm = 250.0;
   double far_cap_mm = 40000.0;     ///< and never farther; mm, (0, 1e6]
-  bool derive_max_disparity = true;  ///< false once matcher.max_disparity is set explicitly
+  /// False once matcher.max_disparity is set explicitly: parse_config and `run --max-disparity`
+  /// clear it; code that sets D (or a range below) on a preset clears its flag likewise.
+  bool derive_max_disparity = true;
   bool derive_mask_range = true;        ///< false once meld.max_range_mm is set explicitly
   bool derive_projection_range = true;  ///< false once projection.max_range_mm is set
   /// What derive_for_rig set and why, for summary.json; empty before.
