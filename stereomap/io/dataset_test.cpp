@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include "stereomap/core/files.h"
 #include "stereomap/io/dataset.h"
 
@@ -30,7 +32,9 @@ SonarSetup ring() {
 
 // Writes a 3-frame data set and returns its folder.
 fs::path write_set(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("stereomap_dataset_test_" + name);
+  // The pid keeps concurrent runs (two build folders) apart.
+  const fs::path dir =
+      fs::temp_directory_path() / ("stereomap_dataset_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   auto w = DatasetWriter::create(dir, calib(), ring(), OverwriteMode::kRefuse);
   EXPECT_TRUE(w.has_value()) << w.status().message();

@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 namespace stereomap::io {
 namespace {
 
@@ -12,7 +14,9 @@ namespace fs = std::filesystem;
 using mapping::CellState;
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("stereomap_eval_inputs_" + name);
+  // The pid keeps concurrent runs (two build folders) apart.
+  const fs::path dir =
+      fs::temp_directory_path() / ("stereomap_eval_inputs_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -2,6 +2,8 @@
 
 #include <filesystem>
 
+#include <unistd.h>
+
 #include "stereomap/core/files.h"
 #include "stereomap/io/dataset.h"
 #include "stereomap/sim/builtin_scenes.h"
@@ -13,7 +15,9 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("stereomap_sim_test_" + name);
+  // The pid keeps concurrent runs (two build folders) apart.
+  const fs::path d =
+      fs::temp_directory_path() / ("stereomap_sim_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   return d;
 }
