@@ -7,6 +7,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include "stereomap/core/files.h"
+#include "stereomap/io/calib_checks.h"
+#include "stereomap/io/camera_info.h"
+#include "stereomap/io/opencv_calib.h"
 
 namespace stereomap::io {
 
@@ -16,61 +19,11 @@ namespace {
 
 constexpr const char* kFormat = "stereomap-calib/1";
 
-bool finite_positive(double v) { return std::isfinite(v) && v > 0; }
-
-Status check_mat(const cv::Mat& m, int rows, int cols, const char* name) {
-  if (m.empty()) return Status::error(std::string(name) + ": missing");
-  if (m.type() != CV_64FC1) return Status::error(std::string(name) + ": must hold doubles");
-  if (m.rows != rows || m.cols != cols) {
-    return Status::error(std::string(name) + ": must be " + std::to_string(rows) + "x" +
-                         std::to_string(cols) + ", is " + std::to_string(m.rows) + "x" +
-                         std::to_string(m.cols));
-  }
-  for (int r = 0; r < m.rows; ++r)
-    for (int c = 0; c < m.cols; ++c)
-      if (!std::isfinite(m.at<double>(r, c))) {
-        return Status::error(std::string(name) + ": contains a non-finite value");
-      }
-  return Status::ok();
-}
-
-// K = [fx 0 cx; 0 fy cy; 0 0 1] with positive focal lengths.
-Status check_camera_matrix(const cv::Mat& k, const char* name) {
-  const bool ok = k.at<double>(0, 0) > 0 && k.at<double>(1, 1) > 0 && k.at<double>(1, 0) == 0 &&
-                  k.at<double>(2, 0) == 0 && k.at<double>(2, 1) == 0 && k.at<double>(2, 2) == 1;
-  if (!ok) {
-    return Status::error(std::string(name) +
-                         ": not a camera matrix (fx, fy must be > 0, the last row 0 0 1)");
-  }
-  return Status::ok();
-}
-
-// OpenCV's distortion models have 4, 5, 8, 12 or 14 coefficients; none means no distortion.
-Status check_distortion(const cv::Mat& d, const char* name) {
-  if (d.empty()) return Status::ok();
-  if (d.type() != CV_64FC1) return Status::error(std::string(name) + ": must hold doubles");
-  const int n = d.cols;
-  if (d.rows != 1 || (n != 4 && n != 5 && n != 8 && n != 12 && n != 14)) {
-    return Status::error(std::string(name) + ": has " + std::to_string(d.total()) +
-                         " coefficients, must be a list of 4, 5, 8, 12 or 14");
-  }
-  for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(d.at<double>(0, i))) {
-      return Status::error(std::string(name) + ": contains a non-finite value");
-    }
-  }
-  return Status::ok();
-}
-
-// Orthonormal with determinant +1, to the 12 digits the file keeps (1e-6 leaves room for
-// hand-copied values and catches a transposed or mistyped entry).
-Status check_rotation(const cv::Mat& r, const char* name) {
-  const cv::Mat err = r.t() * r - cv::Mat::eye(3, 3, CV_64F);
-  if (cv::norm(err, cv::NORM_INF) > 1e-6 || cv::determinant(r) <= 0) {
-    return Status::error(std::string(name) + ": not a rotation matrix");
-  }
-  return Status::ok();
-}
+using detail::check_camera_matrix;
+using detail::check_distortion;
+using detail::check_mat;
+using detail::check_rotation;
+using detail::finite_positive;
 
 // What stereomap's matchers assume of a rectified pair: one camera matrix for both (rows
 // aligned, equal cx so disparity is x_left - x_right), the right camera on the left one's +x.
@@ -221,20 +174,13 @@ Status derive_rectified_geometry(Calibration& c) {
   return Status::ok();
 }
 
-Expected<Calibration> read_calibration(const fs::path& path) {
+namespace {
+
+// calib.yaml, already parsed into the mapping `root`.
+Expected<Calibration> read_stereomap_calibration(const fs::path& path, const YAML::Node& root) {
   auto fail = [&](const Status& st) -> Expected<Calibration> {
     return Status::error(path.string() + ": " + st.message());
   };
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path.string());
-  } catch (const YAML::BadFile&) {
-    return Status::error(path.string() + ": cannot open");
-  } catch (const YAML::Exception& e) {
-    return Status::error(path.string() + ": not valid YAML (line " +
-                         std::to_string(e.mark.line + 1) + ")");
-  }
-  if (!root.IsMap()) return fail(Status::error("must be a YAML mapping"));
   Calibration c;
   auto w = required<int>(root, "image_width");
   if (!w) return fail(w.status());
@@ -301,6 +247,49 @@ Expected<Calibration> read_calibration(const fs::path& path) {
   Status st = validate(c);
   if (!st) return fail(st);
   return c;
+}
+
+enum class CalibFormat { kStereomap, kCameraInfo, kOpenCv, kUnknown };
+
+// Each format by the keys only it has: ours always has `rectified` (and writes `format`), a
+// camera_info file camera_matrix with projection_matrix (OpenCV's single-camera sample writes a
+// camera_matrix too, but no projection), OpenCV stereo storage M1.
+CalibFormat format_of(const YAML::Node& root) {
+  if (!root.IsMap()) return CalibFormat::kUnknown;
+  if (root["rectified"] || root["format"]) return CalibFormat::kStereomap;
+  if (root["camera_matrix"] && root["projection_matrix"]) return CalibFormat::kCameraInfo;
+  if (root["M1"]) return CalibFormat::kOpenCv;
+  return CalibFormat::kUnknown;
+}
+
+}  // namespace
+
+Expected<Calibration> read_calibration(const fs::path& path) {
+  auto text = read_file(path);
+  if (!text) return text.status();
+  // XML can only be cv::FileStorage's (yaml-cpp would take it for one long string).
+  const std::size_t first = text->find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && (*text)[first] == '<') {
+    return read_opencv_calibration(path, *text);
+  }
+  YAML::Node root;
+  try {
+    root = YAML::Load(*text);
+  } catch (const YAML::Exception& e) {
+    return Status::error(path.string() + ": not valid YAML (line " +
+                         std::to_string(e.mark.line + 1) + ")");
+  }
+  switch (format_of(root)) {
+    case CalibFormat::kStereomap: return read_stereomap_calibration(path, root);
+    case CalibFormat::kCameraInfo: return read_camera_info_pair(path);
+    case CalibFormat::kOpenCv: return read_opencv_calibration(path, *text);
+    case CalibFormat::kUnknown: break;
+  }
+  return Status::error(path.string() +
+                       ": not a calibration in any format stereomap reads (tried stereomap "
+                       "calib.yaml: no 'rectified'; ROS camera_info: no 'camera_matrix' and "
+                       "'projection_matrix'; OpenCV stereo FileStorage: no 'M1'); see "
+                       "docs/formats.md#calibration-formats");
 }
 
 Status write_calibration(const fs::path& path, const Calibration& c) {

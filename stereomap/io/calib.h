@@ -1,7 +1,8 @@
 #pragma once
 // calib.yaml: the stereo camera's calibration, shared by data sets (the simulator writes it),
-// `stereomap calibrate` (writes it) and `run`/`disparity`/`rectify` (read it). Format in
-// docs/formats.md#calibyaml.
+// `stereomap calibrate` (writes it) and `run`/`disparity`/`rectify` (read it, or a ROS
+// camera_info pair, or an OpenCV stereo file). Formats in docs/formats.md#calibyaml and
+// docs/formats.md#calibration-formats.
 
 #include <filesystem>
 #include <optional>
@@ -43,7 +44,10 @@ struct Calibration {
 /// Checks fields and their consistency; messages name the field.
 Status validate(const Calibration& calib);
 
-/// Reads and validates calib.yaml; errors name the file and the field.
+/// Reads and validates a calibration in any format stereomap accepts, told apart by content:
+/// calib.yaml, a ROS camera_info pair (`path` is the left camera's file; camera_info.h) or an
+/// OpenCV stereo FileStorage file (opencv_calib.h). Errors name the file and the field; a file
+/// in none of the formats names the formats tried (docs/formats.md#calibration-formats).
 Expected<Calibration> read_calibration(const std::filesystem::path& path);
 
 /// Writes calib.yaml atomically.

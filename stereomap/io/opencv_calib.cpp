@@ -1,0 +1,197 @@
+#include "stereomap/io/opencv_calib.h"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+
+#include "stereomap/io/calib_checks.h"
+
+namespace stereomap::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// A baseline this short is not a stereo rig but T written in metres or centimetres.
+constexpr double kMinBaselineMm = 1.0;
+
+bool starts_with(const std::string& text, const char* prefix) {
+  const std::size_t at = text.find_first_not_of(" \t\r\n");
+  return at != std::string::npos && text.compare(at, std::char_traits<char>::length(prefix),
+                                                 prefix) == 0;
+}
+
+// cv::FileStorage reads YAML from memory only after its "%YAML" header; a hand-made file may
+// lack it (yaml-cpp found M1 in it), so the header is supplied.
+std::string storage_text(const std::string& text) {
+  if (starts_with(text, "<") || starts_with(text, "{") || starts_with(text, "%YAML")) return text;
+  return "%YAML:1.0\n" + text;
+}
+
+// A matrix node as doubles; an empty Mat when the key is absent.
+Expected<cv::Mat> read_matrix(const cv::FileStorage& fs, const char* key) {
+  const cv::FileNode n = fs[key];
+  if (n.empty() || n.isNone()) return cv::Mat();
+  cv::Mat m;
+  try {
+    n >> m;
+  } catch (const cv::Exception&) {
+    m.release();
+  }
+  if (m.empty() || m.channels() != 1) {
+    return Status::error(std::string(key) + ": not a matrix (an opencv-matrix with rows, cols, "
+                                            "dt and data)");
+  }
+  cv::Mat d;
+  m.convertTo(d, CV_64F);
+  return d;
+}
+
+Expected<int> read_whole_number(const cv::FileNode& n, const std::string& key) {
+  if (n.isInt()) return static_cast<int>(n);
+  if (n.isReal()) {
+    const double v = static_cast<double>(n);
+    if (v == std::floor(v) && std::abs(v) < 1e9) return static_cast<int>(v);
+  }
+  return Status::error(key + ": must be a whole number of pixels");
+}
+
+// The size under the keys scripts commonly use; stereo_calib.cpp itself writes none.
+Expected<cv::Size> read_image_size(const cv::FileStorage& fs) {
+  if (!fs["image_width"].empty() || !fs["image_height"].empty()) {
+    auto w = read_whole_number(fs["image_width"], "image_width");
+    if (!w) return w.status();
+    auto h = read_whole_number(fs["image_height"], "image_height");
+    if (!h) return h.status();
+    return cv::Size(*w, *h);
+  }
+  for (const char* key : {"imageSize", "image_size"}) {
+    const cv::FileNode n = fs[key];
+    if (n.empty()) continue;
+    if (!n.isSeq() || n.size() != 2) {
+      return Status::error(std::string(key) + ": must be [width, height]");
+    }
+    auto w = read_whole_number(n[0], std::string(key) + "[0]");
+    if (!w) return w.status();
+    auto h = read_whole_number(n[1], std::string(key) + "[1]");
+    if (!h) return h.status();
+    return cv::Size(*w, *h);
+  }
+  return Status::error(
+      "no image size: add image_width and image_height (or imageSize: [width, height])");
+}
+
+// Millimetres per unit of T.
+Expected<double> read_t_unit(const cv::FileStorage& fs) {
+  const cv::FileNode n = fs["T_unit"];
+  if (n.empty()) return 1.0;
+  const std::string unit = n.isString() ? static_cast<std::string>(n) : std::string();
+  if (unit == "mm") return 1.0;
+  if (unit == "cm") return 10.0;
+  if (unit == "m") return 1000.0;
+  return Status::error("T_unit = '" + unit + "': must be mm, cm or m");
+}
+
+Status check_camera(const cv::Mat& k, const cv::Mat& d, const char* k_name, const char* d_name) {
+  if (k.empty()) return Status::error(std::string(k_name) + ": missing");
+  STEREOMAP_RETURN_IF_ERROR(detail::check_mat(k, 3, 3, k_name));
+  STEREOMAP_RETURN_IF_ERROR(detail::check_camera_matrix(k, k_name));
+  if (d.empty()) return Status::error(std::string(d_name) + ": missing");
+  return detail::check_distortion(d, d_name);
+}
+
+Status read_into(const cv::FileStorage& fs, Calibration& c, double& unit_mm) {
+  struct MatField { const char* key; cv::Mat* m; };
+  for (MatField f : {MatField{"M1", &c.K1}, {"D1", &c.D1}, {"M2", &c.K2}, {"D2", &c.D2},
+                     {"R", &c.R}, {"T", &c.T}, {"R1", &c.R1}, {"R2", &c.R2}, {"P1", &c.P1},
+                     {"P2", &c.P2}, {"Q", &c.Q}}) {
+    auto m = read_matrix(fs, f.key);
+    if (!m) return m.status();
+    *f.m = *m;
+  }
+  // OpenCV writes D as a row or a column and T as 3×1 or 1×3; ours are a row and a column.
+  if (!c.D1.empty()) c.D1 = c.D1.reshape(1, 1);
+  if (!c.D2.empty()) c.D2 = c.D2.reshape(1, 1);
+  if (!c.T.empty() && c.T.total() == 3) c.T = c.T.reshape(1, 3);
+  auto size = read_image_size(fs);
+  if (!size) return size.status();
+  c.image_width = size->width;
+  c.image_height = size->height;
+  auto unit = read_t_unit(fs);
+  if (!unit) return unit.status();
+  unit_mm = *unit;
+
+  STEREOMAP_RETURN_IF_ERROR(check_camera(c.K1, c.D1, "M1", "D1"));
+  STEREOMAP_RETURN_IF_ERROR(check_camera(c.K2, c.D2, "M2", "D2"));
+  STEREOMAP_RETURN_IF_ERROR(detail::check_mat(c.R, 3, 3, "R"));
+  STEREOMAP_RETURN_IF_ERROR(detail::check_rotation(c.R, "R"));
+  STEREOMAP_RETURN_IF_ERROR(detail::check_mat(c.T, 3, 1, "T"));
+  c.T *= unit_mm;
+  const double apart_mm = cv::norm(c.T);
+  if (apart_mm < kMinBaselineMm) {
+    return Status::error("T: the cameras are " + std::to_string(apart_mm) +
+                         " mm apart; T is read in mm: add T_unit: m (or cm) if it is in metres");
+  }
+  return Status::ok();
+}
+
+// R1, R2, P1, P2 as the file has them (P's baseline column and Q in T's unit), or computed.
+Status rectification(Calibration& c, double unit_mm) {
+  const std::vector<std::pair<const char*, const cv::Mat*>> parts = {
+      {"R1", &c.R1}, {"R2", &c.R2}, {"P1", &c.P1}, {"P2", &c.P2}};
+  std::string missing;
+  for (const auto& [key, m] : parts)
+    if (m->empty()) missing += std::string(missing.empty() ? "" : ", ") + key;
+  if (missing == "R1, R2, P1, P2") {
+    try {
+      cv::stereoRectify(c.K1, c.D1, c.K2, c.D2, cv::Size(c.image_width, c.image_height), c.R,
+                        c.T, c.R1, c.R2, c.P1, c.P2, c.Q, cv::CALIB_ZERO_DISPARITY, 0.0);
+    } catch (const cv::Exception& e) {
+      return Status::error(std::string("cannot rectify with M1..T: ") + e.err);
+    }
+    return Status::ok();
+  }
+  if (!missing.empty()) {
+    return Status::error("R1, R2, P1, P2: give all four or none (" + missing + " missing)");
+  }
+  STEREOMAP_RETURN_IF_ERROR(detail::check_mat(c.P1, 3, 4, "P1"));
+  STEREOMAP_RETURN_IF_ERROR(detail::check_mat(c.P2, 3, 4, "P2"));
+  c.P1.col(3) *= unit_mm;
+  c.P2.col(3) *= unit_mm;
+  // Q's last row is (0, 0, -1/Tx, (cx1 - cx2)/Tx): it scales with 1/T.
+  if (!c.Q.empty()) {
+    STEREOMAP_RETURN_IF_ERROR(detail::check_mat(c.Q, 4, 4, "Q"));
+    c.Q.row(3) /= unit_mm;
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Expected<Calibration> read_opencv_calibration(const fs::path& path, const std::string& text) {
+  auto fail = [&](const Status& st) -> Expected<Calibration> {
+    return Status::error(path.string() + ": " + st.message());
+  };
+  cv::FileStorage fs;
+  try {
+    fs.open(storage_text(text), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  } catch (const cv::Exception& e) {
+    return fail(Status::error("not a valid OpenCV FileStorage file (" + e.err + ")"));
+  }
+  if (!fs.isOpened()) return fail(Status::error("not a valid OpenCV FileStorage file"));
+  Calibration c;
+  double unit_mm = 1.0;
+  Status st = read_into(fs, c, unit_mm);
+  if (!st) return fail(st);
+  st = rectification(c, unit_mm);
+  if (!st) return fail(st);
+  st = derive_rectified_geometry(c);
+  if (!st) return fail(st);
+  st = validate(c);
+  if (!st) return fail(st);
+  return c;
+}
+
+}  // namespace stereomap::io
