@@ -49,6 +49,30 @@ else
   fail "rectify failed: $(cat "$tmp/err")"
 fi
 
+# --camera-info: the same calibration as a ROS camera_info pair, which rectifies the pair to the
+# same pixels as calib.yaml does.
+if "$bin" calibrate --left "$left" --right "$right" --board 9x6 --square 25 -o "$tmp/ci.yaml" \
+    --camera-info "$tmp/ros" >"$tmp/report" 2>"$tmp/err"; then
+  grep -qF "wrote $tmp/ros/left.yaml and $tmp/ros/right.yaml (ROS camera_info)" "$tmp/report" ||
+    fail "calibrate --camera-info does not report the pair"
+  for f in left.yaml right.yaml; do
+    grep -q "^distortion_model: plumb_bob" "$tmp/ros/$f" || fail "$f lacks distortion_model"
+  done
+  if "$bin" rectify "$data/left01.jpg" "$data/right01.jpg" --calib "$tmp/ros/left.yaml" \
+      -o "$tmp/rect_ros" --check >"$tmp/out" 2>"$tmp/err"; then
+    cmp -s "$tmp/rect/left.png" "$tmp/rect_ros/left.png" ||
+      fail "camera_info rectifies the left image differently from calib.yaml"
+    cmp -s "$tmp/rect/right.png" "$tmp/rect_ros/right.png" ||
+      fail "camera_info rectifies the right image differently from calib.yaml"
+  else
+    fail "rectify --calib left.yaml failed: $(cat "$tmp/err")"
+  fi
+  expect_error "right.yaml: a ROS camera_info file whose name has no 'left'" \
+    rectify "$data/left01.jpg" "$data/right01.jpg" --calib "$tmp/ros/right.yaml" -o "$tmp/rect"
+else
+  fail "calibrate --camera-info failed: $(cat "$tmp/err")"
+fi
+
 # Bad options and inputs.
 expect_error "--board: board size '9x'" calibrate --left "$left" --right "$right" --board 9x \
   --square 25 -o "$tmp/x.yaml"

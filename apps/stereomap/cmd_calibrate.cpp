@@ -1,4 +1,5 @@
-// `stereomap calibrate`: chessboard image pairs in, calib.yaml out (README, docs/calibration.md).
+// `stereomap calibrate`: chessboard image pairs in, calib.yaml (and optionally a ROS camera_info
+// pair) out (README, docs/calibration.md).
 
 #include <glob.h>
 
@@ -12,6 +13,7 @@
 #include "apps/stereomap/command.h"
 #include "stereomap/core/progress.h"
 #include "stereomap/io/calib.h"
+#include "stereomap/io/camera_info.h"
 #include "stereomap/io/images.h"
 #include "stereomap/stereo/calibration.h"
 
@@ -25,6 +27,7 @@ struct CalibrateArgs {
   std::string board;
   double square_mm = 0.0;
   std::string output;
+  std::string camera_info_dir;  ///< empty: no camera_info pair
   std::string distortion = "brown4";
   double alpha = 0.0;
   int corner_window_px = 5;
@@ -60,7 +63,8 @@ Expected<std::vector<fs::path>> expand(const std::vector<std::string>& patterns,
   return files;
 }
 
-void print_report(const stereo::StereoCalibrationResult& r, const fs::path& output) {
+void print_report(const stereo::StereoCalibrationResult& r, const fs::path& output,
+                  const std::string& camera_info_dir) {
   const stereo::CalibrationReport& rep = r.report;
   std::printf("views: %zu used, %zu rejected\n", rep.views.size(), rep.rejected.size());
   for (const auto& [name, status] : rep.rejected) {
@@ -80,6 +84,11 @@ void print_report(const stereo::StereoCalibrationResult& r, const fs::path& outp
   std::printf("rectified rig: f %.2f px, cx %.2f px, cy %.2f px, baseline %.2f mm\n",
               rig.intrinsics.fx, rig.intrinsics.cx, rig.intrinsics.cy, rig.baseline_mm);
   std::printf("wrote %s\n", output.string().c_str());
+  if (!camera_info_dir.empty()) {
+    std::printf("wrote %s and %s (ROS camera_info)\n",
+                (fs::path(camera_info_dir) / "left.yaml").string().c_str(),
+                (fs::path(camera_info_dir) / "right.yaml").string().c_str());
+  }
 }
 
 Status run(const CalibrateArgs& a) {
@@ -125,7 +134,11 @@ Status run(const CalibrateArgs& a) {
   auto result = stereo::calibrate_stereo(views, options);
   if (!result) return result.status();
   STEREOMAP_RETURN_IF_ERROR(io::write_calibration(a.output, result->calibration));
-  print_report(*result, a.output);
+  if (!a.camera_info_dir.empty()) {
+    STEREOMAP_RETURN_IF_ERROR(
+        io::write_camera_info_pair(a.camera_info_dir, result->calibration));
+  }
+  print_report(*result, a.output, a.camera_info_dir);
   return Status::ok();
 }
 
@@ -151,6 +164,9 @@ CommandSpec spec{
               "(0, 10000]"));
       sub.add_option("-o,--output", a->output, "calibration file to write (calib.yaml)")
           ->required();
+      sub.add_option("--camera-info", a->camera_info_dir,
+                     "also write the pair as ROS camera_info files DIR/left.yaml and "
+                     "DIR/right.yaml (readable by --calib DIR/left.yaml)");
       sub.add_option("--distortion", a->distortion,
                      "lens model: radial2 | brown4 | brown5 | rational8")
           ->capture_default_str()

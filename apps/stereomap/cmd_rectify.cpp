@@ -89,7 +89,10 @@ CommandSpec spec{
       auto a = std::make_shared<RectifyArgs>();
       sub.add_option("left", a->left, "raw left image")->required();
       sub.add_option("right", a->right, "raw right image")->required();
-      sub.add_option("--calib", a->calib, "calibration file (calib.yaml)")->required();
+      sub.add_option("--calib", a->calib,
+                     "calibration: calib.yaml, ROS camera_info left.yaml (right.yaml beside it) "
+                     "or OpenCV stereo YAML/XML")
+          ->required();
       sub.add_option("-o,--output", a->output_dir, "folder for left.png and right.png (made if "
                                                    "missing)")
           ->required();

@@ -190,7 +190,9 @@ const CommandSpec kRun{
       sub.add_option("--config", a->config, "YAML config (docs/configuration.md)");
       sub.add_option("--preset", a->preset,
                      "default | thesis-corridor | thesis-lowlight | thesis-open-area");
-      sub.add_option("--calib", a->calib, "calib.yaml for a stereo pair or a video");
+      sub.add_option("--calib", a->calib,
+                     "calibration for a stereo pair or a video: calib.yaml, ROS camera_info "
+                     "left.yaml (right.yaml beside it) or OpenCV stereo YAML/XML");
       sub.add_option("--poses", a->poses, "Odometry CSV (poses.csv layout) for a video");
       sub.add_option("--matcher", a->matcher, "sgm | bt | opencv-bm | opencv-sgbm | ground-truth (a simulated data set's gt/disparity; overrides the config)");
       sub.add_option("--max-disparity", a->max_disparity, "D, [1, 255] (overrides the config)");
