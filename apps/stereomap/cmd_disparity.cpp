@@ -299,8 +299,9 @@ const CommandSpec kSpec{
                      "options override it");
       sub.add_option("--display", a->display, "VIEW.png: 8-bit view, D shown as 255");
       sub.add_option("--calib", a->calib,
-                     "calib.yaml: rectify a raw pair with it before matching (rectified: true "
-                     "only checks the image size)");
+                     "calib.yaml, a ROS camera_info pair (left.yaml) or an OpenCV stereo file: "
+                     "rectify a raw pair with it before matching (a rectified one only checks "
+                     "the image size)");
       sub.add_option("--scale", a->scale,
                      "shrink both images by this factor, e.g. 0.5 or 1/3 (area averaging), before "
                      "matching; disparities are then in the shrunk image's pixels, (0, 1]")
