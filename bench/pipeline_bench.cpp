@@ -90,8 +90,9 @@ void BM_Pipeline(benchmark::State& state, stereo::MatcherKind kind) {
 }
 
 // Real frames: the five KITTI pairs of tests/data/kitti-excerpt (1226×370), the `default`
-// preset with what its window derives for that rig (D = 128, 19.5 m), sgm on 1 or 2 threads.
-void BM_PipelineKitti(benchmark::State& state) {
+// preset with what its window derives for that rig (D = 128, 19.5 m), sgm on 1 or 2 threads and
+// OpenCV's SGBM.
+void BM_PipelineKitti(benchmark::State& state, stereo::MatcherKind kind) {
   cv::setNumThreads(1);
   static const Frames f = [] {
     auto config = pipeline::preset("default");
@@ -113,6 +114,7 @@ void BM_PipelineKitti(benchmark::State& state) {
     return out;
   }();
   auto config = *pipeline::preset("default");
+  config.matcher.kind = kind;
   config.matcher.sgm.threads = static_cast<int>(state.range(0));
   auto p = pipeline::Pipeline::create(config, f.rig, f.mount);
   if (!p) {
@@ -129,7 +131,11 @@ void BM_PipelineKitti(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
   state.counters["D"] = p->config().matcher.max_disparity;
 }
-BENCHMARK(BM_PipelineKitti)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_PipelineKitti, sgm, stereo::MatcherKind::kSemiGlobal)
+    ->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+// The peer in the same run: OpenCV's StereoSGBM (5 paths, one thread) in sgm's place.
+BENCHMARK_CAPTURE(BM_PipelineKitti, opencv_sgbm, stereo::MatcherKind::kOpenCvSGBM)
+    ->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_CAPTURE(BM_Pipeline, sgm, stereo::MatcherKind::kSemiGlobal)
     ->Args({320, 20})->Args({320, 48})->Args({640, 64})->Unit(benchmark::kMillisecond);
