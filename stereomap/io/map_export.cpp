@@ -6,6 +6,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "stereomap/core/number_text.h"
 #include "stereomap/io/images.h"
 
 namespace stereomap::io {
@@ -75,12 +76,6 @@ Status add_log_odds_map(const RosMap& map, const std::string& name, Grid& grid) 
   return Status::ok();
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 }  // namespace
 
 RosMap occupancy_to_ros_map(const mapping::OccupancyGrid& grid, const CellBox& box) {
@@ -110,11 +105,11 @@ Expected<CellBox> ros_map_cells(const RosMap& map, double resolution_mm, const s
   if (map.cells.empty()) return Status::error(name + ": map is empty");
   const double res_mm = map.resolution_m * 1000.0;
   if (!(std::abs(res_mm - resolution_mm) <= 1e-6 * resolution_mm)) {
-    return Status::error(name + ": resolution " + num(map.resolution_m) + " m differs from " +
-                         num(resolution_mm / 1000.0) + " m of the merged map");
+    return Status::error(name + ": resolution " + number_text(map.resolution_m) + " m differs from " +
+                         number_text(resolution_mm / 1000.0) + " m of the merged map");
   }
   if (std::abs(map.origin_yaw_rad) > 1e-9) {
-    return Status::error(name + ": origin yaw " + num(map.origin_yaw_rad) +
+    return Status::error(name + ": origin yaw " + number_text(map.origin_yaw_rad) +
                          " is not supported (must be 0)");
   }
   const double ox = map.origin_x_m * 1000.0 / resolution_mm;
@@ -122,9 +117,9 @@ Expected<CellBox> ros_map_cells(const RosMap& map, double resolution_mm, const s
   const double rx = std::round(ox), ry = std::round(oy);
   if (std::abs(ox - rx) > 1e-3 || std::abs(oy - ry) > 1e-3 ||
       std::abs(rx) > mapping::kMaxCellIndex || std::abs(ry) > mapping::kMaxCellIndex) {
-    return Status::error(name + ": origin [" + num(map.origin_x_m) + ", " +
-                         num(map.origin_y_m) + "] is not on the world cell grid of " +
-                         num(resolution_mm) + " mm cells");
+    return Status::error(name + ": origin [" + number_text(map.origin_x_m) + ", " +
+                         number_text(map.origin_y_m) + "] is not on the world cell grid of " +
+                         number_text(resolution_mm) + " mm cells");
   }
   const int x0 = static_cast<int>(rx), y0 = static_cast<int>(ry);
   return CellBox{x0, y0, x0 + map.cells.width() - 1, y0 + map.cells.height() - 1};

@@ -6,15 +6,11 @@
 #include <sstream>
 #include <string>
 
+#include "stereomap/core/number_text.h"
+
 namespace stereomap::mapping {
 
 namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
 
 // 1 ft = 304.8 mm exactly.
 constexpr double kMmPerFoot = 304.8;
@@ -31,13 +27,13 @@ Status validate(const DistanceModelOptions& o) {
       for (std::size_t i = 0; i < o.table_mm.size(); ++i) {
         const double v = o.table_mm[i];
         if (!std::isfinite(v) || v <= 0) {
-          return Status::error("distance.table_mm[" + std::to_string(i) + "] = " + num(v) +
+          return Status::error("distance.table_mm[" + std::to_string(i) + "] = " + number_text(v) +
                                ": must be a finite range > 0 in mm");
         }
         // A larger disparity is a nearer object; a rising table is almost always swapped columns.
         if (i > 0 && v > o.table_mm[i - 1]) {
-          return Status::error("distance.table_mm[" + std::to_string(i) + "] = " + num(v) +
-                               ": must not exceed the previous level's " + num(o.table_mm[i - 1]) +
+          return Status::error("distance.table_mm[" + std::to_string(i) + "] = " + number_text(v) +
+                               ": must not exceed the previous level's " + number_text(o.table_mm[i - 1]) +
                                " (range falls as disparity grows)");
         }
       }
@@ -46,11 +42,11 @@ Status validate(const DistanceModelOptions& o) {
     case DistanceModelKind::kPinhole:
       if (!std::isfinite(o.focal_baseline_px_mm) || o.focal_baseline_px_mm <= 0 ||
           o.focal_baseline_px_mm > 1e9) {
-        return Status::error("distance.focal_baseline_px_mm = " + num(o.focal_baseline_px_mm) +
+        return Status::error("distance.focal_baseline_px_mm = " + number_text(o.focal_baseline_px_mm) +
                              ": must be in (0, 1e9] (f in pixels times baseline in mm)");
       }
       if (!std::isfinite(o.disparity_offset_px) || std::abs(o.disparity_offset_px) > 255) {
-        return Status::error("distance.disparity_offset_px = " + num(o.disparity_offset_px) +
+        return Status::error("distance.disparity_offset_px = " + number_text(o.disparity_offset_px) +
                              ": must be in [-255, 255]");
       }
       return Status::ok();
@@ -128,11 +124,11 @@ Expected<DistanceFit> fit_distance(std::span<const DistanceSample> samples) {
     const DistanceSample& s = samples[i];
     if (!std::isfinite(s.disparity_px) || s.disparity_px < 0 || s.disparity_px > 1e4) {
       return Status::error("sample " + std::to_string(i + 1) + ": disparity " +
-                           num(s.disparity_px) + ": must be in [0, 10000] px");
+                           number_text(s.disparity_px) + ": must be in [0, 10000] px");
     }
     if (!std::isfinite(s.distance_mm) || s.distance_mm <= 0) {
       return Status::error("sample " + std::to_string(i + 1) + ": distance " +
-                           num(s.distance_mm) + ": must be a finite distance > 0");
+                           number_text(s.distance_mm) + ": must be a finite distance > 0");
     }
   }
   // Centred sums keep the normal equations well conditioned (disparities are ~1..255 and
@@ -152,14 +148,14 @@ Expected<DistanceFit> fit_distance(std::span<const DistanceSample> samples) {
     sdw += dd * (1.0 / s.distance_mm - mean_w);
   }
   if (!(sdd > 0)) {
-    return Status::error("samples: all have disparity " + num(mean_d) +
+    return Status::error("samples: all have disparity " + number_text(mean_d) +
                          ": need at least two different disparities");
   }
   const double slope = sdw / sdd;  // 1 / (f·B)
   const double intercept = mean_w - slope * mean_d;
   if (!(slope > 0)) {
     return Status::error("samples: distance does not fall as disparity grows (fitted slope " +
-                         num(slope) + " per px): check the column order");
+                         number_text(slope) + " per px): check the column order");
   }
   DistanceFit fit;
   fit.focal_baseline_px_mm = 1.0 / slope;

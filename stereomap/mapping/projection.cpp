@@ -2,21 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <string>
+
+#include "stereomap/core/number_text.h"
 
 namespace stereomap::mapping {
 
 namespace {
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 Status range_error(const char* field, double v, const char* rule) {
-  return Status::error(std::string("projection.") + field + " = " + num(v) + ": must be in " +
+  return Status::error(std::string("projection.") + field + " = " + number_text(v) + ": must be in " +
                        rule);
 }
 
@@ -59,7 +54,7 @@ Expected<Projector> Projector::create(const ProjectionOptions& options, const St
   STEREOMAP_RETURN_IF_ERROR(validate(options));
   const Intrinsics& in = rig.intrinsics;
   if (!(in.fx > 0 && std::isfinite(in.fx)) || !(in.fy > 0 && std::isfinite(in.fy))) {
-    return Status::error("camera.fx/fy = " + num(in.fx) + "/" + num(in.fy) +
+    return Status::error("camera.fx/fy = " + number_text(in.fx) + "/" + number_text(in.fy) +
                          ": must be finite and > 0 pixels");
   }
   if (!std::isfinite(in.cx) || !std::isfinite(in.cy)) {
@@ -71,7 +66,7 @@ Expected<Projector> Projector::create(const ProjectionOptions& options, const St
   }
   if (options.scaling == LateralScaling::kThesis &&
       !(rig.baseline_mm > 0 && std::isfinite(rig.baseline_mm))) {
-    return Status::error("camera.baseline_mm = " + num(rig.baseline_mm) +
+    return Status::error("camera.baseline_mm = " + number_text(rig.baseline_mm) +
                          ": must be > 0 for scaling: thesis");
   }
   for (double v : {mount.yaw_rad, mount.offset_x_mm, mount.offset_y_mm, mount.height_mm,
@@ -79,7 +74,7 @@ Expected<Projector> Projector::create(const ProjectionOptions& options, const St
     if (!std::isfinite(v)) return Status::error("mount: values must be finite");
   }
   if (std::abs(mount.tilt_rad) >= kPi / 2) {
-    return Status::error("mount.tilt_deg = " + num(rad_to_deg(mount.tilt_rad)) +
+    return Status::error("mount.tilt_deg = " + number_text(rad_to_deg(mount.tilt_rad)) +
                          ": must be in (-90, 90)");
   }
   Projector p;
@@ -123,8 +118,8 @@ Status Projector::project(std::span<const Plane> planes, const DistanceModel& di
   out.stats = {};
   if (!std::isfinite(robot.x_mm) || !std::isfinite(robot.y_mm) || !std::isfinite(robot.theta_rad) ||
       std::abs(robot.x_mm) > kMaxPoseMm || std::abs(robot.y_mm) > kMaxPoseMm) {
-    return Status::error("robot pose (" + num(robot.x_mm) + ", " + num(robot.y_mm) + ", " +
-                         num(robot.theta_rad) +
+    return Status::error("robot pose (" + number_text(robot.x_mm) + ", " + number_text(robot.y_mm) + ", " +
+                         number_text(robot.theta_rad) +
                          "): must be finite and within 1e9 mm of the origin");
   }
   out.camera = camera_pose(robot);

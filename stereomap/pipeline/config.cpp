@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <utility>
@@ -11,15 +11,11 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "stereomap/core/number_text.h"
+
 namespace stereomap::pipeline {
 
 namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
 
 PipelineConfig thesis_base(const std::string& name, const std::string& vision_preset_name) {
   PipelineConfig c;
@@ -468,22 +464,22 @@ Status validate(const PipelineConfig& c) {
   }
   const RangeWindow& w = c.window;
   if (!(w.near_mm > 0 && w.near_mm <= 1e6)) {
-    return Status::error("window.near_mm = " + num(w.near_mm) + ": must be in (0, 1e6]");
+    return Status::error("window.near_mm = " + number_text(w.near_mm) + ": must be in (0, 1e6]");
   }
   if (w.max_disparity_cap < 16 || w.max_disparity_cap > 255) {
     return Status::error("window.max_disparity_cap = " + std::to_string(w.max_disparity_cap) +
                          ": must be in [16, 255]");
   }
   if (!(w.disparity_error_px > 0 && w.disparity_error_px <= 4)) {
-    return Status::error("window.disparity_error_px = " + num(w.disparity_error_px) +
+    return Status::error("window.disparity_error_px = " + number_text(w.disparity_error_px) +
                          ": must be in (0, 4]");
   }
   if (!(w.depth_error_mm > 0 && w.depth_error_mm <= 10000)) {
-    return Status::error("window.depth_error_mm = " + num(w.depth_error_mm) +
+    return Status::error("window.depth_error_mm = " + number_text(w.depth_error_mm) +
                          ": must be in (0, 10000]");
   }
   if (!(w.far_cap_mm > 0 && w.far_cap_mm <= 1e6)) {
-    return Status::error("window.far_cap_mm = " + num(w.far_cap_mm) + ": must be in (0, 1e6]");
+    return Status::error("window.far_cap_mm = " + number_text(w.far_cap_mm) + ": must be in (0, 1e6]");
   }
   if (c.checkpoint_every_frames < 1 || c.checkpoint_every_frames > 100000) {
     return Status::error("checkpoint_every_frames = " + std::to_string(c.checkpoint_every_frames) +
@@ -505,33 +501,33 @@ Status derive_for_rig(PipelineConfig& c, const StereoRig& rig) {
   const double fb = rig.intrinsics.fx * rig.baseline_mm;
   if (!(fb > 0)) return Status::error("camera: fx·B must be > 0 to derive the range window");
   const double d0 = c.disparity_offset_px;
-  const std::string rig_text = "fx·B = " + num(fb) + " px·mm";
+  const std::string rig_text = "fx·B = " + number_text(fb) + " px·mm";
   if (w.derive_max_disparity) {
     const int wanted = static_cast<int>(std::ceil(fb / w.near_mm - d0));
     const int width_limit = std::max(1, rig.intrinsics.width - 1);
     const int d = std::clamp(wanted, 1, std::min(w.max_disparity_cap, width_limit));
     c.matcher.max_disparity = d;
     w.derived.push_back("matcher.max_disparity = " + std::to_string(d) + ": sees from " +
-                        num(std::round(fb / (d + d0))) + " mm (window.near_mm " +
-                        num(w.near_mm) + " wants D = " + std::to_string(wanted) +
+                        number_text(std::round(fb / (d + d0))) + " mm (window.near_mm " +
+                        number_text(w.near_mm) + " wants D = " + std::to_string(wanted) +
                         ", at most window.max_disparity_cap " +
                         std::to_string(w.max_disparity_cap) + "; " + rig_text + ")");
   }
   const double far =
       std::round(std::min(w.far_cap_mm, std::sqrt(w.depth_error_mm * fb / w.disparity_error_px)) /
                  10.0) * 10.0;
-  const std::string why = ": a disparity error of " + num(w.disparity_error_px) +
-                          " px moves a point " + num(w.depth_error_mm) +
+  const std::string why = ": a disparity error of " + number_text(w.disparity_error_px) +
+                          " px moves a point " + number_text(w.depth_error_mm) +
                           " mm there (window.disparity_error_px, window.depth_error_mm; at most "
-                          "window.far_cap_mm " + num(w.far_cap_mm) + "; " + rig_text + ")";
+                          "window.far_cap_mm " + number_text(w.far_cap_mm) + "; " + rig_text + ")";
   if (w.derive_mask_range) {
     c.vision.range.max_range_mm = far;
-    w.derived.push_back("meld.max_range_mm = " + num(far) + why);
+    w.derived.push_back("meld.max_range_mm = " + number_text(far) + why);
   }
   if (w.derive_projection_range) {
     c.projection.max_range_mm = far;
     c.projection.free_range_mm = std::min(c.projection.free_range_mm, far);
-    w.derived.push_back("projection.max_range_mm = " + num(far) + why);
+    w.derived.push_back("projection.max_range_mm = " + number_text(far) + why);
   }
   const double nearest = c.matcher.max_disparity + d0 > 0
                              ? fb / (c.matcher.max_disparity + d0)
@@ -541,9 +537,9 @@ Status derive_for_rig(PipelineConfig& c, const StereoRig& rig) {
                                                                    : c.projection.max_range_mm);
   if (!(nearest < farthest)) {
     return Status::error("matcher.max_disparity = " + std::to_string(c.matcher.max_disparity) +
-                         " sees nothing nearer than " + num(std::round(nearest)) +
+                         " sees nothing nearer than " + number_text(std::round(nearest)) +
                          " mm, beyond meld.max_range_mm/projection.max_range_mm = " +
-                         num(farthest) + " mm: nothing would be mapped (" + rig_text + ")");
+                         number_text(farthest) + " mm: nothing would be mapped (" + rig_text + ")");
   }
   return Status::ok();
 }

@@ -4,20 +4,11 @@
 #include <cassert>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <string>
 
+#include "stereomap/core/number_text.h"
+
 namespace stereomap::vision {
-
-namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-}  // namespace
 
 std::string_view bin_mode_name(BinMode mode) {
   switch (mode) {
@@ -42,11 +33,11 @@ Status validate(const BinOptions& o) {
   }
   const double sixteenths = o.step_px * 16.0;
   if (!(o.step_px >= 1.0 / 16 && o.step_px <= 4.0) || sixteenths != std::round(sixteenths)) {
-    return Status::error("bins.step_px = " + num(o.step_px) +
+    return Status::error("bins.step_px = " + number_text(o.step_px) +
                          ": must be a multiple of 1/16 (0.0625) in [0.0625, 4]");
   }
   if (!(o.depth_step_mm >= 1.0 && o.depth_step_mm <= 10000.0)) {
-    return Status::error("bins.depth_step_mm = " + num(o.depth_step_mm) +
+    return Status::error("bins.depth_step_mm = " + number_text(o.depth_step_mm) +
                          ": must be in [1, 10000]");
   }
   return Status::ok();

@@ -6,18 +6,14 @@
 #include <sstream>
 #include <string>
 
+#include "stereomap/core/number_text.h"
+
 namespace stereomap::vision {
 
 namespace {
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 Status bad(const std::string& field, double value, const std::string& rule) {
-  return Status::error(field + " = " + num(value) + ": " + rule);
+  return Status::error(field + " = " + number_text(value) + ": " + rule);
 }
 
 // Rounds a threshold down to a level; the small slack keeps a threshold that is an integer in
@@ -101,12 +97,12 @@ Expected<FloorModel> FloorModel::create(const FloorOptions& options,
   }
   if (!(options.min_obstacle_height_mm < mount.height_mm)) {
     return bad("floor.min_obstacle_height_mm", options.min_obstacle_height_mm,
-               "must be below the camera (mount.height_mm = " + num(mount.height_mm) + ")");
+               "must be below the camera (mount.height_mm = " + number_text(mount.height_mm) + ")");
   }
   const bool ceiling = options.mode == FloorMode::kFloorAndCeiling;
   if (ceiling && !(options.ceiling_height_mm > mount.height_mm)) {
     return bad("floor.ceiling_height_mm", options.ceiling_height_mm,
-               "must be above the camera (mount.height_mm = " + num(mount.height_mm) + ")");
+               "must be above the camera (mount.height_mm = " + number_text(mount.height_mm) + ")");
   }
 
   // A point min_obstacle_height above the floor on the ray of a floor row has disparity
