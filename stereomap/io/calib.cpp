@@ -272,13 +272,9 @@ Expected<Calibration> read_calibration(const fs::path& path) {
   if (first != std::string::npos && (*text)[first] == '<') {
     return read_opencv_calibration(path, *text);
   }
-  YAML::Node root;
-  try {
-    root = YAML::Load(*text);
-  } catch (const YAML::Exception& e) {
-    return Status::error(path.string() + ": not valid YAML (line " +
-                         std::to_string(e.mark.line + 1) + ")");
-  }
+  auto parsed = detail::parse_yaml(path, *text);
+  if (!parsed) return parsed.status();
+  const YAML::Node& root = *parsed;
   switch (format_of(root)) {
     case CalibFormat::kStereomap: return read_stereomap_calibration(path, root);
     case CalibFormat::kCameraInfo: return read_camera_info_pair(path);

@@ -5,6 +5,15 @@
 
 namespace stereomap::io::detail {
 
+Expected<YAML::Node> parse_yaml(const std::filesystem::path& path, const std::string& text) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return Status::error(path.string() + ": not valid YAML (line " +
+                         std::to_string(e.mark.line + 1) + ")");
+  }
+}
+
 bool finite_positive(double v) { return std::isfinite(v) && v > 0; }
 
 Status check_mat(const cv::Mat& m, int rows, int cols, const char* name) {

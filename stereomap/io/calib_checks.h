@@ -2,13 +2,21 @@
 // Checks shared by the calibration readers (calib.yaml, ROS camera_info, OpenCV FileStorage):
 // each names the field it was given, so every reader reports its own key names.
 
+#include <filesystem>
+#include <string>
+
 #include <opencv2/core.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include "stereomap/core/status.h"
 
 namespace stereomap::io::detail {
 
 [[nodiscard]] bool finite_positive(double v);
+
+/// `text` (the contents of `path`) parsed as YAML; a syntax error names the file and line.
+[[nodiscard]] Expected<YAML::Node> parse_yaml(const std::filesystem::path& path,
+                                              const std::string& text);
 
 /// A rows×cols matrix of finite doubles.
 [[nodiscard]] Status check_mat(const cv::Mat& m, int rows, int cols, const char* name);

@@ -137,13 +137,9 @@ Status read_fields(const YAML::Node& root, CameraInfo& cam) {
 Expected<CameraInfo> read_camera_info(const fs::path& path) {
   auto text = read_file(path);
   if (!text) return text.status();
-  YAML::Node root;
-  try {
-    root = YAML::Load(*text);
-  } catch (const YAML::Exception& e) {
-    return Status::error(path.string() + ": not valid YAML (line " +
-                         std::to_string(e.mark.line + 1) + ")");
-  }
+  auto parsed = detail::parse_yaml(path, *text);
+  if (!parsed) return parsed.status();
+  const YAML::Node& root = *parsed;
   if (!root.IsMap()) return Status::error(path.string() + ": must be a YAML mapping");
   CameraInfo cam;
   cam.file = path.string();
