@@ -29,6 +29,46 @@ struct Frames {
   Mount mount;
 };
 
+// Every frame of an input (as `stereomap run` opens it) in memory; exits when it cannot be read.
+Frames read_frames(const std::string& path) {
+  auto config = pipeline::preset("default");
+  pipeline::InputSpec spec;
+  spec.paths = {path};
+  auto input = pipeline::open_input(spec, *config);
+  if (!input) {
+    std::fprintf(stderr, "pipeline_bench: %s\n", input.status().message().c_str());
+    std::exit(2);
+  }
+  Frames f;
+  f.rig = input->rig;
+  f.mount = input->mount;
+  for (;;) {
+    auto next = input->source->next();
+    if (!next || !next->has_value()) break;
+    f.frames.push_back(std::move(**next));
+  }
+  return f;
+}
+
+// Times whole frames of `f` through a pipeline made from `config`: items = frames, so
+// items_per_second is fps.
+void time_frames(benchmark::State& state, const pipeline::PipelineConfig& config, const Frames& f) {
+  auto p = pipeline::Pipeline::create(config, f.rig, f.mount);
+  if (!p) {
+    state.SkipWithError(p.status().message().c_str());
+    return;
+  }
+  pipeline::FrameResult result;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Status st = p->process(f.frames[i++ % f.frames.size()], result);
+    benchmark::DoNotOptimize(result.cells.segment_cells.data());
+    if (!st) state.SkipWithError(st.message().c_str());
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["D"] = p->config().matcher.max_disparity;
+}
+
 // Simulates 30 corridor frames at the given size once (the fixture), and keeps them in memory.
 const Frames& corridor_frames(int width, int height) {
   static std::map<int, Frames> cache;
@@ -44,18 +84,7 @@ const Frames& corridor_frames(int width, int height) {
   so.max_frames = 30;
   so.overwrite = io::OverwriteMode::kOverwrite;
   if (!sim::simulate_dataset(*scene, so, dir)) std::abort();
-  auto config = pipeline::preset("default");
-  pipeline::InputSpec spec;
-  spec.paths = {dir.string()};
-  auto input = pipeline::open_input(spec, *config);
-  Frames f;
-  f.rig = input->rig;
-  f.mount = input->mount;
-  for (;;) {
-    auto next = input->source->next();
-    if (!next || !next->has_value()) break;
-    f.frames.push_back(std::move(**next));
-  }
+  Frames f = read_frames(dir.string());
   fs::remove_all(dir);
   return cache.emplace(width, std::move(f)).first->second;
 }
@@ -74,19 +103,7 @@ void BM_Pipeline(benchmark::State& state, stereo::MatcherKind kind) {
   config.matcher.max_disparity = ours ? d : (d + 15) / 16 * 16;
   config.window.derive_max_disparity = false;  // the D given here, not the rig's
   config.matcher.sgm.threads = 1;
-  auto p = pipeline::Pipeline::create(config, f.rig, f.mount);
-  if (!p) {
-    state.SkipWithError(p.status().message().c_str());
-    return;
-  }
-  pipeline::FrameResult result;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const Status st = p->process(f.frames[i++ % f.frames.size()], result);
-    benchmark::DoNotOptimize(result.cells.segment_cells.data());
-    if (!st) state.SkipWithError(st.message().c_str());
-  }
-  state.SetItemsProcessed(state.iterations());  // items = frames: items_per_second is fps
+  time_frames(state, config, f);
 }
 
 // Real frames: the five KITTI pairs of tests/data/kitti-excerpt (1226×370), the `default`
@@ -94,42 +111,11 @@ void BM_Pipeline(benchmark::State& state, stereo::MatcherKind kind) {
 // OpenCV's SGBM.
 void BM_PipelineKitti(benchmark::State& state, stereo::MatcherKind kind) {
   cv::setNumThreads(1);
-  static const Frames f = [] {
-    auto config = pipeline::preset("default");
-    pipeline::InputSpec spec;
-    spec.paths = {STEREOMAP_TEST_KITTI};
-    auto input = pipeline::open_input(spec, *config);
-    if (!input) {
-      std::fprintf(stderr, "pipeline_bench: %s\n", input.status().message().c_str());
-      std::exit(2);
-    }
-    Frames out;
-    out.rig = input->rig;
-    out.mount = input->mount;
-    for (;;) {
-      auto next = input->source->next();
-      if (!next || !next->has_value()) break;
-      out.frames.push_back(std::move(**next));
-    }
-    return out;
-  }();
+  static const Frames f = read_frames(STEREOMAP_TEST_KITTI);
   auto config = *pipeline::preset("default");
   config.matcher.kind = kind;
   config.matcher.sgm.threads = static_cast<int>(state.range(0));
-  auto p = pipeline::Pipeline::create(config, f.rig, f.mount);
-  if (!p) {
-    state.SkipWithError(p.status().message().c_str());
-    return;
-  }
-  pipeline::FrameResult result;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const Status st = p->process(f.frames[i++ % f.frames.size()], result);
-    benchmark::DoNotOptimize(result.cells.segment_cells.data());
-    if (!st) state.SkipWithError(st.message().c_str());
-  }
-  state.SetItemsProcessed(state.iterations());
-  state.counters["D"] = p->config().matcher.max_disparity;
+  time_frames(state, config, f);
 }
 BENCHMARK_CAPTURE(BM_PipelineKitti, sgm, stereo::MatcherKind::kSemiGlobal)
     ->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
