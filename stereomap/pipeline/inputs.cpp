@@ -193,16 +193,16 @@ Expected<OpenedInput> open_input(const InputSpec& spec, const PipelineConfig& co
                          "or LEFT RIGHT image files");
   }
   // Only a simulated data set has true disparity; every other input is refused up front.
-  if (config.matcher.kind == stereo::MatcherKind::kGroundTruth &&
-      !(spec.paths.size() == 1 && fs::is_directory(spec.paths[0], ec) &&
-        is_dataset_dir(spec.paths[0]))) {
-    const fs::path where = spec.paths.size() == 1 && fs::is_directory(spec.paths[0], ec)
-                               ? fs::path(spec.paths[0]) / "gt" / "disparity"
-                               : fs::path(spec.paths[0]);
-    return Status::error(where.string() + (spec.paths.size() == 1 && fs::is_directory(spec.paths[0], ec)
-                                               ? ": no such folder; "
-                                               : ": not a data set; ") +
-                         "--matcher ground-truth needs a simulated data set with gt/disparity");
+  if (config.matcher.kind == stereo::MatcherKind::kGroundTruth) {
+    const bool folder = spec.paths.size() == 1 && fs::is_directory(spec.paths[0], ec);
+    if (!(folder && is_dataset_dir(spec.paths[0]))) {
+      const std::string what = folder
+                                   ? (fs::path(spec.paths[0]) / "gt" / "disparity").string() +
+                                         ": no such folder; "
+                                   : spec.paths[0] + ": not a data set; ";
+      return Status::error(what +
+                           "--matcher ground-truth needs a simulated data set with gt/disparity");
+    }
   }
   if (spec.paths.size() == 2) {
     auto src = io::make_pair_source(spec.paths[0], spec.paths[1]);

@@ -3,8 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <sstream>
 #include <string>
+
+#include "stereomap/core/number_text.h"
 
 namespace stereomap::vision {
 
@@ -27,7 +28,8 @@ VisionOptions thesis_preset(int max_run, int mask_level) {
   return o;
 }
 
-void copy_into(ConstDisparityView src, Disparity& dst) {
+template <typename T>
+void copy_into(ImageView<const T> src, Image<T>& dst) {
   dst.resize(src.width(), src.height());
   for (int y = 0; y < src.height(); ++y) {
     std::copy_n(src.row(y), src.width(), dst.row(y));
@@ -48,24 +50,18 @@ void levels_of_bins(const DisparityBins& bins, ImageView<const std::uint16_t> sr
   }
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 }  // namespace
 
 Status validate(const RangeMaskOptions& o) {
   if (!(o.max_range_mm >= 0 && o.max_range_mm <= 1e6)) {
-    return Status::error("meld.max_range_mm = " + num(o.max_range_mm) + ": must be in [0, 1e6]");
+    return Status::error("meld.max_range_mm = " + number_text(o.max_range_mm) + ": must be in [0, 1e6]");
   }
   if (!(o.min_range_mm >= 0 && o.min_range_mm <= 1e6)) {
-    return Status::error("meld.min_range_mm = " + num(o.min_range_mm) + ": must be in [0, 1e6]");
+    return Status::error("meld.min_range_mm = " + number_text(o.min_range_mm) + ": must be in [0, 1e6]");
   }
   if (o.max_range_mm > 0 && !(o.min_range_mm < o.max_range_mm)) {
-    return Status::error("meld.min_range_mm = " + num(o.min_range_mm) + " and meld.max_range_mm = " +
-                         num(o.max_range_mm) + ": the minimum must be below the maximum");
+    return Status::error("meld.min_range_mm = " + number_text(o.min_range_mm) + " and meld.max_range_mm = " +
+                         number_text(o.max_range_mm) + ": the minimum must be below the maximum");
   }
   return Status::ok();
 }
@@ -209,10 +205,7 @@ Status VisionStages::run_subpixel(ImageView<const std::uint16_t> sixteenths, Vis
   const bool floor_first = floor_ && bins_->mode() != BinMode::kLevels;
   ImageView<const std::uint16_t> values = sixteenths;
   if (floor_first) {
-    work_fine_.resize(sixteenths.width(), sixteenths.height());
-    for (int y = 0; y < sixteenths.height(); ++y) {
-      std::copy_n(sixteenths.row(y), sixteenths.width(), work_fine_.row(y));
-    }
+    copy_into(sixteenths, work_fine_);
     values = work_fine_.view();
   }
   if (!floor_first || keep_images) bins_->quantize(sixteenths, work_bins_.view());
