@@ -254,3 +254,17 @@ TEST(RigWindow, ExplicitKeysAreKeptAndAnEmptyWindowIsAnError) {
 
 }  // namespace
 }  // namespace stereomap::pipeline
+
+namespace stereomap::pipeline {
+namespace {
+
+TEST(Config, PlanesHullIsRemovedWithAOneLineReason) {
+  auto c = parse_config("planes: {hull: true}\n", "old.yaml");
+  ASSERT_FALSE(c.has_value());
+  EXPECT_EQ(c.status().message(),
+            "old.yaml: planes.hull: removed: the hull never changed the map (`stereomap planes "
+            "--hull` still computes it)");
+}
+
+}  // namespace
+}  // namespace stereomap::pipeline
