@@ -3,7 +3,8 @@
 // (opencv-doc) resized to the benchmark size. Items processed = disparity evaluations:
 // W·H·(D+1) for sgm and bt, W·H·numDisparities for OpenCV. The sgm cases run its full default
 // chain (8 paths, checks, median, speckles, fill); sgbm_hh is OpenCV's 8-path mode (MODE_HH),
-// the one that matches our path count, and sgbm its default 5-path single pass.
+// the one that matches our path count, and sgbm its default 5-path single pass. Each matcher
+// matches one untimed frame first (the steady state of a stream, not the first allocation).
 //   build/bin/stereo_bench --benchmark_min_time=0.2 --benchmark_repetitions=3
 
 #include <benchmark/benchmark.h>
@@ -64,6 +65,12 @@ void BM_Disparity(benchmark::State& state, MatcherKind kind, int width, int heig
   stereomap::Disparity out(width, height);
   const auto left = stereomap::as_view<std::uint8_t>(pair.left);
   const auto right = stereomap::as_view<std::uint8_t>(pair.right);
+  // One untimed frame first, as a camera stream has: every matcher sizes its scratch memory on
+  // its first image and reuses it after.
+  if (stereomap::Status st = (*matcher)->compute(left, right, out.view()); !st) {
+    state.SkipWithError(st.message().c_str());
+    return;
+  }
   for (auto _ : state) {
     stereomap::Status st = (*matcher)->compute(left, right, out.view());
     if (!st) {

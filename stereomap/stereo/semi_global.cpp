@@ -1,6 +1,8 @@
 #include "stereomap/stereo/semi_global.h"
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <cassert>
 #include <cstdlib>
 #include <cstring>
@@ -24,9 +26,9 @@ namespace {
 // ±1 neighbours of the end levels never win; kPad + P1 ≤ 32 767 + 255 still fits.
 constexpr std::uint16_t kPad = 0x7fff;
 
-// Levels per path vector: D + 1 rounded up to 8 (a multiple of the SSE width, so that the
-// vector loops' tails are short); levels above D carry kSgmInvalidCost.
-int padded_levels(int max_disparity) { return (max_disparity + 1 + 7) / 8 * 8; }
+// Levels per path vector: D + 1 rounded up to 16 (a whole number of AVX2 vectors of 16-bit
+// costs, so that the vector loops have no scalar tail); levels above D carry kSgmInvalidCost.
+int padded_levels(int max_disparity) { return (max_disparity + 1 + 15) / 16 * 16; }
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && \
     !defined(STEREOMAP_NO_TARGET_CLONES)
@@ -37,17 +39,22 @@ int padded_levels(int max_disparity) { return (max_disparity + 1 + 7) / 8 * 8; }
 #define STEREOMAP_SGM_POPCNT_CLONES
 #endif
 
-enum class SumMode { kNone, kStore, kAdd };
+// What a path step does with its vector besides keeping it for the next step: nothing (a row
+// outside the band), store it as a pixel's first path, add it to the pixel's sum, or store it
+// added to a sum that the other pass left (`base`) as the first path of a row that this pass
+// completes.
+enum class SumMode { kNone, kStore, kAdd, kAddFrom };
 
 // One step of one path (eq. 13 above) for all n levels of a pixel; `prev` points at level 0 of
 // the predecessor's vector, whose entries −1 and n are kPad. Writes the pixel's vector to `cur`,
-// stores or adds it to `sum` and returns its minimum.
+// stores or adds it to `sum` (see SumMode) and returns its minimum.
 template <SumMode kSum>
 [[gnu::always_inline]] inline std::uint16_t path_step(const std::uint8_t* c,
                                                       const std::uint16_t* prev,
                                                       std::uint16_t prev_min, std::uint16_t p1,
                                                       std::uint16_t p2, std::uint16_t* cur,
-                                                      std::uint16_t* sum, int n) {
+                                                      std::uint16_t* sum, const std::uint16_t* base,
+                                                      int n) {
   const auto jump = static_cast<std::uint16_t>(prev_min + p2);
   std::uint16_t lowest = kPad;
   for (int d = 0; d < n; ++d) {
@@ -58,6 +65,7 @@ template <SumMode kSum>
     cur[d] = v;
     if constexpr (kSum == SumMode::kStore) sum[d] = v;
     if constexpr (kSum == SumMode::kAdd) sum[d] = static_cast<std::uint16_t>(sum[d] + v);
+    if constexpr (kSum == SumMode::kAddFrom) sum[d] = static_cast<std::uint16_t>(base[d] + v);
     lowest = std::min(lowest, v);
   }
   return lowest;
@@ -74,12 +82,13 @@ struct PathRow {
   std::uint16_t* cur_min[3];         // W each
   int dx[3];                         // the predecessor's column offset (−1, 0, 1)
   std::uint16_t* sum;                // W × n, or null outside the band
+  const std::uint16_t* base;         // W × n: the other pass's sum, for SumMode::kAddFrom
   const std::uint16_t* zero;         // a start vector (zeros, pads around)
   const std::uint8_t* img;           // the row of the left image
   const std::uint8_t* img_prev;      // the predecessor row (null: every path starts here)
   int width, n, stride;
-  int p1, p2;
-  P2Adaptation adaptation;
+  int p1;
+  const std::uint16_t* p2_of_step;  // sgm_jump_penalty for each intensity step 0..255
 };
 
 // One row of kPaths vertical or diagonal paths: every pixel's predecessor is in the previous row,
@@ -90,8 +99,10 @@ template <SumMode kSum, int kPaths>
 [[gnu::always_inline]] inline void path_row(const PathRow& r) {
   const auto p1 = static_cast<std::uint16_t>(r.p1);
   for (int x = 0; x < r.width; ++x) {
-    const std::uint8_t* c = r.cost + static_cast<std::ptrdiff_t>(x) * r.n;
-    std::uint16_t* s = kSum == SumMode::kNone ? nullptr : r.sum + static_cast<std::ptrdiff_t>(x) * r.n;
+    const std::ptrdiff_t at = static_cast<std::ptrdiff_t>(x) * r.n;
+    const std::uint8_t* c = r.cost + at;
+    std::uint16_t* s = kSum == SumMode::kNone ? nullptr : r.sum + at;
+    const std::uint16_t* b = kSum == SumMode::kAddFrom ? r.base + at : nullptr;
     for (int k = 0; k < kPaths; ++k) {
       const int xp = x + r.dx[k];
       const bool fresh = r.img_prev == nullptr || xp < 0 || xp >= r.width;
@@ -99,15 +110,15 @@ template <SumMode kSum, int kPaths>
           fresh ? r.zero : r.prev[k] + static_cast<std::ptrdiff_t>(xp) * r.stride + 1;
       const std::uint16_t pmin = fresh ? std::uint16_t{0} : r.prev_min[k][xp];
       const int step = fresh ? 0 : std::abs(static_cast<int>(r.img[x]) - r.img_prev[xp]);
-      const auto p2 =
-          static_cast<std::uint16_t>(sgm_jump_penalty(r.p1, r.p2, r.adaptation, step));
+      const std::uint16_t p2 = r.p2_of_step[step];
       std::uint16_t* out = r.cur[k] + static_cast<std::ptrdiff_t>(x) * r.stride + 1;
-      if (kSum == SumMode::kNone) {
-        r.cur_min[k][x] = path_step<SumMode::kNone>(c, pv, pmin, p1, p2, out, s, r.n);
-      } else if (kSum == SumMode::kStore && k == 0) {
-        r.cur_min[k][x] = path_step<SumMode::kStore>(c, pv, pmin, p1, p2, out, s, r.n);
+      std::uint16_t& m = r.cur_min[k][x];
+      if constexpr (kSum == SumMode::kNone) {
+        m = path_step<SumMode::kNone>(c, pv, pmin, p1, p2, out, s, b, r.n);
+      } else if (k == 0) {
+        m = path_step<kSum>(c, pv, pmin, p1, p2, out, s, b, r.n);
       } else {
-        r.cur_min[k][x] = path_step<SumMode::kAdd>(c, pv, pmin, p1, p2, out, s, r.n);
+        m = path_step<SumMode::kAdd>(c, pv, pmin, p1, p2, out, s, b, r.n);
       }
     }
   }
@@ -126,9 +137,10 @@ template <SumMode kSum, int kPaths>
   std::uint16_t* other = b + 1;
   for (int x = xs; x != xe; x += dir) {
     const int step = x == xs ? 0 : std::abs(static_cast<int>(r.img[x]) - r.img[x - dir]);
-    const auto p2 = static_cast<std::uint16_t>(sgm_jump_penalty(r.p1, r.p2, r.adaptation, step));
+    const std::uint16_t p2 = r.p2_of_step[step];
     pmin = path_step<SumMode::kAdd>(r.cost + static_cast<std::ptrdiff_t>(x) * r.n, pv, pmin, p1,
-                                    p2, cur, r.sum + static_cast<std::ptrdiff_t>(x) * r.n, r.n);
+                                    p2, cur, r.sum + static_cast<std::ptrdiff_t>(x) * r.n,
+                                    nullptr, r.n);
     pv = cur;
     std::swap(cur, other);
   }
@@ -136,25 +148,27 @@ template <SumMode kSum, int kPaths>
 
 STEREOMAP_SGM_CLONES void path_row_none1(const PathRow& r) { path_row<SumMode::kNone, 1>(r); }
 STEREOMAP_SGM_CLONES void path_row_store1(const PathRow& r) { path_row<SumMode::kStore, 1>(r); }
-STEREOMAP_SGM_CLONES void path_row_add1(const PathRow& r) { path_row<SumMode::kAdd, 1>(r); }
+STEREOMAP_SGM_CLONES void path_row_from1(const PathRow& r) { path_row<SumMode::kAddFrom, 1>(r); }
 STEREOMAP_SGM_CLONES void path_row_none3(const PathRow& r) { path_row<SumMode::kNone, 3>(r); }
 STEREOMAP_SGM_CLONES void path_row_store3(const PathRow& r) { path_row<SumMode::kStore, 3>(r); }
-STEREOMAP_SGM_CLONES void path_row_add3(const PathRow& r) { path_row<SumMode::kAdd, 3>(r); }
+STEREOMAP_SGM_CLONES void path_row_from3(const PathRow& r) { path_row<SumMode::kAddFrom, 3>(r); }
 STEREOMAP_SGM_CLONES void horizontal_row_add(const PathRow& r, int dir, std::uint16_t* a,
                                              std::uint16_t* b) {
   horizontal_row(r, dir, a, b);
 }
 
 void path_row_any(SumMode mode, int paths, const PathRow& r) {
+  assert(mode != SumMode::kAdd);
   switch (mode) {
     case SumMode::kNone:
       return paths == 3 ? path_row_none3(r) : path_row_none1(r);
     case SumMode::kStore:
       return paths == 3 ? path_row_store3(r) : path_row_store1(r);
     case SumMode::kAdd:
+    case SumMode::kAddFrom:
       break;
   }
-  return paths == 3 ? path_row_add3(r) : path_row_add1(r);
+  return paths == 3 ? path_row_from3(r) : path_row_from1(r);
 }
 
 // The intensities of one row pair with Birchfield and Tomasi's interpolated ranges, for the
@@ -239,11 +253,6 @@ STEREOMAP_SGM_CLONES void right_winners(const std::uint16_t* s, int width, int n
       rl[-d] = better ? static_cast<std::uint16_t>(d) : rl[-d];
     }
   }
-}
-
-STEREOMAP_SGM_CLONES void add_rows(const std::uint16_t* a, const std::uint16_t* b,
-                                   std::uint16_t* out, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<std::uint16_t>(a[i] + b[i]);
 }
 
 STEREOMAP_SGM_CLONES std::uint16_t min_of(const std::uint16_t* s, int begin, int end) {
@@ -394,9 +403,9 @@ template long fill_missing_background<std::uint8_t>(ImageView<std::uint8_t>, int
 template long fill_missing_background<std::uint16_t>(ImageView<std::uint16_t>, int,
                                                      ImageView<std::uint8_t>);
 
-// The buffers of one band: its cost rows (with the overlap rows above and below), the aggregated
-// costs of its own rows (one sum, or two when the downward and upward passes run on two threads)
-// and each pass's path vectors.
+// The buffers of one band: its cost rows (with the overlap rows above and below), the sums that
+// the pass that reaches a row first leaves there for the other, and per pass its path vectors,
+// the row it completes and the winners' scratch.
 struct SemiGlobal::Worker {
   struct Pass {
     // Path vectors of the previous and the current row, W × (n + 2) with the pads, for the
@@ -405,14 +414,19 @@ struct SemiGlobal::Worker {
     std::vector<std::uint16_t> prev_min[3], cur_min[3];
     std::vector<std::uint16_t> row_prev, row_cur;
     std::vector<std::uint16_t> zero;  // a start vector: zeros with pads
+    // The row being completed: the other pass's sum plus this pass's paths, W × n.
+    std::vector<std::uint16_t> row_sum;
+    std::vector<int> level;
+    std::vector<std::uint16_t> right_level;
+    std::vector<std::uint16_t> right_cost;
+    // How far this pass has stored its sums: the downward pass, one past the last row stored
+    // (counting up from the band's top); the upward pass, the last row stored (counting down
+    // from the band's end).
+    std::atomic<int> stored{0};
   };
   std::vector<std::uint8_t> cost;
-  std::vector<std::uint16_t> sum[2];
+  std::vector<std::uint16_t> sum;
   Pass pass[2];
-  std::vector<std::uint16_t> row_sum[2];
-  std::vector<int> level[2];
-  std::vector<std::uint16_t> right_level[2];
-  std::vector<std::uint16_t> right_cost[2];
 };
 
 SemiGlobal::SemiGlobal(int max_disparity, const SemiGlobalOptions& options)
@@ -421,12 +435,12 @@ SemiGlobal::SemiGlobal(int max_disparity, const SemiGlobalOptions& options)
 SemiGlobal::~SemiGlobal() = default;
 
 namespace {
-// Sizes that decide the bands; shared by band_rows, working_bytes and prepare.
+// Sizes that decide the bands; shared by band_rows, working_bytes and compute.
 struct Layout {
-  int n = 0;            // padded levels
-  int concurrent = 1;   // bands in flight at once
-  int halves = 1;       // sums per band: 2 when the two passes run on two threads
-  std::size_t unit = 0; // entries per image row: W × n
+  int n = 0;             // padded levels
+  int concurrent = 1;    // bands in flight at once
+  int per_band = 1;      // threads per band: 2 when its two passes run side by side
+  std::size_t unit = 0;  // entries per image row: W × n
   std::size_t fixed_per_worker = 0;
   std::size_t fixed_shared = 0;
 };
@@ -434,16 +448,15 @@ struct Layout {
 Layout make_layout(int width, int height, int max_disparity, int threads) {
   Layout l;
   l.n = padded_levels(max_disparity);
-  l.halves = threads >= 2 ? 2 : 1;
+  l.per_band = threads >= 2 ? 2 : 1;
   l.concurrent = std::max(1, threads / 2);
   l.unit = static_cast<std::size_t>(width) * static_cast<std::size_t>(l.n);
-  const std::size_t vec = static_cast<std::size_t>(width) * static_cast<std::size_t>(l.n + 2);
-  // Per pass: 3 paths × (prev + cur) vectors and minima; per WTA thread: a row sum and levels.
-  l.fixed_per_worker = static_cast<std::size_t>(l.halves) *
-                       (6 * vec * 2 + 6 * static_cast<std::size_t>(width) * 2 + l.unit * 2 +
-                        static_cast<std::size_t>(width) * 6);
+  const auto w = static_cast<std::size_t>(width);
+  const std::size_t vec = w * static_cast<std::size_t>(l.n + 2);
+  // Per pass: 3 paths × (prev + cur) vectors and minima, the completed row's sum, the winners.
+  l.fixed_per_worker = 2 * (6 * vec * 2 + 6 * w * 2 + l.unit * 2 + w * 8);
   // Census of both images, the fill mark and the output's scratch.
-  l.fixed_shared = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * (16 + 1 + 4);
+  l.fixed_shared = w * static_cast<std::size_t>(height) * (16 + 1 + 4);
   return l;
 }
 }  // namespace
@@ -454,8 +467,8 @@ int SemiGlobal::band_rows(int width, int height) const {
   const std::size_t per_worker =
       budget > l.fixed_shared ? (budget - l.fixed_shared) / static_cast<std::size_t>(l.concurrent)
                               : 0;
-  // A band of h rows: cost for h (+ overlap) rows, one byte an entry; sums, two bytes an entry.
-  const std::size_t per_row = l.unit * (1 + 2 * static_cast<std::size_t>(l.halves));
+  // A band of h rows: cost for h (+ overlap) rows, one byte an entry; one sum, two bytes.
+  const std::size_t per_row = l.unit * 3;
   const std::size_t whole = static_cast<std::size_t>(height) * per_row + l.fixed_per_worker;
   if (whole <= per_worker) return height;
   const std::size_t overlap =
@@ -468,10 +481,8 @@ std::size_t SemiGlobal::working_bytes(int width, int height) const {
   const Layout l = make_layout(width, height, max_disparity_, threads_);
   const int rows = band_rows(width, height);
   const int overlap = rows >= height ? 0 : 2 * options_.band_overlap_rows;
-  const std::size_t per_worker =
-      static_cast<std::size_t>(rows + overlap) * l.unit +
-      static_cast<std::size_t>(l.halves) * static_cast<std::size_t>(rows) * l.unit * 2 +
-      l.fixed_per_worker;
+  const std::size_t per_worker = static_cast<std::size_t>(rows + overlap) * l.unit +
+                                 static_cast<std::size_t>(rows) * l.unit * 2 + l.fixed_per_worker;
   const int bands = (height + rows - 1) / rows;
   return l.fixed_shared + per_worker * static_cast<std::size_t>(std::min(l.concurrent, bands));
 }
@@ -496,6 +507,11 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   const int n = lay.n;
   const std::size_t unit = lay.unit;
   const std::size_t vec_len = static_cast<std::size_t>(n + 2);
+  std::array<std::uint16_t, 256> p2_of_step{};
+  for (int step = 0; step < 256; ++step) {
+    p2_of_step[static_cast<std::size_t>(step)] =
+        static_cast<std::uint16_t>(sgm_jump_penalty(o.p1, o.p2, o.p2_adaptation, step));
+  }
 
   // Census of both images, split over two threads when there are; of the images smoothed
   // first when asked (texture near the Nyquist frequency aliases census at whole disparities).
@@ -517,7 +533,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   const int band_height = (h + band_count - 1) / band_count;
   const int overlap = band_count > 1 ? o.band_overlap_rows : 0;
   const int concurrent = std::min(lay.concurrent, band_count);
-  const int halves = lay.halves;
+  const int per_band = lay.per_band;
   while (static_cast<int>(workers_.size()) < concurrent) {
     workers_.push_back(std::make_unique<Worker>());
   }
@@ -526,14 +542,42 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   auto ensure = [](auto& v, std::size_t size) {
     if (v.size() < size) v.resize(size);
   };
+  struct Band {
+    int y0, y1;  // the band's own rows
+    int ys, ye;  // with the overlap rows where its vertical paths start
+    int mid;     // the downward pass completes rows [mid, y1), the upward one [y0, mid)
+  };
+
+  // Winner takes all over one row's aggregated costs `s`, with the uniqueness, sub-pixel and
+  // left–right steps.
+  auto select_row = [&](Worker::Pass& ps, int y, const std::uint16_t* s) {
+    std::uint16_t* o_row = out.row(y);
+    for (int x = 0; x < w; ++x) {
+      o_row[x] = select_disparity(s + static_cast<std::size_t>(x) * n,
+                                  std::min(max_disparity_, x), o, &ps.level[x]);
+    }
+    if (o.lr_max_diff < 0) return;
+    right_winners(s, w, n, max_disparity_, ps.right_cost.data(), ps.right_level.data());
+    for (int x = 0; x < w; ++x) {
+      if (o_row[x] == 0) continue;
+      const int d = ps.level[x];
+      if (std::abs(ps.right_level[x - d] - d) > o.lr_max_diff) o_row[x] = 0;
+    }
+  };
 
   // One pass over a band's rows: downward (dir = +1: paths from above and from the left) or
   // upward (dir = −1: paths from below and from the right). Vertical and diagonal paths start
   // `overlap` rows outside the band, so that they arrive with some history; only the band's own
-  // rows are summed.
-  auto run_pass = [&](Worker& wk, int dir, int y0, int y1, int ys, int ye, std::uint16_t* sum,
-                      bool first_into_sum) {
+  // rows are summed. Of each band row, the pass that reaches it first stores its four paths'
+  // sum; the other adds its own four to that sum in a row buffer and picks the row's winners
+  // while the row is still in the cache, so the whole sum is written once and read once. The
+  // downward pass stores rows [y0, mid) and completes [mid, y1), the upward pass the other way
+  // round; a pass waits before a row it completes until the other has stored it. On two threads
+  // the passes run side by side (mid halfway: each stores while the other reaches the rows it
+  // completes), on one the downward pass runs first with mid = y1.
+  auto run_pass = [&](Worker& wk, int dir, const Band& band) {
     Worker::Pass& ps = wk.pass[dir > 0 ? 0 : 1];
+    const Worker::Pass& other = wk.pass[dir > 0 ? 1 : 0];
     const std::size_t vsize = static_cast<std::size_t>(w) * vec_len;
     for (int k = 0; k < path_count; ++k) {
       ensure(ps.prev[k], vsize);
@@ -543,6 +587,10 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     }
     ensure(ps.row_prev, vec_len);
     ensure(ps.row_cur, vec_len);
+    ensure(ps.row_sum, unit);
+    ensure(ps.level, static_cast<std::size_t>(w));
+    ensure(ps.right_level, static_cast<std::size_t>(w));
+    ensure(ps.right_cost, static_cast<std::size_t>(w));
     if (ps.zero.size() != vec_len) {
       ps.zero.assign(vec_len, 0);
       ps.zero.front() = kPad;
@@ -562,19 +610,24 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     const std::uint16_t* zero = ps.zero.data() + 1;
     // Predecessor column offsets of the vertical path and the two diagonals.
     const int dx_of[3] = {0, -1, 1};
-    const int start = dir > 0 ? ys : ye - 1;
-    const int stop = dir > 0 ? y1 : y0 - 1;
-    const int cost_y0 = ys;
+    const int start = dir > 0 ? band.ys : band.ye - 1;
+    const int stop = dir > 0 ? band.y1 : band.y0 - 1;
     for (int y = start; y != stop; y += dir) {
-      const bool in_band = y >= y0 && y < y1;
+      const bool in_band = y >= band.y0 && y < band.y1;
+      const bool completes = in_band && (dir > 0 ? y >= band.mid : y < band.mid);
       const bool path_start = y == start;
-      const std::uint8_t* c_row =
-          wk.cost.data() + static_cast<std::size_t>(y - cost_y0) * unit;
-      const std::uint8_t* img = left.row(y);
-      const std::uint8_t* img_prev = path_start ? img : left.row(y - dir);
-      std::uint16_t* s_row = in_band ? sum + static_cast<std::size_t>(y - y0) * unit : nullptr;
+      std::uint16_t* stored =
+          in_band ? wk.sum.data() + static_cast<std::size_t>(y - band.y0) * unit : nullptr;
+      if (completes) {
+        // Until the other pass has stored row y.
+        int seen = other.stored.load(std::memory_order_acquire);
+        while (dir > 0 ? seen > y : seen <= y) {
+          other.stored.wait(seen, std::memory_order_acquire);
+          seen = other.stored.load(std::memory_order_acquire);
+        }
+      }
       PathRow pr{};
-      pr.cost = c_row;
+      pr.cost = wk.cost.data() + static_cast<std::size_t>(y - band.ys) * unit;
       for (int k = 0; k < path_count; ++k) {
         pr.dx[k] = dir > 0 ? dx_of[k] : -dx_of[k];
         pr.prev[k] = ps.prev[k].data();
@@ -582,87 +635,59 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
         pr.cur[k] = ps.cur[k].data();
         pr.cur_min[k] = ps.cur_min[k].data();
       }
-      pr.sum = s_row;
+      pr.sum = completes ? ps.row_sum.data() : stored;
+      pr.base = stored;
       pr.zero = zero;
-      pr.img = img;
-      pr.img_prev = path_start ? nullptr : img_prev;
+      pr.img = left.row(y);
+      pr.img_prev = path_start ? nullptr : left.row(y - dir);
       pr.width = w;
       pr.n = n;
       pr.stride = static_cast<int>(vec_len);
       pr.p1 = o.p1;
-      pr.p2 = o.p2;
-      pr.adaptation = o.p2_adaptation;
-      path_row_any(!in_band ? SumMode::kNone : (first_into_sum ? SumMode::kStore : SumMode::kAdd),
+      pr.p2_of_step = p2_of_step.data();
+      path_row_any(!in_band ? SumMode::kNone : (completes ? SumMode::kAddFrom : SumMode::kStore),
                    path_count, pr);
       for (int k = 0; k < path_count; ++k) {
         std::swap(ps.prev[k], ps.cur[k]);
         std::swap(ps.prev_min[k], ps.cur_min[k]);
       }
-      if (in_band) horizontal_row_add(pr, dir, ps.row_prev.data(), ps.row_cur.data());
-    }
-  };
-
-  // Winner takes all over rows [r0, r1) of a band, with the uniqueness, sub-pixel and
-  // left–right steps.
-  auto select_rows = [&](Worker& wk, int half, int y0, int r0, int r1) {
-    auto& row_sum = wk.row_sum[half];
-    auto& level = wk.level[half];
-    auto& right_level = wk.right_level[half];
-    auto& right_cost = wk.right_cost[half];
-    ensure(right_cost, static_cast<std::size_t>(w));
-    if (halves == 2) ensure(row_sum, unit);
-    ensure(level, static_cast<std::size_t>(w));
-    ensure(right_level, static_cast<std::size_t>(w));
-    for (int y = r0; y < r1; ++y) {
-      const std::size_t offset = static_cast<std::size_t>(y - y0) * unit;
-      const std::uint16_t* s = wk.sum[0].data() + offset;
-      if (halves == 2) {
-        add_rows(s, wk.sum[1].data() + offset, row_sum.data(), unit);
-        s = row_sum.data();
-      }
-      std::uint16_t* o_row = out.row(y);
-      for (int x = 0; x < w; ++x) {
-        o_row[x] = select_disparity(s + static_cast<std::size_t>(x) * n,
-                                    std::min(max_disparity_, x), o, &level[x]);
-      }
-      if (o.lr_max_diff < 0) continue;
-      right_winners(s, w, n, max_disparity_, right_cost.data(), right_level.data());
-      for (int x = 0; x < w; ++x) {
-        if (o_row[x] == 0) continue;
-        const int d = level[x];
-        if (std::abs(right_level[x - d] - d) > o.lr_max_diff) o_row[x] = 0;
+      if (!in_band) continue;
+      horizontal_row_add(pr, dir, ps.row_prev.data(), ps.row_cur.data());
+      if (completes) {
+        select_row(ps, y, ps.row_sum.data());
+      } else {
+        ps.stored.store(dir > 0 ? y + 1 : y, std::memory_order_release);
+        ps.stored.notify_all();
       }
     }
   };
 
   auto run_band_group = [&](int first_band) {
     const int group = std::min(concurrent, band_count - first_band);
-    struct Band {
-      int y0, y1, ys, ye;
-    };
     std::vector<Band> bands;
     for (int b = 0; b < group; ++b) {
-      Band band;
+      Band band{};
       band.y0 = (first_band + b) * band_height;
       band.y1 = std::min(h, band.y0 + band_height);
       band.ys = std::max(0, band.y0 - overlap);
       band.ye = std::min(h, band.y1 + overlap);
+      band.mid = per_band == 2 ? (band.y0 + band.y1) / 2 : band.y1;
       bands.push_back(band);
       Worker& wk = *workers_[static_cast<std::size_t>(b)];
       ensure(wk.cost, static_cast<std::size_t>(band.ye - band.ys) * unit);
-      for (int k = 0; k < halves; ++k) {
-        ensure(wk.sum[k], static_cast<std::size_t>(band.y1 - band.y0) * unit);
-      }
+      ensure(wk.sum, static_cast<std::size_t>(band.y1 - band.y0) * unit);
+      wk.pass[0].stored.store(band.y0);
+      wk.pass[1].stored.store(band.y1);
     }
-    // Tasks: per band, its `halves` threads.
-    const int tasks = group * halves;
+    // Tasks: per band, its `per_band` threads.
+    const int tasks = group * per_band;
     run_parallel(tasks, [&](int t) {
-      const Band& band = bands[static_cast<std::size_t>(t / halves)];
-      const int half = t % halves;
+      const Band& band = bands[static_cast<std::size_t>(t / per_band)];
+      const int part = t % per_band;
       const int span = band.ye - band.ys;
-      const int r0 = band.ys + span * half / halves;
-      const int r1 = band.ys + span * (half + 1) / halves;
-      Worker& wk = *workers_[static_cast<std::size_t>(t / halves)];
+      const int r0 = band.ys + span * part / per_band;
+      const int r1 = band.ys + span * (part + 1) / per_band;
+      Worker& wk = *workers_[static_cast<std::size_t>(t / per_band)];
       // Left lo, hi; right lo, hi; the right row and its lo, hi reversed.
       std::vector<std::uint8_t> scratch(static_cast<std::size_t>(7 * w));
       std::uint8_t* left_lo = scratch.data();
@@ -692,24 +717,14 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       }
     });
     run_parallel(tasks, [&](int t) {
-      const Band& band = bands[static_cast<std::size_t>(t / halves)];
-      Worker& wk = *workers_[static_cast<std::size_t>(t / halves)];
-      if (halves == 1) {
-        run_pass(wk, +1, band.y0, band.y1, band.ys, band.ye, wk.sum[0].data(), true);
-        run_pass(wk, -1, band.y0, band.y1, band.ys, band.ye, wk.sum[0].data(), false);
-      } else if (t % 2 == 0) {
-        run_pass(wk, +1, band.y0, band.y1, band.ys, band.ye, wk.sum[0].data(), true);
+      const Band& band = bands[static_cast<std::size_t>(t / per_band)];
+      Worker& wk = *workers_[static_cast<std::size_t>(t / per_band)];
+      if (per_band == 1) {
+        run_pass(wk, +1, band);
+        run_pass(wk, -1, band);
       } else {
-        run_pass(wk, -1, band.y0, band.y1, band.ys, band.ye, wk.sum[1].data(), true);
+        run_pass(wk, t % 2 == 0 ? +1 : -1, band);
       }
-    });
-    run_parallel(tasks, [&](int t) {
-      const Band& band = bands[static_cast<std::size_t>(t / halves)];
-      const int half = t % halves;
-      const int span = band.y1 - band.y0;
-      Worker& wk = *workers_[static_cast<std::size_t>(t / halves)];
-      select_rows(wk, half, band.y0, band.y0 + span * half / halves,
-                  band.y0 + span * (half + 1) / halves);
     });
   };
   for (int b = 0; b < band_count; b += concurrent) run_band_group(b);

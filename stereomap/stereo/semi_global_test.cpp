@@ -201,8 +201,9 @@ TEST(SemiGlobalBands, EachBandEqualsTheReferenceWithPathsStartingAtItsOverlap) {
   const int d = 60;
   Gray l, r;
   shifted_pair(w, h, 9.3, 4, l, r, 3.0);
-  // One thread; four: two bands at once, each with its two passes on two threads.
-  for (int threads : {1, 4}) {
+  // One thread; two: the band's two passes side by side, each completing half of its rows;
+  // four: two bands at once, each with its two passes on two threads.
+  for (int threads : {1, 2, 4}) {
     SemiGlobalOptions o = raw_options();
     o.threads = threads;
     o.memory_mib = 4;
