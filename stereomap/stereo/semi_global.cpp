@@ -15,6 +15,10 @@
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/stereo/birchfield_tomasi.h"
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 namespace stereomap::stereo {
 namespace {
 
@@ -32,44 +36,28 @@ int padded_levels(int max_disparity) { return (max_disparity + 1 + 15) / 16 * 16
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && \
     !defined(STEREOMAP_NO_TARGET_CLONES)
+#define STEREOMAP_SGM_X86 1
 #define STEREOMAP_SGM_CLONES __attribute__((target_clones("avx2", "default")))
 #define STEREOMAP_SGM_POPCNT_CLONES __attribute__((target_clones("popcnt", "default")))
+#define STEREOMAP_SGM_AVX2 __attribute__((target("avx2")))
+#define STEREOMAP_SGM_AVX512 \
+  __attribute__((target("avx2,avx512f,avx512bw,avx512vl,avx512vpopcntdq")))
+#if defined(__clang__)
+#define STEREOMAP_SGM_AVX2_KERNELS 0  // they use GCC's target pragma
 #else
+#define STEREOMAP_SGM_AVX2_KERNELS 1
+#endif
+#else
+#define STEREOMAP_SGM_X86 0
+#define STEREOMAP_SGM_AVX2_KERNELS 0
 #define STEREOMAP_SGM_CLONES
 #define STEREOMAP_SGM_POPCNT_CLONES
 #endif
 
-// What a path step does with its vector besides keeping it for the next step: nothing (a row
-// outside the band), store it as a pixel's first path, add it to the pixel's sum, or store it
-// added to a sum that the other pass left (`base`) as the first path of a row that this pass
-// completes.
-enum class SumMode { kNone, kStore, kAdd, kAddFrom };
-
-// One step of one path (eq. 13 above) for all n levels of a pixel; `prev` points at level 0 of
-// the predecessor's vector, whose entries −1 and n are kPad. Writes the pixel's vector to `cur`,
-// stores or adds it to `sum` (see SumMode) and returns its minimum.
-template <SumMode kSum>
-[[gnu::always_inline]] inline std::uint16_t path_step(const std::uint8_t* c,
-                                                      const std::uint16_t* prev,
-                                                      std::uint16_t prev_min, std::uint16_t p1,
-                                                      std::uint16_t p2, std::uint16_t* cur,
-                                                      std::uint16_t* sum, const std::uint16_t* base,
-                                                      int n) {
-  const auto jump = static_cast<std::uint16_t>(prev_min + p2);
-  std::uint16_t lowest = kPad;
-  for (int d = 0; d < n; ++d) {
-    const auto step =
-        static_cast<std::uint16_t>(std::min(prev[d - 1], prev[d + 1]) + p1);
-    const std::uint16_t best = std::min(std::min(prev[d], jump), step);
-    const auto v = static_cast<std::uint16_t>(c[d] + best - prev_min);
-    cur[d] = v;
-    if constexpr (kSum == SumMode::kStore) sum[d] = v;
-    if constexpr (kSum == SumMode::kAdd) sum[d] = static_cast<std::uint16_t>(sum[d] + v);
-    if constexpr (kSum == SumMode::kAddFrom) sum[d] = static_cast<std::uint16_t>(base[d] + v);
-    lowest = std::min(lowest, v);
-  }
-  return lowest;
-}
+// What a pixel's path step does with the sum of its paths: nothing (a row outside the band),
+// store it (the pass that reaches the row first), or store it added to the sum that the other
+// pass left there (`base`: the pass that completes the row).
+enum class SumMode { kNone, kStore, kAddFrom };
 
 // What a row of the vertical and diagonal paths needs: the row's costs, for each path the
 // predecessor row's vectors (each of `stride` = n + 2 entries, level 0 at offset 1) and minima,
@@ -89,86 +77,146 @@ struct PathRow {
   int width, n, stride;
   int p1;
   const std::uint16_t* p2_of_step;  // sgm_jump_penalty for each intensity step 0..255
+  int dir;                          // the horizontal path's direction: +1 rightwards, −1 leftwards
+  std::uint16_t* horizontal[2];     // its two vectors of `stride` entries, pads set
 };
 
-// One row of kPaths vertical or diagonal paths: every pixel's predecessor is in the previous row,
-// so the pixels of the row are independent; a pixel whose predecessor is outside starts the
-// path. The paths of one pixel are done together, so that its sum vector is written once and
-// stays in the first-level cache in between.
-template <SumMode kSum, int kPaths>
-[[gnu::always_inline]] inline void path_row(const PathRow& r) {
-  const auto p1 = static_cast<std::uint16_t>(r.p1);
-  for (int x = 0; x < r.width; ++x) {
-    const std::ptrdiff_t at = static_cast<std::ptrdiff_t>(x) * r.n;
-    const std::uint8_t* c = r.cost + at;
-    std::uint16_t* s = kSum == SumMode::kNone ? nullptr : r.sum + at;
-    const std::uint16_t* b = kSum == SumMode::kAddFrom ? r.base + at : nullptr;
-    for (int k = 0; k < kPaths; ++k) {
-      const int xp = x + r.dx[k];
-      const bool fresh = r.img_prev == nullptr || xp < 0 || xp >= r.width;
-      const std::uint16_t* pv =
-          fresh ? r.zero : r.prev[k] + static_cast<std::ptrdiff_t>(xp) * r.stride + 1;
-      const std::uint16_t pmin = fresh ? std::uint16_t{0} : r.prev_min[k][xp];
-      const int step = fresh ? 0 : std::abs(static_cast<int>(r.img[x]) - r.img_prev[xp]);
-      const std::uint16_t p2 = r.p2_of_step[step];
-      std::uint16_t* out = r.cur[k] + static_cast<std::ptrdiff_t>(x) * r.stride + 1;
-      std::uint16_t& m = r.cur_min[k][x];
-      if constexpr (kSum == SumMode::kNone) {
-        m = path_step<SumMode::kNone>(c, pv, pmin, p1, p2, out, s, b, r.n);
-      } else if (k == 0) {
-        m = path_step<kSum>(c, pv, pmin, p1, p2, out, s, b, r.n);
-      } else {
-        m = path_step<SumMode::kAdd>(c, pv, pmin, p1, p2, out, s, b, r.n);
-      }
+// One path of a pixel's step: the predecessor's vector (level 0; entries −1 and n are kPad) and
+// minimum, the jump penalty, and where the pixel's vector goes.
+struct PathInput {
+  const std::uint16_t* prev;
+  std::uint16_t prev_min;
+  std::uint16_t p2;
+  std::uint16_t* cur;
+};
+
+// The row loops (semi_global_paths.inc) are compiled twice, once per path step: the portable
+// loop, and under `#pragma GCC target("avx2")` the AVX2 one. Each namespace defines path_step and
+// includes the loops, so that there is one copy of them and everything inlines within a target.
+namespace portable {
+
+// One step of K paths (eq. 13 above) for all n levels of a pixel: writes each path's vector,
+// its minimum to mins[k], and stores or adds the paths' sum to `sum` (see SumMode). The sums are
+// modulo 2^16 like the paths (they never wrap: see kPad), so the order of adding is free.
+template <SumMode kSum, int K>
+[[gnu::always_inline]] inline void path_steps(const std::uint8_t* c, const PathInput* in,
+                                              std::uint16_t p1, std::uint16_t* sum,
+                                              const std::uint16_t* base, int n,
+                                              std::uint16_t* mins) {
+  std::uint16_t jump[K];
+  for (int k = 0; k < K; ++k) {
+    jump[k] = static_cast<std::uint16_t>(in[k].prev_min + in[k].p2);
+    mins[k] = kPad;
+  }
+  for (int d = 0; d < n; ++d) {
+    std::uint16_t total = 0;
+    for (int k = 0; k < K; ++k) {
+      const std::uint16_t* prev = in[k].prev;
+      const auto slope = static_cast<std::uint16_t>(std::min(prev[d - 1], prev[d + 1]) + p1);
+      const std::uint16_t best = std::min(std::min(prev[d], jump[k]), slope);
+      const auto v = static_cast<std::uint16_t>(c[d] + best - in[k].prev_min);
+      in[k].cur[d] = v;
+      mins[k] = std::min(mins[k], v);
+      total = static_cast<std::uint16_t>(total + v);
+    }
+    if constexpr (kSum == SumMode::kStore) sum[d] = total;
+    if constexpr (kSum == SumMode::kAddFrom) sum[d] = static_cast<std::uint16_t>(base[d] + total);
+  }
+}
+
+#include "stereomap/stereo/semi_global_paths.inc"
+
+}  // namespace portable
+
+#if STEREOMAP_SGM_AVX2_KERNELS
+#pragma GCC push_options
+#pragma GCC target("avx2")
+namespace avx2 {
+
+// path_steps with AVX2 intrinsics, 16 levels a vector (n is a multiple of 16): the same
+// arithmetic on the same 16-bit wrap-around values, so the same vectors, minima and sums. Unlike
+// the compiler's version it needs no run-time alias checks, and reduces each minimum with one
+// PHMINPOSUW.
+[[gnu::always_inline]] inline __m256i load(const std::uint16_t* q) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q));
+}
+
+template <SumMode kSum, int K>
+[[gnu::always_inline]] inline void path_steps(const std::uint8_t* c, const PathInput* in,
+                                              std::uint16_t p1, std::uint16_t* sum,
+                                              const std::uint16_t* base, int n,
+                                              std::uint16_t* mins) {
+  const __m256i vp1 = _mm256_set1_epi16(static_cast<short>(p1));
+  __m256i vmin[K], vjump[K], lowest[K];
+  for (int k = 0; k < K; ++k) {
+    vmin[k] = _mm256_set1_epi16(static_cast<short>(in[k].prev_min));
+    vjump[k] = _mm256_set1_epi16(static_cast<short>(in[k].prev_min + in[k].p2));
+    lowest[k] = _mm256_set1_epi16(static_cast<short>(kPad));
+  }
+  for (int d = 0; d < n; d += 16) {
+    const __m256i cost =
+        _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(c + d)));
+    __m256i total = _mm256_setzero_si256();
+    for (int k = 0; k < K; ++k) {
+      const std::uint16_t* prev = in[k].prev + d;
+      const __m256i slope = _mm256_add_epi16(_mm256_min_epu16(load(prev - 1), load(prev + 1)), vp1);
+      const __m256i best = _mm256_min_epu16(_mm256_min_epu16(load(prev), vjump[k]), slope);
+      const __m256i v = _mm256_sub_epi16(_mm256_add_epi16(cost, best), vmin[k]);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(in[k].cur + d), v);
+      lowest[k] = _mm256_min_epu16(lowest[k], v);
+      total = _mm256_add_epi16(total, v);
+    }
+    auto* out = reinterpret_cast<__m256i*>(sum + d);
+    if constexpr (kSum == SumMode::kStore) _mm256_storeu_si256(out, total);
+    if constexpr (kSum == SumMode::kAddFrom) {
+      _mm256_storeu_si256(out, _mm256_add_epi16(load(base + d), total));
     }
   }
-}
-
-// One row's horizontal path, left to right (dir = +1) or right to left (−1), added to the sum;
-// `a` and `b` are two vectors of `stride` entries with their pads set.
-[[gnu::always_inline]] inline void horizontal_row(const PathRow& r, int dir, std::uint16_t* a,
-                                                  std::uint16_t* b) {
-  const auto p1 = static_cast<std::uint16_t>(r.p1);
-  const int xs = dir > 0 ? 0 : r.width - 1;
-  const int xe = dir > 0 ? r.width : -1;
-  const std::uint16_t* pv = r.zero;
-  std::uint16_t pmin = 0;
-  std::uint16_t* cur = a + 1;
-  std::uint16_t* other = b + 1;
-  for (int x = xs; x != xe; x += dir) {
-    const int step = x == xs ? 0 : std::abs(static_cast<int>(r.img[x]) - r.img[x - dir]);
-    const std::uint16_t p2 = r.p2_of_step[step];
-    pmin = path_step<SumMode::kAdd>(r.cost + static_cast<std::ptrdiff_t>(x) * r.n, pv, pmin, p1,
-                                    p2, cur, r.sum + static_cast<std::ptrdiff_t>(x) * r.n,
-                                    nullptr, r.n);
-    pv = cur;
-    std::swap(cur, other);
+  for (int k = 0; k < K; ++k) {
+    const __m128i half =
+        _mm_min_epu16(_mm256_castsi256_si128(lowest[k]), _mm256_extracti128_si256(lowest[k], 1));
+    mins[k] = static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(half)) & 0xffff);
   }
 }
 
-STEREOMAP_SGM_CLONES void path_row_none1(const PathRow& r) { path_row<SumMode::kNone, 1>(r); }
-STEREOMAP_SGM_CLONES void path_row_store1(const PathRow& r) { path_row<SumMode::kStore, 1>(r); }
-STEREOMAP_SGM_CLONES void path_row_from1(const PathRow& r) { path_row<SumMode::kAddFrom, 1>(r); }
-STEREOMAP_SGM_CLONES void path_row_none3(const PathRow& r) { path_row<SumMode::kNone, 3>(r); }
-STEREOMAP_SGM_CLONES void path_row_store3(const PathRow& r) { path_row<SumMode::kStore, 3>(r); }
-STEREOMAP_SGM_CLONES void path_row_from3(const PathRow& r) { path_row<SumMode::kAddFrom, 3>(r); }
-STEREOMAP_SGM_CLONES void horizontal_row_add(const PathRow& r, int dir, std::uint16_t* a,
-                                             std::uint16_t* b) {
-  horizontal_row(r, dir, a, b);
-}
+#include "stereomap/stereo/semi_global_paths.inc"
 
-void path_row_any(SumMode mode, int paths, const PathRow& r) {
-  assert(mode != SumMode::kAdd);
-  switch (mode) {
-    case SumMode::kNone:
-      return paths == 3 ? path_row_none3(r) : path_row_none1(r);
-    case SumMode::kStore:
-      return paths == 3 ? path_row_store3(r) : path_row_store1(r);
-    case SumMode::kAdd:
-    case SumMode::kAddFrom:
-      break;
+}  // namespace avx2
+#pragma GCC pop_options
+#endif
+
+// The row functions, each instantiation once: portable (cloned for AVX2 so that the compiler
+// vectorises it there too) and with the AVX2 steps. Rows outside the band step their vertical
+// and diagonal paths only; band rows add the horizontal path and store or complete the sum.
+#define STEREOMAP_SGM_ROWS(attr, ns, suffix)                                                     \
+  attr void rows_none1##suffix(const PathRow& r) { ns::path_row<SumMode::kNone, 1, false>(r); }  \
+  attr void rows_store1##suffix(const PathRow& r) { ns::path_row<SumMode::kStore, 1, true>(r); } \
+  attr void rows_from1##suffix(const PathRow& r) { ns::path_row<SumMode::kAddFrom, 1, true>(r); } \
+  attr void rows_none3##suffix(const PathRow& r) { ns::path_row<SumMode::kNone, 3, false>(r); }  \
+  attr void rows_store3##suffix(const PathRow& r) { ns::path_row<SumMode::kStore, 3, true>(r); } \
+  attr void rows_from3##suffix(const PathRow& r) { ns::path_row<SumMode::kAddFrom, 3, true>(r); }
+STEREOMAP_SGM_ROWS(STEREOMAP_SGM_CLONES, portable, )
+#if STEREOMAP_SGM_AVX2_KERNELS
+STEREOMAP_SGM_ROWS(STEREOMAP_SGM_AVX2, avx2, _avx2)
+#endif
+#undef STEREOMAP_SGM_ROWS
+
+// One row of a pass: `mode` kNone outside the band (vertical and diagonal paths only), else
+// with the horizontal path too.
+void path_row_any(SumMode mode, int paths, const PathRow& r, bool use_avx2) {
+  const bool three = paths == 3;
+#if STEREOMAP_SGM_AVX2_KERNELS
+  if (use_avx2) {
+    if (mode == SumMode::kNone) return three ? rows_none3_avx2(r) : rows_none1_avx2(r);
+    if (mode == SumMode::kStore) return three ? rows_store3_avx2(r) : rows_store1_avx2(r);
+    return three ? rows_from3_avx2(r) : rows_from1_avx2(r);
   }
-  return paths == 3 ? path_row_from3(r) : path_row_from1(r);
+#else
+  (void)use_avx2;
+#endif
+  if (mode == SumMode::kNone) return three ? rows_none3(r) : rows_none1(r);
+  if (mode == SumMode::kStore) return three ? rows_store3(r) : rows_store1(r);
+  return three ? rows_from3(r) : rows_from1(r);
 }
 
 // The intensities of one row pair with Birchfield and Tomasi's interpolated ranges, for the
@@ -207,6 +255,35 @@ STEREOMAP_SGM_POPCNT_CLONES void census_cost_row(const std::uint64_t* cl, const 
   }
 }
 
+#if STEREOMAP_SGM_X86
+// census_cost_row with AVX-512 VPOPCNTDQ, 16 levels a step, from the right row's census stored
+// reversed and padded (right_rev[W − 1 − k] = census_R(k), n entries more after it), so that the
+// search over d reads forwards: right pixel x − d sits at W − 1 − x + d.
+STEREOMAP_SGM_AVX512 void census_cost_row_avx512(const std::uint64_t* cl,
+                                                  const std::uint64_t* right_rev, int width,
+                                                  int max_disparity, int n, std::uint8_t* out) {
+  const __m128i invalid = _mm_set1_epi8(static_cast<char>(kSgmInvalidCost));
+  const __m128i lanes = _mm_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  for (int x = 0; x < width; ++x) {
+    std::uint8_t* c = out + static_cast<std::ptrdiff_t>(x) * n;
+    const std::uint64_t* r = right_rev + (width - 1 - x);
+    const __m512i l = _mm512_set1_epi64(static_cast<long long>(cl[x]));
+    const __m128i top = _mm_set1_epi8(static_cast<char>(std::min(max_disparity, x)));
+    for (int d = 0; d < n; d += 16) {
+      const __m512i a = _mm512_popcnt_epi64(_mm512_xor_si512(l, _mm512_loadu_si512(r + d)));
+      const __m512i b = _mm512_popcnt_epi64(_mm512_xor_si512(l, _mm512_loadu_si512(r + d + 8)));
+      // (The zero-masked form: GCC 12's plain _mm512_cvtepi64_epi8 trips -Wmaybe-uninitialized.)
+      const __m128i v = _mm_unpacklo_epi64(_mm512_maskz_cvtepi64_epi8(0xff, a),
+                                           _mm512_maskz_cvtepi64_epi8(0xff, b));
+      // Levels above min(D, x) (unsigned bytes: n ≤ 256).
+      const __m128i level = _mm_add_epi8(lanes, _mm_set1_epi8(static_cast<char>(d)));
+      const __mmask16 beyond = _mm_cmpgt_epu8_mask(level, top);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(c + d), _mm_mask_mov_epi8(v, beyond, invalid));
+    }
+  }
+}
+#endif
+
 STEREOMAP_SGM_CLONES void add_intensity_row(const IntensityRows& in, int width, int max_disparity,
                                             int n, std::uint8_t* out) {
   const int weight = in.weight;
@@ -230,6 +307,47 @@ STEREOMAP_SGM_CLONES void add_intensity_row(const IntensityRows& in, int width, 
     }
   }
 }
+
+#if STEREOMAP_SGM_AVX2_KERNELS
+// add_intensity_row with AVX2, 16 levels a step, on unsigned bytes: saturating differences give
+// the max(0, ·) of the Birchfield–Tomasi ranges, and min(weight · m, cap) = min(weight ·
+// min(m, q), cap) with q = ⌈cap / weight⌉, where weight · q < cap + weight ≤ 254 fits a byte
+// (validate() bounds both). The reversed right rows are padded by 16 bytes.
+STEREOMAP_SGM_AVX2 void add_intensity_row_avx2(const IntensityRows& in, int width,
+                                               int max_disparity, int n, std::uint8_t* out) {
+  const __m128i lanes = _mm_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m128i q = _mm_set1_epi8(static_cast<char>((in.cap + in.weight - 1) / in.weight));
+  const __m256i weight = _mm256_set1_epi16(static_cast<short>(in.weight));
+  const __m256i cap = _mm256_set1_epi16(static_cast<short>(in.cap));
+  const auto bytes = [](int v) { return _mm_set1_epi8(static_cast<char>(v)); };
+  for (int x = 0; x < width; ++x) {
+    std::uint8_t* c = out + static_cast<std::ptrdiff_t>(x) * n;
+    const int top = std::min(max_disparity, x);
+    const __m128i top_v = bytes(top);
+    const __m128i lv = bytes(in.left[x]);
+    const __m128i llo = bytes(in.left_lo[x]);
+    const __m128i lhi = bytes(in.left_hi[x]);
+    const std::ptrdiff_t base = width - 1 - x;
+    for (int d = 0; d <= top; d += 16) {
+      const auto at = [d, base](const std::uint8_t* row) {
+        return _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + base + d));
+      };
+      const __m128i r = at(in.right_rev);
+      const __m128i a =
+          _mm_max_epu8(_mm_subs_epu8(lv, at(in.right_hi_rev)), _mm_subs_epu8(at(in.right_lo_rev), lv));
+      const __m128i b = _mm_max_epu8(_mm_subs_epu8(r, lhi), _mm_subs_epu8(llo, r));
+      const __m128i m = _mm_min_epu8(_mm_min_epu8(a, b), q);
+      const __m256i t = _mm256_min_epi16(_mm256_mullo_epi16(_mm256_cvtepu8_epi16(m), weight), cap);
+      __m128i term = _mm_packus_epi16(_mm256_castsi256_si128(t), _mm256_extracti128_si256(t, 1));
+      // Only levels d ≤ top (unsigned: max(level, top) == top).
+      const __m128i level = _mm_add_epi8(lanes, bytes(d));
+      term = _mm_and_si128(term, _mm_cmpeq_epi8(_mm_max_epu8(level, top_v), top_v));
+      auto* cv = reinterpret_cast<__m128i*>(c + d);
+      _mm_storeu_si128(cv, _mm_adds_epu8(_mm_loadu_si128(cv), term));
+    }
+  }
+}
+#endif
 
 // The right image's winners from the left image's aggregated costs of one row: right pixel xr
 // sees left pixel xr + d at level d, so its cost for d is s[(xr + d)·n + d]. Walking left pixels
@@ -271,21 +389,90 @@ STEREOMAP_SGM_CLONES std::uint32_t min_key(const std::uint16_t* s, int n) {
   return m;
 }
 
+// The smallest cost of s[0..top] with its lowest level, and, when asked, the second best away
+// from it (|Δd| > 1; 0xffff when there is none) for the uniqueness test.
+struct Winner {
+  std::uint16_t best;
+  int level;
+  std::uint16_t second;
+};
+using FindWinner = Winner (*)(const std::uint16_t* s, int top, bool second);
+
+Winner find_winner(const std::uint16_t* s, int top, bool second) {
+  const std::uint32_t key = min_key(s, top + 1);
+  Winner w{static_cast<std::uint16_t>(key >> 8), static_cast<int>(key & 0xff), 0xffff};
+  if (second) {
+    const int d = w.level;
+    w.second =
+        std::min(min_of(s, 0, std::max(0, d - 1)), min_of(s, std::min(top + 1, d + 2), top + 1));
+  }
+  return w;
+}
+
+#if STEREOMAP_SGM_AVX2_KERNELS
+// find_winner with AVX2, 16 levels a vector: the minimum, the first level that has it, then
+// the minimum with levels d − 1..d + 1 (and those above top) masked out. s has a whole number
+// of vectors past top (n is a multiple of 16).
+STEREOMAP_SGM_AVX2 Winner find_winner_avx2(const std::uint16_t* s, int top, bool second) {
+  const __m256i lanes = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m256i top_v = _mm256_set1_epi16(static_cast<short>(top));
+  const __m256i sixteen = _mm256_set1_epi16(16);
+  const int vectors = (top + 16) / 16;
+  __m256i lowest = _mm256_set1_epi16(-1);
+  __m256i level = lanes;
+  for (int i = 0; i < vectors; ++i) {
+    // Levels above top count as 0xffff.
+    lowest = _mm256_min_epu16(lowest, _mm256_or_si256(avx2::load(s + 16 * i), _mm256_cmpgt_epi16(level, top_v)));
+    level = _mm256_add_epi16(level, sixteen);
+  }
+  const __m128i half =
+      _mm_min_epu16(_mm256_castsi256_si128(lowest), _mm256_extracti128_si256(lowest, 1));
+  const auto best = static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(half)) & 0xffff);
+  const __m256i best_v = _mm256_set1_epi16(static_cast<short>(best));
+  int d = 0;
+  for (int i = 0; i < vectors; ++i) {
+    const auto mask =
+        static_cast<unsigned>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(avx2::load(s + 16 * i), best_v)));
+    if (mask != 0) {
+      d = 16 * i + __builtin_ctz(mask) / 2;
+      break;
+    }
+  }
+  Winner w{best, d, 0xffff};
+  if (!second) return w;
+  const __m256i lo = _mm256_set1_epi16(static_cast<short>(d - 2));
+  const __m256i hi = _mm256_set1_epi16(static_cast<short>(d + 1));
+  __m256i rest = _mm256_set1_epi16(-1);
+  level = lanes;
+  for (int i = 0; i < vectors; ++i) {
+    const __m256i near = _mm256_andnot_si256(_mm256_cmpgt_epi16(level, hi),
+                                             _mm256_cmpgt_epi16(level, lo));
+    const __m256i out = _mm256_or_si256(near, _mm256_cmpgt_epi16(level, top_v));
+    rest = _mm256_min_epu16(rest, _mm256_or_si256(avx2::load(s + 16 * i), out));
+    level = _mm256_add_epi16(level, sixteen);
+  }
+  const __m128i rest_half =
+      _mm_min_epu16(_mm256_castsi256_si128(rest), _mm256_extracti128_si256(rest, 1));
+  w.second = static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(rest_half)) & 0xffff);
+  return w;
+}
+#endif
+
 // The winner of one pixel's aggregated costs s[0..top]: the smallest cost (the lowest level of
 // a tie) unless it is at the search's end, its second best away from it (|Δd| > 1) for the
-// uniqueness test, and the parabola's vertex for sub-pixel refinement. Returns disparity × 16, or 0 for no estimate.
+// uniqueness test, and the parabola's vertex for sub-pixel refinement. Returns disparity × 16,
+// or 0 for no estimate.
 std::uint16_t select_disparity(const std::uint16_t* s, int top, const SemiGlobalOptions& o,
-                               int* level) {
-  const std::uint32_t key = min_key(s, top + 1);
-  const auto best = static_cast<std::uint16_t>(key >> 8);
-  const int d = static_cast<int>(key & 0xff);
+                               FindWinner find, int* level) {
+  const Winner w = find(s, top, o.uniqueness_ratio > 0);
+  const std::uint16_t best = w.best;
+  const int d = w.level;
   *level = d;
   // A winner at the end of the search (D, or x near the left edge where the search is cut
   // short) may be a minimum that lies beyond it: no estimate, rather than a wrong one.
   if (d == top) return 0;
   if (o.uniqueness_ratio > 0) {
-    const std::uint16_t second =
-        std::min(min_of(s, 0, std::max(0, d - 1)), min_of(s, std::min(top + 1, d + 2), top + 1));
+    const std::uint16_t second = w.second;
     if (second != 0xffff &&
         static_cast<long>(second) * (100 - o.uniqueness_ratio) < static_cast<long>(best) * 100) {
       return 0;
@@ -429,8 +616,46 @@ struct SemiGlobal::Worker {
   Pass pass[2];
 };
 
+SgmKernels sgm_supported_kernels() {
+#if STEREOMAP_SGM_X86
+  static const SgmKernels best = [] {
+    __builtin_cpu_init();
+    if (!STEREOMAP_SGM_AVX2_KERNELS || !__builtin_cpu_supports("avx2")) {
+      return SgmKernels::kPortable;
+    }
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+        __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512vpopcntdq")) {
+      return SgmKernels::kAvx512;
+    }
+    return SgmKernels::kAvx2;
+  }();
+  return best;
+#else
+  return SgmKernels::kPortable;
+#endif
+}
+
+std::string_view to_string(SgmKernels kernels) {
+  switch (kernels) {
+    case SgmKernels::kPortable:
+      return "portable";
+    case SgmKernels::kAvx2:
+      return "avx2";
+    case SgmKernels::kAvx512:
+      break;
+  }
+  return "avx512";
+}
+
 SemiGlobal::SemiGlobal(int max_disparity, const SemiGlobalOptions& options)
-    : max_disparity_(max_disparity), options_(options), threads_(resolve_threads(options.threads)) {}
+    : max_disparity_(max_disparity),
+      options_(options),
+      threads_(resolve_threads(options.threads)),
+      kernels_(sgm_supported_kernels()) {}
+
+void SemiGlobal::use_kernels(SgmKernels kernels) {
+  kernels_ = std::min(kernels, sgm_supported_kernels());
+}
 
 SemiGlobal::~SemiGlobal() = default;
 
@@ -534,6 +759,13 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   const int overlap = band_count > 1 ? o.band_overlap_rows : 0;
   const int concurrent = std::min(lay.concurrent, band_count);
   const int per_band = lay.per_band;
+  const bool use_avx2 = kernels_ >= SgmKernels::kAvx2;
+#if STEREOMAP_SGM_AVX2_KERNELS
+  const FindWinner find = use_avx2 ? find_winner_avx2 : find_winner;
+#else
+  const FindWinner find = find_winner;
+#endif
+  const bool avx512 = kernels_ >= SgmKernels::kAvx512;
   while (static_cast<int>(workers_.size()) < concurrent) {
     workers_.push_back(std::make_unique<Worker>());
   }
@@ -554,7 +786,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     std::uint16_t* o_row = out.row(y);
     for (int x = 0; x < w; ++x) {
       o_row[x] = select_disparity(s + static_cast<std::size_t>(x) * n,
-                                  std::min(max_disparity_, x), o, &ps.level[x]);
+                                  std::min(max_disparity_, x), o, find, &ps.level[x]);
     }
     if (o.lr_max_diff < 0) return;
     right_winners(s, w, n, max_disparity_, ps.right_cost.data(), ps.right_level.data());
@@ -645,14 +877,16 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       pr.stride = static_cast<int>(vec_len);
       pr.p1 = o.p1;
       pr.p2_of_step = p2_of_step.data();
+      pr.dir = dir;
+      pr.horizontal[0] = ps.row_prev.data();
+      pr.horizontal[1] = ps.row_cur.data();
       path_row_any(!in_band ? SumMode::kNone : (completes ? SumMode::kAddFrom : SumMode::kStore),
-                   path_count, pr);
+                   path_count, pr, use_avx2);
       for (int k = 0; k < path_count; ++k) {
         std::swap(ps.prev[k], ps.cur[k]);
         std::swap(ps.prev_min[k], ps.cur_min[k]);
       }
       if (!in_band) continue;
-      horizontal_row_add(pr, dir, ps.row_prev.data(), ps.row_cur.data());
       if (completes) {
         select_row(ps, y, ps.row_sum.data());
       } else {
@@ -689,19 +923,32 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       const int r1 = band.ys + span * (part + 1) / per_band;
       Worker& wk = *workers_[static_cast<std::size_t>(t / per_band)];
       // Left lo, hi; right lo, hi; the right row and its lo, hi reversed.
-      std::vector<std::uint8_t> scratch(static_cast<std::size_t>(7 * w));
+      std::vector<std::uint64_t> census_rev(avx512 ? static_cast<std::size_t>(w + n) : 0);
+      // (Each array padded by 16 bytes for the vector loads.)
+      const int pitch = w + 16;
+      std::vector<std::uint8_t> scratch(static_cast<std::size_t>(7 * pitch));
       std::uint8_t* left_lo = scratch.data();
-      std::uint8_t* left_hi = left_lo + w;
-      std::uint8_t* right_lo = left_hi + w;
-      std::uint8_t* right_hi = right_lo + w;
-      std::uint8_t* right_rev = right_hi + w;
-      std::uint8_t* right_lo_rev = right_rev + w;
-      std::uint8_t* right_hi_rev = right_lo_rev + w;
+      std::uint8_t* left_hi = left_lo + pitch;
+      std::uint8_t* right_lo = left_hi + pitch;
+      std::uint8_t* right_hi = right_lo + pitch;
+      std::uint8_t* right_rev = right_hi + pitch;
+      std::uint8_t* right_lo_rev = right_rev + pitch;
+      std::uint8_t* right_hi_rev = right_lo_rev + pitch;
       const IntensityRows in{nullptr,      left_lo,      left_hi,           right_rev,
                              right_lo_rev, right_hi_rev, o.intensity_weight, o.intensity_cap};
       for (int y = r0; y < r1; ++y) {
         std::uint8_t* c = wk.cost.data() + static_cast<std::size_t>(y - band.ys) * unit;
+#if STEREOMAP_SGM_X86
+        if (avx512) {
+          const std::uint64_t* cr = census_right_.row(y);
+          for (int k = 0; k < w; ++k) census_rev[static_cast<std::size_t>(w - 1 - k)] = cr[k];
+          census_cost_row_avx512(census_left_.row(y), census_rev.data(), w, max_disparity_, n, c);
+        } else {
+          census_cost_row(census_left_.row(y), census_right_.row(y), w, max_disparity_, n, c);
+        }
+#else
         census_cost_row(census_left_.row(y), census_right_.row(y), w, max_disparity_, n, c);
+#endif
         if (in.weight == 0) continue;
         const std::uint8_t* r = right.row(y);
         bt_interpolated_range(left.row(y), w, left_lo, left_hi);
@@ -713,6 +960,12 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
         }
         IntensityRows row = in;
         row.left = left.row(y);
+#if STEREOMAP_SGM_AVX2_KERNELS
+        if (use_avx2) {
+          add_intensity_row_avx2(row, w, max_disparity_, n, c);
+          continue;
+        }
+#endif
         add_intensity_row(row, w, max_disparity_, n, c);
       }
     });

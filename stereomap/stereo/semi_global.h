@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <string_view>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -51,6 +52,17 @@ template <typename T>
 long fill_missing_background(ImageView<T> disparity, int max_width,
                              ImageView<std::uint8_t> filled = {});
 
+/// The hand-written vector kernels the matcher may use, from none to all; each level adds to the
+/// one before, and all give the same disparities bit for bit (the tests check it).
+enum class SgmKernels {
+  kPortable,  ///< plain C++ loops, which the compiler vectorises where it can (AVX2 clones)
+  kAvx2,      ///< + the path steps written with AVX2 intrinsics
+  kAvx512,    ///< + the census costs with AVX-512 VPOPCNTDQ (a vector popcount)
+};
+/// The best level this processor runs (kPortable off x86-64).
+SgmKernels sgm_supported_kernels();
+std::string_view to_string(SgmKernels kernels);
+
 /// The semi-global matcher's stages with its scratch memory, sized on the first image and reused
 /// while the size and options stay the same. Inputs are assumed checked (Matcher does that).
 class SemiGlobal {
@@ -64,6 +76,11 @@ class SemiGlobal {
   /// Matches a rectified pair and writes disparity × 16 per pixel (0 = no estimate), with the
   /// sub-pixel, left–right, median, speckle and fill steps that the options ask for.
   void compute(GrayView left, GrayView right, ImageView<std::uint16_t> out);
+
+  /// Uses at most `kernels` (and at most what the processor runs); the default is the best
+  /// supported. For tests and benchmarks: the output does not depend on it.
+  void use_kernels(SgmKernels kernels);
+  [[nodiscard]] SgmKernels kernels() const { return kernels_; }
 
   /// 1 where the last compute() filled a pixel rather than measured it, else 0.
   [[nodiscard]] ConstDisparityView filled() const { return filled_.view(); }
@@ -82,6 +99,7 @@ class SemiGlobal {
   int max_disparity_;
   SemiGlobalOptions options_;
   int threads_ = 1;
+  SgmKernels kernels_;
   int width_ = 0;
   int height_ = 0;
   Image<std::uint64_t> census_left_;

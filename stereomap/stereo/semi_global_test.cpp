@@ -60,10 +60,22 @@ SemiGlobalOptions raw_options() {
   return o;
 }
 
-Sixteenths run_fast(const Gray& l, const Gray& r, int d, const SemiGlobalOptions& o) {
+Sixteenths run_fast(const Gray& l, const Gray& r, int d, const SemiGlobalOptions& o,
+                    SgmKernels kernels = sgm_supported_kernels()) {
   SemiGlobal sgm(d, o);
+  sgm.use_kernels(kernels);
+  EXPECT_EQ(sgm.kernels(), kernels);
   Sixteenths out(l.width(), l.height(), 0xbeef);
   sgm.compute(l.view(), r.view(), out.view());
+  return out;
+}
+
+// Every kernel level this machine runs, from the portable loops up.
+std::vector<SgmKernels> kernel_levels() {
+  std::vector<SgmKernels> out;
+  for (SgmKernels k : {SgmKernels::kPortable, SgmKernels::kAvx2, SgmKernels::kAvx512}) {
+    if (k <= sgm_supported_kernels()) out.push_back(k);
+  }
   return out;
 }
 
@@ -145,10 +157,12 @@ TEST_P(SemiGlobalEqualsReference, OnRandomImagesOfOddSizes) {
     Gray l, r;
     shifted_pair(c.width, c.height, 3.4, seed, l, r, 4.0);
     if (seed == 2) r = random_image(c.width, c.height, 99, 0, 40);
-    const Sixteenths fast = run_fast(l, r, c.max_disparity, o);
     const Sixteenths ref =
         reference::semi_global(l.view(), r.view(), c.max_disparity, o, 0, c.height);
-    EXPECT_EQ(first_difference(fast, ref), "") << "seed " << seed;
+    for (SgmKernels k : kernel_levels()) {
+      const Sixteenths fast = run_fast(l, r, c.max_disparity, o, k);
+      EXPECT_EQ(first_difference(fast, ref), "") << "seed " << seed << ", " << to_string(k);
+    }
   }
 }
 
@@ -190,6 +204,7 @@ INSTANTIATE_TEST_SUITE_P(
                     o.lr_max_diff = 0;
                   }},
         EqualCase{"DisparityNearWidth", 18, 10, 17, [](SemiGlobalOptions&) {}},
+        EqualCase{"LargestDisparity", 270, 9, 255, [](SemiGlobalOptions&) {}},
         EqualCase{"TwoThreads", 39, 21, 13, [](SemiGlobalOptions& o) { o.threads = 2; }},
         EqualCase{"ThreeThreads", 39, 21, 13, [](SemiGlobalOptions& o) { o.threads = 3; }}),
     [](const ::testing::TestParamInfo<EqualCase>& p) { return p.param.name; });
@@ -211,7 +226,8 @@ TEST(SemiGlobalBands, EachBandEqualsTheReferenceWithPathsStartingAtItsOverlap) {
     SemiGlobal sgm(d, o);
     const int rows = sgm.band_rows(w, h);
     ASSERT_LT(rows, h) << "the test needs several bands (threads " << threads << ")";
-    const Sixteenths fast = run_fast(l, r, d, o);
+    const Sixteenths fast = run_fast(l, r, d, o, SgmKernels::kPortable);
+    EXPECT_EQ(first_difference(fast, run_fast(l, r, d, o)), "") << "threads " << threads;
     const int bands = (h + rows - 1) / rows;
     const int band_height = (h + bands - 1) / bands;
     for (int b = 0; b < bands; ++b) {
