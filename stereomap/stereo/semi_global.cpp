@@ -141,6 +141,12 @@ namespace avx2 {
   return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q));
 }
 
+// The smallest of 16 unsigned 16-bit lanes.
+[[gnu::always_inline]] inline std::uint16_t smallest(__m256i x) {
+  const __m128i half = _mm_min_epu16(_mm256_castsi256_si128(x), _mm256_extracti128_si256(x, 1));
+  return static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(half)) & 0xffff);
+}
+
 template <SumMode kSum, int K>
 [[gnu::always_inline]] inline void path_steps(const std::uint8_t* c, const PathInput* in,
                                               std::uint16_t p1, std::uint16_t* sum,
@@ -172,11 +178,7 @@ template <SumMode kSum, int K>
       _mm256_storeu_si256(out, _mm256_add_epi16(load(base + d), total));
     }
   }
-  for (int k = 0; k < K; ++k) {
-    const __m128i half =
-        _mm_min_epu16(_mm256_castsi256_si128(lowest[k]), _mm256_extracti128_si256(lowest[k], 1));
-    mins[k] = static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(half)) & 0xffff);
-  }
+  for (int k = 0; k < K; ++k) mins[k] = smallest(lowest[k]);
 }
 
 #include "stereomap/stereo/semi_global_paths.inc"
@@ -373,6 +375,46 @@ STEREOMAP_SGM_CLONES void right_winners(const std::uint16_t* s, int width, int n
   }
 }
 
+#if STEREOMAP_SGM_AVX2_KERNELS
+// right_winners with AVX2, 16 levels of a left pixel a step: levels d..d + 15 of left pixel x
+// are right pixels x − d − 15..x − d, so the costs are reversed to ascending right pixels and
+// compared with those pixels' best so far (strictly smaller wins, as in the plain loop). Levels
+// above top count as 0xffff and never win. `cost` and `level` have 16 entries of padding before
+// index 0 (the lanes that fall there are beyond top).
+STEREOMAP_SGM_AVX2 void right_winners_avx2(const std::uint16_t* s, int width, int n,
+                                           int max_disparity, std::uint16_t* cost,
+                                           std::uint16_t* level) {
+  for (int x = -16; x < width; ++x) {
+    cost[x] = 0xffff;
+    level[x] = 0;
+  }
+  const __m256i lanes = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  // Reverses the 16 lanes: the 128-bit halves swapped, then the words within each half.
+  const __m256i reverse_words = _mm256_setr_epi8(14, 15, 12, 13, 10, 11, 8, 9, 6, 7, 4, 5, 2, 3,
+                                                 0, 1, 14, 15, 12, 13, 10, 11, 8, 9, 6, 7, 4, 5,
+                                                 2, 3, 0, 1);
+  for (int x = 0; x < width; ++x) {
+    const std::uint16_t* sx = s + static_cast<std::ptrdiff_t>(x) * n;
+    const int top = std::min(max_disparity, x);
+    const __m256i top_v = _mm256_set1_epi16(static_cast<short>(top));
+    for (int d = 0; d <= top; d += 16) {
+      // Lane j: level d + 15 − j, right pixel x − d − 15 + j.
+      const __m256i levels = _mm256_sub_epi16(_mm256_set1_epi16(static_cast<short>(d + 15)), lanes);
+      const __m256i ahead = avx2::load(sx + d);
+      __m256i v = _mm256_shuffle_epi8(_mm256_permute4x64_epi64(ahead, 0x4e), reverse_words);
+      v = _mm256_or_si256(v, _mm256_cmpgt_epi16(levels, top_v));
+      auto* rc = reinterpret_cast<__m256i*>(cost + (x - d - 15));
+      auto* rl = reinterpret_cast<__m256i*>(level + (x - d - 15));
+      const __m256i old = _mm256_loadu_si256(rc);
+      const __m256i lower = _mm256_min_epu16(old, v);
+      const __m256i kept = _mm256_cmpeq_epi16(lower, old);
+      _mm256_storeu_si256(rc, lower);
+      _mm256_storeu_si256(rl, _mm256_blendv_epi8(levels, _mm256_loadu_si256(rl), kept));
+    }
+  }
+}
+#endif
+
 STEREOMAP_SGM_CLONES std::uint16_t min_of(const std::uint16_t* s, int begin, int end) {
   std::uint16_t m = 0xffff;
   for (int d = begin; d < end; ++d) m = std::min(m, s[d]);
@@ -410,50 +452,43 @@ Winner find_winner(const std::uint16_t* s, int top, bool second) {
 }
 
 #if STEREOMAP_SGM_AVX2_KERNELS
-// find_winner with AVX2, 16 levels a vector: the minimum, the first level that has it, then
-// the minimum with levels d − 1..d + 1 (and those above top) masked out. s has a whole number
-// of vectors past top (n is a multiple of 16).
+// find_winner with AVX2 in one pass over 16 levels a vector, without branches. Lane k holds
+// levels k, k + 16, …; per lane it keeps the smallest cost, its first level and the smallest
+// cost of the lane's other levels. The winner is the smallest cost's lowest level; levels d ± 1
+// lie in other lanes than d, so the second best is, over the lanes, the lane's second where the
+// lane's own winner is d − 1, d or d + 1, and its smallest elsewhere. Levels above top count as
+// 0xffff (no real sum is that large). s has a whole number of vectors past top.
 STEREOMAP_SGM_AVX2 Winner find_winner_avx2(const std::uint16_t* s, int top, bool second) {
   const __m256i lanes = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   const __m256i top_v = _mm256_set1_epi16(static_cast<short>(top));
   const __m256i sixteen = _mm256_set1_epi16(16);
   const int vectors = (top + 16) / 16;
-  __m256i lowest = _mm256_set1_epi16(-1);
+  __m256i min1 = _mm256_set1_epi16(-1);
+  __m256i min2 = min1;
+  __m256i first = _mm256_setzero_si256();
   __m256i level = lanes;
   for (int i = 0; i < vectors; ++i) {
-    // Levels above top count as 0xffff.
-    lowest = _mm256_min_epu16(lowest, _mm256_or_si256(avx2::load(s + 16 * i), _mm256_cmpgt_epi16(level, top_v)));
+    const __m256i v =
+        _mm256_or_si256(avx2::load(s + 16 * i), _mm256_cmpgt_epi16(level, top_v));
+    const __m256i lower = _mm256_min_epu16(min1, v);
+    min2 = _mm256_min_epu16(min2, _mm256_max_epu16(min1, v));
+    // Where the minimum stayed, its level stays (the first of a tie is kept).
+    first = _mm256_blendv_epi8(level, first, _mm256_cmpeq_epi16(lower, min1));
+    min1 = lower;
     level = _mm256_add_epi16(level, sixteen);
   }
-  const __m128i half =
-      _mm_min_epu16(_mm256_castsi256_si128(lowest), _mm256_extracti128_si256(lowest, 1));
-  const auto best = static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(half)) & 0xffff);
-  const __m256i best_v = _mm256_set1_epi16(static_cast<short>(best));
-  int d = 0;
-  for (int i = 0; i < vectors; ++i) {
-    const auto mask =
-        static_cast<unsigned>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(avx2::load(s + 16 * i), best_v)));
-    if (mask != 0) {
-      d = 16 * i + __builtin_ctz(mask) / 2;
-      break;
-    }
-  }
+  using avx2::smallest;
+  const std::uint16_t best = smallest(min1);
+  // The lowest level among the lanes that hold the smallest cost.
+  const __m256i holds = _mm256_cmpeq_epi16(min1, _mm256_set1_epi16(static_cast<short>(best)));
+  const int d = smallest(_mm256_or_si256(first, _mm256_xor_si256(holds, _mm256_set1_epi16(-1))));
   Winner w{best, d, 0xffff};
   if (!second) return w;
-  const __m256i lo = _mm256_set1_epi16(static_cast<short>(d - 2));
-  const __m256i hi = _mm256_set1_epi16(static_cast<short>(d + 1));
-  __m256i rest = _mm256_set1_epi16(-1);
-  level = lanes;
-  for (int i = 0; i < vectors; ++i) {
-    const __m256i near = _mm256_andnot_si256(_mm256_cmpgt_epi16(level, hi),
-                                             _mm256_cmpgt_epi16(level, lo));
-    const __m256i out = _mm256_or_si256(near, _mm256_cmpgt_epi16(level, top_v));
-    rest = _mm256_min_epu16(rest, _mm256_or_si256(avx2::load(s + 16 * i), out));
-    level = _mm256_add_epi16(level, sixteen);
-  }
-  const __m128i rest_half =
-      _mm_min_epu16(_mm256_castsi256_si128(rest), _mm256_extracti128_si256(rest, 1));
-  w.second = static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(rest_half)) & 0xffff);
+  const __m256i near = _mm256_or_si256(
+      _mm256_or_si256(_mm256_cmpeq_epi16(first, _mm256_set1_epi16(static_cast<short>(d - 1))),
+                      _mm256_cmpeq_epi16(first, _mm256_set1_epi16(static_cast<short>(d)))),
+      _mm256_cmpeq_epi16(first, _mm256_set1_epi16(static_cast<short>(d + 1))));
+  w.second = smallest(_mm256_blendv_epi8(min1, min2, near));
   return w;
 }
 #endif
@@ -525,8 +560,93 @@ CensusShape census_shape(CensusWindow window) {
   return {9, 7};
 }
 
-void census_transform(GrayView image, CensusWindow window, ImageView<std::uint64_t> out) {
+#if STEREOMAP_SGM_AVX2_KERNELS
+namespace {
+// census_transform with AVX2, 32 pixels a step. Each comparison gives a byte mask for 32 pixels
+// at once (unsigned p < centre as signed compares of the values with the top bit flipped); its
+// bit is ORed into one of 8 byte planes (bits 8j..8j+7 in plane j), and the planes are then
+// transposed into the pixels' 64-bit words. Rows repeat their border pixels as in the plain
+// version; the padded rows are 32 bytes longer for the last step's loads.
+STEREOMAP_SGM_AVX2 void census_transform_avx2(GrayView image, CensusShape shape,
+                                              ImageView<std::uint64_t> out) {
+  const int rx = shape.width / 2;
+  const int ry = shape.height / 2;
+  const int w = image.width();
+  const int h = image.height();
+  const int pitch = w + 2 * rx + 32;
+  // Every image row, padded with its border pixels and with the top bit flipped.
+  std::vector<std::uint8_t> rows(static_cast<std::size_t>(pitch) * h);
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* src = image.row(y);
+    std::uint8_t* dst = rows.data() + static_cast<std::size_t>(y) * pitch;
+    std::fill(dst, dst + rx, static_cast<std::uint8_t>(src[0] ^ 0x80));
+    for (int k = 0; k < w; ++k) dst[rx + k] = static_cast<std::uint8_t>(src[k] ^ 0x80);
+    std::fill(dst + rx + w, dst + pitch, static_cast<std::uint8_t>(src[w - 1] ^ 0x80));
+  }
+  const auto padded = [&](int y) {
+    return rows.data() + static_cast<std::size_t>(std::clamp(y, 0, h - 1)) * pitch;
+  };
+  alignas(32) std::uint64_t tail[32];
+  for (int y = 0; y < h; ++y) {
+    std::uint64_t* o = out.row(y);
+    for (int x = 0; x < w; x += 32) {
+      const __m256i centre =
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(padded(y) + rx + x));
+      __m256i plane[8];
+      for (auto& p : plane) p = _mm256_setzero_si256();
+      int bit = 0;
+      for (int dy = 0; dy < shape.height; ++dy) {
+        const std::uint8_t* row = padded(y + dy - ry) + x;
+        for (int dx = 0; dx < shape.width; ++dx) {
+          if (dx == rx && dy == ry) continue;
+          const __m256i p = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + dx));
+          const __m256i darker = _mm256_cmpgt_epi8(centre, p);
+          const __m256i mask = _mm256_set1_epi8(static_cast<char>(1 << (bit % 8)));
+          plane[bit / 8] = _mm256_or_si256(plane[bit / 8], _mm256_and_si256(darker, mask));
+          ++bit;
+        }
+      }
+      // Transpose: bytes (P0..P7)[p] → the 64-bit word of pixel p.
+      __m256i a[4][2], e[8], g[8];
+      for (int k = 0; k < 4; ++k) {
+        a[k][0] = _mm256_unpacklo_epi8(plane[2 * k], plane[2 * k + 1]);
+        a[k][1] = _mm256_unpackhi_epi8(plane[2 * k], plane[2 * k + 1]);
+      }
+      for (int half = 0; half < 2; ++half) {
+        // e: dwords of planes 0–3 (e[0..3]) and 4–7 (e[4..7]).
+        for (int q = 0; q < 2; ++q) {
+          e[4 * q + 2 * half] = _mm256_unpacklo_epi16(a[2 * q][half], a[2 * q + 1][half]);
+          e[4 * q + 2 * half + 1] = _mm256_unpackhi_epi16(a[2 * q][half], a[2 * q + 1][half]);
+        }
+      }
+      for (int k = 0; k < 4; ++k) {
+        g[2 * k] = _mm256_unpacklo_epi32(e[k], e[4 + k]);
+        g[2 * k + 1] = _mm256_unpackhi_epi32(e[k], e[4 + k]);
+      }
+      std::uint64_t* dst = x + 32 <= w ? o + x : tail;
+      for (int k = 0; k < 4; ++k) {
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst + 4 * k),
+                            _mm256_permute2x128_si256(g[2 * k], g[2 * k + 1], 0x20));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst + 16 + 4 * k),
+                            _mm256_permute2x128_si256(g[2 * k], g[2 * k + 1], 0x31));
+      }
+      if (dst == tail) std::copy(tail, tail + (w - x), o + x);
+    }
+  }
+}
+}  // namespace
+#endif
+
+void census_transform(GrayView image, CensusWindow window, ImageView<std::uint64_t> out,
+                      SgmKernels kernels) {
   assert(out.width() == image.width() && out.height() == image.height());
+#if STEREOMAP_SGM_AVX2_KERNELS
+  if (std::min(kernels, sgm_supported_kernels()) >= SgmKernels::kAvx2) {
+    return census_transform_avx2(image, census_shape(window), out);
+  }
+#else
+  (void)kernels;
+#endif
   const CensusShape shape = census_shape(window);
   const int rx = shape.width / 2;
   const int ry = shape.height / 2;
@@ -744,9 +864,10 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     auto one = [&](GrayView image, cv::Mat& smoothed, Image<std::uint64_t>& census) {
       if (o.prefilter_sigma_px > 0) {
         cv::GaussianBlur(as_mat(image), smoothed, cv::Size(0, 0), o.prefilter_sigma_px);
-        census_transform(as_view<std::uint8_t>(std::as_const(smoothed)), o.census, census.view());
+        census_transform(as_view<std::uint8_t>(std::as_const(smoothed)), o.census, census.view(),
+                         kernels_);
       } else {
-        census_transform(image, o.census, census.view());
+        census_transform(image, o.census, census.view(), kernels_);
       }
     };
     if (i == 0) one(left, smoothed_left_, census_left_);
@@ -789,11 +910,22 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
                                   std::min(max_disparity_, x), o, find, &ps.level[x]);
     }
     if (o.lr_max_diff < 0) return;
-    right_winners(s, w, n, max_disparity_, ps.right_cost.data(), ps.right_level.data());
+    // (16 entries of padding in front, for the AVX2 version.)
+    std::uint16_t* right_cost = ps.right_cost.data() + 16;
+    std::uint16_t* right_level = ps.right_level.data() + 16;
+#if STEREOMAP_SGM_AVX2_KERNELS
+    if (use_avx2) {
+      right_winners_avx2(s, w, n, max_disparity_, right_cost, right_level);
+    } else {
+      right_winners(s, w, n, max_disparity_, right_cost, right_level);
+    }
+#else
+    right_winners(s, w, n, max_disparity_, right_cost, right_level);
+#endif
     for (int x = 0; x < w; ++x) {
       if (o_row[x] == 0) continue;
       const int d = ps.level[x];
-      if (std::abs(ps.right_level[x - d] - d) > o.lr_max_diff) o_row[x] = 0;
+      if (std::abs(right_level[x - d] - d) > o.lr_max_diff) o_row[x] = 0;
     }
   };
 
@@ -821,8 +953,8 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     ensure(ps.row_cur, vec_len);
     ensure(ps.row_sum, unit);
     ensure(ps.level, static_cast<std::size_t>(w));
-    ensure(ps.right_level, static_cast<std::size_t>(w));
-    ensure(ps.right_cost, static_cast<std::size_t>(w));
+    ensure(ps.right_level, static_cast<std::size_t>(w + 16));
+    ensure(ps.right_cost, static_cast<std::size_t>(w + 16));
     if (ps.zero.size() != vec_len) {
       ps.zero.assign(vec_len, 0);
       ps.zero.front() = kPad;

@@ -21,6 +21,17 @@ namespace stereomap::stereo {
 /// above D): larger than any real cost, so such a disparity never wins.
 inline constexpr std::uint8_t kSgmInvalidCost = 255;
 
+/// The hand-written vector kernels the matcher may use, from none to all; each level adds to the
+/// one before, and all give the same disparities bit for bit (the tests check it).
+enum class SgmKernels {
+  kPortable,  ///< plain C++ loops, which the compiler vectorises where it can (AVX2 clones)
+  kAvx2,      ///< + the path steps written with AVX2 intrinsics
+  kAvx512,    ///< + the census costs with AVX-512 VPOPCNTDQ (a vector popcount)
+};
+/// The best level this processor runs (kPortable off x86-64).
+SgmKernels sgm_supported_kernels();
+std::string_view to_string(SgmKernels kernels);
+
 /// Side lengths of a census window.
 struct CensusShape {
   int width = 9;
@@ -31,7 +42,9 @@ CensusShape census_shape(CensusWindow window);
 /// The census transform of `image` (Zabih & Woodfill): one bit per window pixel other than the
 /// centre, set where that pixel is darker than the centre, row by row from the window's top
 /// left. Pixels outside the image repeat the nearest border pixel. `out` has the image's size.
-void census_transform(GrayView image, CensusWindow window, ImageView<std::uint64_t> out);
+/// `kernels` as SemiGlobal::use_kernels (the result does not depend on it).
+void census_transform(GrayView image, CensusWindow window, ImageView<std::uint64_t> out,
+                      SgmKernels kernels);
 
 /// The path penalty for a disparity jump of more than one level between neighbours p and q of
 /// a path: `p2` where the images are flat, and with kIntensity p2 / |I(p) − I(q)| where they
@@ -52,16 +65,6 @@ template <typename T>
 long fill_missing_background(ImageView<T> disparity, int max_width,
                              ImageView<std::uint8_t> filled = {});
 
-/// The hand-written vector kernels the matcher may use, from none to all; each level adds to the
-/// one before, and all give the same disparities bit for bit (the tests check it).
-enum class SgmKernels {
-  kPortable,  ///< plain C++ loops, which the compiler vectorises where it can (AVX2 clones)
-  kAvx2,      ///< + the path steps written with AVX2 intrinsics
-  kAvx512,    ///< + the census costs with AVX-512 VPOPCNTDQ (a vector popcount)
-};
-/// The best level this processor runs (kPortable off x86-64).
-SgmKernels sgm_supported_kernels();
-std::string_view to_string(SgmKernels kernels);
 
 /// The semi-global matcher's stages with its scratch memory, sized on the first image and reused
 /// while the size and options stay the same. Inputs are assumed checked (Matcher does that).

@@ -103,7 +103,7 @@ TEST(Census, BitsAreTheDarkerNeighboursInRowOrder) {
   img(2, 2) = 100;
   img(3, 2) = 50;
   Image<std::uint64_t> out(5, 5);
-  census_transform(img.view(), CensusWindow::k5x5, out.view());
+  census_transform(img.view(), CensusWindow::k5x5, out.view(), sgm_supported_kernels());
   // Window of (2, 2): bit k for the k-th pixel in row order, the centre skipped; (3, 2) comes
   // after the two rows above (10 pixels) and two pixels of its own row: bit 12.
   int bit = 0;
@@ -124,13 +124,17 @@ TEST(Census, BitsAreTheDarkerNeighboursInRowOrder) {
 
 TEST(Census, EqualsThePlainVersionOnRandomImagesAtTheBorders) {
   for (auto window : {CensusWindow::k5x5, CensusWindow::k7x7, CensusWindow::k9x7}) {
-    const Gray img = random_image(23, 11, 5, 0, 7);  // few grey levels: many ties
-    Image<std::uint64_t> out(23, 11);
-    census_transform(img.view(), window, out.view());
-    for (int y = 0; y < 11; ++y) {
-      for (int x = 0; x < 23; ++x) {
-        ASSERT_EQ(out(x, y), reference::census_at(img.view(), window, x, y))
-            << "window " << census_shape(window).width << " at " << x << ", " << y;
+    // Few grey levels (many ties); a width that is neither below nor a multiple of 32.
+    const Gray img = random_image(71, 11, 5, 0, 7);
+    for (SgmKernels k : kernel_levels()) {
+      Image<std::uint64_t> out(71, 11);
+      census_transform(img.view(), window, out.view(), k);
+      for (int y = 0; y < 11; ++y) {
+        for (int x = 0; x < 71; ++x) {
+          ASSERT_EQ(out(x, y), reference::census_at(img.view(), window, x, y))
+              << "window " << census_shape(window).width << " at " << x << ", " << y << ", "
+              << to_string(k);
+        }
       }
     }
   }
