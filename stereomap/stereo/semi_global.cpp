@@ -710,9 +710,10 @@ template long fill_missing_background<std::uint8_t>(ImageView<std::uint8_t>, int
 template long fill_missing_background<std::uint16_t>(ImageView<std::uint16_t>, int,
                                                      ImageView<std::uint8_t>);
 
-// The buffers of one band: its cost rows (with the overlap rows above and below), the sums that
-// the pass that reaches a row first leaves there for the other, and per pass its path vectors,
-// the row it completes and the winners' scratch.
+// The buffers of one band: the sums that the pass that reaches a row first leaves there for the
+// other, and per pass its path vectors, the current row's costs (each pass computes them for the
+// rows it steps: cheaper than keeping a W × H × n cost volume in memory), the row it completes
+// and the winners' scratch.
 struct SemiGlobal::Worker {
   struct Pass {
     // Path vectors of the previous and the current row, W × (n + 2) with the pads, for the
@@ -721,6 +722,10 @@ struct SemiGlobal::Worker {
     std::vector<std::uint16_t> prev_min[3], cur_min[3];
     std::vector<std::uint16_t> row_prev, row_cur;
     std::vector<std::uint16_t> zero;  // a start vector: zeros with pads
+    // The row's matching costs, W × n, and their scratch (see cost_row in compute).
+    std::vector<std::uint8_t> cost;
+    std::vector<std::uint8_t> scratch;
+    std::vector<std::uint64_t> census_rev;
     // The row being completed: the other pass's sum plus this pass's paths, W × n.
     std::vector<std::uint16_t> row_sum;
     std::vector<int> level;
@@ -731,7 +736,6 @@ struct SemiGlobal::Worker {
     // from the band's end).
     std::atomic<int> stored{0};
   };
-  std::vector<std::uint8_t> cost;
   std::vector<std::uint16_t> sum;
   Pass pass[2];
 };
@@ -798,8 +802,10 @@ Layout make_layout(int width, int height, int max_disparity, int threads) {
   l.unit = static_cast<std::size_t>(width) * static_cast<std::size_t>(l.n);
   const auto w = static_cast<std::size_t>(width);
   const std::size_t vec = w * static_cast<std::size_t>(l.n + 2);
-  // Per pass: 3 paths × (prev + cur) vectors and minima, the completed row's sum, the winners.
-  l.fixed_per_worker = 2 * (6 * vec * 2 + 6 * w * 2 + l.unit * 2 + w * 8);
+  // Per pass: 3 paths × (prev + cur) vectors and minima, the row's costs and their scratch, the
+  // completed row's sum, the winners.
+  l.fixed_per_worker = 2 * (6 * vec * 2 + 6 * w * 2 + l.unit * 3 + 7 * (w + 16) +
+                            8 * (w + static_cast<std::size_t>(l.n)) + (w + 16) * 4);
   // Census of both images, the fill mark and the output's scratch.
   l.fixed_shared = w * static_cast<std::size_t>(height) * (16 + 1 + 4);
   return l;
@@ -812,22 +818,20 @@ int SemiGlobal::band_rows(int width, int height) const {
   const std::size_t per_worker =
       budget > l.fixed_shared ? (budget - l.fixed_shared) / static_cast<std::size_t>(l.concurrent)
                               : 0;
-  // A band of h rows: cost for h (+ overlap) rows, one byte an entry; one sum, two bytes.
-  const std::size_t per_row = l.unit * 3;
+  // A band of h rows: one sum, two bytes an entry.
+  const std::size_t per_row = l.unit * 2;
   const std::size_t whole = static_cast<std::size_t>(height) * per_row + l.fixed_per_worker;
   if (whole <= per_worker) return height;
-  const std::size_t overlap =
-      2 * static_cast<std::size_t>(options_.band_overlap_rows) * l.unit + l.fixed_per_worker;
-  const std::size_t rows = per_worker > overlap ? (per_worker - overlap) / per_row : 0;
+  const std::size_t rows =
+      per_worker > l.fixed_per_worker ? (per_worker - l.fixed_per_worker) / per_row : 0;
   return static_cast<int>(std::clamp<std::size_t>(rows, 8, static_cast<std::size_t>(height)));
 }
 
 std::size_t SemiGlobal::working_bytes(int width, int height) const {
   const Layout l = make_layout(width, height, max_disparity_, threads_);
   const int rows = band_rows(width, height);
-  const int overlap = rows >= height ? 0 : 2 * options_.band_overlap_rows;
-  const std::size_t per_worker = static_cast<std::size_t>(rows + overlap) * l.unit +
-                                 static_cast<std::size_t>(rows) * l.unit * 2 + l.fixed_per_worker;
+  const std::size_t per_worker =
+      static_cast<std::size_t>(rows) * l.unit * 2 + l.fixed_per_worker;
   const int bands = (height + rows - 1) / rows;
   return l.fixed_shared + per_worker * static_cast<std::size_t>(std::min(l.concurrent, bands));
 }
@@ -929,6 +933,48 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     }
   };
 
+  // The matching costs of image row y into `c` (W × n): census, then the intensity term.
+  auto cost_row = [&](Worker::Pass& ps, int y, std::uint8_t* c) {
+    // Left lo, hi; right lo, hi; the right row and its lo, hi reversed; each padded by 16 bytes
+    // for the vector loads. The right census row reversed, padded by n entries.
+    const int pitch = w + 16;
+    ensure(ps.scratch, static_cast<std::size_t>(7 * pitch));
+    std::uint8_t* left_lo = ps.scratch.data();
+    std::uint8_t* left_hi = left_lo + pitch;
+    std::uint8_t* right_lo = left_hi + pitch;
+    std::uint8_t* right_hi = right_lo + pitch;
+    std::uint8_t* right_rev = right_hi + pitch;
+    std::uint8_t* right_lo_rev = right_rev + pitch;
+    std::uint8_t* right_hi_rev = right_lo_rev + pitch;
+#if STEREOMAP_SGM_X86
+    if (avx512) {
+      ensure(ps.census_rev, static_cast<std::size_t>(w + n));
+      const std::uint64_t* cr = census_right_.row(y);
+      for (int k = 0; k < w; ++k) ps.census_rev[static_cast<std::size_t>(w - 1 - k)] = cr[k];
+      census_cost_row_avx512(census_left_.row(y), ps.census_rev.data(), w, max_disparity_, n, c);
+    } else {
+      census_cost_row(census_left_.row(y), census_right_.row(y), w, max_disparity_, n, c);
+    }
+#else
+    census_cost_row(census_left_.row(y), census_right_.row(y), w, max_disparity_, n, c);
+#endif
+    if (o.intensity_weight == 0) return;
+    const std::uint8_t* r = right.row(y);
+    bt_interpolated_range(left.row(y), w, left_lo, left_hi);
+    bt_interpolated_range(r, w, right_lo, right_hi);
+    for (int k = 0; k < w; ++k) {
+      right_rev[w - 1 - k] = r[k];
+      right_lo_rev[w - 1 - k] = right_lo[k];
+      right_hi_rev[w - 1 - k] = right_hi[k];
+    }
+    const IntensityRows row{left.row(y),  left_lo,      left_hi,           right_rev,
+                            right_lo_rev, right_hi_rev, o.intensity_weight, o.intensity_cap};
+#if STEREOMAP_SGM_AVX2_KERNELS
+    if (use_avx2) return add_intensity_row_avx2(row, w, max_disparity_, n, c);
+#endif
+    add_intensity_row(row, w, max_disparity_, n, c);
+  };
+
   // One pass over a band's rows: downward (dir = +1: paths from above and from the left) or
   // upward (dir = −1: paths from below and from the right). Vertical and diagonal paths start
   // `overlap` rows outside the band, so that they arrive with some history; only the band's own
@@ -952,6 +998,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     ensure(ps.row_prev, vec_len);
     ensure(ps.row_cur, vec_len);
     ensure(ps.row_sum, unit);
+    ensure(ps.cost, unit);
     ensure(ps.level, static_cast<std::size_t>(w));
     ensure(ps.right_level, static_cast<std::size_t>(w + 16));
     ensure(ps.right_cost, static_cast<std::size_t>(w + 16));
@@ -990,8 +1037,9 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
           seen = other.stored.load(std::memory_order_acquire);
         }
       }
+      cost_row(ps, y, ps.cost.data());
       PathRow pr{};
-      pr.cost = wk.cost.data() + static_cast<std::size_t>(y - band.ys) * unit;
+      pr.cost = ps.cost.data();
       for (int k = 0; k < path_count; ++k) {
         pr.dx[k] = dir > 0 ? dx_of[k] : -dx_of[k];
         pr.prev[k] = ps.prev[k].data();
@@ -1040,67 +1088,12 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       band.mid = per_band == 2 ? (band.y0 + band.y1) / 2 : band.y1;
       bands.push_back(band);
       Worker& wk = *workers_[static_cast<std::size_t>(b)];
-      ensure(wk.cost, static_cast<std::size_t>(band.ye - band.ys) * unit);
       ensure(wk.sum, static_cast<std::size_t>(band.y1 - band.y0) * unit);
       wk.pass[0].stored.store(band.y0);
       wk.pass[1].stored.store(band.y1);
     }
     // Tasks: per band, its `per_band` threads.
     const int tasks = group * per_band;
-    run_parallel(tasks, [&](int t) {
-      const Band& band = bands[static_cast<std::size_t>(t / per_band)];
-      const int part = t % per_band;
-      const int span = band.ye - band.ys;
-      const int r0 = band.ys + span * part / per_band;
-      const int r1 = band.ys + span * (part + 1) / per_band;
-      Worker& wk = *workers_[static_cast<std::size_t>(t / per_band)];
-      // Left lo, hi; right lo, hi; the right row and its lo, hi reversed.
-      std::vector<std::uint64_t> census_rev(avx512 ? static_cast<std::size_t>(w + n) : 0);
-      // (Each array padded by 16 bytes for the vector loads.)
-      const int pitch = w + 16;
-      std::vector<std::uint8_t> scratch(static_cast<std::size_t>(7 * pitch));
-      std::uint8_t* left_lo = scratch.data();
-      std::uint8_t* left_hi = left_lo + pitch;
-      std::uint8_t* right_lo = left_hi + pitch;
-      std::uint8_t* right_hi = right_lo + pitch;
-      std::uint8_t* right_rev = right_hi + pitch;
-      std::uint8_t* right_lo_rev = right_rev + pitch;
-      std::uint8_t* right_hi_rev = right_lo_rev + pitch;
-      const IntensityRows in{nullptr,      left_lo,      left_hi,           right_rev,
-                             right_lo_rev, right_hi_rev, o.intensity_weight, o.intensity_cap};
-      for (int y = r0; y < r1; ++y) {
-        std::uint8_t* c = wk.cost.data() + static_cast<std::size_t>(y - band.ys) * unit;
-#if STEREOMAP_SGM_X86
-        if (avx512) {
-          const std::uint64_t* cr = census_right_.row(y);
-          for (int k = 0; k < w; ++k) census_rev[static_cast<std::size_t>(w - 1 - k)] = cr[k];
-          census_cost_row_avx512(census_left_.row(y), census_rev.data(), w, max_disparity_, n, c);
-        } else {
-          census_cost_row(census_left_.row(y), census_right_.row(y), w, max_disparity_, n, c);
-        }
-#else
-        census_cost_row(census_left_.row(y), census_right_.row(y), w, max_disparity_, n, c);
-#endif
-        if (in.weight == 0) continue;
-        const std::uint8_t* r = right.row(y);
-        bt_interpolated_range(left.row(y), w, left_lo, left_hi);
-        bt_interpolated_range(r, w, right_lo, right_hi);
-        for (int k = 0; k < w; ++k) {
-          right_rev[w - 1 - k] = r[k];
-          right_lo_rev[w - 1 - k] = right_lo[k];
-          right_hi_rev[w - 1 - k] = right_hi[k];
-        }
-        IntensityRows row = in;
-        row.left = left.row(y);
-#if STEREOMAP_SGM_AVX2_KERNELS
-        if (use_avx2) {
-          add_intensity_row_avx2(row, w, max_disparity_, n, c);
-          continue;
-        }
-#endif
-        add_intensity_row(row, w, max_disparity_, n, c);
-      }
-    });
     run_parallel(tasks, [&](int t) {
       const Band& band = bands[static_cast<std::size_t>(t / per_band)];
       Worker& wk = *workers_[static_cast<std::size_t>(t / per_band)];
