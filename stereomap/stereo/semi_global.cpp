@@ -141,6 +141,14 @@ namespace avx2 {
   return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q));
 }
 
+[[gnu::always_inline]] inline __m256i load(const std::uint8_t* q) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q));
+}
+
+[[gnu::always_inline]] inline __m256i bytes(int v) {
+  return _mm256_set1_epi8(static_cast<char>(v));
+}
+
 // The smallest of 16 unsigned 16-bit lanes.
 [[gnu::always_inline]] inline std::uint16_t smallest(__m256i x) {
   const __m128i half = _mm_min_epu16(_mm256_castsi256_si128(x), _mm256_extracti128_si256(x, 1));
@@ -311,41 +319,48 @@ STEREOMAP_SGM_CLONES void add_intensity_row(const IntensityRows& in, int width, 
 }
 
 #if STEREOMAP_SGM_AVX2_KERNELS
-// add_intensity_row with AVX2, 16 levels a step, on unsigned bytes: saturating differences give
+// add_intensity_row with AVX2, 32 levels a step, on unsigned bytes: saturating differences give
 // the max(0, ·) of the Birchfield–Tomasi ranges, and min(weight · m, cap) = min(weight ·
 // min(m, q), cap) with q = ⌈cap / weight⌉, where weight · q < cap + weight ≤ 254 fits a byte
-// (validate() bounds both). The reversed right rows are padded by 16 bytes.
+// (validate() bounds both). Levels above top get nothing added. A step may run up to 31 bytes
+// past the pixel's n levels (into the next pixel's, adding 0 there): the cost row and the
+// reversed right rows are padded by 32 bytes.
 STEREOMAP_SGM_AVX2 void add_intensity_row_avx2(const IntensityRows& in, int width,
                                                int max_disparity, int n, std::uint8_t* out) {
-  const __m128i lanes = _mm_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  const __m128i q = _mm_set1_epi8(static_cast<char>((in.cap + in.weight - 1) / in.weight));
+  const __m256i lanes = _mm256_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16,
+                                         17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30,
+                                         31);
+  using avx2::bytes;
+  const __m256i q = bytes((in.cap + in.weight - 1) / in.weight);
+  const __m256i cap = bytes(in.cap);
   const __m256i weight = _mm256_set1_epi16(static_cast<short>(in.weight));
-  const __m256i cap = _mm256_set1_epi16(static_cast<short>(in.cap));
-  const auto bytes = [](int v) { return _mm_set1_epi8(static_cast<char>(v)); };
+  const __m256i zero = _mm256_setzero_si256();
   for (int x = 0; x < width; ++x) {
     std::uint8_t* c = out + static_cast<std::ptrdiff_t>(x) * n;
     const int top = std::min(max_disparity, x);
-    const __m128i top_v = bytes(top);
-    const __m128i lv = bytes(in.left[x]);
-    const __m128i llo = bytes(in.left_lo[x]);
-    const __m128i lhi = bytes(in.left_hi[x]);
+    const __m256i lv = bytes(in.left[x]);
+    const __m256i llo = bytes(in.left_lo[x]);
+    const __m256i lhi = bytes(in.left_hi[x]);
     const std::ptrdiff_t base = width - 1 - x;
-    for (int d = 0; d <= top; d += 16) {
-      const auto at = [d, base](const std::uint8_t* row) {
-        return _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + base + d));
-      };
-      const __m128i r = at(in.right_rev);
-      const __m128i a =
-          _mm_max_epu8(_mm_subs_epu8(lv, at(in.right_hi_rev)), _mm_subs_epu8(at(in.right_lo_rev), lv));
-      const __m128i b = _mm_max_epu8(_mm_subs_epu8(r, lhi), _mm_subs_epu8(llo, r));
-      const __m128i m = _mm_min_epu8(_mm_min_epu8(a, b), q);
-      const __m256i t = _mm256_min_epi16(_mm256_mullo_epi16(_mm256_cvtepu8_epi16(m), weight), cap);
-      __m128i term = _mm_packus_epi16(_mm256_castsi256_si128(t), _mm256_extracti128_si256(t, 1));
-      // Only levels d ≤ top (unsigned: max(level, top) == top).
-      const __m128i level = _mm_add_epi8(lanes, bytes(d));
-      term = _mm_and_si128(term, _mm_cmpeq_epi8(_mm_max_epu8(level, top_v), top_v));
-      auto* cv = reinterpret_cast<__m128i*>(c + d);
-      _mm_storeu_si128(cv, _mm_adds_epu8(_mm_loadu_si128(cv), term));
+    for (int d = 0; d <= top; d += 32) {
+      const std::ptrdiff_t k = base + d;
+      const __m256i r = avx2::load(in.right_rev + k);
+      const __m256i a = _mm256_max_epu8(_mm256_subs_epu8(lv, avx2::load(in.right_hi_rev + k)),
+                                        _mm256_subs_epu8(avx2::load(in.right_lo_rev + k), lv));
+      const __m256i b = _mm256_max_epu8(_mm256_subs_epu8(r, lhi), _mm256_subs_epu8(llo, r));
+      const __m256i m = _mm256_min_epu8(_mm256_min_epu8(a, b), q);
+      // weight · m in 16-bit halves (lane-wise unpack and pack keep the order).
+      const __m256i lo = _mm256_mullo_epi16(_mm256_unpacklo_epi8(m, zero), weight);
+      const __m256i hi = _mm256_mullo_epi16(_mm256_unpackhi_epi8(m, zero), weight);
+      __m256i term = _mm256_min_epu8(_mm256_packus_epi16(lo, hi), cap);
+      if (d + 31 > top) {
+        // Only levels d ≤ top (unsigned: max(level, top) == top).
+        const __m256i level = _mm256_add_epi8(lanes, bytes(d));
+        const __m256i top_v = bytes(top);
+        term = _mm256_and_si256(term, _mm256_cmpeq_epi8(_mm256_max_epu8(level, top_v), top_v));
+      }
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(c + d),
+                          _mm256_adds_epu8(avx2::load(c + d), term));
     }
   }
 }
@@ -804,7 +819,7 @@ Layout make_layout(int width, int height, int max_disparity, int threads) {
   const std::size_t vec = w * static_cast<std::size_t>(l.n + 2);
   // Per pass: 3 paths × (prev + cur) vectors and minima, the row's costs and their scratch, the
   // completed row's sum, the winners.
-  l.fixed_per_worker = 2 * (6 * vec * 2 + 6 * w * 2 + l.unit * 3 + 7 * (w + 16) +
+  l.fixed_per_worker = 2 * (6 * vec * 2 + 6 * w * 2 + l.unit * 3 + 7 * (w + 32) +
                             8 * (w + static_cast<std::size_t>(l.n)) + (w + 16) * 4);
   // Census of both images, the fill mark and the output's scratch.
   l.fixed_shared = w * static_cast<std::size_t>(height) * (16 + 1 + 4);
@@ -935,9 +950,9 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
 
   // The matching costs of image row y into `c` (W × n): census, then the intensity term.
   auto cost_row = [&](Worker::Pass& ps, int y, std::uint8_t* c) {
-    // Left lo, hi; right lo, hi; the right row and its lo, hi reversed; each padded by 16 bytes
+    // Left lo, hi; right lo, hi; the right row and its lo, hi reversed; each padded by 32 bytes
     // for the vector loads. The right census row reversed, padded by n entries.
-    const int pitch = w + 16;
+    const int pitch = w + 32;
     ensure(ps.scratch, static_cast<std::size_t>(7 * pitch));
     std::uint8_t* left_lo = ps.scratch.data();
     std::uint8_t* left_hi = left_lo + pitch;
@@ -998,7 +1013,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     ensure(ps.row_prev, vec_len);
     ensure(ps.row_cur, vec_len);
     ensure(ps.row_sum, unit);
-    ensure(ps.cost, unit);
+    ensure(ps.cost, unit + 32);  // (padded for add_intensity_row_avx2)
     ensure(ps.level, static_cast<std::size_t>(w));
     ensure(ps.right_level, static_cast<std::size_t>(w + 16));
     ensure(ps.right_cost, static_cast<std::size_t>(w + 16));
