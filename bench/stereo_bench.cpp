@@ -19,6 +19,7 @@
 
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/stereo/matcher.h"
+#include "stereomap/stereo/semi_global.h"
 
 namespace {
 
@@ -87,6 +88,37 @@ void BM_Disparity(benchmark::State& state, MatcherKind kind, int width, int heig
   state.counters["levels"] = static_cast<double>(levels);
 }
 
+// The semi-global matcher with its hand-written kernels capped at a level (portable, avx2,
+// avx512), so that one machine also shows the figures of processors without AVX-512 or AVX2.
+// The matcher's default chain, one thread.
+void BM_SemiGlobalKernels(benchmark::State& state, stereomap::stereo::SgmKernels kernels,
+                          int width, int height, int max_disparity) {
+  const Pair& pair = aloe(width, height);
+  if (pair.left.empty()) {
+    state.SkipWithError("Aloe pair not found (install opencv-doc)");
+    return;
+  }
+  if (kernels > stereomap::stereo::sgm_supported_kernels()) {
+    state.SkipWithError("this processor does not run these kernels");
+    return;
+  }
+  stereomap::stereo::SemiGlobalOptions options;
+  options.threads = 1;
+  stereomap::stereo::SemiGlobal sgm(max_disparity, options);
+  sgm.use_kernels(kernels);
+  stereomap::Image<std::uint16_t> out(width, height);
+  const auto left = stereomap::as_view<std::uint8_t>(pair.left);
+  const auto right = stereomap::as_view<std::uint8_t>(pair.right);
+  sgm.compute(left, right, out.view());  // untimed: the scratch memory is sized here
+  for (auto _ : state) {
+    sgm.compute(left, right, out.view());
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(width) * height *
+                          (max_disparity + 1));
+}
+
 void register_all() {
   struct Case {
     const char* name;
@@ -125,6 +157,14 @@ void register_all() {
     benchmark::RegisterBenchmark((std::string("BM_Disparity/") + c.name).c_str(), BM_Disparity,
                                  c.kind, c.width, c.height, c.max_disparity, c.threads,
                                  c.eight_paths)
+        ->Unit(benchmark::kMillisecond);
+  }
+  using stereomap::stereo::SgmKernels;
+  for (SgmKernels k : {SgmKernels::kPortable, SgmKernels::kAvx2, SgmKernels::kAvx512}) {
+    benchmark::RegisterBenchmark(
+        (std::string("BM_SemiGlobalKernels/") + std::string(to_string(k)) + "/640x480/D128")
+            .c_str(),
+        BM_SemiGlobalKernels, k, 640, 480, 128)
         ->Unit(benchmark::kMillisecond);
   }
 }

@@ -97,30 +97,34 @@ namespace portable {
 
 // One step of K paths (eq. 13 above) for all n levels of a pixel: writes each path's vector,
 // its minimum to mins[k], and stores or adds the paths' sum to `sum` (see SumMode). The sums are
-// modulo 2^16 like the paths (they never wrap: see kPad), so the order of adding is free.
+// modulo 2^16 like the paths (they never wrap: see kPad), so the order of adding is free: here
+// path by path, one plain loop over d each, which compilers vectorise (the AVX2 version below
+// steps all paths in one loop instead).
 template <SumMode kSum, int K>
 [[gnu::always_inline]] inline void path_steps(const std::uint8_t* c, const PathInput* in,
                                               std::uint16_t p1, std::uint16_t* sum,
                                               const std::uint16_t* base, int n,
                                               std::uint16_t* mins) {
-  std::uint16_t jump[K];
   for (int k = 0; k < K; ++k) {
-    jump[k] = static_cast<std::uint16_t>(in[k].prev_min + in[k].p2);
-    mins[k] = kPad;
-  }
-  for (int d = 0; d < n; ++d) {
-    std::uint16_t total = 0;
-    for (int k = 0; k < K; ++k) {
-      const std::uint16_t* prev = in[k].prev;
+    const std::uint16_t* prev = in[k].prev;
+    std::uint16_t* cur = in[k].cur;
+    const std::uint16_t prev_min = in[k].prev_min;
+    const auto jump = static_cast<std::uint16_t>(prev_min + in[k].p2);
+    std::uint16_t lowest = kPad;
+    for (int d = 0; d < n; ++d) {
       const auto slope = static_cast<std::uint16_t>(std::min(prev[d - 1], prev[d + 1]) + p1);
-      const std::uint16_t best = std::min(std::min(prev[d], jump[k]), slope);
-      const auto v = static_cast<std::uint16_t>(c[d] + best - in[k].prev_min);
-      in[k].cur[d] = v;
-      mins[k] = std::min(mins[k], v);
-      total = static_cast<std::uint16_t>(total + v);
+      const std::uint16_t best = std::min(std::min(prev[d], jump), slope);
+      const auto v = static_cast<std::uint16_t>(c[d] + best - prev_min);
+      cur[d] = v;
+      lowest = std::min(lowest, v);
+      if constexpr (kSum == SumMode::kStore) {
+        sum[d] = k == 0 ? v : static_cast<std::uint16_t>(sum[d] + v);
+      }
+      if constexpr (kSum == SumMode::kAddFrom) {
+        sum[d] = static_cast<std::uint16_t>((k == 0 ? base[d] : sum[d]) + v);
+      }
     }
-    if constexpr (kSum == SumMode::kStore) sum[d] = total;
-    if constexpr (kSum == SumMode::kAddFrom) sum[d] = static_cast<std::uint16_t>(base[d] + total);
+    mins[k] = lowest;
   }
 }
 
