@@ -269,8 +269,8 @@ namespace {
 
 // Five real KITTI frames (tests/data/kitti-excerpt, 1226×370, fx·B ≈ 380 000 px·mm) with the
 // `default` preset and nothing else: the rig window must derive a D and a range that map the
-// street. Measured (docs/results.md, "A real street"): 152 occupied cells, none within 1.5 m of
-// the driven path, 40 left and 111 right of it beyond 1.5 m.
+// street. Measured (docs/results.md, "A real street"): 154 occupied cells, none within 1.5 m of
+// the driven path, 40 left and 113 right of it beyond 1.5 m.
 TEST(RealKitti, DefaultMapsTheStreetOnBothSidesAndNothingOnTheRoad) {
   const fs::path out = fs::temp_directory_path() / ("stereomap_kitti_" + std::to_string(::getpid()));
   fs::remove_all(out);
