@@ -42,11 +42,7 @@ int padded_levels(int max_disparity) { return (max_disparity + 1 + 15) / 16 * 16
 #define STEREOMAP_SGM_AVX2 __attribute__((target("avx2")))
 #define STEREOMAP_SGM_AVX512 \
   __attribute__((target("avx2,avx512f,avx512bw,avx512vl,avx512vpopcntdq")))
-#if defined(__clang__)
-#define STEREOMAP_SGM_AVX2_KERNELS 0  // they use GCC's target pragma
-#else
 #define STEREOMAP_SGM_AVX2_KERNELS 1
-#endif
 #else
 #define STEREOMAP_SGM_X86 0
 #define STEREOMAP_SGM_AVX2_KERNELS 0
@@ -91,8 +87,9 @@ struct PathInput {
 };
 
 // The row loops (semi_global_paths.inc) are compiled twice, once per path step: the portable
-// loop, and under `#pragma GCC target("avx2")` the AVX2 one. Each namespace defines path_step and
-// includes the loops, so that there is one copy of them and everything inlines within a target.
+// loop, and under a target pragma (GCC's, or clang's attribute pragma) the AVX2 one. Each
+// namespace defines path_step and includes the loops, so that there is one copy of them and
+// everything inlines within a target.
 namespace portable {
 
 // One step of K paths (eq. 13 above) for all n levels of a pixel: writes each path's vector,
@@ -133,8 +130,12 @@ template <SumMode kSum, int K>
 }  // namespace portable
 
 #if STEREOMAP_SGM_AVX2_KERNELS
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx2")
+#endif
 namespace avx2 {
 
 // path_steps with AVX2 intrinsics, 16 levels a vector (n is a multiple of 16): the same
@@ -196,7 +197,11 @@ template <SumMode kSum, int K>
 #include "stereomap/stereo/semi_global_paths.inc"
 
 }  // namespace avx2
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 #endif
 
 // The row functions, each instantiation once: portable (cloned for AVX2 so that the compiler
