@@ -7,6 +7,8 @@
 #include <memory>
 
 #include <CLI/CLI.hpp>
+#include <new>
+#include <opencv2/core/utils/logger.hpp>
 
 #include "apps/stereomap/command.h"
 
@@ -23,6 +25,16 @@ int& exit_code_for_success() {
 }
 
 namespace {
+
+// " with INPUT …": the subcommand's positional arguments, to name what it was working on.
+std::string inputs_of(const CLI::App& sub) {
+  std::string out;
+  for (const CLI::Option* o : sub.get_options()) {
+    if (!o->get_positional()) continue;
+    for (const std::string& v : o->results()) out += (out.empty() ? " with " : " ") + v;
+  }
+  return out;
+}
 
 // One line, no help dump: CLI11's messages already name the option and the rule.
 int report_parse_error(const CLI::App& app, const CLI::ParseError& e) {
@@ -44,6 +56,9 @@ int report_parse_error(const CLI::App& app, const CLI::ParseError& e) {
 }  // namespace
 
 int run_main(int argc, char** argv) {
+  // OpenCV's own log lines (its video back ends' warnings, say) would come before ours: errors
+  // reach the user as one line, ours, naming the file (image decoders: stereomap/io/images.cpp).
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   CLI::App app{"stereomap: 2D maps from a stereo camera in real time"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "stereomap 0.1.0");
@@ -69,6 +84,10 @@ int run_main(int argc, char** argv) {
     Status st;
     try {
       st = runner();
+    } catch (const std::bad_alloc&) {
+      // Limits (docs/formats.md#limits) stop what inputs can ask for; this is what is left.
+      st = Status::error("out of memory" + inputs_of(*sub) +
+                         ": the input asks for more memory than this machine has");
     } catch (const std::exception& e) {
       st = Status::error(std::string("internal error: ") + e.what());
     }

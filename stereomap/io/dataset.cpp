@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "stereomap/core/files.h"
+#include "stereomap/core/number_text.h"
 #include "stereomap/io/images.h"
 
 namespace stereomap::io {
@@ -334,6 +335,23 @@ Expected<Dataset> Dataset::open(const fs::path& dir, const DatasetReadOptions& o
                                  std::to_string(setup.transducers.size()) +
                                  " x_mm=.. y_mm=.. yaw_deg=..\"");
           }
+          if (setup.transducers.size() >= kMaxSonarTransducers) {
+            return Status::error(where + ": more than " + std::to_string(kMaxSonarTransducers) +
+                                 " transducers (docs/formats.md#limits)");
+          }
+          for (const std::string key : {"x_mm", "y_mm"}) {
+            if (std::abs(kv[key]) > kMaxSonarOffsetMm) {
+              std::string text = where;
+              text += ": " + key + "=" + exact_number_text(kv[key]);
+              text += ": a transducer must be within ±" + number_text(kMaxSonarOffsetMm);
+              text += " mm of the robot's centre (docs/formats.md#limits)";
+              return Status::error(text);
+            }
+          }
+          if (std::abs(kv["yaw_deg"]) > 360.0) {
+            return Status::error(where + ": yaw_deg=" + exact_number_text(kv["yaw_deg"]) +
+                                 ": must be in [-360, 360]");
+          }
           setup.transducers.push_back({kv["x_mm"], kv["y_mm"], kv["yaw_deg"]});
         }
         continue;
@@ -344,6 +362,17 @@ Expected<Dataset> Dataset::open(const fs::path& dir, const DatasetReadOptions& o
           return Status::error(where + ": header must be frame,time_s,s0_mm,...");
         }
         columns = f.size();
+        if (!(setup.cone_deg > 0 && setup.cone_deg <= 120)) {
+          return Status::error(sname + ": cone_deg=" + number_text(setup.cone_deg) +
+                               ": must be in (0, 120]");
+        }
+        if (!(setup.min_range_mm >= 0 && setup.min_range_mm < setup.max_range_mm &&
+              setup.max_range_mm <= kMaxSonarRangeMm)) {
+          return Status::error(sname + ": min_range_mm=" + exact_number_text(setup.min_range_mm) +
+                               " max_range_mm=" + exact_number_text(setup.max_range_mm) +
+                               ": need 0 <= min < max <= " + number_text(kMaxSonarRangeMm) +
+                               " (docs/formats.md#limits)");
+        }
         if (columns - 2 != setup.transducers.size()) {
           return Status::error(where + ": " + std::to_string(columns - 2) +
                                " range columns but " + std::to_string(setup.transducers.size()) +
@@ -362,12 +391,17 @@ Expected<Dataset> Dataset::open(const fs::path& dir, const DatasetReadOptions& o
       double fi = 0;
       if (problem.is_ok() && (!parse_number(f[0], fi) || !parse_number(f[1], sf.time_s))) {
         problem = Status::error(where + ": frame and time_s must be finite numbers");
+      } else if (problem.is_ok() && !(fi >= 0 && fi <= 1e9 && fi == std::floor(fi))) {
+        problem = Status::error(where + ": frame = " + f[0] + ": must be a frame number, 0..1e9");
       }
       for (std::size_t k = 2; k < f.size() && problem.is_ok(); ++k) {
         double r = 0;
         if (!parse_number(f[k], r) || (r < 0 && r != kNoEcho)) {
           problem = Status::error(where + ": s" + std::to_string(k - 2) + "_mm = \"" + f[k] +
                                   "\": must be a range in mm or -1 (no echo)");
+        } else if (r > setup.max_range_mm) {
+          problem = Status::error(where + ": s" + std::to_string(k - 2) + "_mm = " + f[k] +
+                                  ": beyond max_range_mm=" + number_text(setup.max_range_mm));
         }
         sf.ranges_mm.push_back(r);
       }

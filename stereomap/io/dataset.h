@@ -36,6 +36,12 @@ struct SonarSetup {
   double max_range_mm = 5000.0;
 };
 
+/// Limits on sonar.csv's setup (docs/formats.md#limits): each transducer within 10 m of the
+/// robot's centre, at most 64 of them, ranges up to 50 m (the thesis's Pioneer: 16, 5 m).
+inline constexpr double kMaxSonarOffsetMm = 10000.0;
+inline constexpr std::size_t kMaxSonarTransducers = 64;
+inline constexpr double kMaxSonarRangeMm = 50000.0;
+
 /// Range value meaning "no echo" in sonar.csv and in SonarFrame::ranges_mm.
 inline constexpr double kNoEcho = -1.0;
 

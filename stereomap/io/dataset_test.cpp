@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 
 #include <unistd.h>
 
@@ -145,6 +146,35 @@ TEST(Dataset, ErrorsNameTheFileAndLine) {
   EXPECT_EQ(bad_sonar.status().message(),
             (dir / "sonar.csv").string() +
                 ":8: s1_mm = \"abc\": must be a range in mm or -1 (no echo)");
+  // Numbers that would buy unbounded work or undefined casts (issue 16's probe: an offset of
+  // 4294967295 mm ended in std::bad_alloc) are refused with the file, the line and the limit.
+  const std::string sname = (dir / "sonar.csv").string();
+  auto sonar_error = [&](const std::string& from, const std::string& to) {
+    std::string text = sonar;
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    replace_file(dir / "sonar.csv", text);
+    auto r = Dataset::open(dir);
+    EXPECT_FALSE(r.has_value()) << to;
+    const std::string m = r.has_value() ? std::string() : r.status().message();
+    return m;
+  };
+  EXPECT_NE(sonar_error("x_mm=100", "x_mm=4294967295").find(
+                ": x_mm=4294967295: a transducer must be within ±10000 mm of the robot's centre"),
+            std::string::npos);
+  EXPECT_NE(sonar_error("max_range_mm=5000", "max_range_mm=1e12")
+                .find(sname + ": min_range_mm=150 max_range_mm=1e+12: need 0 <= min < max <= 50000"),
+            std::string::npos);
+  replace_file(dir / "sonar.csv", sonar + "3,0.3,12,60000\n");
+  auto far = Dataset::open(dir);
+  ASSERT_FALSE(far.has_value());
+  EXPECT_EQ(far.status().message(), sname + ":8: s1_mm = 60000: beyond max_range_mm=5000");
+  replace_file(dir / "sonar.csv", sonar + "1e300,0.3,12,12\n");
+  auto huge_frame = Dataset::open(dir);
+  ASSERT_FALSE(huge_frame.has_value());
+  EXPECT_EQ(huge_frame.status().message(),
+            sname + ":8: frame = 1e300: must be a frame number, 0..1e9");
   replace_file(dir / "sonar.csv", sonar);
   fs::remove(dir / "calib.yaml");
   auto no_calib = Dataset::open(dir);

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "stereomap/core/number_text.h"
 #include "stereomap/io/map_export.h"
 
 namespace stereomap::io {
@@ -107,6 +108,20 @@ Expected<std::vector<mapping::Doorway>> read_doorways(const fs::path& csv_path) 
     if (v[0] < 0 || v[0] != std::floor(v[0]) || v[0] > 1e6) {
       return Status::error(where + "wall = \"" + trimmed(fields[0]) +
                            "\": must be a wall index (0, 1, ...)");
+    }
+    for (int k = 1; k < 5; ++k) {
+      if (std::abs(v[k]) > kMaxDoorwayCoordinateMm) {
+        return Status::error(where + columns[k] + " = " + trimmed(fields[static_cast<std::size_t>(k)]) +
+                             ": beyond the limit of ±" +
+                             std::to_string(static_cast<long long>(kMaxDoorwayCoordinateMm)) +
+                             " mm (docs/formats.md#limits)");
+      }
+    }
+    const double length = std::hypot(v[3] - v[1], v[4] - v[2]);
+    if (length > kMaxDoorwayLengthMm) {
+      return Status::error(where + "the doorway is " + number_text(length) +
+                           " mm long, more than the limit of " + number_text(kMaxDoorwayLengthMm) +
+                           " mm (docs/formats.md#limits)");
     }
     doors.push_back({static_cast<int>(v[0]), {v[1], v[2]}, {v[3], v[4]}});
   }

@@ -23,6 +23,11 @@ Expected<mapping::CellMap> to_cell_map(const RosMap& map, const std::string& nam
 /// read_ros_map() then to_cell_map(); a missing YAML is `PATH: no such file`.
 Expected<mapping::CellMap> read_cell_map(const std::filesystem::path& yaml_path);
 
+/// Limits on a doorway of gt/doorways.csv (docs/formats.md#limits): its cells are found by
+/// testing the cells of its bounding box, so a long one costs the square of its length.
+inline constexpr double kMaxDoorwayLengthMm = 20000.0;       ///< 20 m: wider is no doorway
+inline constexpr double kMaxDoorwayCoordinateMm = 1.0e8;     ///< 100 km from the origin
+
 /// Reads gt/doorways.csv (docs/dataset-format.md): `#` comment lines, the header
 /// `wall,x0_mm,y0_mm,x1_mm,y1_mm`, then one doorway per line. Errors name the file and line.
 Expected<std::vector<mapping::Doorway>> read_doorways(const std::filesystem::path& csv_path);

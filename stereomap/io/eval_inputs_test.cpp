@@ -104,6 +104,13 @@ TEST(EvalInputs, DoorwaysCsv) {
                ":2: y0_mm = \"nan\": not a finite number");
   expect_error("wall,x0_mm,y0_mm,x1_mm,y1_mm\n1.5,1,2,3,4\n",
                ":2: wall = \"1.5\": must be a wall index (0, 1, ...)");
+  // Long or far doorways: their cells are tested over the bounding box, so a 1e9 mm doorway
+  // never finished, and past ~2e11 mm the cell index overflowed an int (issue 16's probe).
+  expect_error("wall,x0_mm,y0_mm,x1_mm,y1_mm\n0,-762.0,0,1e9,1e9\n",
+               ":2: x1_mm = 1e9: beyond the limit of ±100000000 mm (docs/formats.md#limits)");
+  expect_error("wall,x0_mm,y0_mm,x1_mm,y1_mm\n0,0,0,30000,0\n",
+               ":2: the doorway is 30000 mm long, more than the limit of 20000 mm "
+               "(docs/formats.md#limits)");
   expect_error("0,1,2,3,4\n", ":1: expected the header wall,x0_mm,y0_mm,x1_mm,y1_mm");
   expect_error("# nothing\n", ": no header line wall,x0_mm,y0_mm,x1_mm,y1_mm");
   auto missing = read_doorways(dir / "absent.csv");

@@ -1,6 +1,13 @@
 #include "stereomap/io/images.h"
 
+#include <unistd.h>
+
+#include <cctype>
 #include <cmath>
+#include <cstdio>
+#include <limits>
+#include <mutex>
+#include <string>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
@@ -15,18 +22,95 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// PNG and PNM headers state the image size before any pixel is decoded: refuse sizes over the
+// limit there, before OpenCV allocates for them. Other formats rely on OpenCV's own limit.
+Status check_header_size(const fs::path& path, const std::string& bytes) {
+  long long w = -1, h = -1;
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(bytes[i]); };
+  if (bytes.size() >= 24 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0) {
+    w = (static_cast<long long>(byte(16)) << 24) | (byte(17) << 16) | (byte(18) << 8) | byte(19);
+    h = (static_cast<long long>(byte(20)) << 24) | (byte(21) << 16) | (byte(22) << 8) | byte(23);
+  } else if (bytes.size() >= 3 && bytes[0] == 'P' && bytes[1] >= '1' && bytes[1] <= '6') {
+    // "P5 <w> <h> ...", with comments (#…\n) and any whitespace between the fields.
+    std::size_t i = 2;
+    long long field[2] = {-1, -1};
+    for (long long& f : field) {
+      while (i < bytes.size() && (std::isspace(byte(i)) || bytes[i] == '#')) {
+        if (bytes[i] == '#') {
+          while (i < bytes.size() && bytes[i] != '\n') ++i;
+        } else {
+          ++i;
+        }
+      }
+      if (i >= bytes.size() || !std::isdigit(byte(i))) break;
+      f = 0;
+      while (i < bytes.size() && std::isdigit(byte(i)) && f <= kMaxImagePixels) {
+        f = f * 10 + (bytes[i++] - '0');
+      }
+    }
+    w = field[0];
+    h = field[1];
+  }
+  if (w < 0 || h < 0) return Status::ok();
+  if (w * h > kMaxImagePixels) {
+    return Status::error(path.string() + ": image is " + std::to_string(w) + " x " +
+                         std::to_string(h) + " pixels, more than the limit of " +
+                         std::to_string(kMaxImagePixels) + " (docs/formats.md#limits)");
+  }
+  return Status::ok();
+}
+
+// Decodes with fd 2 redirected to a temporary file: libpng and libjpeg print their own
+// warnings and errors on stderr (OpenCV installs no handlers for them), and the user must see
+// one line, ours. What they printed becomes the detail of our message. Decodes are serialised
+// by a lock; another thread's stderr output during a decode (a few milliseconds) would be
+// captured too — stereomap prints from one thread, between frames.
+cv::Mat decode_quietly(const std::string& bytes, int flags, std::string& said) {
+  static std::mutex lock;
+  const std::lock_guard guard(lock);
+  std::fflush(stderr);
+  std::FILE* capture = std::tmpfile();
+  const int saved = capture ? ::dup(2) : -1;
+  if (saved >= 0) ::dup2(::fileno(capture), 2);
+  cv::Mat m;
+  try {
+    m = cv::imdecode(cv::_InputArray(bytes.data(), static_cast<int>(bytes.size())), flags);
+  } catch (const cv::Exception& e) {
+    m.release();
+    said = e.err;
+  }
+  std::fflush(stderr);
+  if (saved >= 0) {
+    ::dup2(saved, 2);
+    ::close(saved);
+    std::rewind(capture);
+    char line[256];
+    while (std::fgets(line, sizeof line, capture)) {
+      std::string text(line);
+      while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.pop_back();
+      if (!text.empty() && said.empty()) said = text;
+    }
+  }
+  if (capture) std::fclose(capture);
+  return m;
+}
+
 Expected<cv::Mat> read_with(const fs::path& path, int flags) {
   std::error_code ec;
   if (!fs::exists(path, ec)) return Status::error(path.string() + ": no such file");
   if (fs::is_directory(path, ec)) return Status::error(path.string() + ": is a directory");
-  cv::Mat m;
-  try {
-    m = cv::imread(path.string(), flags);
-  } catch (const cv::Exception&) {
-    m.release();
+  auto bytes = read_file(path);
+  if (!bytes) return bytes.status();
+  if (bytes->empty()) return Status::error(path.string() + ": empty file");
+  if (bytes->size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
+    return Status::error(path.string() + ": larger than 2 GiB");
   }
+  STEREOMAP_RETURN_IF_ERROR(check_header_size(path, *bytes));
+  std::string said;
+  cv::Mat m = decode_quietly(*bytes, flags, said);
   if (m.empty()) {
-    return Status::error(path.string() + ": cannot decode image (corrupt or unsupported format)");
+    return Status::error(path.string() + ": cannot decode image (corrupt or unsupported format" +
+                         (said.empty() ? std::string() : ": " + said) + ")");
   }
   return m;
 }

@@ -10,7 +10,14 @@
 
 namespace stereomap::io {
 
-/// Reads an image as 8-bit gray (colour is converted). Fails on a missing, empty or corrupt file.
+/// The largest image read (width × height, 2^26 = 8192 × 8192): a PNG or PNM header that claims
+/// more is refused before anything is decoded (docs/formats.md#limits). Maps exported as PGM stay
+/// within it (mapping::kMaxMapCells is the same number).
+inline constexpr long long kMaxImagePixels = 1LL << 26;
+
+/// Reads an image as 8-bit gray (colour is converted). Fails on a missing, empty or corrupt file,
+/// with one line: the libraries' own messages (libpng's, libjpeg's) are captured and become the
+/// detail of it instead of reaching stderr.
 Expected<cv::Mat> read_gray(const std::filesystem::path& path);
 
 /// Reads an image with its depth and channels as stored (e.g. 16-bit PNG).

@@ -30,6 +30,68 @@ TEST_F(ImagesTest, MissingAndCorruptFilesNameTheFile) {
   EXPECT_FALSE(read_gray(dir_).has_value());
 }
 
+// A PNG cut short or with a broken chunk: libpng's own words become the detail of our one line
+// and nothing else reaches stderr (it printed "libpng error: Read Error" before ours).
+TEST_F(ImagesTest, CorruptPngIsOneLineAndLibpngSaysNothingOnStderr) {
+  cv::Mat img(40, 60, CV_8UC1);
+  cv::randu(img, 0, 255);
+  std::vector<uchar> png;
+  ASSERT_TRUE(cv::imencode(".png", img, png));
+  std::ofstream(dir_ / "cut.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size() / 2));
+  std::vector<uchar> broken = png;
+  for (std::size_t i = 60; i < 80 && i < broken.size(); ++i) broken[i] ^= 0x5a;
+  std::ofstream(dir_ / "crc.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(broken.data()), static_cast<std::streamsize>(broken.size()));
+  for (const char* name : {"cut.png", "crc.png"}) {
+    ::testing::internal::CaptureStderr();
+    auto r = read_gray(dir_ / name);
+    const std::string printed = ::testing::internal::GetCapturedStderr();
+    ASSERT_FALSE(r.has_value()) << name;
+    EXPECT_EQ(printed, "") << name;
+    const std::string& m = r.status().message();
+    EXPECT_NE(m.find(std::string(name) + ": cannot decode image (corrupt or unsupported format: libpng"),
+              std::string::npos)
+        << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+  // A good image still reads, and stderr still works after the captures.
+  ASSERT_TRUE(cv::imwrite((dir_ / "good.png").string(), img));
+  EXPECT_TRUE(read_gray(dir_ / "good.png").has_value());
+}
+
+// Headers that claim a huge image are refused before OpenCV allocates for them.
+TEST_F(ImagesTest, HeadersOverThePixelLimitAreRefusedBeforeDecoding) {
+  std::ofstream(dir_ / "big.pgm", std::ios::binary) << "P5\n# a comment\n100000 100000\n255\n";
+  auto pgm = read_unchanged(dir_ / "big.pgm");
+  ASSERT_FALSE(pgm.has_value());
+  EXPECT_EQ(pgm.status().message(),
+            (dir_ / "big.pgm").string() +
+                ": image is 100000 x 100000 pixels, more than the limit of 67108864 "
+                "(docs/formats.md#limits)");
+  cv::Mat img(4, 4, CV_8UC1, cv::Scalar(7));
+  std::vector<uchar> png;
+  ASSERT_TRUE(cv::imencode(".png", img, png));
+  // IHDR width and height (big-endian, bytes 16..23) set to 60000 x 60000.
+  for (int i : {16, 20}) {
+    png[static_cast<std::size_t>(i)] = 0;
+    png[static_cast<std::size_t>(i) + 1] = 0;
+    png[static_cast<std::size_t>(i) + 2] = 0xea;
+    png[static_cast<std::size_t>(i) + 3] = 0x60;
+  }
+  std::ofstream(dir_ / "big.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+  auto p = read_gray(dir_ / "big.png");
+  ASSERT_FALSE(p.has_value());
+  EXPECT_NE(p.status().message().find("image is 60000 x 60000 pixels, more than the limit"),
+            std::string::npos);
+  // Within the limit, the same header check lets it through.
+  std::ofstream(dir_ / "ok.pgm", std::ios::binary) << "P5\n2 1\n255\n" << std::string("\x01\x02");
+  auto ok = read_unchanged(dir_ / "ok.pgm");
+  ASSERT_TRUE(ok.has_value()) << ok.status().message();
+  EXPECT_EQ(ok->cols, 2);
+}
+
 TEST_F(ImagesTest, ColourIsConvertedToGray) {
   cv::Mat bgr(4, 6, CV_8UC3, cv::Scalar(10, 200, 30));
   ASSERT_TRUE(cv::imwrite((dir_ / "c.png").string(), bgr));

@@ -81,12 +81,16 @@ Expected<MergedMaps> merge_maps(std::span<const fs::path> paths) {
     auto cells = ros_map_cells(in.occupancy, geometry.resolution_mm, name);
     if (!cells) return cells.status();
     out.box = out.box.united(*cells);
+    STEREOMAP_RETURN_IF_ERROR(
+        mapping::check_map_span(out.box, mapping::kExportBytesPerCell, "merge: " + name));
     STEREOMAP_RETURN_IF_ERROR(add_ros_map(in.occupancy, name, *out.occupancy));
     if (in.detections) {
       if (!out.detections) out.detections = mapping::DetectionGrid::create(geometry).value();
       auto d = ros_map_cells(*in.detections, geometry.resolution_mm, in.detections_path.string());
       if (!d) return d.status();
       out.box = out.box.united(*d);
+      STEREOMAP_RETURN_IF_ERROR(mapping::check_map_span(out.box, mapping::kExportBytesPerCell,
+                                                        "merge: " + in.detections_path.string()));
       STEREOMAP_RETURN_IF_ERROR(
           add_ros_map(*in.detections, in.detections_path.string(), *out.detections));
     }
@@ -95,6 +99,8 @@ Expected<MergedMaps> merge_maps(std::span<const fs::path> paths) {
       auto s = ros_map_cells(*in.sonar, geometry.resolution_mm, in.sonar_path.string());
       if (!s) return s.status();
       out.box = out.box.united(*s);
+      STEREOMAP_RETURN_IF_ERROR(mapping::check_map_span(out.box, mapping::kExportBytesPerCell,
+                                                        "merge: " + in.sonar_path.string()));
       STEREOMAP_RETURN_IF_ERROR(add_ros_map(*in.sonar, in.sonar_path.string(), *out.sonar));
     }
     if (!in.path_mm.empty()) out.robot_paths.push_back(in.path_mm);

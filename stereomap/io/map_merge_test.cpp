@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 
 #include "stereomap/io/plane_data.h"
 #include "stereomap/io/test_dir.h"
@@ -115,6 +116,20 @@ TEST_F(MapMerge, BadInputsAreNamedAndNothingIsWritten) {
   const auto r = merge_maps(std::vector<fs::path>{run, dir_ / "fine.yaml"});
   ASSERT_FALSE(r.has_value());
   EXPECT_NE(r.status().message().find("fine.yaml: resolution 0.05 m differs"), std::string::npos);
+  // A map whose origin is a million metres away: the union would be 1e7 rows (issue 16's probe:
+  // 1 GB and three 200 MB PGMs); refused by the map span limit, naming the file.
+  RosMap far;
+  far.cells = Image<std::uint8_t>(2, 2, kPgmFree);
+  far.resolution_m = 0.1;
+  far.origin_x_m = -1e6;
+  far.origin_y_m = -0.1;
+  ASSERT_TRUE(write_ros_map(dir_ / "far", far).is_ok());
+  const auto f = merge_maps(std::vector<fs::path>{run, dir_ / "far.yaml"});
+  ASSERT_FALSE(f.has_value());
+  EXPECT_NE(f.status().message().find("merge: " + (dir_ / "far.yaml").string() +
+                                      ": the map would span 10000035 x 9 cells"),
+            std::string::npos)
+      << f.status().message();
   // Output onto a file.
   auto ok = merge_maps(std::vector<fs::path>{run / "map.yaml"});
   ASSERT_TRUE(ok.has_value());

@@ -12,6 +12,21 @@ Status validate(const GridGeometry& g) {
   return Status::ok();
 }
 
+Status check_map_span(const CellBox& box, int bytes_per_cell, std::string_view what) {
+  const long long cells = static_cast<long long>(box.width()) * box.height();
+  const std::string span = std::string(what) + ": the map would span " +
+                           std::to_string(box.width()) + " x " + std::to_string(box.height()) +
+                           " cells (" + std::to_string(cells) + "), more than the limit of ";
+  if (cells > kMaxMapCells) {
+    return Status::error(span + std::to_string(kMaxMapCells) + " cells (docs/formats.md#limits)");
+  }
+  if (cells * bytes_per_cell > kMaxMapBytes) {
+    return Status::error(span + std::to_string(kMaxMapBytes >> 20) + " MiB at " +
+                         std::to_string(bytes_per_cell) + " bytes a cell (docs/formats.md#limits)");
+  }
+  return Status::ok();
+}
+
 namespace {
 std::size_t slot_of(std::uint64_t k, std::size_t mask) {
   k ^= k >> 33;

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -77,6 +78,24 @@ struct CellBox {
   }
   friend bool operator==(const CellBox&, const CellBox&) = default;
 };
+
+/// The largest map that any stereomap program lays out whole as a raster (exports, `merge`,
+/// `eval`, the viewer): 2^26 cells (8192 × 8192: 819 m square at 10 cm, 82 km of 1 m wide
+/// corridor), and at most kMaxMapBytes of rasters for it. The grids themselves are sparse and
+/// have no such limit; what a hostile input could make us allocate does (docs/formats.md#limits).
+inline constexpr long long kMaxMapCells = 1LL << 26;
+inline constexpr long long kMaxMapBytes = 1LL << 30;  ///< 1 GiB
+
+/// Bytes per cell of the rasters that each user of check_map_span() lays out over a box:
+/// the exports (a float log-odds raster, the 8-bit map, the PGM's bytes) and `eval` (its masks,
+/// distance maps and labels; measured: 260 MB more for 8.5 M more cells).
+inline constexpr int kExportBytesPerCell = 8;
+inline constexpr int kEvalBytesPerCell = 32;
+
+/// Whether rasters of `bytes_per_cell` over `box` stay within kMaxMapCells and kMaxMapBytes;
+/// else `<what>: the map would span W x H cells (N), more than the limit of … cells` (or of
+/// … MiB at B bytes a cell). `what` names the file or the inputs.
+[[nodiscard]] Status check_map_span(const CellBox& box, int bytes_per_cell, std::string_view what);
 
 /// The size of a cell; the origin is fixed at world (0, 0) by the cell convention.
 struct GridGeometry {

@@ -126,5 +126,22 @@ TEST(CellBox, UnionGrowAndEmpty) {
   EXPECT_TRUE(CellBox{}.grown(3).empty());
 }
 
+TEST(MapSpan, CellsAndBytesAreLimitedByOneRule) {
+  EXPECT_TRUE(check_map_span(CellBox{0, 0, 8191, 8191}, 8, "m").is_ok());
+  const Status cells = check_map_span(CellBox{0, 0, 8192, 8191}, 1, "map.pgm");
+  ASSERT_FALSE(cells.is_ok());
+  EXPECT_EQ(cells.message(),
+            "map.pgm: the map would span 8193 x 8192 cells (67117056), more than the limit of "
+            "67108864 cells (docs/formats.md#limits)");
+  // Within the cells, over the bytes: eval's rasters at 32 bytes a cell stop at 1 GiB.
+  const Status bytes = check_map_span(CellBox{0, 0, 5999, 5999}, kEvalBytesPerCell, "eval");
+  ASSERT_FALSE(bytes.is_ok());
+  EXPECT_NE(bytes.message().find("more than the limit of 1024 MiB at 32 bytes a cell"),
+            std::string::npos);
+  // The widest box there is does not overflow the count.
+  EXPECT_FALSE(check_map_span(CellBox::everything(), 1, "x").is_ok());
+  EXPECT_TRUE(check_map_span(CellBox{}, 1, "empty").is_ok());
+}
+
 }  // namespace
 }  // namespace stereomap::mapping

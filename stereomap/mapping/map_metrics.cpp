@@ -31,12 +31,7 @@ Status same_resolution(const CellMap& a, const char* a_name, const CellMap& b, c
 class Frame {
  public:
   static Expected<Frame> over(const CellBox& box) {
-    const long cells = static_cast<long>(box.width()) * static_cast<long>(box.height());
-    if (cells > kMaxEvalCells) {
-      return Status::error("the maps together span " + std::to_string(box.width()) + " x " +
-                           std::to_string(box.height()) + " cells, more than the " +
-                           std::to_string(kMaxEvalCells) + " an evaluation handles");
-    }
+    STEREOMAP_RETURN_IF_ERROR(check_map_span(box, kEvalBytesPerCell, "the maps together"));
     Frame f;
     f.box_ = box;
     return f;

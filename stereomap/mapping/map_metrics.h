@@ -148,7 +148,7 @@ struct MapScores {
 
 /// Scores `run` against `truth` (definitions in the header comment). Fails when the maps'
 /// resolutions differ (the message names both maps) or when together they span more than
-/// kMaxEvalCells cells.
+/// check_map_span() allows at kEvalBytesPerCell.
 [[nodiscard]] Expected<MapScores> evaluate_map(const CellMap& run, const GroundTruthMaps& truth);
 
 /// The thesis's detection rate (§4.2, §4.4): the share of the sonar map's occupied ("wall")
@@ -163,9 +163,6 @@ struct DetectionRate {
 
 /// Detection rate of `vision` against `sonar`; fails when their resolutions differ.
 [[nodiscard]] Expected<DetectionRate> detection_rate(const CellMap& vision, const CellMap& sonar);
-
-/// The largest union of map extents evaluate_map() accepts (2^28 cells, 256 MiB per raster).
-inline constexpr long kMaxEvalCells = 1L << 28;
 
 /// Cells of the opening of `doorway` at `resolution_mm`: every cell whose closed square the
 /// segment touches (so an opening on a cell boundary takes the cells on both sides, as gt/map

@@ -36,6 +36,9 @@ class MapWriter {
     if (p_.config().overlay) box = box.united(occ.bounds());
     for (const Point2& pt : path) box.extend(p_.config().grid.cell_of(pt));
     if (box.empty()) return Status::ok();
+    STEREOMAP_RETURN_IF_ERROR(mapping::check_map_span(
+        box.united(sonar != nullptr ? sonar->bounds() : mapping::CellBox{}),
+        mapping::kExportBytesPerCell, (outdir_ / "map.pgm").string()));
     // map.pgm is the overlay when there is one; without it the detections, as the thesis drew.
     io::RosMap map = p_.config().overlay ? io::occupancy_to_ros_map(occ, box)
                                          : io::detections_to_ros_map(det, box);
