@@ -46,7 +46,28 @@ Status write_file_atomically(const fs::path& path, std::string_view bytes) {
   });
 }
 
+Status check_regular_file(const fs::path& path) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) return Status::error(path.string() + ": no such file");
+  const char* kind = nullptr;
+  switch (st.type()) {
+    case fs::file_type::regular: return Status::ok();
+    case fs::file_type::directory: kind = "a directory"; break;
+    case fs::file_type::fifo: kind = "a FIFO"; break;
+    case fs::file_type::character: kind = "a character device"; break;
+    case fs::file_type::block: kind = "a block device"; break;
+    case fs::file_type::socket: kind = "a socket"; break;
+    default: kind = "not a file"; break;
+  }
+  return Status::error(path.string() + ": not a regular file (" + kind + ")");
+}
+
 Expected<std::string> read_file(const fs::path& path) {
+  // A missing file keeps the open() error below; anything else that is not a regular file is
+  // refused before it is opened.
+  std::error_code ec;
+  if (fs::exists(path, ec)) STEREOMAP_RETURN_IF_ERROR(check_regular_file(path));
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::error(path.string() + ": cannot open: " + std::strerror(errno));
   std::ostringstream ss;

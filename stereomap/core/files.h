@@ -19,7 +19,13 @@ Status write_file_atomically(const std::filesystem::path& path,
 /// Convenience: atomically writes `bytes` to `path`.
 Status write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
 
-/// Reads a whole file; the error names the file.
+/// OK when `path` names a regular file (symlinks followed). Otherwise "PATH: no such file" or
+/// "PATH: not a regular file (a FIFO)" (a directory, a device, a socket): readers check this
+/// before they open an input, because opening a FIFO or a device can block for ever.
+Status check_regular_file(const std::filesystem::path& path);
+
+/// Reads a whole regular file (one that exists must pass check_regular_file); the error names
+/// the file.
 Expected<std::string> read_file(const std::filesystem::path& path);
 
 }  // namespace stereomap

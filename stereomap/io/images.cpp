@@ -16,9 +16,8 @@ namespace fs = std::filesystem;
 namespace {
 
 Expected<cv::Mat> read_with(const fs::path& path, int flags) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return Status::error(path.string() + ": no such file");
-  if (fs::is_directory(path, ec)) return Status::error(path.string() + ": is a directory");
+  // A FIFO or a device in place of a frame would block imread for ever.
+  STEREOMAP_RETURN_IF_ERROR(check_regular_file(path));
   cv::Mat m;
   try {
     m = cv::imread(path.string(), flags);

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "stereomap/core/files.h"
 #include "stereomap/io/images.h"
 
 namespace stereomap::io {
@@ -125,6 +126,7 @@ Expected<KittiSequence> read_kitti(const fs::path& dir) {
   // often drop the names: without any "P0:" line, the first two lines of exactly 12 numbers are
   // P0 and P1 (the benchmark's order P0, P1, P2, P3).
   const fs::path calib = dir / "calib.txt";
+  STEREOMAP_RETURN_IF_ERROR(check_regular_file(calib));
   std::ifstream in(calib);
   if (!in) return Status::error(calib.string() + ": cannot open");
   std::vector<double> p0, p1;
@@ -168,6 +170,7 @@ Expected<KittiSequence> read_kitti(const fs::path& dir) {
 
   const fs::path poses = dir / "poses.txt";
   if (fs::exists(poses, ec)) {
+    STEREOMAP_RETURN_IF_ERROR(check_regular_file(poses));
     std::ifstream pin(poses);
     if (!pin) return Status::error(poses.string() + ": cannot open");
     for (int n = 1; std::getline(pin, line); ++n) {
@@ -187,6 +190,7 @@ Expected<KittiSequence> read_kitti(const fs::path& dir) {
   }
   const fs::path times = dir / "times.txt";
   if (fs::exists(times, ec)) {
+    STEREOMAP_RETURN_IF_ERROR(check_regular_file(times));
     std::ifstream tin(times);
     for (int n = 1; std::getline(tin, line); ++n) {
       if (line.find_first_not_of(" \t\r") == std::string::npos) continue;

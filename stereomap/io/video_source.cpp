@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "stereomap/core/files.h"
 #include "stereomap/io/images.h"
 
 namespace stereomap::io {
@@ -118,8 +119,7 @@ Expected<std::unique_ptr<FrameSource>> make_video_source(const std::string& inpu
     }
     cap.open(device, cv::CAP_V4L2);  // the Linux camera API, no plug-in probing
   } else {
-    std::error_code ec;
-    if (!fs::is_regular_file(input, ec)) return Status::error(input + ": no such file");
+    STEREOMAP_RETURN_IF_ERROR(check_regular_file(input));  // a FIFO would block the open
     // FFmpeg directly: probing every backend (GStreamer, image sequences) is slow, noisy on
     // stderr, and leaks inside third-party plug-ins.
     cap.open(input, cv::CAP_FFMPEG);

@@ -11,6 +11,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "stereomap/core/files.h"
 #include "stereomap/core/number_text.h"
 
 namespace stereomap::pipeline {
@@ -435,6 +436,7 @@ Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::s
 }
 
 Expected<PipelineConfig> load_config(const std::filesystem::path& path) {
+  STEREOMAP_RETURN_IF_ERROR(check_regular_file(path));
   std::ifstream in(path);
   if (!in) return Status::error(path.string() + ": cannot open");
   std::stringstream ss;

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "stereomap/core/files.h"
 #include "stereomap/io/calib.h"
 #include "stereomap/io/dataset.h"
 #include "stereomap/io/images.h"
@@ -157,6 +158,7 @@ std::vector<mapping::SonarSensor> ring_of(const io::SonarSetup& setup) {
 }  // namespace
 
 Expected<std::vector<Pose2D>> read_poses_csv(const fs::path& path) {
+  STEREOMAP_RETURN_IF_ERROR(check_regular_file(path));
   std::ifstream in(path);
   if (!in) return Status::error(path.string() + ": cannot open");
   std::vector<Pose2D> poses;
