@@ -23,7 +23,7 @@
 namespace stereomap::cli {
 namespace {
 
-std::atomic<bool> g_stop{false};  // set by SIGINT/SIGTERM; the run loop checks it per frame
+std::atomic<bool> g_stop{false};  // set by SIGINT/SIGTERM; the run loop and its waits check it
 
 extern "C" void on_stop_signal(int) { g_stop.store(true); }
 
@@ -170,6 +170,12 @@ Status run_command(const RunArgs& a) {
   sigaction(SIGTERM, &sa, nullptr);
 
   auto summary = pipeline::run(*pipe, *input->source, options);
+  // A read still blocked after a stop or a failure (a hung mount, a camera) runs on in the
+  // reader thread, inside the source: keep the source alive until the process exits.
+  if (!summary || summary->reader_left_running) {
+    static std::unique_ptr<io::FrameSource> kept;
+    kept = std::move(input->source);
+  }
   if (live) live->close();
   if (server) server->stop();
   if (!summary) return summary.status();

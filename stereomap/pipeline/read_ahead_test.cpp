@@ -2,6 +2,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 
 #include "stereomap/pipeline/read_ahead.h"
@@ -61,6 +63,88 @@ TEST(ReadAhead, DestroyingEarlyStopsTheThread) {
   std::atomic<long> read{0};
   { ReadAheadSource src(std::make_unique<CountingSource>(1000000, -1, &read), 2); }
   EXPECT_LT(read.load(), 1000000);
+}
+
+// Blocks in next() until released, as a read from a hung mount or a silent camera does.
+class BlockedSource final : public io::FrameSource {
+ public:
+  struct Gate {
+    std::mutex mutex;
+    std::condition_variable changed;
+    bool open = false;
+    bool entered = false;
+  };
+  explicit BlockedSource(std::shared_ptr<Gate> gate) : gate_(std::move(gate)) {}
+  Expected<std::optional<io::StereoFrame>> next() override {
+    std::unique_lock lock(gate_->mutex);
+    gate_->entered = true;
+    gate_->changed.notify_all();
+    gate_->changed.wait(lock, [&] { return gate_->open; });
+    return std::optional<io::StereoFrame>{};
+  }
+  [[nodiscard]] long size() const override { return -1; }
+
+ private:
+  std::shared_ptr<Gate> gate_;
+};
+
+TEST(ReadAhead, AStopEndsTheWaitForAReadThatNeverReturns) {
+  using Ms = std::chrono::milliseconds;
+  auto gate = std::make_shared<BlockedSource::Gate>();
+  std::atomic<bool> stop{false};
+  auto elapsed_ms = [](auto since) {
+    return std::chrono::duration_cast<Ms>(std::chrono::steady_clock::now() - since).count();
+  };
+  {
+    ReadAheadSource src(std::make_unique<BlockedSource>(gate), 2);
+    {
+      std::unique_lock lock(gate->mutex);
+      gate->changed.wait(lock, [&] { return gate->entered; });
+    }
+    std::thread stopper([&] {
+      std::this_thread::sleep_for(Ms(100));
+      stop.store(true);
+    });
+    const auto t0 = std::chrono::steady_clock::now();
+    auto f = src.next_unless(&stop);
+    const auto waited = elapsed_ms(t0);
+    stopper.join();
+    EXPECT_FALSE(f.has_value());  // stopped, not a frame and not the end
+    EXPECT_GE(waited, 90);
+    EXPECT_LE(waited, 100 + 4 * ReadAheadSource::kStopPoll.count());
+    EXPECT_FALSE(src.stop_reading(Ms(10)));  // the read is still blocked
+  }  // the destructor leaves the blocked read behind instead of joining it
+  {
+    // Measured separately: leaving takes kLeaveAfter, not for ever.
+    auto gate2 = std::make_shared<BlockedSource::Gate>();
+    const auto t0 = std::chrono::steady_clock::now();
+    { ReadAheadSource src(std::make_unique<BlockedSource>(gate2), 2); }
+    EXPECT_LE(elapsed_ms(t0), ReadAheadSource::kLeaveAfter.count() + 300);
+    std::lock_guard lock(gate2->mutex);
+    gate2->open = true;
+    gate2->changed.notify_all();
+  }
+  // Release the first read: its detached thread finishes with the state it owns.
+  std::lock_guard lock(gate->mutex);
+  gate->open = true;
+  gate->changed.notify_all();
+}
+
+TEST(ReadAhead, NextUnlessGivesFramesWhileNotStopped) {
+  std::atomic<long> read{0};
+  std::atomic<bool> stop{false};
+  ReadAheadSource src(std::make_unique<CountingSource>(3, -1, &read), 2);
+  for (long i = 0; i < 3; ++i) {
+    auto f = src.next_unless(&stop);
+    ASSERT_TRUE(f.has_value());
+    ASSERT_TRUE(f->has_value());
+    ASSERT_TRUE((*f)->has_value());
+    EXPECT_EQ((**f)->index, i);
+  }
+  auto end = src.next_unless(&stop);
+  ASSERT_TRUE(end.has_value());
+  EXPECT_FALSE((*end)->has_value());
+  EXPECT_TRUE(src.stop_reading(std::chrono::milliseconds(1000)));  // it ended by itself
 }
 
 TEST(Timing, NearestRankPercentiles) {

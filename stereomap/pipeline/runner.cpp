@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <numeric>
 #include <thread>
@@ -140,7 +141,13 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
       summary.interrupted = true;
       break;
     }
-    auto next = source.next();
+    // Waits for the frame, but not past a stop: the read may be stuck (a hung mount, a camera).
+    auto waited = source.next_unless(options.stop);
+    if (!waited) {
+      summary.interrupted = true;
+      break;
+    }
+    auto next = std::move(*waited);
     ++attempted;
     if (next.has_value() && !next->has_value()) {
       --attempted;
@@ -153,7 +160,10 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
         if (!first_time) first_time = frame.time_s;
         const auto due = start + std::chrono::duration_cast<Clock::duration>(
                                      std::chrono::duration<double>(frame.time_s - *first_time));
-        std::this_thread::sleep_until(due);
+        // In short steps, so that a stop (or a jump in the input's clock) is not slept through.
+        while (Clock::now() < due && !(options.stop && options.stop->load())) {
+          std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(50)));
+        }
       }
       const bool debug = options.debug_dir && options.debug_frames.count(frame.index);
       frame_status = pipeline.process(
@@ -214,6 +224,7 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
     if (options.on_warning) options.on_warning(msg);
   }
   progress.finish();
+  summary.reader_left_running = !source.stop_reading(ReadAheadSource::kLeaveAfter);
   summary.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   summary.fps = summary.seconds > 0 ? static_cast<double>(summary.frames) / summary.seconds : 0.0;
   summary.bytes_per_frame = cd->bytes_per_frame();

@@ -39,7 +39,8 @@ struct RunOptions {
   std::string input_name;     ///< for summary.json
   /// The sonar ring the input's readings come from; empty = the Pioneer P2-AT8's.
   std::vector<mapping::SonarSensor> sonar_ring;
-  /// Set from another thread (a signal handler) to stop after the current frame.
+  /// Set from another thread (a signal handler) to stop after the current frame; a wait for
+  /// the next frame (or for --realtime pacing) notices it within 50 ms.
   const std::atomic<bool>* stop = nullptr;
   /// Called after each frame is written to map.cd (the live viewer hooks in here).
   std::function<void(const io::StereoFrame&, const FrameResult&, const io::CdFrame&)> on_frame;
@@ -52,6 +53,9 @@ struct RunSummary {
   long frames = 0;          ///< frames mapped
   long skipped = 0;         ///< bad frames skipped
   bool interrupted = false; ///< stopped by `stop`
+  /// A read was still blocked at the end (a stop during a hung read): its thread still uses
+  /// the source, which must then live until the process exits.
+  bool reader_left_running = false;
   double seconds = 0.0;     ///< wall time of the loop
   double fps = 0.0;
   double bytes_per_frame = 0.0;

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -30,10 +31,14 @@ struct Result {
   std::string err;
 };
 
-// Runs the binary with `args`, stdout discarded, stderr captured.
-Result run_cli(const std::string& args) {
+// Runs the binary with `args`, stdout discarded, stderr captured; with `timeout_s` > 0 it is
+// killed after that many seconds (exit code 124 or 137).
+Result run_cli(const std::string& args, int timeout_s = 0) {
   const fs::path err = fs::temp_directory_path() / ("stereomap_e2e_err_" + std::to_string(::getpid()));
-  const std::string cmd = std::string(STEREOMAP_CLI) + " " + args + " >/dev/null 2>" + err.string();
+  const std::string limit =
+      timeout_s > 0 ? "timeout -k 5 " + std::to_string(timeout_s) + " " : std::string();
+  const std::string cmd =
+      limit + std::string(STEREOMAP_CLI) + " " + args + " >/dev/null 2>" + err.string();
   const int status = std::system(cmd.c_str());
   Result r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -179,6 +184,99 @@ TEST_F(RunE2E, BadFramesAreSkippedOrStopTheRunWithStrict) {
   // Everything before the bad frame is kept.
   EXPECT_EQ(io::read_plane_data(strict / "map.cd")->frames.size(), 10u);
   EXPECT_TRUE(io::read_ros_map(strict / "map.yaml").has_value());
+}
+
+TEST_F(RunE2E, AFifoInPlaceOfAFrameIsABadFrameNotAHang) {
+  const fs::path fifo_set = root_ / "fifo";
+  fs::copy(data_, fifo_set, fs::copy_options::recursive);
+  const fs::path frame = fifo_set / "right" / "000010.png";
+  fs::remove(frame);
+  ASSERT_EQ(::mkfifo(frame.c_str(), 0600), 0);
+  // `timeout` bounds the test itself: before the fix the run blocked for ever on the open.
+  const fs::path out = root_ / "fifo_skipped";
+  Result r = run_cli("run " + fifo_set.string() + " -o " + out.string() + " -q", 60);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("skipped frame 10: " + frame.string() + ": not a regular file (a FIFO)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(io::read_plane_data(out / "map.cd")->frames.size(), 39u);
+
+  const fs::path strict = root_ / "fifo_strict";
+  Result s = run_cli("run " + fifo_set.string() + " -o " + strict.string() + " -q --strict", 60);
+  EXPECT_EQ(s.exit_code, 2) << s.err;
+  EXPECT_NE(s.err.find("not a regular file (a FIFO)"), std::string::npos) << s.err;
+  EXPECT_EQ(std::count(s.err.begin(), s.err.end(), '\n'), 1) << s.err;
+  EXPECT_EQ(io::read_plane_data(strict / "map.cd")->frames.size(), 10u);
+  EXPECT_TRUE(io::read_ros_map(strict / "map.yaml").has_value());
+}
+
+// Starts `run` on `dataset` with --realtime, waits for `frames` frames in map.cd, sends `sig`
+// and returns how long the run took to exit after it, in ms; `status` gets the wait status.
+double stop_mid_run(const fs::path& dataset, const fs::path& out, int sig, std::size_t frames,
+                    int& status) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    const std::string cmd = std::string("exec ") + STEREOMAP_CLI + " run " + dataset.string() +
+                            " -o " + out.string() + " --realtime -q";
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  wait_for_frames(out / "map.cd", frames);
+  const auto sent = std::chrono::steady_clock::now();
+  kill(pid, sig);
+  // Bounded: a run that ignores the signal is killed after 10 s and fails the test.
+  pid_t done = 0;
+  while ((done = waitpid(pid, &status, WNOHANG)) == 0 &&
+         std::chrono::steady_clock::now() - sent < std::chrono::seconds(10)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count();
+  if (done == 0) {
+    kill(pid, SIGKILL);
+    waitpid(pid, &status, 0);
+  }
+  return ms;
+}
+
+TEST_F(RunE2E, SigtermEndsARunWithinASecondWithEveryFinishedFrame) {
+  // A data set whose clock jumps 1000 s after frame 5: --realtime then waits that long for
+  // frame 6, the wait a stop must cut short (as it must a read from a hung mount).
+  const fs::path paused = root_ / "paused";
+  fs::copy(data_, paused, fs::copy_options::recursive);
+  {
+    std::istringstream in(read_file(paused / "poses.csv").value());
+    std::ostringstream outcsv;
+    std::string line;
+    for (int n = 0; std::getline(in, line); ++n) {
+      if (n > 6) {  // line 0 is the header; frame k is line k + 1
+        const auto c1 = line.find(',');
+        const auto c2 = line.find(',', c1 + 1);
+        const double t = std::stod(line.substr(c1 + 1, c2 - c1 - 1)) + 1000.0;
+        line = line.substr(0, c1 + 1) + std::to_string(t) + line.substr(c2);
+      }
+      outcsv << line << "\n";
+    }
+    ASSERT_TRUE(write_file_atomically(paused / "poses.csv", outcsv.str()));
+  }
+  for (const int sig : {SIGTERM, SIGINT}) {
+    SCOPED_TRACE(sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    const fs::path out = root_ / ("paused_out_" + std::to_string(sig));
+    int status = 0;
+    const double ms = stop_mid_run(paused, out, sig, 6, status);
+    std::cerr << "run ended " << ms << " ms after signal " << sig << "\n";
+    EXPECT_LT(ms, 1000.0);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 130);
+    auto cd = io::read_plane_data(out / "map.cd");
+    ASSERT_TRUE(cd.has_value()) << cd.status().message();
+    EXPECT_EQ(cd->frames.size(), 6u);  // frames 0..5, every one before the jump
+    EXPECT_FALSE(cd->truncated);
+    auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
+    EXPECT_TRUE(summary["interrupted"].get<bool>());
+    EXPECT_EQ(summary["frames"].get<std::size_t>(), 6u);
+    EXPECT_TRUE(io::read_ros_map(out / "map.yaml").has_value());
+  }
 }
 
 void expect_one_line_error(const std::string& args, const std::string& needle) {
