@@ -270,11 +270,12 @@ TEST_F(RunE2E, SigtermEndsARunWithinASecondWithEveryFinishedFrame) {
     EXPECT_EQ(WEXITSTATUS(status), 130);
     auto cd = io::read_plane_data(out / "map.cd");
     ASSERT_TRUE(cd.has_value()) << cd.status().message();
-    EXPECT_EQ(cd->frames.size(), 6u);  // frames 0..5, every one before the jump
+    // Frames 0..5, and frame 6: read, and in hand when the stop cut its pacing wait short.
+    EXPECT_EQ(cd->frames.size(), 7u);
     EXPECT_FALSE(cd->truncated);
     auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
     EXPECT_TRUE(summary["interrupted"].get<bool>());
-    EXPECT_EQ(summary["frames"].get<std::size_t>(), 6u);
+    EXPECT_EQ(summary["frames"].get<std::size_t>(), 7u);
     EXPECT_TRUE(io::read_ros_map(out / "map.yaml").has_value());
   }
 }
