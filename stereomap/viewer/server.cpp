@@ -1,12 +1,18 @@
 #include "stereomap/viewer/server.h"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <charconv>
 #include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <mutex>
 #include <system_error>
 #include <vector>
 
@@ -22,6 +28,100 @@ namespace {
 // how long stop() takes with pages open.
 constexpr std::chrono::milliseconds kStreamPoll{250};
 constexpr std::size_t kFileChunk = 64u << 10;
+
+// Per read of a request's header or body: a client silent for longer is dropped.
+constexpr int kReadTimeoutS = 2;
+
+// One thread per connection, started when a connection comes and kept for later ones, at most
+// `max` at once; connections beyond that wait for a free thread. httplib's ThreadPool has a
+// fixed set of workers, and a dozen clients that trickle a request header a byte at a time hold
+// all of them (issue 16); here each slow client holds only its own thread.
+class ConnectionThreads final : public httplib::TaskQueue {
+ public:
+  explicit ConnectionThreads(std::size_t max) : max_(max) {}
+  ~ConnectionThreads() override { shutdown(); }
+
+  void enqueue(std::function<void()> fn) override {
+    std::lock_guard lock(mutex_);
+    jobs_.push_back(std::move(fn));
+    if (jobs_.size() <= idle_) {
+      changed_.notify_one();
+    } else if (threads_.size() < max_) {
+      threads_.emplace_back([this] { work(); });
+    }
+  }
+
+  void shutdown() override {
+    {
+      std::lock_guard lock(mutex_);
+      shutting_down_ = true;
+    }
+    changed_.notify_all();
+    for (auto& t : threads_) {
+      if (t.joinable()) t.join();
+    }
+  }
+
+ private:
+  void work() {
+    std::unique_lock lock(mutex_);
+    for (;;) {
+      ++idle_;
+      changed_.wait(lock, [&] { return shutting_down_ || !jobs_.empty(); });
+      --idle_;
+      if (jobs_.empty()) return;  // shutting down, and every accepted connection was served
+      std::function<void()> fn = std::move(jobs_.front());
+      jobs_.pop_front();
+      lock.unlock();
+      fn();
+      lock.lock();
+    }
+  }
+
+  const std::size_t max_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<std::function<void()>> jobs_;
+  std::vector<std::thread> threads_;  // only the accept thread adds to it, and shutdown() joins
+  std::size_t idle_ = 0;
+  bool shutting_down_ = false;
+};
+
+// Shuts down (without closing: httplib does that) every connection accepted on `port`, so that
+// threads blocked reading a slow client return at once. httplib keeps no list of its
+// connections, so they are found among the process's open sockets: a connected TCP socket whose
+// own port is the server's can only have come from its accept().
+void shut_down_connections(int port) {
+  DIR* dir = ::opendir("/proc/self/fd");
+  if (dir == nullptr) return;
+  while (const dirent* entry = ::readdir(dir)) {
+    int fd = -1;
+    const std::string_view name(entry->d_name);
+    if (std::from_chars(name.data(), name.data() + name.size(), fd).ec != std::errc() ||
+        fd == ::dirfd(dir)) {
+      continue;
+    }
+    sockaddr_storage local{};
+    sockaddr_storage peer{};
+    socklen_t local_len = sizeof local;
+    socklen_t peer_len = sizeof peer;
+    int type = 0;
+    socklen_t type_len = sizeof type;
+    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &local_len) != 0 ||
+        ::getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &type_len) != 0 || type != SOCK_STREAM ||
+        ::getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &peer_len) != 0) {
+      continue;
+    }
+    int local_port = -1;
+    if (local.ss_family == AF_INET) {
+      local_port = ntohs(reinterpret_cast<const sockaddr_in*>(&local)->sin_port);
+    } else if (local.ss_family == AF_INET6) {
+      local_port = ntohs(reinterpret_cast<const sockaddr_in6*>(&local)->sin6_port);
+    }
+    if (local_port == port) ::shutdown(fd, SHUT_RDWR);
+  }
+  ::closedir(dir);
+}
 
 void not_found(httplib::Response& res) {
   res.status = 404;
@@ -103,8 +203,8 @@ Status validate(const ServerOptions& o) {
   if (o.port < 0 || o.port > 65535) {
     return Status::error("port = " + std::to_string(o.port) + ": must be in [0, 65535]");
   }
-  if (o.threads < 4 || o.threads > 256) {
-    return Status::error("threads = " + std::to_string(o.threads) + ": must be in [4, 256]");
+  if (o.threads < 4 || o.threads > 1024) {
+    return Status::error("threads = " + std::to_string(o.threads) + ": must be in [4, 1024]");
   }
   if (o.max_event_streams < 1 || o.max_event_streams > o.threads - 3) {
     return Status::error("max_event_streams = " + std::to_string(o.max_event_streams) +
@@ -136,7 +236,9 @@ Expected<std::unique_ptr<Server>> Server::start(const ServerOptions& options,
   server->http_ = std::make_unique<httplib::Server>();
   httplib::Server& http = *server->http_;
   const int threads = options.threads;
-  http.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
+  http.new_task_queue = [threads] { return new ConnectionThreads(static_cast<std::size_t>(threads)); };
+  // Each read of a header line or of a body waits at most this long for the client.
+  http.set_read_timeout(kReadTimeoutS, 0);
   // httplib sets SO_REUSEPORT by default, which lets a second server bind the same port and
   // share its connections; SO_REUSEADDR alone still allows a quick restart after a stop.
   http.set_socket_options([](socket_t sock) {
@@ -195,6 +297,9 @@ void Server::stop() {
   std::lock_guard lock(stop_mutex_);
   stopping_ = true;
   if (http_) http_->stop();
+  // The accept loop has ended (its socket is closed); a client in the middle of sending a
+  // request would otherwise hold its thread, and so this join, as long as it keeps sending.
+  if (port_ > 0) shut_down_connections(port_);
   if (thread_.joinable()) thread_.join();
 }
 
@@ -206,6 +311,15 @@ void Server::install_routes() {
       res.status = 405;
       res.set_header("Allow", "GET, HEAD");
       res.set_content("only GET and HEAD are served\n", "text/plain; charset=utf-8");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    // Nothing here takes a body: refuse one before httplib reads it, so that a client cannot
+    // hold a thread by sending it slowly.
+    if ((req.has_header("Content-Length") && req.get_header_value("Content-Length") != "0") ||
+        req.has_header("Transfer-Encoding")) {
+      res.status = 413;
+      res.set_header("Connection", "close");
+      res.set_content("requests here have no body\n", "text/plain; charset=utf-8");
       return httplib::Server::HandlerResponse::Handled;
     }
     // DNS rebinding: a page from elsewhere whose host name was re-pointed at 127.0.0.1 would

@@ -32,7 +32,10 @@ struct ServerOptions {
   std::string bind_address = "127.0.0.1";  ///< IP literal or "localhost"; not loopback: see
                                            ///< is_loopback_address() and warn the user
   int port = 8080;                         ///< TCP port; 0 picks a free one (read port()); [0, 65535]
-  int threads = 12;                        ///< worker threads for connections; [4, 256]
+  /// Connections served at once, each on its own thread (started as connections come); more
+  /// wait for a free one. A client trickling its request holds one thread, not the server;
+  /// [4, 1024].
+  int threads = 128;
   int max_event_streams = 4;  ///< live pages open at once (each holds a thread); more get 503;
                               ///< [1, threads - 3]
 };

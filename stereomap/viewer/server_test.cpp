@@ -455,5 +455,98 @@ TEST_F(ViewerServer, LimitsOpenStreamsAndStopEndsThem) {
   EXPECT_EQ(live->stats().subscribers, 0);
 }
 
+// A connection that sends a request header a byte at a time and never finishes it: the slow
+// client of issue 16. `from` is the local address to connect from (loopback is all of 127/8).
+int open_trickler(int port, const char* from = "127.0.0.1") {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in local{};
+  local.sin_family = AF_INET;
+  ::inet_pton(AF_INET, from, &local.sin_addr);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&local), sizeof local);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  ::inet_pton(AF_INET, "127.0.0.1", &addr.sin_addr);
+  EXPECT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  return fd;
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+TEST_F(ViewerServer, AnswersWithin1sWhile64ClientsTrickleTheirHeaders) {
+  const int port = start().port();
+  const std::string head = "GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: ";
+  std::vector<int> slow;
+  for (int k = 0; k < 64; ++k) slow.push_back(open_trickler(port));
+  std::atomic<bool> done{false};
+  // One byte per connection every 500 ms: faster than the read timeout, so none is dropped.
+  std::thread trickle([&] {
+    for (std::size_t i = 0; !done; ++i) {
+      for (const int fd : slow) {
+        const char c = i < head.size() ? head[i] : 'x';
+        ::send(fd, &c, 1, MSG_NOSIGNAL);
+      }
+      for (int k = 0; k < 50 && !done; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));  // every one has a thread now
+  double worst_ms = 0;
+  for (int k = 0; k < 5; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Reply r = get(port, "/api/info");
+    worst_ms = std::max(worst_ms, ms_since(t0));
+    EXPECT_EQ(r.status, 200);
+  }
+  std::cerr << "slowest of 5 GETs with 64 trickling connections: " << worst_ms << " ms\n";
+  EXPECT_LT(worst_ms, 1000.0);
+  // stop() does not wait for the tricklers to finish their headers.
+  const auto t0 = std::chrono::steady_clock::now();
+  server_->stop();
+  const double stop_ms = ms_since(t0);
+  std::cerr << "stop() with 64 trickling connections: " << stop_ms << " ms\n";
+  EXPECT_LT(stop_ms, 1000.0);
+  done = true;
+  trickle.join();
+  for (const int fd : slow) ::close(fd);
+}
+
+TEST_F(ViewerServer, DropsAClientSilentMidHeaderAfterTheReadTimeout) {
+  const int port = start().port();
+  const int fd = open_trickler(port);
+  const std::string part = "GET / HTTP/1.1\r\nHo";
+  ASSERT_EQ(::send(fd, part.data(), part.size(), MSG_NOSIGNAL), static_cast<ssize_t>(part.size()));
+  timeval tv{10, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  const auto t0 = std::chrono::steady_clock::now();
+  char buf[4096];
+  while (::recv(fd, buf, sizeof buf, 0) > 0) {
+  }
+  const double ms = ms_since(t0);
+  ::close(fd);
+  std::cerr << "silent client dropped after " << ms << " ms\n";
+  // The read timeout is 2 s per read; httplib 0.11.4 drops this client 4.0 s after its last
+  // byte (measured on the development machine).
+  EXPECT_GE(ms, 1500.0);
+  EXPECT_LT(ms, 6000.0);
+}
+
+TEST_F(ViewerServer, RefusesARequestBodyWithoutReadingIt) {
+  const int port = start().port();
+  const auto t0 = std::chrono::steady_clock::now();
+  // The body is announced and never sent: reading it would wait for the read timeout.
+  const Reply r = send_raw(port,
+                           "GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 100\r\n"
+                           "Connection: close\r\n\r\n");
+  EXPECT_EQ(r.status, 413);
+  EXPECT_LT(ms_since(t0), 1000.0);
+  const Reply chunked = send_raw(port,
+                                 "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nTransfer-Encoding: chunked\r\n"
+                                 "Connection: close\r\n\r\n");
+  EXPECT_EQ(chunked.status, 413);
+  EXPECT_EQ(get(port, "/api/info").status, 200);  // and no body is fine
+}
+
 }  // namespace
 }  // namespace stereomap::viewer
