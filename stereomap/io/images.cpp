@@ -96,9 +96,8 @@ cv::Mat decode_quietly(const std::string& bytes, int flags, std::string& said) {
 }
 
 Expected<cv::Mat> read_with(const fs::path& path, int flags) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return Status::error(path.string() + ": no such file");
-  if (fs::is_directory(path, ec)) return Status::error(path.string() + ": is a directory");
+  // A FIFO or a device in place of a frame would block the read for ever.
+  STEREOMAP_RETURN_IF_ERROR(check_regular_file(path));
   auto bytes = read_file(path);
   if (!bytes) return bytes.status();
   if (bytes->empty()) return Status::error(path.string() + ": empty file");
