@@ -1,5 +1,6 @@
 #include "stereomap/core/files.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -30,11 +31,33 @@ Status write_file_atomically(const fs::path& path,
       return Status::error(path.string() + ": write failed (disk full?)");
     }
   }
+  // On disk before the rename, so that after a power cut the name holds either the old file or
+  // the whole new one (a delayed-allocation file system may otherwise keep the name and lose
+  // the data); then the folder, so that the rename itself is on disk.
+  if (Status st = sync_path(tmp, path); !st) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    return st;
+  }
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) {
     fs::remove(tmp, ec);
     return Status::error(path.string() + ": cannot rename temporary file: " + ec.message());
+  }
+  const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  return sync_path(folder, folder);
+}
+
+Status sync_path(const fs::path& path, const fs::path& name) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return Status::error(name.string() + ": cannot open to sync: " + std::strerror(errno));
+  const bool ok = ::fsync(fd) == 0;
+  const int error = errno;
+  ::close(fd);
+  if (!ok) {
+    return Status::error(name.string() + ": sync to disk failed: " + std::strerror(error) +
+                         (error == ENOSPC ? " (disk full)" : ""));
   }
   return Status::ok();
 }

@@ -11,10 +11,14 @@
 
 namespace stereomap {
 
-/// Writes `path` by calling `write` on a stream to `path.tmp-<pid>`, then renaming it over
-/// `path`. On any failure the temporary file is removed and `path` is left untouched.
+/// Writes `path` by calling `write` on a stream to `path.tmp-<pid>`, fsync()s it, renames it
+/// over `path` and fsync()s the folder: after a crash or a power cut `path` is the old file or
+/// the whole new one. On any failure the temporary file is removed and `path` is left untouched.
 Status write_file_atomically(const std::filesystem::path& path,
                              const std::function<Status(std::ostream&)>& write);
+
+/// fsync()s the file or folder `path`; errors name `name` (the file the user knows).
+Status sync_path(const std::filesystem::path& path, const std::filesystem::path& name);
 
 /// Convenience: atomically writes `bytes` to `path`.
 Status write_file_atomically(const std::filesystem::path& path, std::string_view bytes);

@@ -1,5 +1,7 @@
 #include "stereomap/io/plane_data.h"
 
+#include <unistd.h>
+
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -217,12 +219,27 @@ Status PlaneDataWriter::write(const CdFrame& frame) {
   return Status::ok();
 }
 
+Status PlaneDataWriter::sync() {
+  if (!file_) return Status::error(path_.string() + ": writer is closed");
+  if (failed_) return Status::error(path_.string() + ": an earlier write failed");
+  if (std::fflush(file_.get()) != 0 || ::fsync(::fileno(file_.get())) != 0) {
+    failed_ = true;
+    const int error = errno;
+    return Status::error(path_.string() + ": sync to disk failed: " + std::strerror(error) +
+                         (error == ENOSPC ? " (disk full)" : ""));
+  }
+  return Status::ok();
+}
+
 Status PlaneDataWriter::close() {
   if (!file_) return Status::ok();
-  const bool ok = std::fflush(file_.get()) == 0;
+  const bool ok = std::fflush(file_.get()) == 0 && ::fsync(::fileno(file_.get())) == 0;
+  const int error = errno;
   std::FILE* f = file_.release();
   const bool closed = std::fclose(f) == 0;
-  if (!ok || !closed) return Status::error(path_.string() + ": close failed");
+  if (!ok || !closed) {
+    return Status::error(path_.string() + ": close failed: " + std::strerror(ok ? errno : error));
+  }
   return Status::ok();
 }
 

@@ -77,9 +77,14 @@ class PlaneDataWriter {
                                                         double resolution_mm);
   /// Appends and flushes one frame; after a failure every later write fails too.
   Status write(const CdFrame& frame);
-  /// Flushes and closes; the destructor does the same, silently.
+  /// Flushes and fsync()s what was written (a power cut then loses no frame written before);
+  /// after a failure every later write fails too.
+  Status sync();
+  /// Flushes, fsync()s and closes; the destructor closes too, silently.
   Status close();
 
+  /// Whether close() has been called.
+  [[nodiscard]] bool closed() const { return !file_; }
   /// Frames written so far.
   [[nodiscard]] std::size_t frames() const { return frames_; }
   /// Bytes of frame records written (the header line excluded).

@@ -82,6 +82,10 @@ struct PipelineConfig {
   /// Rewrite the whole-run maps every this many frames, so a killed run still leaves a map of
   /// what it processed; [1, 100000].
   int checkpoint_every_frames = 50;
+  /// How often map.cd is fsync()ed (forced to the disk, so that a power cut cannot lose frames
+  /// reported written): 0 = at every checkpoint and at the end; N > 0 = every N frames as well;
+  /// -1 = only when it is closed. Checkpoint files are always fsync()ed. [-1, 100000].
+  int cd_sync_every_frames = 0;
 };
 
 /// "default" (our improvements: floor removal, pinhole distances, overlay), "thesis-corridor",

@@ -135,7 +135,10 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
   const auto start = Clock::now();
   std::optional<double> first_time;
 
+  // map.cd is fsync()ed before the maps, so that no checkpoint on disk shows frames that
+  // map.cd could lose (and a disk that is full reports map.cd first, the file it filled).
   auto checkpoint = [&]() -> Status {
+    if (config.cd_sync_every_frames == 0 && !cd->closed()) STEREOMAP_RETURN_IF_ERROR(cd->sync());
     return maps.write(path, sonar ? &*sonar : nullptr);
   };
 
@@ -209,6 +212,9 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
                                                        config.matcher.max_disparity, frame));
         }
         if (options.on_frame) options.on_frame(frame, result, cd_frame);
+        if (config.cd_sync_every_frames > 0 && summary.frames % config.cd_sync_every_frames == 0) {
+          STEREOMAP_RETURN_IF_ERROR(cd->sync());
+        }
         if (summary.frames % config.checkpoint_every_frames == 0) {
           STEREOMAP_RETURN_IF_ERROR(checkpoint());
         }

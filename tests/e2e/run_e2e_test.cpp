@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -416,6 +417,32 @@ TEST(RealKitti, DefaultMapsTheStreetOnBothSidesAndNothingOnTheRoad) {
   EXPECT_GE(left, 25);
   EXPECT_GE(right, 70);
   fs::remove_all(out);
+}
+
+// A full disk, made with the file size limit (RLIMIT_FSIZE, 1 KiB; SIGXFSZ ignored so that the
+// write fails with EFBIG as on a full disk): map.cd fills first, and the one line names it; the
+// frames written before it are in map.cd, readable. (Issue 16's probe saw the message name
+// map.png while map.cd had run out first.)
+TEST(RealKitti, AFullDiskIsReportedByTheFileThatFilledIt) {
+  const fs::path out = fs::temp_directory_path() / ("stereomap_full_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const std::string err = (out.string() + ".err");
+  const std::string cmd = "trap '' XFSZ; ulimit -f 1; exec " + std::string(STEREOMAP_CLI) +
+                          " run " + std::string(STEREOMAP_TEST_KITTI) + " -o " + out.string() +
+                          " -q 2>" + err;
+  const int status = std::system(("sh -c \"" + cmd + "\"").c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  const std::string text = read_file(err).value();
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
+  EXPECT_EQ(text.rfind("stereomap run: " + (out / "map.cd").string() + ": write failed: File too large", 0), 0u)
+      << text;
+  auto cd = io::read_plane_data(out / "map.cd");
+  ASSERT_TRUE(cd.has_value()) << cd.status().message();
+  EXPECT_GE(cd->frames.size(), 1u);
+  EXPECT_LE(fs::file_size(out / "map.cd"), 1024u);
+  fs::remove_all(out);
+  fs::remove(err);
 }
 
 }  // namespace
