@@ -370,6 +370,19 @@ TEST(MapMetrics, TooLargeAnExtentIsAnError) {
   auto s = evaluate_map(far, t);
   ASSERT_FALSE(s);
   EXPECT_NE(s.status().message().find("more than the"), std::string::npos);
+  // Issue 16's probe: a visible map with origin y = -65536 m under a 106-cell-wide truth cost
+  // 22 s and 3.2 GB. Now 106 x 655 k cells is refused at once: over the cells limit.
+  GroundTruthMaps shifted = wall_truth();
+  shifted.visible = draw({std::string(106, '.')}, {0, -655360});
+  auto v = evaluate_map(draw({"#"}, {0, 0}), shifted);
+  ASSERT_FALSE(v);
+  EXPECT_NE(v.status().message().find("the maps together: the map would span"), std::string::npos)
+      << v.status().message();
+  // Within the cells but over 1 GiB at eval's 32 bytes a cell: 6000 x 6000.
+  auto big = evaluate_map(draw({"#"}, {5999, 5999}), wall_truth());
+  ASSERT_FALSE(big);
+  EXPECT_NE(big.status().message().find("MiB at 32 bytes a cell"), std::string::npos)
+      << big.status().message();
 }
 
 // The plain definition: the smallest squared distance to any feature.
