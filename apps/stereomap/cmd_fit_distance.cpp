@@ -2,14 +2,13 @@
 // measured (disparity, distance) pairs and prints the parameters and a per-level table with
 // residuals: how the thesis built its Table 3.3, by moving an object away step by step.
 
-#include <charconv>
 #include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "apps/stereomap/command.h"
-#include "stereomap/core/files.h"
+#include "stereomap/io/distance_samples.h"
 #include "stereomap/mapping/distance.h"
 
 namespace stereomap::cli {
@@ -39,58 +38,8 @@ DistanceUnit unit_of(const std::string& name) {
   return DistanceUnit::kMm;
 }
 
-// Two numbers per line, separated by a comma, semicolon or blanks; '#' comments and blank lines
-// skipped; a first line that is not two numbers is taken as the column header.
-Expected<std::vector<mapping::DistanceSample>> read_samples(const std::string& path,
-                                                            DistanceUnit unit) {
-  auto text = read_file(path);
-  if (!text) return text.status();
-  std::vector<mapping::DistanceSample> samples;
-  std::size_t start = 0;
-  int number = 0;
-  bool seen_data_or_header = false;
-  while (start < text->size()) {
-    std::size_t nl = text->find('\n', start);
-    if (nl == std::string::npos) nl = text->size();
-    std::string line = text->substr(start, nl - start);
-    start = nl + 1;
-    ++number;
-    const std::size_t hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    for (char& c : line)
-      if (c == ',' || c == ';' || c == '\t' || c == '\r') c = ' ';
-    std::vector<double> values;
-    bool numeric = true;
-    std::size_t i = 0;
-    while (i < line.size()) {
-      while (i < line.size() && line[i] == ' ') ++i;
-      if (i == line.size()) break;
-      std::size_t j = i;
-      while (j < line.size() && line[j] != ' ') ++j;
-      double v = 0;
-      const auto r = std::from_chars(line.data() + i, line.data() + j, v);
-      if (r.ec != std::errc() || r.ptr != line.data() + j) numeric = false;
-      values.push_back(v);
-      i = j;
-    }
-    if (values.empty()) continue;
-    if (!numeric && !seen_data_or_header) {
-      seen_data_or_header = true;  // the header line
-      continue;
-    }
-    seen_data_or_header = true;
-    if (!numeric || values.size() != 2) {
-      return Status::error(path + ":" + std::to_string(number) +
-                           ": expected 'disparity_px, distance' (two numbers)");
-    }
-    samples.push_back({values[0], values[1] * mm_per(unit)});
-  }
-  if (samples.empty()) return Status::error(path + ": no samples");
-  return samples;
-}
-
 Status run_fit(const FitArgs& args) {
-  auto samples = read_samples(args.samples, unit_of(args.unit));
+  auto samples = io::read_distance_samples(args.samples, mm_per(unit_of(args.unit)));
   if (!samples) return samples.status();
   auto fit = mapping::fit_distance(*samples);
   if (!fit) return fit.status().with_context(args.samples);
