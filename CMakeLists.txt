@@ -6,6 +6,7 @@ option(STEREOMAP_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(STEREOMAP_BUILD_BENCHMARKS "Build the Google Benchmark binaries in bench/" ON)
 option(STEREOMAP_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(STEREOMAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(STEREOMAP_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang only; with ASan+UBSan)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -32,6 +33,10 @@ if(NOT TARGET httplib::httplib)
   add_library(httplib::httplib ALIAS PkgConfig::cpp_httplib)
 endif()
 
+if(STEREOMAP_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "STEREOMAP_FUZZ needs clang (libFuzzer): configure with "
+    "-DCMAKE_CXX_COMPILER=clang++; scripts/fuzz.sh does")
+endif()
 include(cmake/StereomapModule.cmake)
 
 if(STEREOMAP_BUILD_TESTS)
@@ -51,6 +56,10 @@ add_subdirectory(apps/stereomap)
 
 if(STEREOMAP_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt)
   add_subdirectory(tests)
+endif()
+
+if(STEREOMAP_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 if(STEREOMAP_BUILD_BENCHMARKS)

@@ -5,10 +5,17 @@ target_compile_options(stereomap_flags INTERFACE -Wall -Wextra -Wpedantic -Wshad
 if(STEREOMAP_WERROR)
   target_compile_options(stereomap_flags INTERFACE -Werror)
 endif()
-if(STEREOMAP_SANITIZE)
-  target_compile_options(stereomap_flags INTERFACE -fsanitize=address,undefined
-    -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-  target_link_options(stereomap_flags INTERFACE -fsanitize=address,undefined)
+# float-cast-overflow is not part of GCC's `undefined` (it is of clang's): named, so that a huge
+# double cast to int in a reader is caught under both.
+if(STEREOMAP_SANITIZE OR STEREOMAP_FUZZ)
+  set(stereomap_sanitizers address,undefined,float-cast-overflow)
+  if(STEREOMAP_FUZZ)
+    # The library gets libFuzzer's coverage hooks; only the harnesses link its main (fuzz/).
+    set(stereomap_sanitizers fuzzer-no-link,${stereomap_sanitizers})
+  endif()
+  target_compile_options(stereomap_flags INTERFACE -fsanitize=${stereomap_sanitizers}
+    -fno-sanitize-recover=undefined,float-cast-overflow -fno-omit-frame-pointer)
+  target_link_options(stereomap_flags INTERFACE -fsanitize=${stereomap_sanitizers})
 endif()
 
 # stereomap_add_module(NAME SOURCES a.cpp ... DEPS target ... TESTS a_test.cpp ...)

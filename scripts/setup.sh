@@ -2,6 +2,7 @@
 # Installs what stereomap needs (Debian packages, only those missing) and builds it.
 #   scripts/setup.sh            Release build in build/
 #   scripts/setup.sh --sanitize ASan+UBSan build in build-sanitize/
+#   scripts/setup.sh --deps-only the packages only, no build (scripts/fuzz.sh builds its own)
 # Idempotent: with everything installed and built it finishes in seconds.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,6 +31,8 @@ if ((${#missing[@]})); then
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends \
     "${missing[@]}" >/dev/null
 fi
+
+[[ "${1:-}" == "--deps-only" ]] && exit 0
 
 if [[ ! -f "$build_dir/build.ninja" ]]; then
   cmake -S . -B "$build_dir" -G Ninja "${cmake_args[@]}" >/dev/null
