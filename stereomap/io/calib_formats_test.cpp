@@ -374,6 +374,20 @@ TEST_F(CalibFormats, BadOpenCvStorageNamesTheKey) {
             std::string::npos);
 }
 
+// fuzz/calib_fuzzer: `rows: 100000` made cv::read allocate the matrix (80 GB here) before it
+// read a number; one a little smaller took seconds and hundreds of MB. Refused before reading.
+TEST_F(CalibFormats, HugeOpenCvMatrixSizeIsRefusedBeforeAllocating) {
+  write("huge.yml",
+        "%YAML:1.0\n---\nimage_width: 64\nimage_height: 48\nM1: !!opencv-matrix\n   rows: 100000\n"
+        "   cols: 100000\n   dt: d\n   data: [ 50, 0, 31.5 ]\n");
+  EXPECT_EQ(error_of("huge.yml"), path("huge.yml") + ": M1.rows: must be a whole number in [0, 16]");
+  write("real.xml",
+        "<?xml version=\"1.0\"?>\n<opencv_storage><image_width>64</image_width>"
+        "<image_height>48</image_height><M1 type_id=\"opencv-matrix\"><rows>3</rows>"
+        "<cols>1e9</cols><dt>d</dt><data>1 2 3</data></M1></opencv_storage>\n");
+  EXPECT_EQ(error_of("real.xml"), path("real.xml") + ": M1.cols: must be a whole number in [0, 16]");
+}
+
 TEST_F(CalibFormats, AFileInNoFormatNamesTheFormatsTried) {
   const std::string rule =
       ": not a calibration in any format stereomap reads (tried stereomap calib.yaml: no "

@@ -30,10 +30,26 @@ std::string storage_text(const std::string& text) {
   return "%YAML:1.0\n" + text;
 }
 
+// The largest rows or cols of a matrix in a calibration file: P is 3×4, Q 4×4, and OpenCV's
+// longest distortion model has 14 coefficients.
+constexpr int kMaxMatrixSide = 16;
+
 // A matrix node as doubles; an empty Mat when the key is absent.
 Expected<cv::Mat> read_matrix(const cv::FileStorage& fs, const char* key) {
   const cv::FileNode n = fs[key];
   if (n.empty() || n.isNone()) return cv::Mat();
+  // cv::read allocates rows × cols before it looks at the data, so a hand-edited `rows: 100000`
+  // would cost gigabytes (found by fuzz/calib_fuzzer): the size is checked first.
+  if (n.isMap()) {
+    for (const char* side : {"rows", "cols"}) {
+      const cv::FileNode v = n[side];
+      if (v.empty()) continue;
+      if (!v.isInt() || static_cast<int>(v) < 0 || static_cast<int>(v) > kMaxMatrixSide) {
+        return Status::error(std::string(key) + "." + side + ": must be a whole number in [0, " +
+                             std::to_string(kMaxMatrixSide) + "]");
+      }
+    }
+  }
   cv::Mat m;
   try {
     n >> m;
