@@ -5,6 +5,7 @@
 #include <random>
 
 #include "stereomap/core/cv_interop.h"
+#include "stereomap/core/field_text.h"
 #include "stereomap/core/files.h"
 #include "stereomap/core/geometry.h"
 #include "stereomap/core/image.h"
@@ -140,6 +141,14 @@ TEST(Progress, SilentWhenDisabled) {
   }
   EXPECT_EQ(std::ftell(f), 0);
   std::fclose(f);
+}
+
+// A quoted field keeps an error on one line: control bytes escaped, long fields cut.
+TEST(FieldText, EscapesControlBytesAndCutsLongFields) {
+  EXPECT_EQ(field_text("1.5e3"), "1.5e3");
+  EXPECT_EQ(field_text(std::string("a\r\nb\t\0\x7f", 7)), "a\\r\\nb\\t\\x00\\x7f");
+  EXPECT_EQ(field_text(std::string(70, 'x')), std::string(64, 'x') + "...");
+  EXPECT_EQ(field_text("\xc3\xa9"), "\xc3\xa9");  // UTF-8 passes through
 }
 
 }  // namespace

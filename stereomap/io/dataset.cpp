@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 
+#include "stereomap/core/field_text.h"
 #include "stereomap/core/files.h"
 #include "stereomap/io/images.h"
 
@@ -245,7 +246,7 @@ Expected<Dataset> Dataset::open(const fs::path& dir, const DatasetReadOptions& o
     for (int k = 0; k < 5 && problem.is_ok(); ++k) {
       const std::string& s = f[col[names[k]]];
       if (!parse_number(s, v[k])) {
-        problem = bad(std::string(names[k]) + " = \"" + s + "\": not a finite number");
+        problem = bad(std::string(names[k]) + " = \"" + field_text(s) + "\": not a finite number");
       }
     }
     if (problem.is_ok() && (v[0] != std::floor(v[0]) || v[0] < 0 || v[0] > 99999999)) {
@@ -264,7 +265,7 @@ Expected<Dataset> Dataset::open(const fs::path& dir, const DatasetReadOptions& o
           const char* tn[3] = {"true_x_mm", "true_y_mm", "true_theta_deg"};
           for (int k = 0; k < 3 && problem.is_ok(); ++k) {
             if (!parse_number(*fs3[k], t[k])) {
-              problem = bad(std::string(tn[k]) + " = \"" + *fs3[k] + "\": not a finite number");
+              problem = bad(std::string(tn[k]) + " = \"" + field_text(*fs3[k]) + "\": not a finite number");
             }
           }
           if (problem.is_ok()) fr.truth = Pose2D{t[0], t[1], deg_to_rad(t[2])};
@@ -366,7 +367,7 @@ Expected<Dataset> Dataset::open(const fs::path& dir, const DatasetReadOptions& o
       for (std::size_t k = 2; k < f.size() && problem.is_ok(); ++k) {
         double r = 0;
         if (!parse_number(f[k], r) || (r < 0 && r != kNoEcho)) {
-          problem = Status::error(where + ": s" + std::to_string(k - 2) + "_mm = \"" + f[k] +
+          problem = Status::error(where + ": s" + std::to_string(k - 2) + "_mm = \"" + field_text(f[k]) +
                                   "\": must be a range in mm or -1 (no echo)");
         }
         sf.ranges_mm.push_back(r);

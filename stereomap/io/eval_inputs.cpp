@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "stereomap/core/field_text.h"
 #include "stereomap/io/map_export.h"
 
 namespace stereomap::io {
@@ -101,11 +102,11 @@ Expected<std::vector<mapping::Doorway>> read_doorways(const fs::path& csv_path) 
       char* end = nullptr;
       v[k] = std::strtod(f.c_str(), &end);
       if (f.empty() || end != f.c_str() + f.size() || !std::isfinite(v[k])) {
-        return Status::error(where + columns[k] + " = \"" + f + "\": not a finite number");
+        return Status::error(where + columns[k] + " = \"" + field_text(f) + "\": not a finite number");
       }
     }
     if (v[0] < 0 || v[0] != std::floor(v[0]) || v[0] > 1e6) {
-      return Status::error(where + "wall = \"" + trimmed(fields[0]) +
+      return Status::error(where + "wall = \"" + field_text(trimmed(fields[0])) +
                            "\": must be a wall index (0, 1, ...)");
     }
     doors.push_back({static_cast<int>(v[0]), {v[1], v[2]}, {v[3], v[4]}});

@@ -104,6 +104,10 @@ TEST(EvalInputs, DoorwaysCsv) {
                ":2: y0_mm = \"nan\": not a finite number");
   expect_error("wall,x0_mm,y0_mm,x1_mm,y1_mm\n1.5,1,2,3,4\n",
                ":2: wall = \"1.5\": must be a wall index (0, 1, ...)");
+  // fuzz/doorways_fuzzer: a carriage return inside a field was quoted as it was, breaking the
+  // one-line message.
+  expect_error("wall,x0_mm,y0_mm,x1_mm,y1_mm\n0,1,2,-762\r5,4\n",
+               ":2: x1_mm = \"-762\\r5\": not a finite number");
   expect_error("0,1,2,3,4\n", ":1: expected the header wall,x0_mm,y0_mm,x1_mm,y1_mm");
   expect_error("# nothing\n", ": no header line wall,x0_mm,y0_mm,x1_mm,y1_mm");
   auto missing = read_doorways(dir / "absent.csv");

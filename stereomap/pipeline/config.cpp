@@ -11,6 +11,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "stereomap/core/field_text.h"
 #include "stereomap/core/number_text.h"
 
 namespace stereomap::pipeline {
@@ -108,7 +109,7 @@ Status get_choice(const Reader& r, const YAML::Node& node, const char* key,
     }
     list += (list.empty() ? "" : ", ") + std::string(name);
   }
-  return r.fail(path + "." + key, "'" + text + "': must be one of " + list);
+  return r.fail(path + "." + key, "'" + field_text(text) + "': must be one of " + list);
 }
 
 template <typename E>
@@ -224,7 +225,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "dissimilarity", "matcher", dis));
     if (dis == "one-sided") c.matcher.bt.dissimilarity = stereo::DissimilarityMode::kOneSided;
     else if (dis == "symmetric") c.matcher.bt.dissimilarity = stereo::DissimilarityMode::kSymmetric;
-    else if (!dis.empty()) return r.fail("matcher.dissimilarity", "'" + dis + "': must be one-sided or symmetric");
+    else if (!dis.empty()) return r.fail("matcher.dissimilarity", "'" + field_text(dis) + "': must be one-sided or symmetric");
     if (const YAML::Node g = m["sgm"]) STEREOMAP_RETURN_IF_ERROR(apply_sgm_yaml(g, r, c.matcher.sgm));
     if (const YAML::Node g = m["sgbm"]) STEREOMAP_RETURN_IF_ERROR(apply_sgbm_yaml(g, r, c.matcher.sgbm));
   }
@@ -242,7 +243,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     if (mode == "off") c.vision.floor.mode = vision::FloorMode::kOff;
     else if (mode == "floor") c.vision.floor.mode = vision::FloorMode::kFloor;
     else if (mode == "floor-and-ceiling") c.vision.floor.mode = vision::FloorMode::kFloorAndCeiling;
-    else if (!mode.empty()) return r.fail("floor.mode", "'" + mode + "': must be off, floor or floor-and-ceiling");
+    else if (!mode.empty()) return r.fail("floor.mode", "'" + field_text(mode) + "': must be off, floor or floor-and-ceiling");
     STEREOMAP_RETURN_IF_ERROR(r.get(f, "tolerance_levels", "floor", c.vision.floor.tolerance_levels));
     STEREOMAP_RETURN_IF_ERROR(r.get(f, "min_obstacle_height_mm", "floor", c.vision.floor.min_obstacle_height_mm));
     STEREOMAP_RETURN_IF_ERROR(r.get(f, "ceiling_height_mm", "floor", c.vision.floor.ceiling_height_mm));
@@ -279,7 +280,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     if (model == "pinhole") c.distance = DistanceSource::kPinhole;
     else if (model == "thesis") c.distance = DistanceSource::kThesisTable;
     else if (model == "table") c.distance = DistanceSource::kUserTable;
-    else if (!model.empty()) return r.fail("distance.model", "'" + model + "': must be pinhole, thesis or table");
+    else if (!model.empty()) return r.fail("distance.model", "'" + field_text(model) + "': must be pinhole, thesis or table");
     STEREOMAP_RETURN_IF_ERROR(r.get(d, "offset_px", "distance", c.disparity_offset_px));
     if (d["table_mm"]) {
       STEREOMAP_RETURN_IF_ERROR(r.get(d, "table_mm", "distance", c.distance_table_mm));
@@ -293,7 +294,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "scaling", "projection", scaling));
     if (scaling == "pinhole") c.projection.scaling = mapping::LateralScaling::kPinhole;
     else if (scaling == "thesis") c.projection.scaling = mapping::LateralScaling::kThesis;
-    else if (!scaling.empty()) return r.fail("projection.scaling", "'" + scaling + "': must be pinhole or thesis");
+    else if (!scaling.empty()) return r.fail("projection.scaling", "'" + field_text(scaling) + "': must be pinhole or thesis");
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_range_mm", "projection", c.projection.min_range_mm));
     if (p["max_range_mm"]) c.window.derive_projection_range = false;
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "max_range_mm", "projection", c.projection.max_range_mm));

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "stereomap/core/field_text.h"
 #include "stereomap/io/calib.h"
 #include "stereomap/io/dataset.h"
 #include "stereomap/io/images.h"
@@ -170,9 +171,11 @@ Expected<std::vector<Pose2D>> read_poses_csv(const fs::path& path) {
     while (std::getline(ss, cell, ',') && v.size() < 5) {
       char* end = nullptr;
       const double x = std::strtod(cell.c_str(), &end);
-      if (end == cell.c_str() || !std::isfinite(x)) {
-        return Status::error(path.string() + ":" + std::to_string(n) + ": '" + cell +
-                             "' is not a finite number");
+      const char* last = cell.c_str() + cell.size();
+      while (end < last && (*end == ' ' || *end == '\t' || *end == '\r')) ++end;  // CRLF files
+      if (end == cell.c_str() || end != last || !std::isfinite(x)) {
+        return Status::error(path.string() + ":" + std::to_string(n) + ": '" +
+                             field_text(cell) + "' is not a finite number");
       }
       v.push_back(x);
     }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include <opencv2/videoio.hpp>
 
@@ -24,6 +25,26 @@ fs::path write_video(const fs::path& dir, int frames) {
     w.write(frame);
   }
   return video;
+}
+
+// fuzz/poses_csv_fuzzer: a field with a carriage return (and a NUL) was quoted as it was, so the
+// "one line" error brought a line break with it. Trailing junk after a number ("2x") was taken
+// for the number; a CRLF line end is still fine.
+TEST(ReadPosesCsv, BadFieldsAreQuotedOnOneLineAndTrailingJunkIsRefused) {
+  const fs::path dir = fs::temp_directory_path() / "stereomap_inputs_poses_fields";
+  fs::create_directories(dir);
+  const fs::path poses = dir / "poses.csv";
+  auto error_of = [&](std::string_view text) {
+    std::ofstream(poses, std::ios::binary).write(text.data(), static_cast<long>(text.size()));
+    auto read = read_poses_csv(poses);
+    return read ? std::string("(accepted)") : read.status().message();
+  };
+  constexpr char kControl[] = "frame,time_s,x_mm,y_mm,theta_deg\n0,0.0,x\r\0y,0,0\n";
+  EXPECT_EQ(error_of({kControl, sizeof kControl - 1}),
+            poses.string() + ":2: 'x\\r\\x00y' is not a finite number");
+  EXPECT_EQ(error_of("0,0.0,2x,0,0\n"), poses.string() + ":1: '2x' is not a finite number");
+  EXPECT_EQ(error_of("frame,time_s,x_mm,y_mm,theta_deg\r\n0,0.0,2,0,0\r\n"), "(accepted)");
+  fs::remove_all(dir);
 }
 
 // The frame read ahead for the image size is the first one the run gets, and none is lost.

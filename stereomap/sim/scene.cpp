@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "stereomap/core/field_text.h"
 #include "stereomap/core/files.h"
 
 namespace stereomap::sim {
@@ -114,7 +115,7 @@ class Obj {
     if (!v.is_string()) fail(at(key), "must be one of " + all);
     for (const auto& [n, e] : names)
       if (n == v.get<std::string>()) return e;
-    fail(at(key), "= \"" + v.get<std::string>() + "\": must be one of " + all);
+    fail(at(key), "= \"" + field_text(v.get<std::string>()) + "\": must be one of " + all);
   }
   // Call after reading: any key not read is a typo or an unsupported field.
   void done() const {
@@ -192,7 +193,7 @@ Scene parse(const json& root) {
   Scene s;
   Obj top(root, "");
   const std::string format = top.string("format", kFormat);
-  if (format != kFormat) fail("format", "= \"" + format + "\": must be \"" + kFormat + "\"");
+  if (format != kFormat) fail("format", "= \"" + field_text(format) + "\": must be \"" + kFormat + "\"");
   s.name = top.string("name", "unnamed");
   s.description = top.string("description", "");
 
@@ -495,7 +496,7 @@ Status field_error(const std::string& path, const std::string& reason) {
 Status check_material(const Scene& s, const std::string& name, const std::string& path) {
   if (name.empty()) return field_error(path, "missing material name");
   if (s.material_index(name) < 0) {
-    return field_error(path, "= \"" + name + "\": no material of that name in materials");
+    return field_error(path, "= \"" + field_text(name) + "\": no material of that name in materials");
   }
   return Status::ok();
 }
@@ -549,7 +550,7 @@ Status validate(const Scene& s) {
     const std::string p = index("materials", i);
     if (m.name.empty()) return field_error(p + ".name", "must not be empty");
     if (!names.insert(m.name).second) {
-      return field_error(p + ".name", "= \"" + m.name + "\": defined twice");
+      return field_error(p + ".name", "= \"" + field_text(m.name) + "\": defined twice");
     }
     if (!(m.albedo >= 0.01 && m.albedo <= 0.95)) {
       return field_error(p + ".albedo", "= " + fmt(m.albedo) + ": must be in [0.01, 0.95]");
