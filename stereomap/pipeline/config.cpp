@@ -504,13 +504,16 @@ Status derive_for_rig(PipelineConfig& c, const StereoRig& rig) {
   const double d0 = c.disparity_offset_px;
   const std::string rig_text = "fx·B = " + number_text(fb) + " px·mm";
   if (w.derive_max_disparity) {
-    const int wanted = static_cast<int>(std::ceil(fb / w.near_mm - d0));
+    // Clamped as a double: fx·B is only checked to be finite and > 0, so the D it wants can be
+    // past any int (a cast would be undefined behaviour).
+    const double wanted = std::ceil(fb / w.near_mm - d0);
     const int width_limit = std::max(1, rig.intrinsics.width - 1);
-    const int d = std::clamp(wanted, 1, std::min(w.max_disparity_cap, width_limit));
+    const int d = static_cast<int>(
+        std::clamp(wanted, 1.0, static_cast<double>(std::min(w.max_disparity_cap, width_limit))));
     c.matcher.max_disparity = d;
     w.derived.push_back("matcher.max_disparity = " + std::to_string(d) + ": sees from " +
                         number_text(std::round(fb / (d + d0))) + " mm (window.near_mm " +
-                        number_text(w.near_mm) + " wants D = " + std::to_string(wanted) +
+                        number_text(w.near_mm) + " wants D = " + number_text(wanted) +
                         ", at most window.max_disparity_cap " +
                         std::to_string(w.max_disparity_cap) + "; " + rig_text + ")");
   }

@@ -228,6 +228,18 @@ TEST(RigWindow, DefaultDerivesDAndTheFarRangeFromFxB) {
   EXPECT_TRUE(thesis->window.derived.empty());
 }
 
+// fx·B = 1e15 px·mm wants a D of ~2e12, past int: it used to be cast to int (undefined; UBSan's
+// float-cast-overflow). It is the cap, and the message says what was wanted.
+TEST(RigWindow, HugeFocalBaselineWantsTheCapNotAnIntOverflow) {
+  auto c = preset("default");
+  ASSERT_TRUE(derive_for_rig(*c, rig_of(1e9, 1e6)).is_ok());
+  EXPECT_EQ(c->matcher.max_disparity, 128);
+  ASSERT_FALSE(c->window.derived.empty());
+  EXPECT_NE(c->window.derived[0].find("e+12, at most window.max_disparity_cap 128"),
+            std::string::npos)
+      << c->window.derived[0];
+}
+
 TEST(RigWindow, ExplicitKeysAreKeptAndAnEmptyWindowIsAnError) {
   auto c = parse_config("matcher: {max_disparity: 64}\nprojection: {max_range_mm: 8000}\n", "k.yaml");
   ASSERT_TRUE(c.has_value()) << c.status().message();
