@@ -229,15 +229,19 @@ TEST(RigWindow, DefaultDerivesDAndTheFarRangeFromFxB) {
 }
 
 // fx·B = 1e15 px·mm wants a D of ~2e12, past int: it used to be cast to int (undefined; UBSan's
-// float-cast-overflow). It is the cap, and the message says what was wanted.
+// float-cast-overflow). D is the cap, the note says what was wanted, and such a rig sees nothing
+// within the mapped range: the documented error.
 TEST(RigWindow, HugeFocalBaselineWantsTheCapNotAnIntOverflow) {
   auto c = preset("default");
-  ASSERT_TRUE(derive_for_rig(*c, rig_of(1e9, 1e6)).is_ok());
+  const Status st = derive_for_rig(*c, rig_of(1e9, 1e6));
   EXPECT_EQ(c->matcher.max_disparity, 128);
   ASSERT_FALSE(c->window.derived.empty());
   EXPECT_NE(c->window.derived[0].find("e+12, at most window.max_disparity_cap 128"),
             std::string::npos)
       << c->window.derived[0];
+  ASSERT_FALSE(st.is_ok());
+  EXPECT_EQ(st.message().rfind("matcher.max_disparity = 128 sees nothing nearer than ", 0), 0u)
+      << st.message();
 }
 
 TEST(RigWindow, ExplicitKeysAreKeptAndAnEmptyWindowIsAnError) {
