@@ -368,7 +368,7 @@ TEST_F(CalibFormats, BadOpenCvStorageNamesTheKey) {
         << c.D1 << "M2" << c.K2 << "D2" << c.D2 << "R" << c.R << "T" << c.T;
   }
   EXPECT_EQ(error_of("unit.yml"), path("unit.yml") + ": T_unit = 'inch': must be mm, cm or m");
-  write("broken.xml", "<?xml version=\"1.0\"?>\n<opencv_storage>\n<M1>");
+  write("broken.xml", "<?xml version=\"1.0\"?>\n<opencv_storage>\n<M1></opencv_storage>\n");
   EXPECT_NE(error_of("broken.xml").find(path("broken.xml") +
                                         ": not a valid OpenCV FileStorage file ("),
             std::string::npos);
@@ -386,6 +386,22 @@ TEST_F(CalibFormats, HugeOpenCvMatrixSizeIsRefusedBeforeAllocating) {
         "<image_height>48</image_height><M1 type_id=\"opencv-matrix\"><rows>3</rows>"
         "<cols>1e9</cols><dt>d</dt><data>1 2 3</data></M1></opencv_storage>\n");
   EXPECT_EQ(error_of("real.xml"), path("real.xml") + ": M1.cols: must be a whole number in [0, 16]");
+}
+
+// fuzz/calib_fuzzer: OpenCV 4.6's FileStorage crashed (null read) on a truncated XML declaration,
+// with or without NUL bytes; both are refused before OpenCV sees them.
+TEST_F(CalibFormats, BrokenXmlThatCrashedOpenCvIsRefused) {
+  const std::string xml_rule =
+      ": not a valid OpenCV FileStorage file (XML without a complete "
+      "<opencv_storage>...</opencv_storage>)";
+  write("declaration.xml", "<?xml version=");
+  EXPECT_EQ(error_of("declaration.xml"), path("declaration.xml") + xml_rule);
+  write("unclosed.xml", "<?xml version=\"1.0\"?>\n<opencv_storage>\n<M1>");
+  EXPECT_EQ(error_of("unclosed.xml"), path("unclosed.xml") + xml_rule);
+  write("nul.xml", std::string("<?xml version=\0\0\"1.0\"?>\n<opencv_storage>\n</opencv_storage>\n",
+                               59));
+  EXPECT_EQ(error_of("nul.xml"),
+            path("nul.xml") + ": not a valid OpenCV FileStorage file (a NUL byte: not text)");
 }
 
 TEST_F(CalibFormats, AFileInNoFormatNamesTheFormatsTried) {

@@ -190,6 +190,24 @@ Expected<Calibration> read_opencv_calibration(const fs::path& path, const std::s
   auto fail = [&](const Status& st) -> Expected<Calibration> {
     return Status::error(path.string() + ": " + st.message());
   };
+  // OpenCV 4.6's parser dereferences null on some broken files (a lone `<?xml version=`, found
+  // by fuzz/calib_fuzzer) and reads memory as a C string: such files are refused before it.
+  if (text.find('\0') != std::string::npos) {
+    return fail(Status::error("not a valid OpenCV FileStorage file (a NUL byte: not text)"));
+  }
+  if (const std::size_t first = text.find_first_not_of(" \t\r\n");
+      first != std::string::npos && text[first] == '<') {
+    const std::size_t open = text.find("<opencv_storage>");
+    const std::size_t close = text.rfind("</opencv_storage>");
+    const std::size_t declaration_end = text.compare(first, 5, "<?xml") == 0
+                                            ? text.find("?>", first)
+                                            : first;
+    if (declaration_end == std::string::npos || open == std::string::npos ||
+        close == std::string::npos || open < declaration_end || close < open) {
+      return fail(Status::error("not a valid OpenCV FileStorage file (XML without a complete "
+                                "<opencv_storage>...</opencv_storage>)"));
+    }
+  }
   cv::FileStorage fs;
   try {
     fs.open(storage_text(text), cv::FileStorage::READ | cv::FileStorage::MEMORY);
