@@ -411,7 +411,7 @@ Expected<PipelineConfig> preset(const std::string& name) {
   if (name == "thesis-open-area") return thesis_base(name, "open-area");
   std::string list;
   for (const auto& n : preset_names()) list += (list.empty() ? "" : ", ") + n;
-  return Status::error("preset '" + name + "': unknown; known presets are " + list);
+  return Status::error("preset '" + field_text(name) + "': unknown; known presets are " + list);
 }
 
 Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::string& name) {

@@ -1,0 +1,1 @@
+preset: thesisopejpr-aere
