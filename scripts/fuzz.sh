@@ -46,8 +46,9 @@ if [[ ! -f "$build_dir/build.ninja" ]]; then
 fi
 cmake --build "$build_dir" --target stereomap_fuzzers -j "$(nproc)"
 
-# Leaks are findings too; OpenCV's and yaml-cpp's one-off allocations are not ours.
-export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0
+# Leaks are findings too. ASan's quarantine of freed memory (256 MB by default) would by itself
+# take the process past the 256 MB RSS limit; 32 MB still catches use after free.
+export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0:quarantine_size_mb=32
 export LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 failed=()
