@@ -60,6 +60,7 @@ Expected<RosMap> read_ros_map(const fs::path& yaml_path) {
     if (!root["image"] || !root["resolution"] || !root["origin"]) {
       return Status::error(name + ": needs image, resolution and origin");
     }
+    if (!root["image"].IsScalar()) return Status::error(name + ": image must be a file name");
     map.resolution_m = root["resolution"].as<double>();
     const YAML::Node o = root["origin"];
     if (!o.IsSequence() || o.size() != 3) {

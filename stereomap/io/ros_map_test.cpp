@@ -50,6 +50,11 @@ TEST(RosMap, MissingFieldsAreNamed) {
   auto n = read_ros_map(dir / "n.yaml");
   ASSERT_FALSE(n.has_value());
   EXPECT_NE(n.status().message().find("absent.pgm"), std::string::npos);
+  // fuzz/map_yaml_fuzzer: a list for `image` threw from yaml-cpp past the reader (terminate).
+  std::ofstream(dir / "l.yaml") << "image: [-0.2, -0.3]\nresolution: 0.1\norigin: [0, 0, 0]\n";
+  auto l = read_ros_map(dir / "l.yaml");
+  ASSERT_FALSE(l.has_value());
+  EXPECT_EQ(l.status().message(), (dir / "l.yaml").string() + ": image must be a file name");
   fs::remove_all(dir);
 }
 

@@ -51,7 +51,8 @@ class Reader {
       if (!k.count(key)) {
         std::string list;
         for (const char* s : known) list += (list.empty() ? "" : ", ") + std::string(s);
-        return fail(path.empty() ? key : path + "." + key, "unknown key (known: " + list + ")");
+        return fail(path.empty() ? field_text(key) : path + "." + field_text(key),
+                    "unknown key (known: " + list + ")");
       }
     }
     return Status::ok();

@@ -244,6 +244,14 @@ TEST(RigWindow, HugeFocalBaselineWantsTheCapNotAnIntOverflow) {
       << st.message();
 }
 
+// fuzz/config_fuzzer: an unknown key with a carriage return in it broke the one-line message.
+TEST(Config, UnknownKeyIsQuotedOnOneLine) {
+  auto c = parse_config("pre\rset: thesis-corridor\n", "k.yaml");
+  ASSERT_FALSE(c.has_value());
+  EXPECT_EQ(c.status().message().rfind("k.yaml: pre\\rset: unknown key (known: preset, ", 0), 0u)
+      << c.status().message();
+}
+
 TEST(RigWindow, ExplicitKeysAreKeptAndAnEmptyWindowIsAnError) {
   auto c = parse_config("matcher: {max_disparity: 64}\nprojection: {max_range_mm: 8000}\n", "k.yaml");
   ASSERT_TRUE(c.has_value()) << c.status().message();

@@ -817,6 +817,10 @@ Expected<Scene> parse_scene(const std::string& text, const std::string& source) 
     std::size_t line = 1;
     for (std::size_t i = 0; i < std::min(e.byte, text.size()); ++i) line += text[i] == '\n';
     return Status::error(source + ": not valid JSON (line " + std::to_string(line) + ")");
+  } catch (const json::exception&) {
+    // A number past double's range ("1e5555", fuzz/scene_fuzzer) is out_of_range, not a
+    // parse_error; it escaped to std::terminate.
+    return Status::error(source + ": not valid JSON (a number out of range)");
   }
   Scene scene;
   try {

@@ -128,6 +128,10 @@ TEST(SceneFile, InvalidScenesGiveTheDocumentedErrors) {
   auto bad = parse_scene("{\n \"materials\": [\n}", "broken.json");
   ASSERT_FALSE(bad.has_value());
   EXPECT_EQ(bad.status().message(), "broken.json: not valid JSON (line 3)");
+  // fuzz/scene_fuzzer: a number past double's range is nlohmann's out_of_range, which escaped.
+  auto huge = parse_scene("{\"materials\": [{\"name\": 76e5555}]}", "huge.json");
+  ASSERT_FALSE(huge.has_value());
+  EXPECT_EQ(huge.status().message(), "huge.json: not valid JSON (a number out of range)");
 }
 
 TEST(SceneFile, ClockwiseFootprintsAreStoredCounterClockwise) {

@@ -1,0 +1,1 @@
+premrmsonulpr-pset: thesis”úr-ê
