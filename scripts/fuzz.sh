@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer harnesses (fuzz/, clang with ASan+UBSan) in build-fuzz/ and runs each over
 # its seed corpus for a while; fails on any finding (crash, sanitizer report, leak, an input
-# slower than 1 s or using more than 256 MB).
+# slower than 1 s, an allocation over 256 MB, or a process past 512 MB).
 #   scripts/fuzz.sh                     every harness, 15 s each
 #   scripts/fuzz.sh --seconds 600 kitti one harness, 10 minutes
 # New inputs go to build-fuzz/corpus/<harness>/ (fuzz/corpus/ holds the seeds and is only
@@ -47,7 +47,9 @@ fi
 cmake --build "$build_dir" --target stereomap_fuzzers -j "$(nproc)"
 
 # Leaks are findings too. ASan's quarantine of freed memory (256 MB by default) would by itself
-# take the process past the 256 MB RSS limit; 32 MB still catches use after free.
+# take a harness past 256 MB of RSS; 32 MB still catches use after free. Issue 16's limit is on
+# allocations (-malloc_limit_mb=256); the process's RSS (ASan, libFuzzer's tables, OpenCV and
+# yaml-cpp loaded) reaches 260 MB after a minute on the empty input, so its limit is 512 MB.
 export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0:quarantine_size_mb=32
 export LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
@@ -58,7 +60,7 @@ for h in "${harnesses[@]}"; do
   work="$build_dir/corpus/$h" findings="$build_dir/findings/$h"
   mkdir -p "$work" "$findings"
   log="$build_dir/fuzz-$h.log"
-  if "$bin" "$work" "fuzz/corpus/$h" -max_total_time="$seconds" -rss_limit_mb=256 \
+  if "$bin" "$work" "fuzz/corpus/$h" -max_total_time="$seconds" -rss_limit_mb=512 \
       -malloc_limit_mb=256 -timeout=1 -print_final_stats=1 -artifact_prefix="$findings/" \
       >"$log" 2>&1; then
     status=ok

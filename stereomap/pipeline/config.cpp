@@ -430,7 +430,14 @@ Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::s
   }
   auto c = preset(preset_name);
   if (!c) return r.fail("preset", c.status().message());
-  STEREOMAP_RETURN_IF_ERROR(apply_yaml(root, r, *c));
+  try {
+    STEREOMAP_RETURN_IF_ERROR(apply_yaml(root, r, *c));
+  } catch (const YAML::Exception& e) {
+    // A section given as a scalar (`planes: x`) throws from yaml-cpp's subscript (found by
+    // fuzz/config_fuzzer); every other shape error is named by the Reader.
+    return Status::error(name + ": not a configuration: a section is not a mapping (line " +
+                         std::to_string(e.mark.line + 1) + ")");
+  }
   Status st = validate(*c);
   if (!st) return Status::error(name + ": " + st.message());
   return c;

@@ -244,6 +244,15 @@ TEST(RigWindow, HugeFocalBaselineWantsTheCapNotAnIntOverflow) {
       << st.message();
 }
 
+// fuzz/config_fuzzer: a section given as a scalar threw from yaml-cpp past the reader.
+TEST(Config, ScalarSectionIsAnErrorNotAnException) {
+  auto c = parse_config("planes: planes\n", "s.yaml");
+  ASSERT_FALSE(c.has_value());
+  EXPECT_EQ(c.status().message().rfind("s.yaml: not a configuration: a section is not a mapping", 0),
+            0u)
+      << c.status().message();
+}
+
 // fuzz/config_fuzzer: an unknown key with a carriage return in it broke the one-line message.
 TEST(Config, UnknownKeyIsQuotedOnOneLine) {
   auto c = parse_config("pre\rset: thesis-corridor\n", "k.yaml");
