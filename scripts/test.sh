@@ -2,14 +2,18 @@
 # Sets up (scripts/setup.sh) and runs every test through ctest.
 #   scripts/test.sh              Release build: unit, end-to-end and browser tests (installs
 #                                chromium and tests/browser's npm packages when missing)
-#   scripts/test.sh --sanitize   ASan+UBSan build: unit tests only
+#   scripts/test.sh --sanitize   ASan+UBSan build: unit, command-line and end-to-end tests, then
+#                                a short run of every fuzz harness (scripts/fuzz.sh)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ "${1:-}" == "--sanitize" ]]; then
   scripts/setup.sh --sanitize
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp \
-    ctest --test-dir build-sanitize -L unit --output-on-failure -j "$(nproc)"
+    ctest --test-dir build-sanitize -L '^(unit|cli)$' --output-on-failure -j "$(nproc)"
+  # Fuzzing belongs with the sanitizer run: its harnesses are ASan+UBSan builds too, and a short
+  # run over the seed corpus catches a parser regression (docs/reliability.md has the figures).
+  scripts/fuzz.sh --seconds "${STEREOMAP_FUZZ_SECONDS:-10}"
 else
   scripts/setup.sh
   # The browser tests (tests/browser, ctest label `browser`) need Debian's Chromium and the npm
