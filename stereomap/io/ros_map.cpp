@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "stereomap/core/field_text.h"
 #include "stereomap/core/files.h"
 #include "stereomap/io/images.h"
 
@@ -78,7 +79,15 @@ Expected<RosMap> read_ros_map(const fs::path& yaml_path) {
     return Status::error(name + ": a field has the wrong type");
   }
   if (!(map.resolution_m > 0)) return Status::error(name + ": resolution must be > 0");
-  fs::path image = root["image"].as<std::string>();
+  const std::string image_name = root["image"].as<std::string>();
+  // A quoted YAML string can hold a line break; every error would then quote it (fuzz/map_yaml).
+  for (const char ch : image_name) {
+    if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) {
+      return Status::error(name + ": image = \"" + field_text(image_name) +
+                           "\": a file name without control characters");
+    }
+  }
+  fs::path image = image_name;
   if (image.is_relative()) image = yaml_path.parent_path() / image;
   auto pgm = read_unchanged(image);
   if (!pgm) return pgm.status();

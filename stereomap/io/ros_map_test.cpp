@@ -55,6 +55,12 @@ TEST(RosMap, MissingFieldsAreNamed) {
   auto l = read_ros_map(dir / "l.yaml");
   ASSERT_FALSE(l.has_value());
   EXPECT_EQ(l.status().message(), (dir / "l.yaml").string() + ": image must be a file name");
+  // fuzz/map_yaml_fuzzer: a CR in the image name went into every message quoting the path.
+  std::ofstream(dir / "c.yaml") << "image: \"m\\rpgm\"\nresolution: 0.1\norigin: [0, 0, 0]\n";
+  auto c = read_ros_map(dir / "c.yaml");
+  ASSERT_FALSE(c.has_value());
+  EXPECT_EQ(c.status().message(), (dir / "c.yaml").string() +
+                                      ": image = \"m\\rpgm\": a file name without control characters");
   fs::remove_all(dir);
 }
 
