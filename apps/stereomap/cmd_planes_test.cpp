@@ -240,7 +240,7 @@ TEST_F(PlanesCli, BadInputIsOneLineNamingFileOrOptionWithExitCode2) {
   };
   const Case cases[] = {
       {path("nope.png"), (dir_ / "nope.png").string() + ": no such file"},
-      {path("bad.png"), (dir_ / "bad.png").string() + ": cannot decode image"},
+      {path("bad.png"), (dir_ / "bad.png").string() + ": not an image format stereomap reads"},
       {path("d.png") + " --hss 300", "--hss 300: spikes.max_run = 300: must be in [0, 254]"},
       {path("d.png") + " --mask 0", "--mask 0: meld.mask_level = 0: must be in [1, 255]"},
       {path("d.png") + " --meld 255", "--meld 255: meld.proximity_px = 255: must be in [0, 254]"},

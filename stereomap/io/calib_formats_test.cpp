@@ -368,10 +368,40 @@ TEST_F(CalibFormats, BadOpenCvStorageNamesTheKey) {
         << c.D1 << "M2" << c.K2 << "D2" << c.D2 << "R" << c.R << "T" << c.T;
   }
   EXPECT_EQ(error_of("unit.yml"), path("unit.yml") + ": T_unit = 'inch': must be mm, cm or m");
-  write("broken.xml", "<?xml version=\"1.0\"?>\n<opencv_storage>\n<M1>");
+  write("broken.xml", "<?xml version=\"1.0\"?>\n<opencv_storage>\n<M1></opencv_storage>\n");
   EXPECT_NE(error_of("broken.xml").find(path("broken.xml") +
                                         ": not a valid OpenCV FileStorage file ("),
             std::string::npos);
+}
+
+// fuzz/calib_fuzzer: `rows: 100000` made cv::read allocate the matrix (80 GB here) before it
+// read a number; one a little smaller took seconds and hundreds of MB. Refused before reading.
+TEST_F(CalibFormats, HugeOpenCvMatrixSizeIsRefusedBeforeAllocating) {
+  write("huge.yml",
+        "%YAML:1.0\n---\nimage_width: 64\nimage_height: 48\nM1: !!opencv-matrix\n   rows: 100000\n"
+        "   cols: 100000\n   dt: d\n   data: [ 50, 0, 31.5 ]\n");
+  EXPECT_EQ(error_of("huge.yml"), path("huge.yml") + ": M1.rows: must be a whole number in [0, 16]");
+  write("real.xml",
+        "<?xml version=\"1.0\"?>\n<opencv_storage><image_width>64</image_width>"
+        "<image_height>48</image_height><M1 type_id=\"opencv-matrix\"><rows>3</rows>"
+        "<cols>1e9</cols><dt>d</dt><data>1 2 3</data></M1></opencv_storage>\n");
+  EXPECT_EQ(error_of("real.xml"), path("real.xml") + ": M1.cols: must be a whole number in [0, 16]");
+}
+
+// fuzz/calib_fuzzer: OpenCV 4.6's FileStorage crashed (null read) on a truncated XML declaration,
+// with or without NUL bytes; both are refused before OpenCV sees them.
+TEST_F(CalibFormats, BrokenXmlThatCrashedOpenCvIsRefused) {
+  const std::string xml_rule =
+      ": not a valid OpenCV FileStorage file (XML without a complete "
+      "<opencv_storage>...</opencv_storage>)";
+  write("declaration.xml", "<?xml version=");
+  EXPECT_EQ(error_of("declaration.xml"), path("declaration.xml") + xml_rule);
+  write("unclosed.xml", "<?xml version=\"1.0\"?>\n<opencv_storage>\n<M1>");
+  EXPECT_EQ(error_of("unclosed.xml"), path("unclosed.xml") + xml_rule);
+  write("nul.xml", std::string("<?xml version=\0\0\"1.0\"?>\n<opencv_storage>\n</opencv_storage>\n",
+                               59));
+  EXPECT_EQ(error_of("nul.xml"),
+            path("nul.xml") + ": not a valid OpenCV FileStorage file (a NUL byte: not text)");
 }
 
 TEST_F(CalibFormats, AFileInNoFormatNamesTheFormatsTried) {

@@ -111,6 +111,10 @@ TEST(EvalInputs, DoorwaysCsv) {
   expect_error("wall,x0_mm,y0_mm,x1_mm,y1_mm\n0,0,0,30000,0\n",
                ":2: the doorway is 30000 mm long, more than the limit of 20000 mm "
                "(docs/formats.md#limits)");
+  // fuzz/doorways_fuzzer: a carriage return inside a field was quoted as it was, breaking the
+  // one-line message.
+  expect_error("wall,x0_mm,y0_mm,x1_mm,y1_mm\n0,1,2,-762\r5,4\n",
+               ":2: x1_mm = \"-762\\r5\": not a finite number");
   expect_error("0,1,2,3,4\n", ":1: expected the header wall,x0_mm,y0_mm,x1_mm,y1_mm");
   expect_error("# nothing\n", ": no header line wall,x0_mm,y0_mm,x1_mm,y1_mm");
   auto missing = read_doorways(dir / "absent.csv");

@@ -4,7 +4,9 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <mutex>
 #include <string>
@@ -22,39 +24,87 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// PNG and PNM headers state the image size before any pixel is decoded: refuse sizes over the
-// limit there, before OpenCV allocates for them. Other formats rely on OpenCV's own limit.
-Status check_header_size(const fs::path& path, const std::string& bytes) {
-  long long w = -1, h = -1;
-  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(bytes[i]); };
-  if (bytes.size() >= 24 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0) {
-    w = (static_cast<long long>(byte(16)) << 24) | (byte(17) << 16) | (byte(18) << 8) | byte(19);
-    h = (static_cast<long long>(byte(20)) << 24) | (byte(21) << 16) | (byte(22) << 8) | byte(23);
-  } else if (bytes.size() >= 3 && bytes[0] == 'P' && bytes[1] >= '1' && bytes[1] <= '6') {
+// The formats read, by their first bytes, with the image size their header states: PNG, JPEG,
+// PNM (PBM/PGM/PPM), PFM and BMP. Anything else is refused before OpenCV sees it: OpenCV 4.6 as
+// Debian builds it also decodes DICOM, GDAL rasters and more, and a 36-byte file of one of those
+// made it allocate 690 MB (fuzz/image_fuzzer); its own cap is 2^30 pixels.
+struct Header {
+  bool known = false;
+  long long width = -1;  // -1: the header did not say (cut short)
+  long long height = -1;
+};
+
+Header read_header(const std::string& bytes) {
+  Header h;
+  const auto byte = [&](std::size_t i) -> long long {
+    return i < bytes.size() ? static_cast<unsigned char>(bytes[i]) : 0;
+  };
+  const auto be16 = [&](std::size_t i) { return (byte(i) << 8) | byte(i + 1); };
+  const auto be32 = [&](std::size_t i) { return (be16(i) << 16) | be16(i + 2); };
+  const auto le32 = [&](std::size_t i) {
+    return byte(i) | (byte(i + 1) << 8) | (byte(i + 2) << 16) | (byte(i + 3) << 24);
+  };
+  if (bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0) {
+    h.known = true;
+    if (bytes.size() >= 24) {
+      h.width = be32(16);
+      h.height = be32(20);
+    }
+  } else if (bytes.size() >= 3 && byte(0) == 0xff && byte(1) == 0xd8 && byte(2) == 0xff) {
+    // JPEG: the markers up to the first start-of-frame (SOFn but DHT C4, JPG C8, DAC CC).
+    h.known = true;
+    std::size_t i = 2;
+    while (i + 9 < bytes.size() && byte(i) == 0xff) {
+      const long long marker = byte(i + 1);
+      if (marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc) {
+        h.height = be16(i + 5);
+        h.width = be16(i + 7);
+        break;
+      }
+      i += 2 + static_cast<std::size_t>(be16(i + 2));
+    }
+  } else if (bytes.size() >= 2 && bytes[0] == 'P' &&
+             ((bytes[1] >= '1' && bytes[1] <= '6') || bytes[1] == 'F' || bytes[1] == 'f')) {
     // "P5 <w> <h> ...", with comments (#…\n) and any whitespace between the fields.
+    h.known = true;
     std::size_t i = 2;
     long long field[2] = {-1, -1};
     for (long long& f : field) {
-      while (i < bytes.size() && (std::isspace(byte(i)) || bytes[i] == '#')) {
+      while (i < bytes.size() && (std::isspace(static_cast<unsigned char>(bytes[i])) || bytes[i] == '#')) {
         if (bytes[i] == '#') {
           while (i < bytes.size() && bytes[i] != '\n') ++i;
         } else {
           ++i;
         }
       }
-      if (i >= bytes.size() || !std::isdigit(byte(i))) break;
+      if (i >= bytes.size() || !std::isdigit(static_cast<unsigned char>(bytes[i]))) break;
       f = 0;
-      while (i < bytes.size() && std::isdigit(byte(i)) && f <= kMaxImagePixels) {
+      while (i < bytes.size() && std::isdigit(static_cast<unsigned char>(bytes[i])) &&
+             f <= kMaxImagePixels) {
         f = f * 10 + (bytes[i++] - '0');
       }
     }
-    w = field[0];
-    h = field[1];
+    h.width = field[0];
+    h.height = field[1];
+  } else if (bytes.compare(0, 2, "BM") == 0) {
+    h.known = true;
+    if (bytes.size() >= 26) {
+      h.width = std::abs(static_cast<std::int32_t>(le32(18)));
+      h.height = std::abs(static_cast<std::int32_t>(le32(22)));
+    }
   }
-  if (w < 0 || h < 0) return Status::ok();
-  if (w * h > kMaxImagePixels) {
-    return Status::error(path.string() + ": image is " + std::to_string(w) + " x " +
-                         std::to_string(h) + " pixels, more than the limit of " +
+  return h;
+}
+
+Status check_header(const fs::path& path, const std::string& bytes) {
+  const Header h = read_header(bytes);
+  if (!h.known) {
+    return Status::error(path.string() +
+                         ": not an image format stereomap reads (PNG, JPEG, PNM, PFM, BMP)");
+  }
+  if (h.width >= 0 && h.height >= 0 && h.width * h.height > kMaxImagePixels) {
+    return Status::error(path.string() + ": image is " + std::to_string(h.width) + " x " +
+                         std::to_string(h.height) + " pixels, more than the limit of " +
                          std::to_string(kMaxImagePixels) + " (docs/formats.md#limits)");
   }
   return Status::ok();
@@ -104,7 +154,7 @@ Expected<cv::Mat> read_with(const fs::path& path, int flags) {
   if (bytes->size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
     return Status::error(path.string() + ": larger than 2 GiB");
   }
-  STEREOMAP_RETURN_IF_ERROR(check_header_size(path, *bytes));
+  STEREOMAP_RETURN_IF_ERROR(check_header(path, *bytes));
   std::string said;
   cv::Mat m = decode_quietly(*bytes, flags, said);
   if (m.empty()) {

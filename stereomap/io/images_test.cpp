@@ -26,7 +26,18 @@ TEST_F(ImagesTest, MissingAndCorruptFilesNameTheFile) {
   std::ofstream(dir_ / "bad.png") << "not a png at all";
   auto bad = read_gray(dir_ / "bad.png");
   ASSERT_FALSE(bad.has_value());
-  EXPECT_NE(bad.status().message().find("bad.png: cannot decode"), std::string::npos);
+  // Bytes of no format we read are refused before any decoder sees them.
+  EXPECT_NE(bad.status().message().find(
+                "bad.png: not an image format stereomap reads (PNG, JPEG, PNM, PFM, BMP)"),
+            std::string::npos);
+  // fuzz/image_fuzzer: 36 bytes that OpenCV took for another format and allocated 690 MB for.
+  std::string odd = "/12";
+  odd += std::string(32, '\x1d');
+  odd += '\x01';
+  std::ofstream(dir_ / "odd.img", std::ios::binary) << odd;
+  auto o = read_gray(dir_ / "odd.img");
+  ASSERT_FALSE(o.has_value());
+  EXPECT_NE(o.status().message().find("odd.img: not an image format"), std::string::npos);
   EXPECT_FALSE(read_gray(dir_).has_value());
 }
 

@@ -30,10 +30,26 @@ std::string storage_text(const std::string& text) {
   return "%YAML:1.0\n" + text;
 }
 
+// The largest rows or cols of a matrix in a calibration file: P is 3×4, Q 4×4, and OpenCV's
+// longest distortion model has 14 coefficients.
+constexpr int kMaxMatrixSide = 16;
+
 // A matrix node as doubles; an empty Mat when the key is absent.
 Expected<cv::Mat> read_matrix(const cv::FileStorage& fs, const char* key) {
   const cv::FileNode n = fs[key];
   if (n.empty() || n.isNone()) return cv::Mat();
+  // cv::read allocates rows × cols before it looks at the data, so a hand-edited `rows: 100000`
+  // would cost gigabytes (found by fuzz/calib_fuzzer): the size is checked first.
+  if (n.isMap()) {
+    for (const char* side : {"rows", "cols"}) {
+      const cv::FileNode v = n[side];
+      if (v.empty()) continue;
+      if (!v.isInt() || static_cast<int>(v) < 0 || static_cast<int>(v) > kMaxMatrixSide) {
+        return Status::error(std::string(key) + "." + side + ": must be a whole number in [0, " +
+                             std::to_string(kMaxMatrixSide) + "]");
+      }
+    }
+  }
   cv::Mat m;
   try {
     n >> m;
@@ -174,6 +190,24 @@ Expected<Calibration> read_opencv_calibration(const fs::path& path, const std::s
   auto fail = [&](const Status& st) -> Expected<Calibration> {
     return Status::error(path.string() + ": " + st.message());
   };
+  // OpenCV 4.6's parser dereferences null on some broken files (a lone `<?xml version=`, found
+  // by fuzz/calib_fuzzer) and reads memory as a C string: such files are refused before it.
+  if (text.find('\0') != std::string::npos) {
+    return fail(Status::error("not a valid OpenCV FileStorage file (a NUL byte: not text)"));
+  }
+  if (const std::size_t first = text.find_first_not_of(" \t\r\n");
+      first != std::string::npos && text[first] == '<') {
+    const std::size_t open = text.find("<opencv_storage>");
+    const std::size_t close = text.rfind("</opencv_storage>");
+    const std::size_t declaration_end = text.compare(first, 5, "<?xml") == 0
+                                            ? text.find("?>", first)
+                                            : first;
+    if (declaration_end == std::string::npos || open == std::string::npos ||
+        close == std::string::npos || open < declaration_end || close < open) {
+      return fail(Status::error("not a valid OpenCV FileStorage file (XML without a complete "
+                                "<opencv_storage>...</opencv_storage>)"));
+    }
+  }
   cv::FileStorage fs;
   try {
     fs.open(storage_text(text), cv::FileStorage::READ | cv::FileStorage::MEMORY);

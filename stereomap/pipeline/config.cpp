@@ -11,6 +11,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "stereomap/core/field_text.h"
 #include "stereomap/core/files.h"
 #include "stereomap/core/number_text.h"
 
@@ -51,7 +52,8 @@ class Reader {
       if (!k.count(key)) {
         std::string list;
         for (const char* s : known) list += (list.empty() ? "" : ", ") + std::string(s);
-        return fail(path.empty() ? key : path + "." + key, "unknown key (known: " + list + ")");
+        return fail(path.empty() ? field_text(key) : path + "." + field_text(key),
+                    "unknown key (known: " + list + ")");
       }
     }
     return Status::ok();
@@ -109,7 +111,7 @@ Status get_choice(const Reader& r, const YAML::Node& node, const char* key,
     }
     list += (list.empty() ? "" : ", ") + std::string(name);
   }
-  return r.fail(path + "." + key, "'" + text + "': must be one of " + list);
+  return r.fail(path + "." + key, "'" + field_text(text) + "': must be one of " + list);
 }
 
 template <typename E>
@@ -225,7 +227,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     STEREOMAP_RETURN_IF_ERROR(r.get(m, "dissimilarity", "matcher", dis));
     if (dis == "one-sided") c.matcher.bt.dissimilarity = stereo::DissimilarityMode::kOneSided;
     else if (dis == "symmetric") c.matcher.bt.dissimilarity = stereo::DissimilarityMode::kSymmetric;
-    else if (!dis.empty()) return r.fail("matcher.dissimilarity", "'" + dis + "': must be one-sided or symmetric");
+    else if (!dis.empty()) return r.fail("matcher.dissimilarity", "'" + field_text(dis) + "': must be one-sided or symmetric");
     if (const YAML::Node g = m["sgm"]) STEREOMAP_RETURN_IF_ERROR(apply_sgm_yaml(g, r, c.matcher.sgm));
     if (const YAML::Node g = m["sgbm"]) STEREOMAP_RETURN_IF_ERROR(apply_sgbm_yaml(g, r, c.matcher.sgbm));
   }
@@ -243,7 +245,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     if (mode == "off") c.vision.floor.mode = vision::FloorMode::kOff;
     else if (mode == "floor") c.vision.floor.mode = vision::FloorMode::kFloor;
     else if (mode == "floor-and-ceiling") c.vision.floor.mode = vision::FloorMode::kFloorAndCeiling;
-    else if (!mode.empty()) return r.fail("floor.mode", "'" + mode + "': must be off, floor or floor-and-ceiling");
+    else if (!mode.empty()) return r.fail("floor.mode", "'" + field_text(mode) + "': must be off, floor or floor-and-ceiling");
     STEREOMAP_RETURN_IF_ERROR(r.get(f, "tolerance_levels", "floor", c.vision.floor.tolerance_levels));
     STEREOMAP_RETURN_IF_ERROR(r.get(f, "min_obstacle_height_mm", "floor", c.vision.floor.min_obstacle_height_mm));
     STEREOMAP_RETURN_IF_ERROR(r.get(f, "ceiling_height_mm", "floor", c.vision.floor.ceiling_height_mm));
@@ -280,7 +282,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     if (model == "pinhole") c.distance = DistanceSource::kPinhole;
     else if (model == "thesis") c.distance = DistanceSource::kThesisTable;
     else if (model == "table") c.distance = DistanceSource::kUserTable;
-    else if (!model.empty()) return r.fail("distance.model", "'" + model + "': must be pinhole, thesis or table");
+    else if (!model.empty()) return r.fail("distance.model", "'" + field_text(model) + "': must be pinhole, thesis or table");
     STEREOMAP_RETURN_IF_ERROR(r.get(d, "offset_px", "distance", c.disparity_offset_px));
     if (d["table_mm"]) {
       STEREOMAP_RETURN_IF_ERROR(r.get(d, "table_mm", "distance", c.distance_table_mm));
@@ -294,7 +296,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "scaling", "projection", scaling));
     if (scaling == "pinhole") c.projection.scaling = mapping::LateralScaling::kPinhole;
     else if (scaling == "thesis") c.projection.scaling = mapping::LateralScaling::kThesis;
-    else if (!scaling.empty()) return r.fail("projection.scaling", "'" + scaling + "': must be pinhole or thesis");
+    else if (!scaling.empty()) return r.fail("projection.scaling", "'" + field_text(scaling) + "': must be pinhole or thesis");
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_range_mm", "projection", c.projection.min_range_mm));
     if (p["max_range_mm"]) c.window.derive_projection_range = false;
     STEREOMAP_RETURN_IF_ERROR(r.get(p, "max_range_mm", "projection", c.projection.max_range_mm));
@@ -412,7 +414,7 @@ Expected<PipelineConfig> preset(const std::string& name) {
   if (name == "thesis-open-area") return thesis_base(name, "open-area");
   std::string list;
   for (const auto& n : preset_names()) list += (list.empty() ? "" : ", ") + n;
-  return Status::error("preset '" + name + "': unknown; known presets are " + list);
+  return Status::error("preset '" + field_text(name) + "': unknown; known presets are " + list);
 }
 
 Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::string& name) {
@@ -430,7 +432,14 @@ Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::s
   }
   auto c = preset(preset_name);
   if (!c) return r.fail("preset", c.status().message());
-  STEREOMAP_RETURN_IF_ERROR(apply_yaml(root, r, *c));
+  try {
+    STEREOMAP_RETURN_IF_ERROR(apply_yaml(root, r, *c));
+  } catch (const YAML::Exception& e) {
+    // A section given as a scalar (`planes: x`) throws from yaml-cpp's subscript (found by
+    // fuzz/config_fuzzer); every other shape error is named by the Reader.
+    return Status::error(name + ": not a configuration: a section is not a mapping (line " +
+                         std::to_string(e.mark.line + 1) + ")");
+  }
   Status st = validate(*c);
   if (!st) return Status::error(name + ": " + st.message());
   return c;
@@ -510,13 +519,16 @@ Status derive_for_rig(PipelineConfig& c, const StereoRig& rig) {
   const double d0 = c.disparity_offset_px;
   const std::string rig_text = "fx·B = " + number_text(fb) + " px·mm";
   if (w.derive_max_disparity) {
-    const int wanted = static_cast<int>(std::ceil(fb / w.near_mm - d0));
+    // Clamped as a double: fx·B is only checked to be finite and > 0, so the D it wants can be
+    // past any int (a cast would be undefined behaviour).
+    const double wanted = std::ceil(fb / w.near_mm - d0);
     const int width_limit = std::max(1, rig.intrinsics.width - 1);
-    const int d = std::clamp(wanted, 1, std::min(w.max_disparity_cap, width_limit));
+    const int d = static_cast<int>(
+        std::clamp(wanted, 1.0, static_cast<double>(std::min(w.max_disparity_cap, width_limit))));
     c.matcher.max_disparity = d;
     w.derived.push_back("matcher.max_disparity = " + std::to_string(d) + ": sees from " +
                         number_text(std::round(fb / (d + d0))) + " mm (window.near_mm " +
-                        number_text(w.near_mm) + " wants D = " + std::to_string(wanted) +
+                        number_text(w.near_mm) + " wants D = " + number_text(wanted) +
                         ", at most window.max_disparity_cap " +
                         std::to_string(w.max_disparity_cap) + "; " + rig_text + ")");
   }

@@ -229,6 +229,39 @@ TEST(RigWindow, DefaultDerivesDAndTheFarRangeFromFxB) {
   EXPECT_TRUE(thesis->window.derived.empty());
 }
 
+// fx·B = 1e15 px·mm wants a D of ~2e12, past int: it used to be cast to int (undefined; UBSan's
+// float-cast-overflow). D is the cap, the note says what was wanted, and such a rig sees nothing
+// within the mapped range: the documented error.
+TEST(RigWindow, HugeFocalBaselineWantsTheCapNotAnIntOverflow) {
+  auto c = preset("default");
+  const Status st = derive_for_rig(*c, rig_of(1e9, 1e6));
+  EXPECT_EQ(c->matcher.max_disparity, 128);
+  ASSERT_FALSE(c->window.derived.empty());
+  EXPECT_NE(c->window.derived[0].find("e+12, at most window.max_disparity_cap 128"),
+            std::string::npos)
+      << c->window.derived[0];
+  ASSERT_FALSE(st.is_ok());
+  EXPECT_EQ(st.message().rfind("matcher.max_disparity = 128 sees nothing nearer than ", 0), 0u)
+      << st.message();
+}
+
+// fuzz/config_fuzzer: a section given as a scalar threw from yaml-cpp past the reader.
+TEST(Config, ScalarSectionIsAnErrorNotAnException) {
+  auto c = parse_config("planes: planes\n", "s.yaml");
+  ASSERT_FALSE(c.has_value());
+  EXPECT_EQ(c.status().message().rfind("s.yaml: not a configuration: a section is not a mapping", 0),
+            0u)
+      << c.status().message();
+}
+
+// fuzz/config_fuzzer: an unknown key with a carriage return in it broke the one-line message.
+TEST(Config, UnknownKeyIsQuotedOnOneLine) {
+  auto c = parse_config("pre\rset: thesis-corridor\n", "k.yaml");
+  ASSERT_FALSE(c.has_value());
+  EXPECT_EQ(c.status().message().rfind("k.yaml: pre\\rset: unknown key (known: preset, ", 0), 0u)
+      << c.status().message();
+}
+
 TEST(RigWindow, ExplicitKeysAreKeptAndAnEmptyWindowIsAnError) {
   auto c = parse_config("matcher: {max_disparity: 64}\nprojection: {max_range_mm: 8000}\n", "k.yaml");
   ASSERT_TRUE(c.has_value()) << c.status().message();
