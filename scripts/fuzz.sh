@@ -4,6 +4,7 @@
 # slower than 1 s, an allocation over 256 MB, or a process past 512 MB).
 #   scripts/fuzz.sh                     every harness, 15 s each
 #   scripts/fuzz.sh --seconds 600 kitti one harness, 10 minutes
+#   scripts/fuzz.sh --seconds 0         replay the seed corpus through every harness (CI)
 # New inputs go to build-fuzz/corpus/<harness>/ (fuzz/corpus/ holds the seeds and is only
 # read); findings to build-fuzz/findings/<harness>/. See fuzz/README.md.
 set -euo pipefail
@@ -60,7 +61,9 @@ for h in "${harnesses[@]}"; do
   work="$build_dir/corpus/$h" findings="$build_dir/findings/$h"
   mkdir -p "$work" "$findings"
   log="$build_dir/fuzz-$h.log"
-  if "$bin" "$work" "fuzz/corpus/$h" -max_total_time="$seconds" -rss_limit_mb=512 \
+  # --seconds 0: replay the seed corpus (findings included) once, no mutation: deterministic.
+  if ((seconds > 0)); then length=(-max_total_time="$seconds"); else length=(-runs=0); fi
+  if "$bin" "$work" "fuzz/corpus/$h" "${length[@]}" -rss_limit_mb=512 \
       -malloc_limit_mb=256 -timeout=1 -print_final_stats=1 -artifact_prefix="$findings/" \
       >"$log" 2>&1; then
     status=ok

@@ -11,9 +11,11 @@ if [[ "${1:-}" == "--sanitize" ]]; then
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp \
     ctest --test-dir build-sanitize -L '^(unit|cli)$' --output-on-failure -j "$(nproc)"
-  # Fuzzing belongs with the sanitizer run: its harnesses are ASan+UBSan builds too, and a short
-  # run over the seed corpus catches a parser regression (docs/reliability.md has the figures).
-  scripts/fuzz.sh --seconds "${STEREOMAP_FUZZ_SECONDS:-10}"
+  # Fuzzing belongs with the sanitizer run: its harnesses are ASan+UBSan builds too. CI replays
+  # the seed corpus, every past finding included, through every harness: deterministic, so a red
+  # run is a regression, not a new random find; the mutating runs are long jobs
+  # (STEREOMAP_FUZZ_SECONDS=N, docs/reliability.md has the figures).
+  scripts/fuzz.sh --seconds "${STEREOMAP_FUZZ_SECONDS:-0}"
 else
   scripts/setup.sh
   # The browser tests (tests/browser, ctest label `browser`) need Debian's Chromium and the npm
