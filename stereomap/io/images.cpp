@@ -118,10 +118,16 @@ Status check_header(const fs::path& path, const std::string& bytes) {
 cv::Mat decode_quietly(const std::string& bytes, int flags, std::string& said) {
   static std::mutex lock;
   const std::lock_guard guard(lock);
+  // One capture file for the process, emptied before each decode: this runs for every frame.
+  static std::FILE* const capture = std::tmpfile();
   std::fflush(stderr);
-  std::FILE* capture = std::tmpfile();
-  const int saved = capture ? ::dup(2) : -1;
-  if (saved >= 0) ::dup2(::fileno(capture), 2);
+  int saved = capture ? ::dup(2) : -1;
+  if (capture) std::rewind(capture);  // the offset back to 0 too: fd 2 will write there
+  if (saved >= 0 &&
+      (::ftruncate(::fileno(capture), 0) != 0 || ::dup2(::fileno(capture), 2) < 0)) {
+    ::close(saved);  // decode without the capture rather than not at all
+    saved = -1;
+  }
   cv::Mat m;
   try {
     m = cv::imdecode(cv::_InputArray(bytes.data(), static_cast<int>(bytes.size())), flags);
@@ -135,13 +141,12 @@ cv::Mat decode_quietly(const std::string& bytes, int flags, std::string& said) {
     ::close(saved);
     std::rewind(capture);
     char line[256];
-    while (std::fgets(line, sizeof line, capture)) {
+    while (said.empty() && std::fgets(line, sizeof line, capture)) {
       std::string text(line);
       while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.pop_back();
-      if (!text.empty() && said.empty()) said = text;
+      said = text;
     }
   }
-  if (capture) std::fclose(capture);
   return m;
 }
 
