@@ -26,18 +26,8 @@ fi
 
 scripts/setup.sh --deps-only
 # Debian 12's clang 14 keeps libFuzzer's runtime in libclang-rt-14-dev (not pulled by clang).
-missing=()
-for p in clang-14 libclang-rt-14-dev; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]})); then
-  echo "fuzz: installing ${missing[*]}" >&2
-  sudo_cmd=()
-  [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
-  "${sudo_cmd[@]}" apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends \
-    "${missing[@]}" >/dev/null
-fi
+source scripts/apt.sh
+install_missing fuzz clang-14 libclang-rt-14-dev
 
 build_dir=build-fuzz
 if [[ ! -f "$build_dir/build.ninja" ]]; then

@@ -20,14 +20,8 @@ else
   scripts/setup.sh
   # The browser tests (tests/browser, ctest label `browser`) need Debian's Chromium and the npm
   # package playwright-core; they are test-only, so they are installed here, not in setup.sh.
-  if ! command -v chromium >/dev/null 2>&1; then
-    echo "test: installing chromium for the browser tests" >&2
-    sudo_cmd=()
-    [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
-    "${sudo_cmd[@]}" apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends \
-      chromium >/dev/null
-  fi
+  source scripts/apt.sh
+  install_missing test chromium
   if [[ ! -d tests/browser/node_modules ]]; then
     if ! command -v npm >/dev/null 2>&1; then
       echo "test: npm is missing: the browser tests need Node.js 20 and npm" >&2
