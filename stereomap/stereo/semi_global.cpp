@@ -42,10 +42,8 @@ int padded_levels(int max_disparity) { return (max_disparity + 1 + 15) / 16 * 16
 #define STEREOMAP_SGM_AVX2 __attribute__((target("avx2")))
 #define STEREOMAP_SGM_AVX512 \
   __attribute__((target("avx2,avx512f,avx512bw,avx512vl,avx512vpopcntdq")))
-#define STEREOMAP_SGM_AVX2_KERNELS 1
 #else
 #define STEREOMAP_SGM_X86 0
-#define STEREOMAP_SGM_AVX2_KERNELS 0
 #define STEREOMAP_SGM_CLONES
 #define STEREOMAP_SGM_POPCNT_CLONES
 #endif
@@ -129,7 +127,7 @@ template <SumMode kSum, int K>
 
 }  // namespace portable
 
-#if STEREOMAP_SGM_AVX2_KERNELS
+#if STEREOMAP_SGM_X86
 #if defined(__clang__)
 #pragma clang attribute push(__attribute__((target("avx2"))), apply_to = function)
 #else
@@ -215,7 +213,7 @@ template <SumMode kSum, int K>
   attr void rows_store3##suffix(const PathRow& r) { ns::path_row<SumMode::kStore, 3, true>(r); } \
   attr void rows_from3##suffix(const PathRow& r) { ns::path_row<SumMode::kAddFrom, 3, true>(r); }
 STEREOMAP_SGM_ROWS(STEREOMAP_SGM_CLONES, portable, )
-#if STEREOMAP_SGM_AVX2_KERNELS
+#if STEREOMAP_SGM_X86
 STEREOMAP_SGM_ROWS(STEREOMAP_SGM_AVX2, avx2, _avx2)
 #endif
 #undef STEREOMAP_SGM_ROWS
@@ -224,7 +222,7 @@ STEREOMAP_SGM_ROWS(STEREOMAP_SGM_AVX2, avx2, _avx2)
 // with the horizontal path too.
 void path_row_any(SumMode mode, int paths, const PathRow& r, bool use_avx2) {
   const bool three = paths == 3;
-#if STEREOMAP_SGM_AVX2_KERNELS
+#if STEREOMAP_SGM_X86
   if (use_avx2) {
     if (mode == SumMode::kNone) return three ? rows_none3_avx2(r) : rows_none1_avx2(r);
     if (mode == SumMode::kStore) return three ? rows_store3_avx2(r) : rows_store1_avx2(r);
@@ -327,7 +325,7 @@ STEREOMAP_SGM_CLONES void add_intensity_row(const IntensityRows& in, int width, 
   }
 }
 
-#if STEREOMAP_SGM_AVX2_KERNELS
+#if STEREOMAP_SGM_X86
 // add_intensity_row with AVX2, 32 levels a step, on unsigned bytes: saturating differences give
 // the max(0, ·) of the Birchfield–Tomasi ranges, and min(weight · m, cap) = min(weight ·
 // min(m, q), cap) with q = ⌈cap / weight⌉, where weight · q < cap + weight ≤ 254 fits a byte
@@ -399,7 +397,7 @@ STEREOMAP_SGM_CLONES void right_winners(const std::uint16_t* s, int width, int n
   }
 }
 
-#if STEREOMAP_SGM_AVX2_KERNELS
+#if STEREOMAP_SGM_X86
 // right_winners with AVX2, 16 levels of a left pixel a step: levels d..d + 15 of left pixel x
 // are right pixels x − d − 15..x − d, so the costs are reversed to ascending right pixels and
 // compared with those pixels' best so far (strictly smaller wins, as in the plain loop). Levels
@@ -475,7 +473,7 @@ Winner find_winner(const std::uint16_t* s, int top, bool second) {
   return w;
 }
 
-#if STEREOMAP_SGM_AVX2_KERNELS
+#if STEREOMAP_SGM_X86
 // find_winner with AVX2 in one pass over 16 levels a vector, without branches. Lane k holds
 // levels k, k + 16, …; per lane it keeps the smallest cost, its first level and the smallest
 // cost of the lane's other levels. The winner is the smallest cost's lowest level; levels d ± 1
@@ -584,7 +582,7 @@ CensusShape census_shape(CensusWindow window) {
   return {9, 7};
 }
 
-#if STEREOMAP_SGM_AVX2_KERNELS
+#if STEREOMAP_SGM_X86
 namespace {
 // census_transform with AVX2, 32 pixels a step. Each comparison gives a byte mask for 32 pixels
 // at once (unsigned p < centre as signed compares of the values with the top bit flipped); its
@@ -664,7 +662,7 @@ STEREOMAP_SGM_AVX2 void census_transform_avx2(GrayView image, CensusShape shape,
 void census_transform(GrayView image, CensusWindow window, ImageView<std::uint64_t> out,
                       SgmKernels kernels) {
   assert(out.width() == image.width() && out.height() == image.height());
-#if STEREOMAP_SGM_AVX2_KERNELS
+#if STEREOMAP_SGM_X86
   if (std::min(kernels, sgm_supported_kernels()) >= SgmKernels::kAvx2) {
     return census_transform_avx2(image, census_shape(window), out);
   }
@@ -768,7 +766,7 @@ SgmKernels sgm_supported_kernels() {
 #if STEREOMAP_SGM_X86
   static const SgmKernels best = [] {
     __builtin_cpu_init();
-    if (!STEREOMAP_SGM_AVX2_KERNELS || !__builtin_cpu_supports("avx2")) {
+    if (!__builtin_cpu_supports("avx2")) {
       return SgmKernels::kPortable;
     }
     if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
@@ -909,7 +907,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   const int concurrent = std::min(lay.concurrent, band_count);
   const int per_band = lay.per_band;
   const bool use_avx2 = kernels_ >= SgmKernels::kAvx2;
-#if STEREOMAP_SGM_AVX2_KERNELS
+#if STEREOMAP_SGM_X86
   const FindWinner find = use_avx2 ? find_winner_avx2 : find_winner;
 #else
   const FindWinner find = find_winner;
@@ -941,7 +939,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     // (16 entries of padding in front, for the AVX2 version.)
     std::uint16_t* right_cost = ps.right_cost.data() + 16;
     std::uint16_t* right_level = ps.right_level.data() + 16;
-#if STEREOMAP_SGM_AVX2_KERNELS
+#if STEREOMAP_SGM_X86
     if (use_avx2) {
       right_winners_avx2(s, w, n, max_disparity_, right_cost, right_level);
     } else {
@@ -993,7 +991,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     }
     const IntensityRows row{left.row(y),  left_lo,      left_hi,           right_rev,
                             right_lo_rev, right_hi_rev, o.intensity_weight, o.intensity_cap};
-#if STEREOMAP_SGM_AVX2_KERNELS
+#if STEREOMAP_SGM_X86
     if (use_avx2) return add_intensity_row_avx2(row, w, max_disparity_, n, c);
 #endif
     add_intensity_row(row, w, max_disparity_, n, c);
