@@ -3,7 +3,7 @@
 # link libFuzzer's main.
 set(stereomap_fuzzers
   calib config scene poses_csv sonar_csv kitti map_yaml plane_data sonar_data doorways
-  fit_distance image url_path)
+  fit_distance image url_path eval merge)
 add_custom_target(stereomap_fuzzers)
 foreach(name ${stereomap_fuzzers})
   add_executable(${name}_fuzzer ${name}_fuzzer.cpp)

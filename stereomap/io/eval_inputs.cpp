@@ -145,6 +145,14 @@ Expected<GroundTruthInput> read_ground_truth(const fs::path& path) {
   if (!full) return full.status();
   auto visible = read_cell_map(gt.dir / "visible.yaml");
   if (!visible) return visible.status();
+  // gt/visible is the part of gt/map the camera saw: the simulator writes both over one extent.
+  // One far outside the other only buys evaluation work over the empty space between them.
+  const mapping::CellBox fb = full->box(), vb = visible->box();
+  if (!vb.empty() && !(fb.contains({vb.min_x, vb.min_y}) && fb.contains({vb.max_x, vb.max_y}))) {
+    return Status::error((gt.dir / "visible.yaml").string() +
+                         ": extends outside gt/map.yaml's extent (the visible ground truth is "
+                         "part of the full one)");
+  }
   gt.maps.full = std::move(*full);
   gt.maps.visible = std::move(*visible);
   if (fs::exists(gt.dir / "doorways.csv", ec)) {

@@ -148,6 +148,27 @@ TEST(EvalInputs, GroundTruthFromADataSetOrItsGtFolder) {
   fs::remove_all(dir);
 }
 
+// fuzz/eval_fuzzer: a visible.yaml whose origin lies 6 km from gt/map's (a 300-byte change)
+// made eval work over the 3·10^6 empty cells between them. The visible map is part of the full
+// one; one that leaves its extent is refused.
+TEST(EvalInputs, VisibleGroundTruthOutsideTheFullOneIsRefused) {
+  const fs::path dir = fresh_dir("gt_extent");
+  fs::create_directories(dir / "gt");
+  ASSERT_TRUE(write_ros_map(dir / "gt" / "map", ros(4, 3, -0.2, -0.1)));
+  ASSERT_TRUE(write_ros_map(dir / "gt" / "visible", ros(2, 2, -0.1, 0.0)));  // inside
+  ASSERT_TRUE(read_ground_truth(dir));
+  for (const RosMap& outside : {ros(4, 3, -6276.6, -0.1), ros(4, 3, -0.1, -0.1), ros(5, 3, -0.2, -0.1)}) {
+    ASSERT_TRUE(write_ros_map(dir / "gt" / "visible", outside));
+    auto gt = read_ground_truth(dir);
+    ASSERT_FALSE(gt);
+    EXPECT_EQ(gt.status().message(),
+              (dir / "gt" / "visible.yaml").string() +
+                  ": extends outside gt/map.yaml's extent (the visible ground truth is part of "
+                  "the full one)");
+  }
+  fs::remove_all(dir);
+}
+
 TEST(EvalInputs, RunMapsNameTheMissingFile) {
   const fs::path dir = fresh_dir("run");
   auto r = read_run_maps(dir);

@@ -115,8 +115,8 @@ Expected<CellBox> ros_map_cells(const RosMap& map, double resolution_mm, const s
   const double ox = map.origin_x_m * 1000.0 / resolution_mm;
   const double oy = map.origin_y_m * 1000.0 / resolution_mm;
   const double rx = std::round(ox), ry = std::round(oy);
-  if (std::abs(ox - rx) > 1e-3 || std::abs(oy - ry) > 1e-3 ||
-      std::abs(rx) > mapping::kMaxCellIndex || std::abs(ry) > mapping::kMaxCellIndex) {
+  if (!(std::abs(ox - rx) <= 1e-3) || !(std::abs(oy - ry) <= 1e-3) ||
+      !(std::abs(rx) <= mapping::kMaxCellIndex) || !(std::abs(ry) <= mapping::kMaxCellIndex)) {
     return Status::error(name + ": origin [" + number_text(map.origin_x_m) + ", " +
                          number_text(map.origin_y_m) + "] is not on the world cell grid of " +
                          number_text(resolution_mm) + " mm cells");

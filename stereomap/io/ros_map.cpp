@@ -78,7 +78,18 @@ Expected<RosMap> read_ros_map(const fs::path& yaml_path) {
   } catch (const YAML::Exception&) {
     return Status::error(name + ": a field has the wrong type");
   }
-  if (!(map.resolution_m > 0)) return Status::error(name + ": resolution must be > 0");
+  if (!(map.resolution_m > 0) || !std::isfinite(map.resolution_m)) {
+    return Status::error(name + ": resolution must be a finite number > 0");
+  }
+  // NaN and infinity pass every `>` test below and then make an int cast undefined (fuzz/eval).
+  if (!std::isfinite(map.origin_x_m) || !std::isfinite(map.origin_y_m) ||
+      !std::isfinite(map.origin_yaw_rad)) {
+    return Status::error(name + ": origin must be three finite numbers");
+  }
+  if (!(map.free_thresh >= 0 && map.free_thresh <= 1) ||
+      !(map.occupied_thresh >= 0 && map.occupied_thresh <= 1)) {
+    return Status::error(name + ": free_thresh and occupied_thresh must be in [0, 1]");
+  }
   const std::string image_name = root["image"].as<std::string>();
   // A quoted YAML string can hold a line break; every error would then quote it (fuzz/map_yaml).
   for (const char ch : image_name) {

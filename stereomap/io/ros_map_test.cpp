@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <utility>
 
 #include "stereomap/io/ros_map.h"
 
@@ -61,6 +62,30 @@ TEST(RosMap, MissingFieldsAreNamed) {
   ASSERT_FALSE(c.has_value());
   EXPECT_EQ(c.status().message(), (dir / "c.yaml").string() +
                                       ": image = \"m\\rpgm\": a file name without control characters");
+  fs::remove_all(dir);
+}
+
+// fuzz/eval_fuzzer finding 11: origin [.NAN, …] passed the on-the-grid test (every comparison
+// with NaN is false) and was then cast to int (undefined behaviour) by eval and merge.
+TEST(RosMap, NonFiniteNumbersAreRefused) {
+  fs::path dir = fs::temp_directory_path() / "stereomap_ros_map_test3";
+  fs::create_directories(dir);
+  const std::pair<const char*, const char*> cases[] = {
+      {"resolution: 0.1\norigin: [.NAN, -0.1, 0.0]\n", "origin must be three finite numbers"},
+      {"resolution: 0.1\norigin: [0, -.inf, 0]\n", "origin must be three finite numbers"},
+      {"resolution: 0.1\norigin: [0, 0, .nan]\n", "origin must be three finite numbers"},
+      {"resolution: .inf\norigin: [0, 0, 0]\n", "resolution must be a finite number > 0"},
+      {"resolution: 0.1\norigin: [0, 0, 0]\nfree_thresh: .nan\n",
+       "free_thresh and occupied_thresh must be in [0, 1]"},
+      {"resolution: 0.1\norigin: [0, 0, 0]\noccupied_thresh: 1.5\n",
+       "free_thresh and occupied_thresh must be in [0, 1]"},
+  };
+  for (const auto& [yaml, message] : cases) {
+    std::ofstream(dir / "m.yaml", std::ios::trunc) << "image: m.pgm\n" << yaml;
+    auto r = read_ros_map(dir / "m.yaml");
+    ASSERT_FALSE(r.has_value()) << yaml;
+    EXPECT_EQ(r.status().message(), (dir / "m.yaml").string() + ": " + message) << yaml;
+  }
   fs::remove_all(dir);
 }
 

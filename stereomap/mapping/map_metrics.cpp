@@ -200,6 +200,20 @@ Expected<MapScores> evaluate_map(const CellMap& run, const GroundTruthMaps& trut
   if (box.empty()) return s;
   auto frame = Frame::over(box);
   if (!frame) return frame.status();
+  // Every score is computed over the union of the maps' extents, so two small maps far apart
+  // (an origin off by kilometres) would buy work over the empty space between them: 13.5 s and
+  // 1.1 GB for two 4×3 maps 570 m apart. Past kEvalAnySpanCells the union must be mostly map.
+  const auto cells = [](const CellMap& m) {
+    return static_cast<double>(m.cells.width()) * static_cast<double>(m.cells.height());
+  };
+  const double span = static_cast<double>(box.width()) * static_cast<double>(box.height());
+  const double mapped = cells(run) + cells(truth.full) + cells(truth.visible);
+  if (span > kEvalAnySpanCells && span > kEvalMaxSpanPerMapCell * mapped) {
+    return Status::error(run.name + " and " + truth.full.name + ": together they span " +
+                         std::to_string(box.width()) + " × " + std::to_string(box.height()) +
+                         " cells, more than " + std::to_string(kEvalMaxSpanPerMapCell) +
+                         " times the maps' own cells (are their origins in the same frame?)");
+  }
   const Image<std::uint8_t> det = frame->mask(run, CellState::kOccupied);
   const Image<std::uint8_t> run_free = frame->mask(run, CellState::kFree);
   const Image<std::uint8_t> wall = frame->mask(truth.full, CellState::kOccupied);

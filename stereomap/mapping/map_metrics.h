@@ -146,9 +146,15 @@ struct MapScores {
   int doorways_unseen = 0;
 };
 
+/// The union of the maps' extents that evaluate_map() accepts whatever it holds (measured: 0.5 s
+/// per map scored, release build), and, past it, how many times the maps' own cells it may span.
+inline constexpr double kEvalAnySpanCells = 1 << 20;
+inline constexpr int kEvalMaxSpanPerMapCell = 16;
+
 /// Scores `run` against `truth` (definitions in the header comment). Fails when the maps'
-/// resolutions differ (the message names both maps) or when together they span more than
-/// check_map_span() allows at kEvalBytesPerCell.
+/// resolutions differ (the message names both maps), when together they span more than
+/// check_map_span() allows at kEvalBytesPerCell, or more than kEvalAnySpanCells cells and more
+/// than kEvalMaxSpanPerMapCell times their own cells (maps far apart: docs/formats.md#limits).
 [[nodiscard]] Expected<MapScores> evaluate_map(const CellMap& run, const GroundTruthMaps& truth);
 
 /// The thesis's detection rate (§4.2, §4.4): the share of the sonar map's occupied ("wall")

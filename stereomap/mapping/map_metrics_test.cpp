@@ -385,6 +385,29 @@ TEST(MapMetrics, TooLargeAnExtentIsAnError) {
       << big.status().message();
 }
 
+// fuzz/eval_fuzzer: two 4×3 maps 570 m apart, within the span limits, cost 13.5 s and 1.1 GB
+// (release build) for nothing but empty cells. Past 2^20 cells the union must be mostly map.
+TEST(MapMetrics, MapsFarApartAreAnErrorBeforeAnyWork) {
+  for (const CellIndex at : {CellIndex{5700, 5700}, CellIndex{1100, 1100}, CellIndex{-1100, -1100}}) {
+    CellMap far = draw({"#"}, at);
+    far.name = "run/map.yaml";
+    GroundTruthMaps t = wall_truth();
+    t.full.name = "gt/map.yaml";
+    auto s = evaluate_map(far, t);
+    ASSERT_FALSE(s) << at.x;
+    EXPECT_NE(s.status().message().find("run/map.yaml and gt/map.yaml: together they span "),
+              std::string::npos)
+        << s.status().message();
+    EXPECT_NE(s.status().message().find("more than 16 times the maps' own cells"),
+              std::string::npos)
+        << s.status().message();
+  }
+  // Far apart but under 2^20 cells in all (1997 × 5): evaluated (every detection is false).
+  auto near = evaluate_map(draw({"#"}, {1990, 0}), wall_truth());
+  ASSERT_TRUE(near) << near.status().message();
+  EXPECT_EQ(near->false_positives.total, 1);
+}
+
 // The plain definition: the smallest squared distance to any feature.
 Image<double> brute_force_distance(const Image<std::uint8_t>& f) {
   Image<double> out(f.width(), f.height(), kNoFeatureSquared);
