@@ -2,6 +2,7 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -13,7 +14,10 @@
 #include <deque>
 #include <functional>
 #include <mutex>
+#include <string>
 #include <system_error>
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include <httplib.h>
@@ -32,18 +36,101 @@ constexpr std::size_t kFileChunk = 64u << 10;
 // Per read of a request's header or body: a client silent for longer is dropped.
 constexpr int kReadTimeoutS = 2;
 
+// Calls fn(fd, peer) for every connection accepted on `port`. httplib keeps no list of its
+// connections, so they are found among the process's open sockets: a connected TCP socket whose
+// own port is the server's can only have come from its accept().
+template <class Fn>
+void for_each_connection(int port, Fn&& fn) {
+  DIR* dir = ::opendir("/proc/self/fd");
+  if (dir == nullptr) return;
+  while (const dirent* entry = ::readdir(dir)) {
+    int fd = -1;
+    const std::string_view name(entry->d_name);
+    if (std::from_chars(name.data(), name.data() + name.size(), fd).ec != std::errc() ||
+        fd == ::dirfd(dir)) {
+      continue;
+    }
+    sockaddr_storage local{};
+    sockaddr_storage peer{};
+    socklen_t local_len = sizeof local;
+    socklen_t peer_len = sizeof peer;
+    int type = 0;
+    socklen_t type_len = sizeof type;
+    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &local_len) != 0 ||
+        ::getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &type_len) != 0 || type != SOCK_STREAM ||
+        ::getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &peer_len) != 0) {
+      continue;
+    }
+    int local_port = -1;
+    if (local.ss_family == AF_INET) {
+      local_port = ntohs(reinterpret_cast<const sockaddr_in*>(&local)->sin_port);
+    } else if (local.ss_family == AF_INET6) {
+      local_port = ntohs(reinterpret_cast<const sockaddr_in6*>(&local)->sin6_port);
+    }
+    if (local_port == port) fn(fd, peer);
+  }
+  ::closedir(dir);
+}
+
+// Shuts down (without closing: httplib does that) every connection accepted on `port`, so that
+// threads blocked reading a slow client return at once.
+void shut_down_connections(int port) {
+  for_each_connection(port, [](int fd, const sockaddr_storage&) { ::shutdown(fd, SHUT_RDWR); });
+}
+
+// The client a connection comes from: its IP address without the port.
+std::string peer_address(const sockaddr_storage& peer) {
+  char text[INET6_ADDRSTRLEN] = {};
+  if (peer.ss_family == AF_INET) {
+    ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(&peer)->sin_addr, text, sizeof text);
+  } else if (peer.ss_family == AF_INET6) {
+    ::inet_ntop(AF_INET6, &reinterpret_cast<const sockaddr_in6*>(&peer)->sin6_addr, text,
+                sizeof text);
+  }
+  return text;
+}
+
 // One thread per connection, started when a connection comes and kept for later ones, at most
 // `max` at once; connections beyond that wait for a free thread. httplib's ThreadPool has a
 // fixed set of workers, and a dozen clients that trickle a request header a byte at a time hold
-// all of them (issue 16); here each slow client holds only its own thread.
+// all of them (issue 16); here each slow client holds only its own thread. A client (an IP
+// address) may hold at most `per_client` connections: one more is shut down at once, so that one
+// client cannot take every thread from the others.
 class ConnectionThreads final : public httplib::TaskQueue {
  public:
-  explicit ConnectionThreads(std::size_t max) : max_(max) {}
+  ConnectionThreads(std::size_t max, int per_client, int port)
+      : max_(max), per_client_(per_client), port_(port) {}
   ~ConnectionThreads() override { shutdown(); }
 
+  // Called by httplib's accept thread right after each accept(), with the job that serves the
+  // new connection. httplib does not pass the socket, so it is found among the connections on
+  // the port as the one not seen before (by its inode: fd numbers are reused, inodes are not
+  // while a socket is open).
   void enqueue(std::function<void()> fn) override {
     std::lock_guard lock(mutex_);
-    jobs_.push_back(std::move(fn));
+    std::string client;  // the new connection's client; empty when refused (or not found)
+    ino_t inode = 0;
+    bool found = false;
+    for_each_connection(port_, [&](int fd, const sockaddr_storage& peer) {
+      struct stat st {};
+      if (found || ::fstat(fd, &st) != 0 || open_.count(st.st_ino) > 0) return;
+      found = true;
+      inode = st.st_ino;
+      client = peer_address(peer);
+      if (per_client_count_[client] >= per_client_) {
+        ::shutdown(fd, SHUT_RDWR);  // the job below then reads end of file and closes it
+        client.clear();
+      }
+    });
+    if (found) open_.insert(inode);
+    if (!client.empty()) ++per_client_count_[client];
+    jobs_.push_back([this, fn = std::move(fn), found, client, inode] {
+      fn();  // serves the connection and closes its socket
+      if (!found) return;
+      std::lock_guard done(mutex_);
+      open_.erase(inode);
+      if (!client.empty() && --per_client_count_[client] == 0) per_client_count_.erase(client);
+    });
     if (jobs_.size() <= idle_) {
       changed_.notify_one();
     } else if (threads_.size() < max_) {
@@ -79,49 +166,17 @@ class ConnectionThreads final : public httplib::TaskQueue {
   }
 
   const std::size_t max_;
+  const int per_client_;
+  const int port_;
   std::mutex mutex_;
   std::condition_variable changed_;
   std::deque<std::function<void()>> jobs_;
   std::vector<std::thread> threads_;  // only the accept thread adds to it, and shutdown() joins
   std::size_t idle_ = 0;
   bool shutting_down_ = false;
+  std::unordered_set<ino_t> open_;  // every connection enqueued and not yet served to its end
+  std::unordered_map<std::string, int> per_client_count_;  // open connections per IP address
 };
-
-// Shuts down (without closing: httplib does that) every connection accepted on `port`, so that
-// threads blocked reading a slow client return at once. httplib keeps no list of its
-// connections, so they are found among the process's open sockets: a connected TCP socket whose
-// own port is the server's can only have come from its accept().
-void shut_down_connections(int port) {
-  DIR* dir = ::opendir("/proc/self/fd");
-  if (dir == nullptr) return;
-  while (const dirent* entry = ::readdir(dir)) {
-    int fd = -1;
-    const std::string_view name(entry->d_name);
-    if (std::from_chars(name.data(), name.data() + name.size(), fd).ec != std::errc() ||
-        fd == ::dirfd(dir)) {
-      continue;
-    }
-    sockaddr_storage local{};
-    sockaddr_storage peer{};
-    socklen_t local_len = sizeof local;
-    socklen_t peer_len = sizeof peer;
-    int type = 0;
-    socklen_t type_len = sizeof type;
-    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &local_len) != 0 ||
-        ::getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &type_len) != 0 || type != SOCK_STREAM ||
-        ::getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &peer_len) != 0) {
-      continue;
-    }
-    int local_port = -1;
-    if (local.ss_family == AF_INET) {
-      local_port = ntohs(reinterpret_cast<const sockaddr_in*>(&local)->sin_port);
-    } else if (local.ss_family == AF_INET6) {
-      local_port = ntohs(reinterpret_cast<const sockaddr_in6*>(&local)->sin6_port);
-    }
-    if (local_port == port) ::shutdown(fd, SHUT_RDWR);
-  }
-  ::closedir(dir);
-}
 
 void not_found(httplib::Response& res) {
   res.status = 404;
@@ -206,6 +261,10 @@ Status validate(const ServerOptions& o) {
   if (o.threads < 4 || o.threads > 1024) {
     return Status::error("threads = " + std::to_string(o.threads) + ": must be in [4, 1024]");
   }
+  if (o.max_connections_per_client < 1 || o.max_connections_per_client > 1024) {
+    return Status::error("max_connections_per_client = " +
+                         std::to_string(o.max_connections_per_client) + ": must be in [1, 1024]");
+  }
   if (o.max_event_streams < 1 || o.max_event_streams > o.threads - 3) {
     return Status::error("max_event_streams = " + std::to_string(o.max_event_streams) +
                          ": must be in [1, threads - 3 = " + std::to_string(o.threads - 3) + "]");
@@ -235,8 +294,11 @@ Expected<std::unique_ptr<Server>> Server::start(const ServerOptions& options,
   server->loopback_ = is_loopback_address(options.bind_address);
   server->http_ = std::make_unique<httplib::Server>();
   httplib::Server& http = *server->http_;
-  const int threads = options.threads;
-  http.new_task_queue = [threads] { return new ConnectionThreads(static_cast<std::size_t>(threads)); };
+  // httplib makes the queue in listen_after_bind(), after the port is bound and known.
+  http.new_task_queue = [raw = server.get()] {
+    return new ConnectionThreads(static_cast<std::size_t>(raw->options_.threads),
+                                 raw->options_.max_connections_per_client, raw->port_);
+  };
   // Each read of a header line or of a body waits at most this long for the client.
   http.set_read_timeout(kReadTimeoutS, 0);
   // httplib sets SO_REUSEPORT by default, which lets a second server bind the same port and

@@ -36,6 +36,11 @@ struct ServerOptions {
   /// wait for a free one. A client trickling its request holds one thread, not the server;
   /// [4, 1024].
   int threads = 128;
+  /// Connections one client (IP address) may hold at once, of `threads`; one more is closed at
+  /// once, so that a client trickling requests on many connections leaves threads for others.
+  /// A browser uses up to 6 per page, plus the event streams; [1, 1024] (more than `threads`
+  /// is the same as `threads`).
+  int max_connections_per_client = 32;
   int max_event_streams = 4;  ///< live pages open at once (each holds a thread); more get 503;
                               ///< [1, threads - 3]
 };

@@ -1,6 +1,7 @@
 #include "stereomap/viewer/server.h"
 
 #include <arpa/inet.h>
+#include <poll.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/time.h>
@@ -8,6 +9,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <mutex>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -308,6 +310,10 @@ TEST_F(ViewerServer, BadOptionsAndABusyPortAreClearErrors) {
   o.max_event_streams = 2;
   EXPECT_EQ(Server::start(o).status().message(),
             "max_event_streams = 2: must be in [1, threads - 3 = 1]");
+  o.max_event_streams = 1;
+  o.max_connections_per_client = 0;
+  EXPECT_EQ(Server::start(o).status().message(),
+            "max_connections_per_client = 0: must be in [1, 1024]");
   const int port = start().port();
   o = {};
   o.outdir = run_;
@@ -479,7 +485,9 @@ TEST_F(ViewerServer, AnswersWithin1sWhile64ClientsTrickleTheirHeaders) {
   const int port = start().port();
   const std::string head = "GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: ";
   std::vector<int> slow;
-  for (int k = 0; k < 64; ++k) slow.push_back(open_trickler(port));
+  // From two other clients, 32 each (the most one client may hold): the GETs below come from
+  // 127.0.0.1.
+  for (int k = 0; k < 64; ++k) slow.push_back(open_trickler(port, k % 2 ? "127.0.0.2" : "127.0.0.3"));
   std::atomic<bool> done{false};
   // One byte per connection every 500 ms: faster than the read timeout, so none is dropped.
   std::thread trickle([&] {
@@ -510,6 +518,70 @@ TEST_F(ViewerServer, AnswersWithin1sWhile64ClientsTrickleTheirHeaders) {
   done = true;
   trickle.join();
   for (const int fd : slow) ::close(fd);
+}
+
+// Whether the server closed `fd` within `ms`: a read sees end of file or a reset.
+bool closed_by_server(int fd, int ms) {
+  pollfd p{fd, POLLIN, 0};
+  if (::poll(&p, 1, ms) != 1) return false;
+  char c = 0;
+  return ::recv(fd, &c, 1, MSG_DONTWAIT) <= 0;
+}
+
+// Connections that trickle a request header, a byte each every 300 ms (well inside the read
+// timeout), from the moment they are added until the object ends.
+class Tricklers {
+ public:
+  explicit Tricklers(int port) : port_(port), thread_([this] { run(); }) {}
+  ~Tricklers() {
+    done_ = true;
+    thread_.join();
+    for (const int fd : fds_) ::close(fd);
+  }
+  int add(const char* from) {
+    const int fd = open_trickler(port_, from);
+    ::send(fd, "G", 1, MSG_NOSIGNAL);
+    std::lock_guard lock(mutex_);
+    fds_.push_back(fd);
+    return fd;
+  }
+
+ private:
+  void run() {
+    while (!done_) {
+      {
+        std::lock_guard lock(mutex_);
+        for (const int fd : fds_) ::send(fd, "E", 1, MSG_NOSIGNAL);
+      }
+      for (int k = 0; k < 30 && !done_; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  const int port_;
+  std::mutex mutex_;
+  std::vector<int> fds_;
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+};
+
+TEST_F(ViewerServer, OneClientMayHoldAtMost32Connections) {
+  const int port = start().port();
+  Tricklers slow(port);
+  std::vector<int> held;
+  for (int k = 0; k < 32; ++k) held.push_back(slow.add("127.0.0.2"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  for (const int fd : held) EXPECT_FALSE(closed_by_server(fd, 0));
+  // The 33rd from the same client is closed at once.
+  const int extra = slow.add("127.0.0.2");
+  EXPECT_TRUE(closed_by_server(extra, 1000));
+  // Another client is served meanwhile.
+  EXPECT_EQ(get(port, "/api/info").status, 200);
+  // A connection given back makes room for one more.
+  ::shutdown(held.back(), SHUT_RDWR);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const int again = slow.add("127.0.0.2");
+  EXPECT_FALSE(closed_by_server(again, 500));
+  for (const int fd : held) EXPECT_FALSE(fd != held.back() && closed_by_server(fd, 0));
+  server_->stop();
 }
 
 TEST_F(ViewerServer, DropsAClientSilentMidHeaderAfterTheReadTimeout) {
