@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 
@@ -59,6 +60,11 @@ int run_main(int argc, char** argv) {
   // OpenCV's own log lines (its video back ends' warnings, say) would come before ours: errors
   // reach the user as one line, ours, naming the file (image decoders: stereomap/io/images.cpp).
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  // FFmpeg (OpenCV's video back end for files) logs through its own av_log, at error level by
+  // default: "[avi @ 0x…] Something went wrong during header parsing…" before our line. Quiet
+  // (AV_LOG_QUIET), unless the user asks for its log. GStreamer is never loaded: files open
+  // with CAP_FFMPEG, cameras with CAP_V4L2 (stereomap/io/video_source.cpp).
+  ::setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", /*overwrite=*/0);
   CLI::App app{"stereomap: 2D maps from a stereo camera in real time"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "stereomap 0.1.0");

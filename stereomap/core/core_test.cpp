@@ -127,6 +127,24 @@ TEST(Files, AtomicWriteReplacesWholeFileAndLeavesNoTemp) {
   fs::remove_all(dir);
 }
 
+// Issue 16: settings files (configuration, scene, calibration) are refused past a size, before
+// they are read whole into a parser.
+TEST(Files, ReadFileWithALimitRefusesLargerFilesBeforeReading) {
+  fs::path dir = fs::temp_directory_path() / "stereomap_core_test_limit";
+  fs::create_directories(dir);
+  const fs::path f = dir / "c.yaml";
+  ASSERT_TRUE(write_file_atomically(f, "0123456789"));
+  EXPECT_EQ(*read_file(f, 10, "a configuration"), "0123456789");
+  auto big = read_file(f, 9, "a configuration");
+  ASSERT_FALSE(big);
+  EXPECT_EQ(big.status().message(),
+            f.string() + ": 10 bytes, more than the 9 bytes a configuration may have");
+  auto missing = read_file(dir / "none.yaml", 9, "a configuration");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.status().message().find("none.yaml: cannot open"), std::string::npos);
+  fs::remove_all(dir);
+}
+
 TEST(Progress, FormatsRateAndEta) {
   EXPECT_EQ(Progress::format("frames", 50, 100, 5.0, ""),
             "frames 50/100 ( 50%) 10.0 fps ETA 5s");

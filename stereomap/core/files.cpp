@@ -99,4 +99,18 @@ Expected<std::string> read_file(const fs::path& path) {
   return ss.str();
 }
 
+Expected<std::string> read_file(const fs::path& path, std::uintmax_t max_bytes,
+                                std::string_view what) {
+  std::error_code ec;
+  if (fs::exists(path, ec)) {
+    STEREOMAP_RETURN_IF_ERROR(check_regular_file(path));
+    const std::uintmax_t size = fs::file_size(path, ec);
+    if (!ec && size > max_bytes) {
+      return Status::error(path.string() + ": " + std::to_string(size) + " bytes, more than the " +
+                           std::to_string(max_bytes) + " bytes " + std::string(what) + " may have");
+    }
+  }
+  return read_file(path);
+}
+
 }  // namespace stereomap

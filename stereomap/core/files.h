@@ -2,6 +2,7 @@
 // Crash-safe file output: whole files go to a temporary sibling and are renamed into place, so
 // a reader never sees half a file and a kill leaves the previous version intact.
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <ostream>
@@ -31,5 +32,15 @@ Status check_regular_file(const std::filesystem::path& path);
 /// Reads a whole regular file (one that exists must pass check_regular_file); the error names
 /// the file.
 Expected<std::string> read_file(const std::filesystem::path& path);
+
+/// The size limit of the small hand-written files: configurations, scenes, calibrations
+/// (docs/formats.md#limits). Each is a few KiB; one this large is a wrong file, and reading it
+/// whole into a parser would cost memory for nothing.
+inline constexpr std::uintmax_t kMaxSettingsFileBytes = 16u << 20;
+
+/// read_file(), refusing (before reading) a file of more than `max_bytes`:
+/// "PATH: N bytes, more than the LIMIT bytes WHAT may have".
+Expected<std::string> read_file(const std::filesystem::path& path, std::uintmax_t max_bytes,
+                                std::string_view what);
 
 }  // namespace stereomap

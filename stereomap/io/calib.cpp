@@ -265,7 +265,7 @@ CalibFormat format_of(const YAML::Node& root) {
 }  // namespace
 
 Expected<Calibration> read_calibration(const fs::path& path) {
-  auto text = read_file(path);
+  auto text = read_file(path, kMaxSettingsFileBytes, "a calibration");
   if (!text) return text.status();
   // XML can only be cv::FileStorage's (yaml-cpp would take it for one long string).
   const std::size_t first = text->find_first_not_of(" \t\r\n");

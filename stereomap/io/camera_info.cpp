@@ -135,7 +135,7 @@ Status read_fields(const YAML::Node& root, CameraInfo& cam) {
 }
 
 Expected<CameraInfo> read_camera_info(const fs::path& path) {
-  auto text = read_file(path);
+  auto text = read_file(path, kMaxSettingsFileBytes, "a calibration");
   if (!text) return text.status();
   auto parsed = detail::parse_yaml(path, *text);
   if (!parsed) return parsed.status();

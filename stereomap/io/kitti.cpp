@@ -127,8 +127,9 @@ Expected<KittiSequence> read_kitti(const fs::path& dir) {
   // P0 and P1 (the benchmark's order P0, P1, P2, P3).
   const fs::path calib = dir / "calib.txt";
   STEREOMAP_RETURN_IF_ERROR(check_regular_file(calib));
-  std::ifstream in(calib);
-  if (!in) return Status::error(calib.string() + ": cannot open");
+  auto calib_text = read_file(calib, kMaxSettingsFileBytes, "a calibration");
+  if (!calib_text) return calib_text.status();
+  std::istringstream in(*calib_text);
   std::vector<double> p0, p1;
   std::vector<std::vector<double>> bare;
   std::string line;

@@ -447,11 +447,9 @@ Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::s
 
 Expected<PipelineConfig> load_config(const std::filesystem::path& path) {
   STEREOMAP_RETURN_IF_ERROR(check_regular_file(path));
-  std::ifstream in(path);
-  if (!in) return Status::error(path.string() + ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_config(ss.str(), path.string());
+  auto text = read_file(path, kMaxSettingsFileBytes, "a configuration");
+  if (!text) return text.status();
+  return parse_config(*text, path.string());
 }
 
 Status validate(const PipelineConfig& c) {

@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <string>
+
 #include "stereomap/pipeline/config.h"
 
 namespace stereomap::pipeline {
@@ -103,6 +107,22 @@ TEST(Config, ErrorsNameTheFieldAndTheRule) {
   expect_error("matcher: [1, 2]\n", "matcher: must be a mapping");
   expect_error("matcher: {max_disparity: 20\n", "not valid YAML");
   EXPECT_FALSE(load_config("/nonexistent/config.yaml").has_value());
+}
+
+TEST(Config, AFileOverTheSettingsLimitIsRefusedUnread) {
+  const auto path = std::filesystem::temp_directory_path() / "stereomap_config_huge.yaml";
+  {
+    std::ofstream out(path, std::ios::trunc);
+    out << "preset: default\n";
+    const std::string comment = "#" + std::string(1022, 'x') + "\n";
+    for (int k = 0; k < 16 * 1024; ++k) out << comment;  // 16 MiB + 16 bytes
+  }
+  auto c = load_config(path);
+  ASSERT_FALSE(c);
+  EXPECT_EQ(c.status().message(), path.string() +
+                                      ": 16777232 bytes, more than the 16777216 bytes a "
+                                      "configuration may have");
+  std::filesystem::remove(path);
 }
 
 TEST(Config, SemiGlobalKeysAreReadAndRecorded) {

@@ -834,7 +834,7 @@ Expected<Scene> parse_scene(const std::string& text, const std::string& source) 
 }
 
 Expected<Scene> load_scene(const std::filesystem::path& path) {
-  auto text = read_file(path);
+  auto text = read_file(path, kMaxSettingsFileBytes, "a scene");
   if (!text) return text.status();
   return parse_scene(*text, path.string());
 }

@@ -318,6 +318,17 @@ TEST_F(RunE2E, InputErrorsAreOneLineAndExitTwo) {
     std::ofstream(nan / "poses.csv", std::ios::trunc) << poses;
   }
   expect_one_line_error("run " + nan.string() + out, "poses.csv:5");
+  // A video whose header FFmpeg cannot parse: FFmpeg logged "[avi @ 0x…] Something went wrong
+  // during header parsing, …" on stderr before our line (issue 16).
+  {
+    std::string avi = "RIFF";
+    avi += std::string(4, '\0') + "AVI LIST";
+    for (int k = 0; k < 3000; ++k) avi += static_cast<char>((k * 7919 + 13) % 251);
+    std::ofstream(root_ / "bad.avi", std::ios::binary) << avi;
+  }
+  expect_one_line_error("run " + (root_ / "bad.avi").string() + out + " --calib " +
+                            (data_ / "calib.yaml").string(),
+                        "bad.avi: cannot open as video");
   // No output was written for any of these.
   EXPECT_FALSE(fs::exists(root_ / "unused" / "map.cd"));
 }
