@@ -23,7 +23,7 @@ stereomap_cli_error(disparity_bad_max_disparity
   disparity ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused.png
   --max-disparity 300)
 stereomap_cli_error(disparity_unknown_preset
-  "^stereomap disparity: --preset 'fast': unknown. known presets are birchfield, thesis$"
+  "^stereomap disparity: --preset: fast not in [{]birchfield,thesis[}] \\(see --help\\)$"
   disparity ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused.png
   --preset fast)
 stereomap_cli_error(disparity_missing_output
@@ -35,6 +35,23 @@ stereomap_cli_error(eval_missing_file
 stereomap_cli_error(eval_sizes_differ
   "^stereomap eval-disparity: .*/aloeGT.png is 1282x1110 but .*/left01.jpg is 640x480: sizes must be equal"
   eval-disparity ${STEREOMAP_TEST_DATA}/left01.jpg --gt ${STEREOMAP_TEST_DATA}/aloeGT.png)
+
+# Mistakes on the command line (issue 20): a suggestion, choices checked while parsing.
+stereomap_cli_error(unknown_command_suggests_the_nearest
+  "^stereomap: unknown command 'rnu' \\(did you mean 'run'\\?\\) \\(see --help\\)$" rnu)
+stereomap_cli_error(unknown_top_option_suggests_the_nearest
+  "^stereomap: unknown option '--verison' \\(did you mean '--version'\\?\\)" --verison)
+stereomap_cli_error(unknown_command_option_suggests_the_nearest
+  "^stereomap view: unknown option '--prot' \\(did you mean '--port'\\?\\) \\(see --help\\)$"
+  view --prot 0)
+stereomap_cli_error(no_command_lists_the_commands
+  "^stereomap: a command is required: calibrate, demo, .*, run, simulate, view \\(see --help\\)$")
+stereomap_cli_error(run_matcher_is_checked_while_parsing
+  "^stereomap run: --matcher: foo not in [{]sgm,bt,opencv-bm,opencv-sgbm,ground-truth[}]"
+  run unused-input -o unused-run --matcher foo)
+add_test(NAME cli.help_command_is_the_command_help COMMAND stereomap help run)
+set_tests_properties(cli.help_command_is_the_command_help PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "Usage: stereomap run \\[OPTIONS\\] input.*-o,--output DIR")
 
 stereomap_cli_error(run_ground_truth_needs_a_data_set
   "^stereomap run: .*/aloeL.jpg: not a data set. --matcher ground-truth needs a simulated data set with gt/disparity$"

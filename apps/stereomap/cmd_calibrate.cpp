@@ -147,11 +147,11 @@ CommandSpec spec{
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<CalibrateArgs>();
       sub.add_option("--left", a->left,
-                     "left images: a quoted pattern ('DIR/left*.jpg') or files; sorted by name")
+                     "left images: a quoted pattern ('DIR/left*.jpg') or files; sorted by name")->type_name("FILE")
           ->required();
-      sub.add_option("--right", a->right, "right images, paired with --left in name order")
+      sub.add_option("--right", a->right, "right images, paired with --left in name order")->type_name("FILE")
           ->required();
-      sub.add_option("--board", a->board, "inner corners per row x per column, e.g. 9x6")
+      sub.add_option("--board", a->board, "inner corners per row x per column, e.g. 9x6")->type_name("COLSxROWS")
           ->required();
       sub.add_option("--square", a->square_mm, "side of one chessboard square, mm, (0, 10000]")
           ->required()
@@ -162,11 +162,11 @@ CommandSpec spec{
                 return parsed && v > 0 && v <= 10000 ? "" : text + ": must be in (0, 10000] mm";
               },
               "(0, 10000]"));
-      sub.add_option("-o,--output", a->output, "calibration file to write (calib.yaml)")
+      sub.add_option("-o,--output", a->output, "calibration file to write (calib.yaml)")->type_name("FILE")
           ->required();
       sub.add_option("--camera-info", a->camera_info_dir,
                      "also write the pair as ROS camera_info files DIR/left.yaml and "
-                     "DIR/right.yaml (readable by --calib DIR/left.yaml)");
+                     "DIR/right.yaml (readable by --calib DIR/left.yaml)")->type_name("DIR");
       sub.add_option("--distortion", a->distortion,
                      "lens model: radial2 | brown4 | brown5 | rational8")
           ->capture_default_str()

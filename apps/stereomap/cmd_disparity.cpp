@@ -270,23 +270,25 @@ const CommandSpec kSpec{
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<DisparityArgs>();
       sub.add_option("LEFT", a->left,
-                     "left image, rectified unless --calib is given (colour is converted to gray)")
+                     "left image, rectified unless --calib is given (colour is converted to gray)")->type_name("FILE")
           ->required();
-      sub.add_option("RIGHT", a->right, "right image, same size")->required();
+      sub.add_option("RIGHT", a->right, "right image, same size")->type_name("FILE")->required();
       sub.add_option("-o,--output", a->output,
-                     "OUT.png: 16-bit PNG, value = disparity x 256, 0 = no estimate")
+                     "OUT.png: 16-bit PNG, value = disparity x 256, 0 = no estimate")->type_name("FILE")
           ->required();
       sub.add_option("--matcher", a->matcher, "sgm | bt | opencv-bm | opencv-sgbm")
+          ->type_name("NAME")
+          ->check(CLI::IsMember({"sgm", "bt", "opencv-bm", "opencv-sgbm"}))
           ->capture_default_str();
       sub.add_option("--config", a->config,
                      "YAML run configuration: its matcher section (kind, D, matcher.sgm) is used; "
-                     "flags override it");
+                     "flags override it")->type_name("FILE");
       sub.add_option("--fill", a->fill,
                      "none | background: fill runs of missing pixels along each row with the "
                      "smaller disparity of their ends (sgm: its own fill step; default: sgm's "
                      "setting, none for the others)")
           ->check(CLI::IsMember({"none", "background"}));
-      sub.add_option("--census", a->census, "sgm: census window 5x5 | 7x7 | 9x7");
+      sub.add_option("--census", a->census, "sgm: census window 5x5 | 7x7 | 9x7")->type_name("WxH");
       sub.add_option("--paths", a->paths, "sgm: aggregation paths, 4 or 8");
       sub.add_option("--p1", a->p1, "sgm: penalty of a one-level disparity change, [1, 255]");
       sub.add_option("--p2", a->p2, "sgm: penalty of larger changes, (p1, 2000]");
@@ -296,15 +298,17 @@ const CommandSpec kSpec{
           ->capture_default_str();
       sub.add_option("--preset", a->preset,
                      "birchfield | thesis: BT parameters (and D = 20 for thesis); explicit "
-                     "options override it");
-      sub.add_option("--display", a->display, "VIEW.png: 8-bit view, D shown as 255");
+                     "options override it")
+          ->type_name("NAME")
+          ->check(CLI::IsMember(stereo::matcher_preset_names()));
+      sub.add_option("--display", a->display, "VIEW.png: 8-bit view, D shown as 255")->type_name("FILE");
       sub.add_option("--calib", a->calib,
                      "calib.yaml, a ROS camera_info pair (left.yaml) or an OpenCV stereo file: "
                      "rectify a raw pair with it before matching (a rectified one only checks "
-                     "the image size)");
+                     "the image size)")->type_name("FILE");
       sub.add_option("--scale", a->scale,
                      "shrink both images by this factor, e.g. 0.5 or 1/3 (area averaging), before "
-                     "matching; disparities are then in the shrunk image's pixels, (0, 1]")
+                     "matching; disparities are then in the shrunk image's pixels, (0, 1]")->type_name("FACTOR")
           ->capture_default_str();
       sub.add_option("--occlusion-penalty", a->bt.occlusion_penalty,
                      "bt param1: cost per occlusion move, intensity levels, [0, 1000]")

@@ -335,11 +335,11 @@ const CommandSpec kSpec{
     "doorways) and vision against sonar",
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<EvalArgs>();
-      sub.add_option("OUTDIR", a->outdir, "run output folder (map, detections, optional sonar)")
+      sub.add_option("OUTDIR", a->outdir, "run output folder (map, detections, optional sonar)")->type_name("DIR")
           ->required();
       sub.add_option("--gt", a->gt,
                      "ground truth: a simulated data set folder or its gt/ folder (default: "
-                     "OUTDIR/gt, which run copies)");
+                     "OUTDIR/gt, which run copies)")->type_name("DIR");
       sub.add_flag("--json", a->json, "print JSON instead of the table");
       return [a]() { return run_eval(*a); };
     }};

@@ -119,14 +119,14 @@ const CommandSpec kSpec{
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<EvalArgs>();
       sub.add_option("OUT", a->estimate,
-                     "disparity to evaluate: 16-bit PNG (value / 256) or 8-bit (levels)")
+                     "disparity to evaluate: 16-bit PNG (value / 256) or 8-bit (levels)")->type_name("FILE")
           ->required();
-      sub.add_option("--gt", a->truth, "ground truth, same encoding; 0 = unknown")->required();
+      sub.add_option("--gt", a->truth, "ground truth, same encoding; 0 = unknown")->type_name("FILE")->required();
       sub.add_option("--gt-scale", a->gt_scale,
                      "divide ground-truth values by S; a ground truth S times larger than OUT is "
                      "sampled down (nearest)")
           ->capture_default_str();
-      sub.add_option("--mask", a->mask, "MASK.png: only nonzero pixels count");
+      sub.add_option("--mask", a->mask, "MASK.png: only nonzero pixels count")->type_name("FILE");
       sub.add_flag("--json", a->json, "print JSON instead of the table");
       return [a]() { return run(*a); };
     }};

@@ -48,10 +48,10 @@ const CommandSpec kMerge{
     "Merge maps of the same world frame: log-odds add, detections by union",
     [](CLI::App& sub) -> Runner {
       auto args = std::make_shared<MergeArgs>();
-      sub.add_option("inputs", args->inputs, "run output folders or map.yaml files")
+      sub.add_option("inputs", args->inputs, "run output folders or map.yaml files")->type_name("PATH")
           ->required()
           ->expected(1, -1);
-      sub.add_option("-o,--output", args->output, "output folder (created when missing)")
+      sub.add_option("-o,--output", args->output, "output folder (created when missing)")->type_name("DIR")
           ->required();
       sub.add_option("--png-scale", args->png_pixels_per_cell, "map.png pixels per cell, 1..32")
           ->default_val(4);

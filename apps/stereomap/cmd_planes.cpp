@@ -338,7 +338,7 @@ Runner setup_planes(CLI::App& sub) {
   auto a = std::make_shared<PlanesArgs>();
   sub.add_option("DISP", a->input,
                  "disparity image: 16-bit PNG (value = disparity x 256, as `disparity` writes) "
-                 "or 8-bit raw levels")
+                 "or 8-bit raw levels")->type_name("FILE")
       ->required();
   sub.add_option("--max-disparity", a->max_disparity,
                  "D: the largest level allowed in the image [1, 255]; also scales the debug "
@@ -349,6 +349,9 @@ Runner setup_planes(CLI::App& sub) {
     presets += n;
   }
   sub.add_option("--preset", a->preset, "stage settings by name: " + presets)
+      ->type_name("NAME")
+      ->check(CLI::IsMember(std::vector<std::string>(vision_preset_names().begin(),
+                                                     vision_preset_names().end())))
       ->capture_default_str();
   sub.add_option("--hss", a->hss, "s: erase vertical runs up to this many pixels [0, 254]");
   sub.add_option("--mask", a->mask, "m: keep levels >= m, label down to m [1, 255]");
@@ -359,10 +362,10 @@ Runner setup_planes(CLI::App& sub) {
   sub.add_flag("--hull", a->hull, "also compute each plane's convex hull");
   sub.add_flag("--no-floor", a->no_floor, "turn floor removal off");
   sub.add_option("--calib", a->calib,
-                 "calib.yaml with a mount (camera height, tilt): enables floor removal");
+                 "calib.yaml with a mount (camera height, tilt): enables floor removal")->type_name("FILE");
   sub.add_flag("--json", a->json, "print JSON instead of tables");
   sub.add_option("--debug-dir", a->debug_dir,
-                 "write the stages' pictures (PNG) into this directory");
+                 "write the stages' pictures (PNG) into this directory")->type_name("DIR");
   return [a] { return run_planes(*a); };
 }
 

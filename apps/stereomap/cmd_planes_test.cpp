@@ -246,7 +246,7 @@ TEST_F(PlanesCli, BadInputIsOneLineNamingFileOrOptionWithExitCode2) {
       {path("d.png") + " --meld 255", "--meld 255: meld.proximity_px = 255: must be in [0, 254]"},
       {path("d.png") + " --variance -1", "--variance -1: meld.variance_levels = -1"},
       {path("d.png") + " --min-pixels -5", "--min-pixels -5: planes.min_pixels = -5: must be >= 0"},
-      {path("d.png") + " --preset hallway", "preset = 'hallway': unknown; known presets: corridor"},
+      {path("d.png") + " --preset hallway", "--preset: hallway not in {corridor,default,lowlight,open-area}"},
       {path("d.png") + " --max-disparity 0", "--max-disparity 0: must be in [1, 255]"},
       {path("d.png") + " --max-disparity 18", d + ": level 19 at (x 4, y 4) exceeds --max-disparity 18"},
       {path("d.png") + " --max-disparity 10 --preset corridor", "--mask 17: above --max-disparity 10"},

@@ -87,14 +87,14 @@ CommandSpec spec{
     "rectify", "rectify one raw stereo pair with calib.yaml; writes DIR/left.png, DIR/right.png",
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<RectifyArgs>();
-      sub.add_option("left", a->left, "raw left image")->required();
-      sub.add_option("right", a->right, "raw right image")->required();
+      sub.add_option("left", a->left, "raw left image")->type_name("FILE")->required();
+      sub.add_option("right", a->right, "raw right image")->type_name("FILE")->required();
       sub.add_option("--calib", a->calib,
                      "calibration: calib.yaml, ROS camera_info left.yaml (right.yaml beside it) "
-                     "or OpenCV stereo YAML/XML")
+                     "or OpenCV stereo YAML/XML")->type_name("FILE")
           ->required();
       sub.add_option("-o,--output", a->output_dir, "folder for left.png and right.png (made if "
-                                                   "missing)")
+                                                   "missing)")->type_name("DIR")
           ->required();
       sub.add_flag("--check", a->check,
                    "draw horizontal lines over the output and write check.png (side by side)");

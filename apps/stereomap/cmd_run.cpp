@@ -12,6 +12,7 @@
 
 #include "apps/stereomap/command.h"
 #include "apps/stereomap/run_report.h"
+#include "stereomap/core/stderr_lock.h"
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/pipeline/inputs.h"
 #include "stereomap/pipeline/runner.h"
@@ -105,7 +106,8 @@ Status run_command(const RunArgs& a) {
     if (!a.debug_frames.empty()) options.debug_frames = {a.debug_frames.begin(), a.debug_frames.end()};
   }
   options.on_warning = [](const std::string& msg) {
-    std::cerr << "stereomap run: skipped " << msg << "\n";
+    // Under the stderr lock: the read-ahead thread may be decoding with fd 2 captured.
+    print_stderr_line("stereomap run: skipped " + msg);
   };
 
   // Live viewer: a channel the loop pushes each written frame to, and a server on OUTDIR.
@@ -189,31 +191,34 @@ const CommandSpec kRun{
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<RunArgs>();
       sub.add_option("input", a->inputs,
-                     "Data set folder, KITTI folder, video file, camera:N, or LEFT RIGHT images")
+                     "Data set folder, KITTI folder, video file, camera:N, or LEFT RIGHT images")->type_name("PATH")
           ->required()
           ->expected(1, 2);
-      sub.add_option("-o,--output", a->outdir, "Output folder (made if missing)")->required();
-      sub.add_option("--config", a->config, "YAML config (docs/configuration.md)");
+      sub.add_option("-o,--output", a->outdir, "Output folder (made if missing)")->type_name("DIR")->required();
+      sub.add_option("--config", a->config, "YAML config (docs/configuration.md)")->type_name("FILE");
       sub.add_option("--preset", a->preset,
-                     "default | thesis-corridor | thesis-lowlight | thesis-open-area");
+                     "default | thesis-corridor | thesis-lowlight | thesis-open-area")
+          ->type_name("NAME")
+          ->check(CLI::IsMember(pipeline::preset_names()));
       sub.add_option("--calib", a->calib,
                      "calibration for a stereo pair or a video: calib.yaml, ROS camera_info "
-                     "left.yaml (right.yaml beside it) or OpenCV stereo YAML/XML");
-      sub.add_option("--poses", a->poses, "Odometry CSV (poses.csv layout) for a video");
-      sub.add_option("--matcher", a->matcher, "sgm | bt | opencv-bm | opencv-sgbm | ground-truth (a simulated data set's gt/disparity; overrides the config)");
+                     "left.yaml (right.yaml beside it) or OpenCV stereo YAML/XML")->type_name("FILE");
+      sub.add_option("--poses", a->poses, "Odometry CSV (poses.csv layout) for a video")->type_name("FILE");
+      sub.add_option("--matcher", a->matcher, "sgm | bt | opencv-bm | opencv-sgbm | ground-truth (a simulated data set's gt/disparity; overrides the config)")->type_name("NAME")
+          ->check(CLI::IsMember(stereo::matcher_kind_names()));
       sub.add_option("--max-disparity", a->max_disparity, "D, [1, 255] (overrides the config)");
       sub.add_option("--mount-yaw-deg", a->mount_yaw_deg,
                      "Camera yaw on the robot: 0 forward, 90 left, 270 right (overrides the input)");
       sub.add_option("--max-frames", a->max_frames, "Stop after N frames");
       sub.add_flag("--strict", a->strict, "Stop at the first bad frame instead of skipping it");
       sub.add_flag("--realtime", a->realtime, "Pace frames at the input's rate");
-      sub.add_option("--debug-dir", a->debug_dir, "Write the stage pictures of --debug-frames here");
+      sub.add_option("--debug-dir", a->debug_dir, "Write the stage pictures of --debug-frames here")->type_name("DIR");
       sub.add_option("--debug-frames", a->debug_frames, "Frame indexes for --debug-dir (default 0)")
           ->delimiter(',');
       sub.add_flag("--serve", a->serve, "Serve the live map viewer while mapping");
       sub.add_option("--port", a->port, "Port for --serve (default 8080; 0 = any free)")
           ->check(CLI::Range(0, 65535));
-      sub.add_option("--bind", a->bind, "Address for --serve (default 127.0.0.1)");
+      sub.add_option("--bind", a->bind, "Address for --serve (default 127.0.0.1)")->type_name("ADDRESS");
       sub.add_flag("-q,--quiet", a->quiet, "No progress line and no summary");
       return [a] { return run_command(*a); };
     }};

@@ -84,9 +84,9 @@ const CommandSpec kSpec{
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<SimulateArgs>();
       sub.add_option("--scene", a->scene,
-                     "Built-in scene (corridor, lobby, classroom) or a scene .json file")
+                     "Built-in scene (corridor, lobby, classroom) or a scene .json file")->type_name("NAME|FILE")
           ->capture_default_str();
-      sub.add_option("-o,--out", a->out, "Output data set folder");
+      sub.add_option("-o,--output,--out", a->out, "Output data set folder")->type_name("DIR");
       sub.add_option("--frames", a->frames, "At most this many frames (0 = the whole path)")
           ->check(CLI::NonNegativeNumber)
           ->capture_default_str();

@@ -90,14 +90,14 @@ const CommandSpec kViewCommand{
     "Serve the map viewer for a run's output folder (http://127.0.0.1:8080/ by default)",
     [](CLI::App& sub) -> Runner {
       auto args = std::make_shared<ViewArgs>();
-      sub.add_option("OUTDIR", args->outdir, "Output folder of `stereomap run` (map.cd, map.pgm, ...)")
+      sub.add_option("OUTDIR", args->outdir, "Output folder of `stereomap run` (map.cd, map.pgm, ...)")->type_name("DIR")
           ->required();
       sub.add_option("--port", args->port, "TCP port; 0 picks a free one")
           ->capture_default_str()
           ->check(CLI::Range(0, 65535));
       sub.add_option("--bind", args->bind,
                      "Address to listen on; anything but a loopback address is reachable from "
-                     "other machines (a warning is printed)")
+                     "other machines (a warning is printed)")->type_name("ADDRESS")
           ->capture_default_str();
       sub.add_flag("--open", args->open, "Open the page in the desktop's browser (xdg-open)");
       return [args] { return run_view(*args); };

@@ -6,12 +6,16 @@
 #include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <vector>
+#include <string_view>
+#include <string>
 
 #include <CLI/CLI.hpp>
 #include <new>
 #include <opencv2/core/utils/logger.hpp>
 
 #include "apps/stereomap/command.h"
+#include "stereomap/core/stderr_lock.h"
 
 namespace stereomap::cli {
 
@@ -37,6 +41,53 @@ std::string inputs_of(const CLI::App& sub) {
   return out;
 }
 
+// Levenshtein distance, for "did you mean".
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// " (did you mean 'X'?)" for the nearest candidate within a third of the word (at least two
+// edits: a swap of two letters is two), else "".
+std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
+  const std::string* best = nullptr;
+  std::size_t best_distance = std::max<std::size_t>(2, word.size() / 3) + 1;
+  for (const std::string& c : candidates) {
+    const std::size_t d = edit_distance(word, c);
+    if (d < best_distance) best = &c, best_distance = d;
+  }
+  return best ? " (did you mean '" + *best + "'?)" : "";
+}
+
+std::vector<std::string> option_names(const CLI::App& app) {
+  std::vector<std::string> names;
+  for (const CLI::Option* o : app.get_options()) {
+    for (const std::string& l : o->get_lnames()) names.push_back("--" + l);
+    for (const std::string& s : o->get_snames()) names.push_back("-" + s);
+  }
+  return names;
+}
+
+// What a word the parser did not take means: an option of `app` misspelt, or an argument too
+// many.
+std::string unexpected(const CLI::App& app, std::string word) {
+  if (word.size() > 1 && word[0] == '-') {
+    word = word.substr(0, word.find('='));
+    return "unknown option '" + word + "'" + did_you_mean(word, option_names(app));
+  }
+  return "unexpected argument '" + word + "'";
+}
+
 // One line, no help dump: CLI11's messages already name the option and the rule.
 int report_parse_error(const CLI::App& app, const CLI::ParseError& e) {
   if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) {
@@ -48,7 +99,13 @@ int report_parse_error(const CLI::App& app, const CLI::ParseError& e) {
   // Name the subcommand the error belongs to, as run errors do.
   std::string where = "stereomap";
   for (const CLI::App* sub : app.get_subcommands({})) {
-    if (sub->parsed()) where += " " + sub->get_name();
+    if (!sub->parsed()) continue;
+    where += " " + sub->get_name();
+    // CLI11: "The following argument was not expected: --prot"; say what it likely meant.
+    const std::vector<std::string> left = sub->remaining();
+    if (dynamic_cast<const CLI::ExtrasError*>(&e) != nullptr && !left.empty()) {
+      msg = unexpected(*sub, left.front());
+    }
   }
   std::cerr << where << ": " << msg << " (see --help)\n";
   return kExitError;
@@ -65,7 +122,7 @@ int run_main(int argc, char** argv) {
   // (AV_LOG_QUIET), unless the user asks for its log. GStreamer is never loaded: files open
   // with CAP_FFMPEG, cameras with CAP_V4L2 (stereomap/io/video_source.cpp).
   ::setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", /*overwrite=*/0);
-  CLI::App app{"stereomap: 2D maps from a stereo camera in real time"};
+  CLI::App app{"stereomap: 2D maps from a stereo camera in real time", "stereomap"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "stereomap 0.1.0");
   auto& registry = command_registry();
@@ -76,8 +133,44 @@ int run_main(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand(spec.name, spec.summary);
     runners.emplace_back(sub, spec.setup(*sub));
   }
+  // The first word: a command (or `help [COMMAND]`), or one of the top level's own options.
+  std::vector<std::string> commands;
+  for (const auto& spec : registry) commands.push_back(spec.name);
+  const std::string first = argc > 1 ? argv[1] : "";
+  std::vector<char*> args(argv, argv + argc);
+  if (first == "help") {
+    // `help COMMAND` is `COMMAND --help`; `help` alone the top level's help.
+    const std::string topic = argc > 2 ? argv[2] : "";
+    if (std::find(commands.begin(), commands.end(), topic) == commands.end()) {
+      if (topic.empty()) {
+        std::cout << app.help();
+        return kExitOk;
+      }
+      std::cerr << "stereomap help: unknown command '" << topic << "'"
+                << did_you_mean(topic, commands) << "\n";
+      return kExitError;
+    }
+    static char help_flag[] = "--help";
+    args = {argv[0], argv[2], help_flag};
+  }
+  if (first.empty()) {
+    std::string list;
+    for (const std::string& c : commands) list += (list.empty() ? "" : ", ") + c;
+    std::cerr << "stereomap: a command is required: " << list << " (see --help)\n";
+    return kExitError;
+  }
+  if (first != "help" && first[0] != '-' &&
+      std::find(commands.begin(), commands.end(), first) == commands.end()) {
+    std::cerr << "stereomap: unknown command '" << first << "'" << did_you_mean(first, commands)
+              << " (see --help)\n";
+    return kExitError;
+  }
+  if (first[0] == '-' && first != "-h" && first != "--help" && first != "--version") {
+    std::cerr << "stereomap: " << unexpected(app, first) << " (see --help)\n";
+    return kExitError;
+  }
   try {
-    app.parse(argc, argv);
+    app.parse(static_cast<int>(args.size()), args.data());
   } catch (const CLI::ParseError& e) {
     // Help for a subcommand is printed by that subcommand's own help formatter.
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) {
@@ -100,7 +193,8 @@ int run_main(int argc, char** argv) {
     if (!st) {
       std::string msg = st.message();
       std::replace(msg.begin(), msg.end(), '\n', ' ');
-      std::cerr << "stereomap " << sub->get_name() << ": " << msg << "\n";
+      // Locked: a frame reader `run` left running may be decoding with fd 2 captured.
+      print_stderr_line("stereomap " + sub->get_name() + ": " + msg);
       return kExitError;
     }
     return exit_code_for_success();

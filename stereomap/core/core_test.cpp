@@ -149,6 +149,10 @@ TEST(Progress, FormatsRateAndEta) {
   EXPECT_EQ(Progress::format("frames", 50, 100, 5.0, ""),
             "frames 50/100 ( 50%) 10.0 fps ETA 5s");
   EXPECT_EQ(Progress::format("frames", 7, 0, 1.0, "3 objects"), "frames 7 7.0 fps  3 objects");
+  // Issue 20: the first update, 0.16 µs after the start, showed 6 250 000 fps.
+  EXPECT_EQ(Progress::format("frames", 1, 100, 0.00000016, ""), "frames 1/100 (  1%) -- fps ETA --");
+  EXPECT_EQ(Progress::format("frames", 1, 0, 0.4, ""), "frames 1 -- fps");
+  EXPECT_EQ(Progress::format("frames", 0, 100, 2.0, ""), "frames 0/100 (  0%) -- fps ETA --");
 }
 
 TEST(Progress, SilentWhenDisabled) {

@@ -4,6 +4,8 @@
 
 #include <cstdio>
 
+#include "stereomap/core/stderr_lock.h"
+
 namespace stereomap {
 
 Progress::Progress(std::string label, long total, std::FILE* stream)
@@ -17,15 +19,24 @@ Progress::~Progress() { finish(); }
 
 std::string Progress::format(const std::string& label, long done, long total, double elapsed_s,
                              const std::string& note) {
-  const double rate = elapsed_s > 0 ? static_cast<double>(done) / elapsed_s : 0.0;
+  // A rate over less than kMinRateSeconds says nothing (the first frame 0.16 µs after the start
+  // showed 6 250 000 fps): "-- fps" and no ETA until then.
+  const bool measured = elapsed_s >= kMinRateSeconds && done > 0;
+  const double rate = measured ? static_cast<double>(done) / elapsed_s : 0.0;
+  char rate_text[32] = "-- fps";
+  if (measured) std::snprintf(rate_text, sizeof rate_text, "%.1f fps", rate);
   char buf[256];
   if (total > 0) {
-    const double eta = rate > 0 ? static_cast<double>(total - done) / rate : 0.0;
-    std::snprintf(buf, sizeof buf, "%s %ld/%ld (%3.0f%%) %.1f fps ETA %.0fs", label.c_str(), done,
-                  total, 100.0 * static_cast<double>(done) / static_cast<double>(total), rate,
-                  eta);
+    char eta_text[32] = "ETA --";
+    if (measured) {
+      std::snprintf(eta_text, sizeof eta_text, "ETA %.0fs",
+                    static_cast<double>(total - done) / rate);
+    }
+    std::snprintf(buf, sizeof buf, "%s %ld/%ld (%3.0f%%) %s %s", label.c_str(), done, total,
+                  100.0 * static_cast<double>(done) / static_cast<double>(total), rate_text,
+                  eta_text);
   } else {
-    std::snprintf(buf, sizeof buf, "%s %ld %.1f fps", label.c_str(), done, rate);
+    std::snprintf(buf, sizeof buf, "%s %ld %s", label.c_str(), done, rate_text);
   }
   std::string line = buf;
   if (!note.empty()) line += "  " + note;
@@ -39,6 +50,7 @@ void Progress::update(long done, const std::string& note) {
   if (drawn_ && now - last_draw_ < std::chrono::milliseconds(100) && done != total_) return;
   last_draw_ = now;
   const double elapsed = std::chrono::duration<double>(now - start_).count();
+  const std::lock_guard lock(stderr_mutex());
   std::fprintf(stream_, "\r\033[K%s", format(label_, done, total_, elapsed, note).c_str());
   std::fflush(stream_);
   drawn_ = true;
@@ -46,6 +58,7 @@ void Progress::update(long done, const std::string& note) {
 
 void Progress::finish() {
   if (enabled_ && drawn_) {
+    const std::lock_guard lock(stderr_mutex());
     std::fprintf(stream_, "\r\033[K");
     std::fflush(stream_);
   }

@@ -24,6 +24,9 @@ class Progress {
   void finish();
   [[nodiscard]] bool enabled() const { return enabled_; }
 
+  /// The shortest time over which a rate (and so an ETA) is shown.
+  static constexpr double kMinRateSeconds = 0.5;
+
   /// The text of the line for `done` items after `elapsed_s` seconds (exposed for tests).
   static std::string format(const std::string& label, long done, long total, double elapsed_s,
                             const std::string& note);

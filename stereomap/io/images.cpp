@@ -17,6 +17,7 @@
 
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/core/files.h"
+#include "stereomap/core/stderr_lock.h"
 
 namespace stereomap::io {
 
@@ -113,11 +114,11 @@ Status check_header(const fs::path& path, const std::string& bytes) {
 // Decodes with fd 2 redirected to a temporary file: libpng and libjpeg print their own
 // warnings and errors on stderr (OpenCV installs no handlers for them), and the user must see
 // one line, ours. What they printed becomes the detail of our message. Decodes are serialised
-// by a lock; another thread's stderr output during a decode (a few milliseconds) would be
-// captured too — stereomap prints from one thread, between frames.
+// by stderr_mutex(), which every stereomap writer to stderr holds, so that another thread's line
+// cannot land in the capture (run reads frames ahead on a thread of its own).
 cv::Mat decode_quietly(const std::string& bytes, int flags, std::string& said) {
-  static std::mutex lock;
-  const std::lock_guard guard(lock);
+  // Held by every writer to stderr too (core/stderr_lock.h): their lines must not land here.
+  const std::lock_guard guard(stderr_mutex());
   // One capture file for the process, emptied before each decode: this runs for every frame.
   static std::FILE* const capture = std::tmpfile();
   std::fflush(stderr);

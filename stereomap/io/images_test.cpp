@@ -1,11 +1,15 @@
 #include <gtest/gtest.h>
 
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <thread>
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "stereomap/core/stderr_lock.h"
 #include "stereomap/io/images.h"
 #include "stereomap/io/test_dir.h"
 
@@ -69,6 +73,44 @@ TEST_F(ImagesTest, CorruptPngIsOneLineAndLibpngSaysNothingOnStderr) {
   // A good image still reads, and stderr still works after the captures.
   ASSERT_TRUE(cv::imwrite((dir_ / "good.png").string(), img));
   EXPECT_TRUE(read_gray(dir_ / "good.png").has_value());
+}
+
+// RunE2E's skipped-frame line went missing now and then under load: `run` reads frames ahead on
+// a second thread, and a line printed while that thread decoded (fd 2 pointed at the capture
+// file) was lost in the capture. Every line written with print_stderr_line() arrives, and each
+// decode still reports libpng's own words, not ours.
+TEST_F(ImagesTest, LinesPrintedWhileAnotherThreadDecodesAreNotCaptured) {
+  cv::Mat img(40, 60, CV_8UC1);
+  cv::randu(img, 0, 255);
+  std::vector<uchar> png;
+  ASSERT_TRUE(cv::imencode(".png", img, png));
+  for (std::size_t i = 60; i < 80 && i < png.size(); ++i) png[i] ^= 0x5a;
+  std::ofstream(dir_ / "crc.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+  constexpr int kLines = 300;
+  ::testing::internal::CaptureStderr();
+  std::atomic<bool> done{false};
+  std::atomic<int> decoded{0}, with_libpng{0};
+  std::thread decoder([&] {
+    while (!done) {
+      auto r = read_gray(dir_ / "crc.png");
+      ++decoded;
+      if (!r && r.status().message().find("libpng") != std::string::npos) ++with_libpng;
+    }
+  });
+  for (int k = 0; k < kLines; ++k) {
+    print_stderr_line("line " + std::to_string(k));
+    std::this_thread::yield();
+  }
+  done = true;
+  decoder.join();
+  const std::string printed = ::testing::internal::GetCapturedStderr();
+  int lines = 0;
+  for (const char c : printed) lines += c == '\n';
+  EXPECT_EQ(lines, kLines) << printed.substr(0, 200);
+  EXPECT_NE(printed.find("line " + std::to_string(kLines - 1) + "\n"), std::string::npos);
+  EXPECT_GT(decoded.load(), 0);
+  EXPECT_EQ(with_libpng.load(), decoded.load());
 }
 
 // Headers that claim a huge image are refused before OpenCV allocates for them.

@@ -316,9 +316,20 @@ std::string_view to_string(MatcherKind kind) {
   return "?";
 }
 
+namespace {
+constexpr MatcherKind kMatcherKinds[] = {MatcherKind::kSemiGlobal, MatcherKind::kBirchfieldTomasi,
+                                         MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM,
+                                         MatcherKind::kGroundTruth};
+}  // namespace
+
+std::vector<std::string> matcher_kind_names() {
+  std::vector<std::string> names;
+  for (const MatcherKind kind : kMatcherKinds) names.emplace_back(to_string(kind));
+  return names;
+}
+
 Expected<MatcherKind> parse_matcher_kind(std::string_view name) {
-  for (auto kind : {MatcherKind::kSemiGlobal, MatcherKind::kBirchfieldTomasi,
-                    MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM, MatcherKind::kGroundTruth}) {
+  for (const MatcherKind kind : kMatcherKinds) {
     if (name == to_string(kind)) return kind;
   }
   return Status::error("matcher.kind = '" + std::string(name) +

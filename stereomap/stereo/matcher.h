@@ -175,6 +175,9 @@ struct MatcherOptions {
 std::string_view to_string(MatcherKind kind);
 Expected<MatcherKind> parse_matcher_kind(std::string_view name);
 
+/// Those names, in the order the errors and the help list them.
+std::vector<std::string> matcher_kind_names();
+
 /// Preset names: "birchfield" (OpenCV 1.x's defaults 25, 5, 12, 15, 25; D unchanged) and
 /// "thesis" (the thesis's constant signature S_CONST, Table 4.1: D = 20, 5, 12, 15, 25).
 std::vector<std::string> matcher_preset_names();

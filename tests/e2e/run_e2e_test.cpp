@@ -295,7 +295,8 @@ TEST_F(RunE2E, InputErrorsAreOneLineAndExitTwo) {
   std::ofstream(root_ / "bad.yaml") << "matcher: {max_disparty: 3}\n";
   expect_one_line_error("run " + data_.string() + out + " --config " + (root_ / "bad.yaml").string(),
                         "matcher.max_disparty: unknown key");
-  expect_one_line_error("run " + data_.string() + out + " --preset fastest", "unknown");
+  expect_one_line_error("run " + data_.string() + out + " --preset fastest",
+                        "--preset: fastest not in {default,thesis-corridor,");
   expect_one_line_error("run " + data_.string() + out + " --max-disparity 400",
                         "matcher.max_disparity = 400");
   // A pair without a calibration, and a calibration for another size.
