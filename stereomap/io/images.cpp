@@ -90,8 +90,9 @@ Header read_header(const std::string& bytes) {
   } else if (bytes.compare(0, 2, "BM") == 0) {
     h.known = true;
     if (bytes.size() >= 26) {
-      h.width = std::abs(static_cast<std::int32_t>(le32(18)));
-      h.height = std::abs(static_cast<std::int32_t>(le32(22)));
+      // Negative heights mean top-down rows; as long long, so that -2^31 has an absolute value.
+      h.width = std::abs(static_cast<long long>(static_cast<std::int32_t>(le32(18))));
+      h.height = std::abs(static_cast<long long>(static_cast<std::int32_t>(le32(22))));
     }
   }
   return h;
@@ -103,7 +104,10 @@ Status check_header(const fs::path& path, const std::string& bytes) {
     return Status::error(path.string() +
                          ": not an image format stereomap reads (PNG, JPEG, PNM, PFM, BMP)");
   }
-  if (h.width >= 0 && h.height >= 0 && h.width * h.height > kMaxImagePixels) {
+  // Each side first: two 32-bit PNG sides overflow a 64-bit product (fuzz/map_yaml, finding 13).
+  if (h.width >= 0 && h.height >= 0 &&
+      (h.width > kMaxImagePixels || h.height > kMaxImagePixels ||
+       h.width * h.height > kMaxImagePixels)) {
     return Status::error(path.string() + ": image is " + std::to_string(h.width) + " x " +
                          std::to_string(h.height) + " pixels, more than the limit of " +
                          std::to_string(kMaxImagePixels) + " (docs/formats.md#limits)");

@@ -138,6 +138,25 @@ TEST_F(ImagesTest, HeadersOverThePixelLimitAreRefusedBeforeDecoding) {
   ASSERT_FALSE(p.has_value());
   EXPECT_NE(p.status().message().find("image is 60000 x 60000 pixels, more than the limit"),
             std::string::npos);
+  // fuzz/map_yaml finding 13: 0xffffffff x 0xffffffff overflowed the 64-bit product (UB).
+  for (std::size_t i = 16; i < 24; ++i) png[i] = 0xff;
+  std::ofstream(dir_ / "huge.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+  auto huge = read_gray(dir_ / "huge.png");
+  ASSERT_FALSE(huge.has_value());
+  EXPECT_NE(huge.status().message().find("image is 4294967295 x 4294967295 pixels, more than"),
+            std::string::npos)
+      << huge.status().message();
+  // A BMP height of -2^31 (top-down rows): its absolute value was undefined as an int32.
+  std::string bmp = "BM" + std::string(24, '\0');
+  bmp[18] = 1;
+  bmp[25] = static_cast<char>(0x80);
+  std::ofstream(dir_ / "tall.bmp", std::ios::binary) << bmp;
+  auto tall = read_gray(dir_ / "tall.bmp");
+  ASSERT_FALSE(tall.has_value());
+  EXPECT_NE(tall.status().message().find("image is 1 x 2147483648 pixels, more than"),
+            std::string::npos)
+      << tall.status().message();
   // Within the limit, the same header check lets it through.
   std::ofstream(dir_ / "ok.pgm", std::ios::binary) << "P5\n2 1\n255\n" << std::string("\x01\x02");
   auto ok = read_unchanged(dir_ / "ok.pgm");
