@@ -10,6 +10,7 @@
 #include <limits>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
@@ -34,7 +35,7 @@ struct Header {
   long long height = -1;
 };
 
-Header read_header(const std::string& bytes) {
+Header read_header(std::string_view bytes) {
   Header h;
   const auto byte = [&](std::size_t i) -> long long {
     return i < bytes.size() ? static_cast<unsigned char>(bytes[i]) : 0;
@@ -96,14 +97,14 @@ Header read_header(const std::string& bytes) {
   return h;
 }
 
-Status check_header(const fs::path& path, const std::string& bytes) {
+Status check_header(const std::string& name, std::string_view bytes) {
   const Header h = read_header(bytes);
   if (!h.known) {
-    return Status::error(path.string() +
+    return Status::error(name +
                          ": not an image format stereomap reads (PNG, JPEG, PNM, PFM, BMP)");
   }
   if (h.width >= 0 && h.height >= 0 && h.width * h.height > kMaxImagePixels) {
-    return Status::error(path.string() + ": image is " + std::to_string(h.width) + " x " +
+    return Status::error(name + ": image is " + std::to_string(h.width) + " x " +
                          std::to_string(h.height) + " pixels, more than the limit of " +
                          std::to_string(kMaxImagePixels) + " (docs/formats.md#limits)");
   }
@@ -115,7 +116,7 @@ Status check_header(const fs::path& path, const std::string& bytes) {
 // one line, ours. What they printed becomes the detail of our message. Decodes are serialised
 // by a lock; another thread's stderr output during a decode (a few milliseconds) would be
 // captured too — stereomap prints from one thread, between frames.
-cv::Mat decode_quietly(const std::string& bytes, int flags, std::string& said) {
+cv::Mat decode_quietly(std::string_view bytes, int flags, std::string& said) {
   static std::mutex lock;
   const std::lock_guard guard(lock);
   // One capture file for the process, emptied before each decode: this runs for every frame.
@@ -150,28 +151,37 @@ cv::Mat decode_quietly(const std::string& bytes, int flags, std::string& said) {
   return m;
 }
 
-Expected<cv::Mat> read_with(const fs::path& path, int flags) {
-  // A FIFO or a device in place of a frame would block the read for ever.
-  STEREOMAP_RETURN_IF_ERROR(check_regular_file(path));
-  auto bytes = read_file(path);
-  if (!bytes) return bytes.status();
-  if (bytes->empty()) return Status::error(path.string() + ": empty file");
-  if (bytes->size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
-    return Status::error(path.string() + ": larger than 2 GiB");
+// Checks and decodes an image file's bytes; `name` is what the messages call it.
+Expected<cv::Mat> decode_with(std::string_view bytes, const std::string& name, int flags) {
+  if (bytes.empty()) return Status::error(name + ": empty file");
+  if (bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
+    return Status::error(name + ": larger than 2 GiB");
   }
-  STEREOMAP_RETURN_IF_ERROR(check_header(path, *bytes));
+  STEREOMAP_RETURN_IF_ERROR(check_header(name, bytes));
   std::string said;
-  cv::Mat m = decode_quietly(*bytes, flags, said);
+  cv::Mat m = decode_quietly(bytes, flags, said);
   if (m.empty()) {
-    return Status::error(path.string() + ": cannot decode image (corrupt or unsupported format" +
+    return Status::error(name + ": cannot decode image (corrupt or unsupported format" +
                          (said.empty() ? std::string() : ": " + said) + ")");
   }
   return m;
 }
 
+Expected<cv::Mat> read_with(const fs::path& path, int flags) {
+  // A FIFO or a device in place of a frame would block the read for ever.
+  STEREOMAP_RETURN_IF_ERROR(check_regular_file(path));
+  auto bytes = read_file(path);
+  if (!bytes) return bytes.status();
+  return decode_with(*bytes, path.string(), flags);
+}
+
 }  // namespace
 
 Expected<cv::Mat> read_gray(const fs::path& path) { return read_with(path, cv::IMREAD_GRAYSCALE); }
+
+Expected<cv::Mat> decode_gray(std::string_view bytes, const std::string& name) {
+  return decode_with(bytes, name, cv::IMREAD_GRAYSCALE);
+}
 
 Expected<cv::Mat> read_unchanged(const fs::path& path) {
   return read_with(path, cv::IMREAD_UNCHANGED);

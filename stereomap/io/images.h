@@ -2,6 +2,8 @@
 // Image files at the boundary: every failure names the file and the problem.
 
 #include <filesystem>
+#include <string>
+#include <string_view>
 
 #include <opencv2/core.hpp>
 
@@ -19,6 +21,10 @@ inline constexpr long long kMaxImagePixels = 1LL << 26;
 /// with one line: the libraries' own messages (libpng's, libjpeg's) are captured and become the
 /// detail of it instead of reaching stderr.
 Expected<cv::Mat> read_gray(const std::filesystem::path& path);
+
+/// Decodes an image file held in memory (a ROS CompressedImage's bytes) as 8-bit gray, with
+/// read_gray's checks and messages; `name` is what the messages call it.
+Expected<cv::Mat> decode_gray(std::string_view bytes, const std::string& name);
 
 /// Reads an image with its depth and channels as stored (e.g. 16-bit PNG).
 Expected<cv::Mat> read_unchanged(const std::filesystem::path& path);

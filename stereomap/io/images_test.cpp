@@ -147,5 +147,24 @@ TEST_F(ImagesTest, WriteNeedsKnownExtension) {
   EXPECT_TRUE(write_image(dir_ / "x.pgm", m));
 }
 
+TEST(DecodeGray, DecodesInMemoryAndNamesWhatItWasGiven) {
+  cv::Mat gray(6, 7, CV_8UC1, cv::Scalar(3));
+  gray.at<std::uint8_t>(2, 5) = 250;
+  std::vector<std::uint8_t> png;
+  ASSERT_TRUE(cv::imencode(".png", gray, png));
+  auto back = decode_gray(std::string_view(reinterpret_cast<const char*>(png.data()), png.size()),
+                          "x.bag: /left at 1.0 s");
+  ASSERT_TRUE(back.has_value()) << back.status().message();
+  EXPECT_EQ(cv::countNonZero(*back != gray), 0);
+  auto bad = decode_gray("not an image", "x.bag: /left at 1.0 s");
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_EQ(bad.status().message(),
+            "x.bag: /left at 1.0 s: not an image format stereomap reads (PNG, JPEG, PNM, PFM, BMP)");
+  // A PNG cut short: the decoder's reason is the detail of the one line.
+  auto cut = decode_gray(std::string_view(reinterpret_cast<const char*>(png.data()), 40), "cut");
+  ASSERT_FALSE(cut.has_value());
+  EXPECT_EQ(cut.status().message().rfind("cut: cannot decode image", 0), 0u) << cut.status().message();
+}
+
 }  // namespace
 }  // namespace stereomap::io
