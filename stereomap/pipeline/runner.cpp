@@ -24,6 +24,14 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
+// What map.pgm spans: every detected (and, with the overlay, observed) cell and the path.
+mapping::CellBox map_box(const Pipeline& p, const std::vector<Point2>& path) {
+  mapping::CellBox box = p.detections().bounds();
+  if (p.config().overlay) box = box.united(p.occupancy().bounds());
+  for (const Point2& pt : path) box.extend(p.config().grid.cell_of(pt));
+  return box;
+}
+
 // The whole-run outputs, rewritten at checkpoints: each file atomically, so a reader (or a
 // kill) never sees half of one.
 class MapWriter {
@@ -33,17 +41,12 @@ class MapWriter {
   Status write(const std::vector<Point2>& path, const mapping::SonarGrid* sonar) const {
     const auto& occ = p_.occupancy();
     const auto& det = p_.detections();
-    mapping::CellBox box = det.bounds();
-    if (p_.config().overlay) box = box.united(occ.bounds());
-    for (const Point2& pt : path) box.extend(p_.config().grid.cell_of(pt));
+    const mapping::CellBox box = map_box(p_, path);
     if (box.empty()) return Status::ok();
     STEREOMAP_RETURN_IF_ERROR(mapping::check_map_span(
         box.united(sonar != nullptr ? sonar->bounds() : mapping::CellBox{}),
         mapping::kExportBytesPerCell, (outdir_ / "map.pgm").string()));
-    // map.pgm is the overlay when there is one; without it the detections, as the thesis drew.
-    io::RosMap map = p_.config().overlay ? io::occupancy_to_ros_map(occ, box)
-                                         : io::detections_to_ros_map(det, box);
-    STEREOMAP_RETURN_IF_ERROR(io::write_ros_map(outdir_ / "map", map));
+    STEREOMAP_RETURN_IF_ERROR(io::write_ros_map(outdir_ / "map", map_of_run(p_, path)));
     STEREOMAP_RETURN_IF_ERROR(io::write_ros_map(outdir_ / "detections",
                                                 io::detections_to_ros_map(det, box)));
     if (sonar != nullptr && !sonar->bounds().empty()) {
@@ -104,6 +107,14 @@ class BorrowedSource final : public io::FrameSource {
 
 }  // namespace
 
+io::RosMap map_of_run(const Pipeline& p, const std::vector<Point2>& path) {
+  const mapping::CellBox box = map_box(p, path);
+  if (box.empty()) return {};
+  // The overlay when there is one; without it the detections, as the thesis drew.
+  return p.config().overlay ? io::occupancy_to_ros_map(p.occupancy(), box)
+                            : io::detections_to_ros_map(p.detections(), box);
+}
+
 Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOptions& options) {
   std::error_code ec;
   fs::create_directories(options.outdir, ec);
@@ -139,7 +150,8 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
   // map.cd could lose (and a disk that is full reports map.cd first, the file it filled).
   auto checkpoint = [&]() -> Status {
     if (config.cd_sync_every_frames == 0 && !cd->closed()) STEREOMAP_RETURN_IF_ERROR(cd->sync());
-    return maps.write(path, sonar ? &*sonar : nullptr);
+    STEREOMAP_RETURN_IF_ERROR(maps.write(path, sonar ? &*sonar : nullptr));
+    return options.on_checkpoint ? options.on_checkpoint(path) : Status::ok();
   };
 
   while (options.max_frames < 0 || attempted < options.max_frames) {

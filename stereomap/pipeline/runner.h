@@ -15,6 +15,7 @@
 
 #include "stereomap/io/frame_source.h"
 #include "stereomap/io/plane_data.h"
+#include "stereomap/io/ros_map.h"
 #include "stereomap/mapping/sonar.h"
 #include "stereomap/pipeline/pipeline.h"
 #include "stereomap/pipeline/timing.h"
@@ -44,6 +45,9 @@ struct RunOptions {
   const std::atomic<bool>* stop = nullptr;
   /// Called after each frame is written to map.cd (the live viewer hooks in here).
   std::function<void(const io::StereoFrame&, const FrameResult&, const io::CdFrame&)> on_frame;
+  /// Called at every checkpoint and at the end, after the map files are written, with the
+  /// robot's path so far (the ROS bag output hooks in here); a failure stops the run.
+  std::function<Status(const std::vector<Point2>& path)> on_checkpoint;
   /// Called with each skipped frame's message (the CLI prints it).
   std::function<void(const std::string&)> on_warning;
   bool progress = true;       ///< a progress line, when stderr is a terminal
@@ -64,6 +68,10 @@ struct RunSummary {
   std::map<std::string, TimingSummary> stages;
   nlohmann::json json;      ///< what summary.json holds
 };
+
+/// The map that map.pgm holds after the frames `pipeline` has mapped along `path`: the overlay
+/// (or, without it, the detections) over every cell seen and the path; empty before anything.
+io::RosMap map_of_run(const Pipeline& pipeline, const std::vector<Point2>& path);
 
 /// Runs `pipeline` over `source`, writing into options.outdir (created if missing). Fails
 /// before writing anything when the folder cannot be made; a bad frame with kStop fails the
