@@ -21,32 +21,12 @@
 #include "stereomap/core/files.h"
 #include "stereomap/io/plane_data.h"
 #include "stereomap/io/ros_map.h"
+#include "tests/cli_run.h"
 
 namespace stereomap {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Result {
-  int exit_code = -1;
-  std::string err;
-};
-
-// Runs the binary with `args`, stdout discarded, stderr captured; with `timeout_s` > 0 it is
-// killed after that many seconds (exit code 124 or 137).
-Result run_cli(const std::string& args, int timeout_s = 0) {
-  const fs::path err = fs::temp_directory_path() / ("stereomap_e2e_err_" + std::to_string(::getpid()));
-  const std::string limit =
-      timeout_s > 0 ? "timeout -k 5 " + std::to_string(timeout_s) + " " : std::string();
-  const std::string cmd =
-      limit + std::string(STEREOMAP_CLI) + " " + args + " >/dev/null 2>" + err.string();
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = read_file(err).value();
-  fs::remove(err);
-  return r;
-}
 
 // Waits (up to 60 s) until `cd` holds at least `frames` whole frames.
 void wait_for_frames(const fs::path& cd, std::size_t frames) {
