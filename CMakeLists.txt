@@ -7,6 +7,11 @@ option(STEREOMAP_BUILD_BENCHMARKS "Build the Google Benchmark binaries in bench/
 option(STEREOMAP_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(STEREOMAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(STEREOMAP_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang only; with ASan+UBSan)" OFF)
+# The ROS 1 parts (bag input and output, the live node; docs/ros.md) need Debian's ROS packages.
+# AUTO builds them where those are found, except in the sanitizer and fuzz builds: Debian's ROS
+# libraries are not instrumented, and those runs test our own code (docs/ros.md says more).
+set(STEREOMAP_ROS AUTO CACHE STRING "Build the ROS 1 parts: AUTO, ON (fail without the packages) or OFF")
+set_property(CACHE STEREOMAP_ROS PROPERTY STRINGS AUTO ON OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -39,6 +44,17 @@ if(STEREOMAP_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
 endif()
 include(cmake/StereomapModule.cmake)
 
+set(STEREOMAP_HAVE_ROS OFF)
+if(STEREOMAP_ROS STREQUAL "ON" OR
+   (STEREOMAP_ROS STREQUAL "AUTO" AND NOT STEREOMAP_SANITIZE AND NOT STEREOMAP_FUZZ))
+  include(cmake/StereomapRos.cmake)
+  if(STEREOMAP_ROS STREQUAL "ON" AND NOT STEREOMAP_HAVE_ROS)
+    message(FATAL_ERROR "STEREOMAP_ROS=ON, but these are missing: ${STEREOMAP_ROS_MISSING} "
+      "(scripts/setup.sh installs Debian's ROS packages)")
+  endif()
+endif()
+message(STATUS "stereomap: ROS parts ${STEREOMAP_HAVE_ROS}")
+
 if(STEREOMAP_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
@@ -46,7 +62,11 @@ if(STEREOMAP_BUILD_TESTS)
 endif()
 
 # Library modules, in dependency order (see docs/architecture.md).
-foreach(module core stereo vision mapping io sim pipeline viewer)
+set(stereomap_modules core stereo vision mapping io sim pipeline viewer)
+if(STEREOMAP_HAVE_ROS)
+  list(APPEND stereomap_modules ros)
+endif()
+foreach(module ${stereomap_modules})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/stereomap/${module}/CMakeLists.txt)
     add_subdirectory(stereomap/${module})
   endif()

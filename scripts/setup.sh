@@ -19,6 +19,12 @@ fi
 packages=(build-essential cmake ninja-build pkg-config libopencv-dev opencv-doc libgtest-dev
   libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   libcpp-httplib-dev)
+# The ROS 1 parts (docs/ros.md): bags through rosbag_storage and the messages they carry. The
+# sanitizer build leaves them out (CMakeLists.txt, STEREOMAP_ROS), so it does not install them.
+if [[ "${1:-}" != "--sanitize" ]]; then
+  packages+=(librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev
+    libstd-msgs-dev libtf2-msgs-dev libvisualization-msgs-dev)
+fi
 source scripts/apt.sh
 install_missing setup "${packages[@]}"
 

@@ -73,6 +73,7 @@ set_tests_properties(cli.demo_maps_the_corridor PROPERTIES LABELS cli)
 
 # `stereomap run` end to end on a simulated corridor (determinism, crash safety, input errors).
 add_executable(run_e2e_test e2e/run_e2e_test.cpp)
+target_include_directories(run_e2e_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(run_e2e_test PRIVATE stereomap::io nlohmann_json::nlohmann_json
   GTest::gtest_main stereomap_flags)
 target_compile_definitions(run_e2e_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>"
@@ -121,3 +122,19 @@ stereomap_cli_error(disparity_calib_missing
   "^stereomap disparity: /nonexistent/calib.yaml: cannot open"
   disparity ${STEREOMAP_TEST_DATA}/left01.jpg ${STEREOMAP_TEST_DATA}/right01.jpg -o unused.png
   --calib /nonexistent/calib.yaml)
+
+# `stereomap run RECORDING.bag` on bags written with the rosbag API (docs/ros.md); only where
+# Debian's ROS packages are (STEREOMAP_ROS).
+if(STEREOMAP_HAVE_ROS)
+  add_executable(bag_run_test ros/bag_run_test.cpp)
+  target_include_directories(bag_run_test PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(bag_run_test PRIVATE stereomap::ros stereomap::io
+    nlohmann_json::nlohmann_json GTest::gtest_main stereomap_flags)
+  target_compile_definitions(bag_run_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
+  add_dependencies(bag_run_test stereomap)
+  gtest_discover_tests(bag_run_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli;ros")
+  # A data set as a bag, for the speed table of docs/ros.md.
+  add_executable(make_test_bag ros/make_test_bag.cpp)
+  target_include_directories(make_test_bag PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(make_test_bag PRIVATE stereomap::ros stereomap::io stereomap_flags)
+endif()

@@ -18,6 +18,12 @@ target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::
   stereomap::stereo stereomap::vision stereomap::mapping stereomap::pipeline stereomap::sim stereomap::viewer
   nlohmann_json::nlohmann_json stereomap_flags)
 target_include_directories(stereomap PRIVATE ${PROJECT_SOURCE_DIR})
+if(STEREOMAP_HAVE_ROS)
+  target_link_libraries(stereomap PRIVATE stereomap::ros)
+  target_compile_definitions(stereomap PRIVATE STEREOMAP_HAVE_ROS=1)
+else()
+  target_compile_definitions(stereomap PRIVATE STEREOMAP_HAVE_ROS=0)
+endif()
 # The demo's input: the Aloe pair shipped with opencv-doc.
 target_compile_definitions(stereomap PRIVATE
   STEREOMAP_OPENCV_DATA="/usr/share/doc/opencv-doc/examples/data")

@@ -19,6 +19,11 @@
 #include "stereomap/viewer/server.h"
 #include "stereomap/viewer/thumbnail.h"
 #include "stereomap/viewer/url_paths.h"
+#include "stereomap/ros/bag_topics.h"
+#if STEREOMAP_HAVE_ROS
+#include "stereomap/ros/bag_input.h"
+#include "stereomap/ros/bag_output.h"
+#endif
 
 namespace stereomap::cli {
 namespace {
@@ -46,7 +51,27 @@ struct RunArgs {
   int port = 8080;
   std::string bind = "127.0.0.1";
   bool quiet = false;
+  ros::BagTopicOptions bag;  ///< a bag's topics and frames (docs/ros.md)
+  std::string bag_out;       ///< --bag-out FILE.bag
 };
+
+// A ROS bag goes to stereomap/ros (where it is built), everything else to pipeline::open_input.
+Expected<pipeline::OpenedInput> open_run_input(const RunArgs& a,
+                                               const pipeline::PipelineConfig& config) {
+  if (a.inputs.size() == 1 && ros::is_bag_path(a.inputs[0])) {
+#if STEREOMAP_HAVE_ROS
+    return ros::open_bag_input(a.inputs[0], a.bag, config);
+#else
+    return Status::error(a.inputs[0] + ": this stereomap was built without ROS (Debian's ROS "
+                         "packages were not found when it was configured; docs/ros.md)");
+#endif
+  }
+  pipeline::InputSpec spec;
+  spec.paths = a.inputs;
+  if (!a.calib.empty()) spec.calib = a.calib;
+  if (!a.poses.empty()) spec.poses_csv = a.poses;
+  return pipeline::open_input(spec, config);
+}
 
 Expected<pipeline::PipelineConfig> build_config(const RunArgs& a) {
   pipeline::PipelineConfig config;
@@ -80,11 +105,16 @@ Expected<pipeline::PipelineConfig> build_config(const RunArgs& a) {
 Status run_command(const RunArgs& a) {
   auto config = build_config(a);
   if (!config) return config.status();
-  pipeline::InputSpec spec;
-  spec.paths = a.inputs;
-  if (!a.calib.empty()) spec.calib = a.calib;
-  if (!a.poses.empty()) spec.poses_csv = a.poses;
-  auto input = pipeline::open_input(spec, *config);
+#if !STEREOMAP_HAVE_ROS
+  if (!a.bag_out.empty()) {
+    return Status::error("--bag-out " + a.bag_out + ": this stereomap was built without ROS "
+                         "(Debian's ROS packages were not found when it was configured; docs/ros.md)");
+  }
+#endif
+  if (!a.bag_out.empty() && !ros::is_bag_path(a.bag_out)) {
+    return Status::error("--bag-out " + a.bag_out + ": must name a .bag file");
+  }
+  auto input = open_run_input(a, *config);
   if (!input) return input.status();
   for (const auto& note : input->notes) std::cerr << "stereomap run: note: " << note << "\n";
   auto pipe = pipeline::Pipeline::create(*config, input->rig, input->mount);
@@ -163,6 +193,32 @@ Status run_command(const RunArgs& a) {
     };
   }
 
+#if STEREOMAP_HAVE_ROS
+  // --bag-out: the planes of every frame, the map and the path at checkpoints and at the end.
+  std::optional<ros::BagOutput> bag_out;
+  Status bag_failure;
+  if (!a.bag_out.empty()) {
+    auto b = ros::BagOutput::create(a.bag_out);
+    if (!b) return b.status();
+    bag_out.emplace(std::move(*b));
+    auto serve_hook = options.on_frame;
+    options.on_frame = [serve_hook, &bag_out, &bag_failure](
+                           const io::StereoFrame& frame, const pipeline::FrameResult& r,
+                           const io::CdFrame& cd) {
+      // Writes only while every write so far succeeded; the next checkpoint reports a failure.
+      if (bag_failure.is_ok()) {
+        bag_failure = bag_out->add_frame(frame.time_s, r.robot, r.projected.segments);
+      }
+      if (serve_hook) serve_hook(frame, r, cd);
+    };
+    const pipeline::Pipeline& p = *pipe;
+    options.on_checkpoint = [&bag_out, &bag_failure, &p](const std::vector<Point2>& path) {
+      STEREOMAP_RETURN_IF_ERROR(bag_failure);  // a frame's write failed: stop here
+      return bag_out->add_map(pipeline::map_of_run(p, path));
+    };
+  }
+#endif
+
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
@@ -179,17 +235,21 @@ Status run_command(const RunArgs& a) {
   if (live) live->close();
   if (server) server->stop();
   if (!summary) return summary.status();
+#if STEREOMAP_HAVE_ROS
+  if (bag_out) STEREOMAP_RETURN_IF_ERROR(bag_out->close());
+#endif
   if (!a.quiet) print_summary(*summary, a.outdir);
   if (summary->interrupted) exit_code_for_success() = kExitInterrupted;
   return Status::ok();
 }
 
 const CommandSpec kRun{
-    "run", "Map a data set, KITTI sequence, stereo pair or video into OUTDIR",
+    "run", "Map a data set, KITTI sequence, ROS bag, stereo pair or video into OUTDIR",
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<RunArgs>();
       sub.add_option("input", a->inputs,
-                     "Data set folder, KITTI folder, video file, camera:N, or LEFT RIGHT images")
+                     "Data set folder, KITTI folder, ROS bag (.bag), video file, camera:N, or "
+                     "LEFT RIGHT images")
           ->required()
           ->expected(1, 2);
       sub.add_option("-o,--output", a->outdir, "Output folder (made if missing)")->required();
@@ -215,6 +275,22 @@ const CommandSpec kRun{
           ->check(CLI::Range(0, 65535));
       sub.add_option("--bind", a->bind, "Address for --serve (default 127.0.0.1)");
       sub.add_flag("-q,--quiet", a->quiet, "No progress line and no summary");
+      sub.add_option("--bag-out", a->bag_out,
+                     "Also write the run as a ROS bag: /map, /path, /planes (docs/ros.md)");
+      sub.add_option("--left-topic", a->bag.left_image, "Bag: left images (Image or CompressedImage)")
+          ->capture_default_str();
+      sub.add_option("--right-topic", a->bag.right_image, "Bag: right images")->capture_default_str();
+      sub.add_option("--left-info-topic", a->bag.left_info, "Bag: left CameraInfo")
+          ->capture_default_str();
+      sub.add_option("--right-info-topic", a->bag.right_info, "Bag: right CameraInfo")
+          ->capture_default_str();
+      sub.add_option("--odom-topic", a->bag.odom,
+                     "Bag: nav_msgs/Odometry (without it: tf --odom-frame -> --base-frame)")
+          ->capture_default_str();
+      sub.add_option("--odom-frame", a->bag.odom_frame, "Bag: the odometry frame")->capture_default_str();
+      sub.add_option("--base-frame", a->bag.base_frame,
+                     "Bag: the robot's frame on the floor; /tf_static gives it -> the camera")
+          ->capture_default_str();
       return [a] { return run_command(*a); };
     }};
 STEREOMAP_REGISTER_COMMAND(kRun);
