@@ -212,5 +212,55 @@ TEST_F(BagSourceTest, OdometryBackInTimeIsOneLine) {
                            "(1000.200000000 s): odometry must not go back in time");
 }
 
+TEST_F(BagSourceTest, WithoutAnOdometryTopicThePoseComesFromTf) {
+  const fs::path bag = dir_ / "tf.bag";
+  BagTopicOptions t;
+  const std::uint64_t t0 = 1000'000'000'000ULL, dt = 100'000'000ULL;
+  {
+    auto w = BagWriter::create(bag.string());
+    ASSERT_TRUE(w.has_value());
+    ASSERT_TRUE(w->write(t.left_info, rectified_info(250, 0)));
+    ASSERT_TRUE(w->write(t.right_info, rectified_info(250, -22.5)));
+    for (int i = 0; i < 2; ++i) {
+      cv::Mat gray(24, 32, CV_8UC1, cv::Scalar(i));
+      ASSERT_TRUE(w->write(t.left_image, image(t0 + i * dt, gray, "mono8")));
+      ASSERT_TRUE(w->write(t.right_image, image(t0 + i * dt, gray, "mono8")));
+      // odom → base_link turned 90° left and moved 0.25 m per frame; a wheel's transform in the
+      // same message is not the robot's pose.
+      TransformMsg robot;
+      robot.stamp_ns = t0 + i * dt;
+      robot.parent = "odom";
+      robot.child = "base_link";
+      robot.translation_m = {0.25 * i, -0.5, 0};
+      robot.rotation_xyzw = {0, 0, std::sin(kPi / 4), std::cos(kPi / 4)};
+      TransformMsg wheel = robot;
+      wheel.parent = "base_link";
+      wheel.child = "wheel";
+      ASSERT_TRUE(w->write(t.tf, t0 + i * dt, {wheel, robot}));
+    }
+  }
+  auto in = open_bag_input(bag, t, pipeline::PipelineConfig{});
+  ASSERT_TRUE(in.has_value()) << in.status().message();
+  // No /tf_static: the mount is the config's, and a note says so.
+  ASSERT_EQ(in->notes.size(), 1u);
+  for (int i = 0; i < 2; ++i) {
+    auto f = in->source->next();
+    ASSERT_TRUE(f.has_value() && f->has_value()) << i;
+    ASSERT_TRUE((*f)->odometry.has_value());
+    EXPECT_EQ((*f)->odometry->x_mm, 250.0 * i);
+    EXPECT_EQ((*f)->odometry->y_mm, -500.0);
+    EXPECT_EQ((*f)->odometry->theta_rad, deg_to_rad(90));
+  }
+  // Other frame names: none of the transforms is odom → base_footprint.
+  t.base_frame = "base_footprint";
+  auto none = open_bag_input(bag, t, pipeline::PipelineConfig{});
+  ASSERT_FALSE(none.has_value());
+  EXPECT_NE(none.status().message().find(
+                ": no odometry: no nav_msgs/Odometry on /odom and no odom → base_footprint "
+                "transform on /tf (found: "),
+            std::string::npos)
+      << none.status().message();
+}
+
 }  // namespace
 }  // namespace stereomap::ros

@@ -36,10 +36,18 @@ class BagRun : public ::testing::Test {
     data_ = root_ / "data";
     Result r = run_cli("simulate --scene corridor --frames 20 --seed 7 -o " + data_.string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    r = run_cli("run " + data_.string() + " -q -o " + (root_ / "folder").string());
-    ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
+  // `run` on the folder, made by the first test that compares with it (ctest runs each test in a
+  // process of its own: the others do not pay for it).
+  static fs::path folder() {
+    const fs::path out = root_ / "folder";
+    if (!fs::exists(out / "summary.json")) {
+      Result r = run_cli("run " + data_.string() + " -q -o " + out.string());
+      EXPECT_EQ(r.exit_code, 0) << r.err;
+    }
+    return out;
+  }
   static fs::path root_, data_;
 };
 fs::path BagRun::root_, BagRun::data_;
@@ -59,7 +67,7 @@ TEST_F(BagRun, MapsLikeTheFolderItWasRecordedFrom) {
   Result r = run_cli("run " + bag.string() + " -q -o " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err, "");
-  expect_same_map(root_ / "folder", out);
+  expect_same_map(folder(), out);
   auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
   EXPECT_EQ(summary["frames"], 20);
   EXPECT_EQ(summary["skipped_frames"], 0);
@@ -73,7 +81,7 @@ TEST_F(BagRun, CompressedImagesMapTheSame) {
   ASSERT_TRUE(write_bag_from(data_, bag, edits));
   Result r = run_cli("run " + bag.string() + " -q -o " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  expect_same_map(root_ / "folder", out);
+  expect_same_map(folder(), out);
 }
 
 TEST_F(BagRun, TopicsAreSettable) {
@@ -123,6 +131,15 @@ TEST_F(BagRun, UnrectifiedCameraInfoIsOneLine) {
                        ": the right CameraInfo is not of rectified images (distortion D and a "
                        "rectification R other than the identity): record the image_rect topics "
                        "with a CameraInfo of the rectified camera (D all 0, R identity)\n");
+}
+
+TEST_F(BagRun, BagOutMustNameABag) {
+  Result r = run_cli("run " + data_.string() + " -q -o " + (root_ / "bag_out_txt").string() +
+                     " --bag-out " + (root_ / "out.txt").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, "stereomap run: --bag-out " + (root_ / "out.txt").string() +
+                       ": must name a .bag file\n");
+  EXPECT_FALSE(fs::exists(root_ / "bag_out_txt"));
 }
 
 TEST_F(BagRun, NoBagNoSuchFile) {
@@ -206,7 +223,7 @@ TEST_F(BagRun, WithoutTfStaticTheMountComesFromTheConfig) {
   r = run_cli("run " + bag.string() + " -q --config " + config.string() + " -o " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err, note);
-  expect_same_map(root_ / "folder", out);
+  expect_same_map(folder(), out);
 }
 
 TEST_F(BagRun, BagOutHoldsTheMapThePathAndThePlanes) {
