@@ -175,6 +175,29 @@ std::string format_cd_frame(const CdFrame& f) {
   return out;
 }
 
+std::string cd_header_line(double resolution_mm) {
+  std::string header(kMagic);
+  header += "1 resolution_mm=";
+  // Integral resolutions (the usual case) print as integers; others keep their decimals so a
+  // reader can rebuild world positions.
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, resolution_mm);
+  header.append(buf, r.ptr);
+  header += " units: robot x y in cells, theta in whole degrees 0-359, distance in mm\n";
+  return header;
+}
+
+Expected<PlaneDataWriter> PlaneDataWriter::append_to(const fs::path& path, std::size_t frames) {
+  PlaneDataWriter w;
+  w.path_ = path;
+  w.file_.reset(std::fopen(path.c_str(), "ab"));
+  if (!w.file_) {
+    return Status::error(path.string() + ": cannot open for appending: " + std::strerror(errno));
+  }
+  w.frames_ = frames;
+  return w;
+}
+
 Expected<PlaneDataWriter> PlaneDataWriter::create(const fs::path& path, double resolution_mm) {
   if (!(resolution_mm >= 10 && resolution_mm <= 1000)) {
     return Status::error(path.string() + ": resolution_mm must be in [10, 1000]");
@@ -185,17 +208,7 @@ Expected<PlaneDataWriter> PlaneDataWriter::create(const fs::path& path, double r
   if (!w.file_) {
     return Status::error(path.string() + ": cannot open for writing: " + std::strerror(errno));
   }
-  std::string header(kMagic);
-  header += "1 resolution_mm=";
-  {
-    // Integral resolutions (the usual case) print as integers; others keep their decimals so a
-    // reader can rebuild world positions.
-    char buf[32];
-    const auto r = std::to_chars(buf, buf + sizeof buf, resolution_mm);
-    header.append(buf, r.ptr);
-  }
-  header +=
-      " units: robot x y in cells, theta in whole degrees 0-359, distance in mm\n";
+  const std::string header = cd_header_line(resolution_mm);
   if (std::fwrite(header.data(), 1, header.size(), w.file_.get()) != header.size() ||
       std::fflush(w.file_.get()) != 0) {
     return Status::error(path.string() + ": write failed: " + std::strerror(errno));
@@ -246,8 +259,11 @@ Status PlaneDataWriter::close() {
 Expected<CdFile> read_plane_data(const fs::path& path) {
   auto bytes = read_file(path);
   if (!bytes) return bytes.status();
-  const std::string name = path.string();
-  const std::vector<Line> lines = split_lines(*bytes);
+  return parse_plane_data(*bytes, path.string());
+}
+
+Expected<CdFile> parse_plane_data(std::string_view bytes, const std::string& name) {
+  const std::vector<Line> lines = split_lines(bytes);
   auto at = [&](const Line& l, const std::string& what) {
     return Status::error(name + ":" + std::to_string(l.number) + ": " + what);
   };

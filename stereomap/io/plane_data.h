@@ -11,6 +11,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "stereomap/core/geometry.h"
@@ -66,6 +67,9 @@ CdFrame make_cd_frame(const Pose2D& robot, std::span<const mapping::WorldSegment
                       const mapping::FrameCells& cells, const mapping::OccupancyGrid* overlay,
                       const mapping::GridGeometry& geometry);
 
+/// The header line (with its line end) that create() writes.
+std::string cd_header_line(double resolution_mm);
+
 /// The text of one frame's records, exactly as the writer appends it.
 std::string format_cd_frame(const CdFrame& frame);
 
@@ -75,6 +79,10 @@ class PlaneDataWriter {
   /// Creates (truncates) `path` and writes the header line.
   [[nodiscard]] static Expected<PlaneDataWriter> create(const std::filesystem::path& path,
                                                         double resolution_mm);
+  /// Opens an existing .cd file that holds `frames` whole frames (read back with
+  /// read_plane_data, nothing truncated) to append more, as a writer that stopped would have.
+  [[nodiscard]] static Expected<PlaneDataWriter> append_to(const std::filesystem::path& path,
+                                                           std::size_t frames);
   /// Appends and flushes one frame; after a failure every later write fails too.
   Status write(const CdFrame& frame);
   /// Flushes and fsync()s what was written (a power cut then loses no frame written before);
@@ -112,5 +120,9 @@ class PlaneDataWriter {
 /// missing its cells or blank line at the end of the file) is dropped and reported in
 /// `truncated`; anything malformed before that is an error naming the file and line.
 [[nodiscard]] Expected<CdFile> read_plane_data(const std::filesystem::path& path);
+
+/// read_plane_data() on bytes already in memory (a frame received over the network); messages
+/// name `name` where the reader's name the file.
+[[nodiscard]] Expected<CdFile> parse_plane_data(std::string_view bytes, const std::string& name);
 
 }  // namespace stereomap::io

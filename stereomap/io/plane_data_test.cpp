@@ -62,6 +62,37 @@ TEST_F(PlaneData, RoundTrip) {
   EXPECT_EQ(r->frames, frames);  // the probabilities above have at most 4 decimals
 }
 
+TEST_F(PlaneData, AppendingGoesOnAsOneWriterWould) {
+  const auto frames = sample_frames();
+  auto one = PlaneDataWriter::create(dir_ / "one.cd", 100);
+  for (const CdFrame& f : frames) ASSERT_TRUE(one->write(f).is_ok());
+  ASSERT_TRUE(one->close().is_ok());
+  {
+    auto first = PlaneDataWriter::create(dir_ / "two.cd", 100);
+    ASSERT_TRUE(first->write(frames[0]).is_ok());
+  }
+  auto rest = PlaneDataWriter::append_to(dir_ / "two.cd", 1);
+  ASSERT_TRUE(rest.has_value()) << rest.status().message();
+  for (std::size_t k = 1; k < frames.size(); ++k) ASSERT_TRUE(rest->write(frames[k]).is_ok());
+  EXPECT_EQ(rest->frames(), frames.size());
+  ASSERT_TRUE(rest->close().is_ok());
+  EXPECT_EQ(slurp(dir_ / "two.cd"), slurp(dir_ / "one.cd"));
+  EXPECT_EQ(slurp(dir_ / "one.cd").substr(0, cd_header_line(100).size()), cd_header_line(100));
+  EXPECT_FALSE(PlaneDataWriter::append_to(dir_ / "no" / "such.cd", 0).has_value());
+}
+
+TEST_F(PlaneData, ParsingBytesIsReadingTheFile) {
+  auto w = PlaneDataWriter::create(dir_ / "map.cd", 100);
+  for (const CdFrame& f : sample_frames()) ASSERT_TRUE(w->write(f).is_ok());
+  ASSERT_TRUE(w->close().is_ok());
+  auto parsed = parse_plane_data(slurp(dir_ / "map.cd"), "bytes");
+  ASSERT_TRUE(parsed.has_value()) << parsed.status().message();
+  EXPECT_EQ(parsed->frames, sample_frames());
+  auto bad = parse_plane_data("# stereomap-cd 1 resolution_mm=100\n1 2\n\n", "topic/x");
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_EQ(bad.status().message().substr(0, 10), "topic/x:2:");
+}
+
 TEST_F(PlaneData, EveryTruncationReadsAPrefixAndIsReported) {
   // Cut the file at every byte: the reader never fails, returns a prefix of the records, and
   // reports truncation unless the cut falls exactly between records.
