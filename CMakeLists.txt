@@ -33,6 +33,18 @@ if(NOT TARGET httplib::httplib)
   add_library(httplib::httplib ALIAS PkgConfig::cpp_httplib)
 endif()
 
+# libmosquitto (Debian libmosquitto-dev) for the fleet: `run --publish`, `master`, `fleet-sim`.
+# Optional: without it those parts are left out and everything else builds (docs/fleet.md).
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(libmosquitto QUIET IMPORTED_TARGET GLOBAL libmosquitto)
+endif()
+if(TARGET PkgConfig::libmosquitto)
+  message(STATUS "stereomap: MQTT fleet support with libmosquitto ${libmosquitto_VERSION}")
+else()
+  message(STATUS "stereomap: libmosquitto not found: no MQTT fleet support (run --publish, master)")
+endif()
+
 if(STEREOMAP_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "STEREOMAP_FUZZ needs clang (libFuzzer): configure with "
     "-DCMAKE_CXX_COMPILER=clang++; scripts/fuzz.sh does")
@@ -46,7 +58,7 @@ if(STEREOMAP_BUILD_TESTS)
 endif()
 
 # Library modules, in dependency order (see docs/architecture.md).
-foreach(module core stereo vision mapping io sim pipeline viewer)
+foreach(module core stereo vision mapping io sim pipeline viewer fleet)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/stereomap/${module}/CMakeLists.txt)
     add_subdirectory(stereomap/${module})
   endif()

@@ -18,7 +18,7 @@ fi
 # Why each package is here: docs/dependencies.md.
 packages=(build-essential cmake ninja-build pkg-config libopencv-dev opencv-doc libgtest-dev
   libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
-  libcpp-httplib-dev)
+  libcpp-httplib-dev libmosquitto-dev)
 source scripts/apt.sh
 install_missing setup "${packages[@]}"
 

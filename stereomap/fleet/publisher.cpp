@@ -1,0 +1,128 @@
+#include "stereomap/fleet/publisher.h"
+
+#include <mosquitto.h>
+
+namespace stereomap::fleet {
+
+FramePublisher::FramePublisher(PublisherOptions options, RobotInfo info)
+    : options_(std::move(options)), info_(std::move(info)) {
+  frames_topic_ = frames_topic(info_.robot_id);
+  info_payload_ = encode_info(info_);
+}
+
+Expected<std::unique_ptr<FramePublisher>> FramePublisher::start(const PublisherOptions& options,
+                                                                const RobotInfo& info) {
+  STEREOMAP_RETURN_IF_ERROR(validate_robot_id(info.robot_id).with_context("--robot-id"));
+  if (options.queue_frames < 1 || options.queue_frames > 1000000) {
+    return Status::error("publish.queue_frames = " + std::to_string(options.queue_frames) +
+                         ": must be in [1, 1000000]");
+  }
+  std::unique_ptr<FramePublisher> p(new FramePublisher(options, info));
+  if (p->options_.client.client_id.empty()) {
+    p->options_.client.client_id = "stereomap-robot-" + info.robot_id;
+  }
+  auto client = make_client(p->options_.client, p.get());
+  if (!client) return client.status();
+  p->client_ = std::move(*client);
+  mosquitto_connect_callback_set(p->client_.get(), &FramePublisher::on_connect);
+  mosquitto_disconnect_callback_set(p->client_.get(), &FramePublisher::on_disconnect);
+  mosquitto_publish_callback_set(p->client_.get(), &FramePublisher::on_publish);
+  const BrokerAddress& b = p->options_.client.broker;
+  // A refused or unreachable broker now is not an error: the loop thread retries, and frames
+  // wait in the queue meanwhile. A name that does not resolve is.
+  const int rc =
+      mosquitto_connect_async(p->client_.get(), b.host.c_str(), b.port, p->options_.client.keepalive_s);
+  if (rc == MOSQ_ERR_EAI || rc == MOSQ_ERR_INVAL) {
+    return Status::error("--publish mqtt://" + broker_text(b) + ": " + mqtt_error_text(rc));
+  }
+  const int lrc = mosquitto_loop_start(p->client_.get());
+  if (lrc != MOSQ_ERR_SUCCESS) {
+    return Status::error("cannot start the MQTT thread: " + mqtt_error_text(lrc));
+  }
+  p->loop_started_ = true;
+  return p;
+}
+
+FramePublisher::~FramePublisher() {
+  if (loop_started_) {
+    mosquitto_disconnect(client_.get());
+    mosquitto_loop_stop(client_.get(), true);
+  }
+}
+
+// With the lock held. A frame that libmosquitto refuses now (no connection) stays queued and
+// goes out on the next connection.
+void FramePublisher::send_locked(std::int64_t seq, const std::string& payload) {
+  int mid = 0;
+  const int rc = mosquitto_publish(client_.get(), &mid, frames_topic_.c_str(),
+                                   static_cast<int>(payload.size()), payload.data(), 1, false);
+  if (rc == MOSQ_ERR_SUCCESS) in_flight_[mid] = seq;
+}
+
+void FramePublisher::publish(std::int64_t seq, std::string payload) {
+  std::lock_guard lock(mutex_);
+  ++stats_.published;
+  if (queue_.size() >= options_.queue_frames) {
+    ++stats_.dropped;
+    return;
+  }
+  if (!connected_) {
+    ++stats_.waited_offline;
+    queue_.emplace(seq, Pending{std::move(payload)});
+    return;
+  }
+  auto [it, inserted] = queue_.emplace(seq, Pending{std::move(payload)});
+  if (inserted) send_locked(seq, it->second.payload);
+}
+
+void FramePublisher::on_connect(struct mosquitto*, void* self, int rc) {
+  auto* p = static_cast<FramePublisher*>(self);
+  if (rc != 0) return;  // refused (bad credentials, say): the loop retries
+  std::lock_guard lock(p->mutex_);
+  p->connected_ = true;
+  ++p->stats_.connects;
+  mosquitto_publish(p->client_.get(), nullptr, info_topic(p->info_.robot_id).c_str(),
+                    static_cast<int>(p->info_payload_.size()), p->info_payload_.data(), 1, true);
+  // Everything not acknowledged goes again, oldest first: libmosquitto may resend its own copies
+  // of what was in flight too, and the master drops the duplicates by sequence number.
+  p->in_flight_.clear();
+  for (const auto& [seq, pending] : p->queue_) p->send_locked(seq, pending.payload);
+}
+
+void FramePublisher::on_disconnect(struct mosquitto*, void* self, int) {
+  auto* p = static_cast<FramePublisher*>(self);
+  std::lock_guard lock(p->mutex_);
+  p->connected_ = false;
+}
+
+void FramePublisher::on_publish(struct mosquitto*, void* self, int mid) {
+  auto* p = static_cast<FramePublisher*>(self);
+  std::lock_guard lock(p->mutex_);
+  const auto it = p->in_flight_.find(mid);
+  if (it == p->in_flight_.end()) return;  // the retained info, or a copy from before a reconnect
+  if (p->queue_.erase(it->second) > 0) ++p->stats_.acknowledged;
+  p->in_flight_.erase(it);
+  if (p->queue_.empty()) p->acked_.notify_all();
+}
+
+PublisherStats FramePublisher::finish(std::chrono::milliseconds timeout) {
+  {
+    std::unique_lock lock(mutex_);
+    acked_.wait_for(lock, timeout, [&] { return queue_.empty(); });
+  }
+  if (loop_started_) {
+    mosquitto_disconnect(client_.get());
+    mosquitto_loop_stop(client_.get(), false);
+    loop_started_ = false;
+  }
+  return stats();
+}
+
+PublisherStats FramePublisher::stats() const {
+  std::lock_guard lock(mutex_);
+  PublisherStats s = stats_;
+  s.pending = static_cast<long>(queue_.size());
+  return s;
+}
+
+}  // namespace stereomap::fleet
