@@ -6,6 +6,10 @@
 #                                a short run of every fuzz harness (scripts/fuzz.sh)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# The fleet tests (tests/fleet, both builds) start a Mosquitto broker of their own: test-only,
+# so the broker is installed here, not by setup.sh (which installs its client library).
+source scripts/apt.sh
+install_missing test mosquitto
 if [[ "${1:-}" == "--sanitize" ]]; then
   scripts/setup.sh --sanitize
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
@@ -20,7 +24,6 @@ else
   scripts/setup.sh
   # The browser tests (tests/browser, ctest label `browser`) need Debian's Chromium and the npm
   # package playwright-core; they are test-only, so they are installed here, not in setup.sh.
-  source scripts/apt.sh
   install_missing test chromium
   if [[ ! -d tests/browser/node_modules ]]; then
     if ! command -v npm >/dev/null 2>&1; then

@@ -121,3 +121,16 @@ stereomap_cli_error(disparity_calib_missing
   "^stereomap disparity: /nonexistent/calib.yaml: cannot open"
   disparity ${STEREOMAP_TEST_DATA}/left01.jpg ${STEREOMAP_TEST_DATA}/right01.jpg -o unused.png
   --calib /nonexistent/calib.yaml)
+
+# The fleet over a real Mosquitto broker that each test starts on a free loopback port
+# (tests/fleet; docs/fleet.md): built where libmosquitto is; the broker comes from Debian's
+# mosquitto package, which scripts/test.sh installs.
+if(TARGET stereomap_fleet)
+  add_executable(fleet_e2e_test fleet/fleet_e2e_test.cpp)
+  target_link_libraries(fleet_e2e_test PRIVATE stereomap::io PkgConfig::libmosquitto
+    nlohmann_json::nlohmann_json GTest::gtest_main stereomap_flags)
+  target_compile_definitions(fleet_e2e_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>"
+    STEREOMAP_MOSQUITTO="/usr/sbin/mosquitto")
+  add_dependencies(fleet_e2e_test stereomap)
+  gtest_discover_tests(fleet_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
+endif()

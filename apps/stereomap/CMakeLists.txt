@@ -18,6 +18,12 @@ target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::
   stereomap::stereo stereomap::vision stereomap::mapping stereomap::pipeline stereomap::sim stereomap::viewer
   nlohmann_json::nlohmann_json stereomap_flags)
 target_include_directories(stereomap PRIVATE ${PROJECT_SOURCE_DIR})
+# The fleet's commands and `run --publish` where libmosquitto was found (stereomap/fleet).
+if(TARGET stereomap_fleet)
+  target_sources(stereomap PRIVATE cmd_master.cpp cmd_fleet_sim.cpp)
+  target_link_libraries(stereomap PRIVATE stereomap::fleet)
+  target_compile_definitions(stereomap PRIVATE STEREOMAP_HAVE_MQTT=1)
+endif()
 # The demo's input: the Aloe pair shipped with opencv-doc.
 target_compile_definitions(stereomap PRIVATE
   STEREOMAP_OPENCV_DATA="/usr/share/doc/opencv-doc/examples/data")

@@ -5,12 +5,14 @@
 #include <signal.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 #include <sstream>
 
 #include "apps/stereomap/command.h"
+#include "apps/stereomap/fleet_cli.h"
 #include "apps/stereomap/run_report.h"
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/pipeline/inputs.h"
@@ -19,6 +21,10 @@
 #include "stereomap/viewer/server.h"
 #include "stereomap/viewer/thumbnail.h"
 #include "stereomap/viewer/url_paths.h"
+
+#ifdef STEREOMAP_HAVE_MQTT
+#include "stereomap/fleet/publisher.h"
+#endif
 
 namespace stereomap::cli {
 namespace {
@@ -46,6 +52,11 @@ struct RunArgs {
   int port = 8080;
   std::string bind = "127.0.0.1";
   bool quiet = false;
+  BrokerArgs publish;  // --publish URL and its credentials
+  std::string robot_id;
+  std::string fleet_pose = "0,0,0";
+  std::size_t publish_queue_frames = 3000;
+  double publish_wait_s = 10;
 };
 
 Expected<pipeline::PipelineConfig> build_config(const RunArgs& a) {
@@ -75,6 +86,60 @@ Expected<pipeline::PipelineConfig> build_config(const RunArgs& a) {
   if (a.mount_yaw_deg) config.mount_yaw_deg = a.mount_yaw_deg;
   STEREOMAP_RETURN_IF_ERROR(pipeline::validate(config));
   return config;
+}
+
+// --publish: each frame written to map.cd also goes to the broker with its sequence number (its
+// index in map.cd), and summary.json gets the publisher's counts.
+Status start_publishing(const RunArgs& a, const pipeline::Pipeline& pipe, const StereoRig& rig,
+                        const Mount& mount, pipeline::RunOptions& options) {
+#ifdef STEREOMAP_HAVE_MQTT
+  if (a.robot_id.empty()) return Status::error("--publish needs --robot-id");
+  auto client = client_options(a.publish, "--publish");
+  if (!client) return client.status();
+  fleet::RobotInfo info;
+  info.robot_id = a.robot_id;
+  info.resolution_mm = pipe.config().grid.resolution_mm;
+  auto pose = fleet::parse_fleet_pose(a.fleet_pose);
+  if (!pose) return pose.status().with_context("--fleet-pose");
+  info.fleet_pose = *pose;
+  info.settings = pipeline::to_json(pipe.config(), rig, mount);
+  fleet::PublisherOptions po;
+  po.client = *client;
+  po.queue_frames = a.publish_queue_frames;
+  auto started = fleet::FramePublisher::start(po, info);
+  if (!started) return started.status();
+  std::shared_ptr<fleet::FramePublisher> publisher = std::move(*started);
+  auto seq = std::make_shared<std::int64_t>(0);
+  const double resolution_mm = info.resolution_mm;
+  options.on_frame = [publisher, seq, resolution_mm, shown = options.on_frame](
+                         const io::StereoFrame& frame, const pipeline::FrameResult& r,
+                         const io::CdFrame& cd) {
+    if (shown) shown(frame, r, cd);
+    fleet::FrameMessage m;
+    m.seq = (*seq)++;
+    m.resolution_mm = resolution_mm;
+    m.sent_us = fleet::now_us();
+    m.frame = cd;
+    publisher->publish(m.seq, fleet::encode_frame(m));
+  };
+  const std::string url = a.publish.url;
+  const auto wait = std::chrono::milliseconds(static_cast<long>(a.publish_wait_s * 1000));
+  options.on_summary = [publisher, url, wait, queue = po.queue_frames](nlohmann::json& j) {
+    const fleet::PublisherStats s = publisher->finish(wait);
+    j["publish"] = {{"broker", url},
+                    {"queue_frames", queue},
+                    {"frames", s.published},
+                    {"acknowledged", s.acknowledged},
+                    {"waited_offline", s.waited_offline},
+                    {"dropped_queue_full", s.dropped},
+                    {"unsent", s.dropped + s.pending},
+                    {"connects", s.connects}};
+  };
+  return Status::ok();
+#else
+  (void)pipe, (void)rig, (void)mount, (void)options;
+  return no_mqtt_support("--publish " + a.publish.url);
+#endif
 }
 
 Status run_command(const RunArgs& a) {
@@ -163,6 +228,12 @@ Status run_command(const RunArgs& a) {
     };
   }
 
+  if (!a.publish.url.empty()) {
+    STEREOMAP_RETURN_IF_ERROR(start_publishing(a, *pipe, input->rig, input->mount, options));
+  } else if (!a.robot_id.empty()) {
+    return Status::error("--robot-id: only with --publish");
+  }
+
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
@@ -179,7 +250,15 @@ Status run_command(const RunArgs& a) {
   if (live) live->close();
   if (server) server->stop();
   if (!summary) return summary.status();
-  if (!a.quiet) print_summary(*summary, a.outdir);
+  if (!a.quiet) {
+    print_summary(*summary, a.outdir);
+    if (summary->json.contains("publish")) {
+      const auto& p = summary->json["publish"];
+      std::printf("published %ld frames to %s: %ld acknowledged, %ld unsent\n",
+                  p["frames"].get<long>(), a.publish.url.c_str(), p["acknowledged"].get<long>(),
+                  p["unsent"].get<long>());
+    }
+  }
   if (summary->interrupted) exit_code_for_success() = kExitInterrupted;
   return Status::ok();
 }
@@ -215,6 +294,21 @@ const CommandSpec kRun{
           ->check(CLI::Range(0, 65535));
       sub.add_option("--bind", a->bind, "Address for --serve (default 127.0.0.1)");
       sub.add_flag("-q,--quiet", a->quiet, "No progress line and no summary");
+      sub.add_option("--publish", a->publish.url,
+                     "Send every frame to an MQTT broker, mqtt://HOST:PORT (docs/fleet.md)");
+      sub.add_option("--robot-id", a->robot_id, "This robot's id in the fleet: [A-Za-z0-9_-]{1,64}");
+      sub.add_option("--fleet-pose", a->fleet_pose,
+                     "Where this run's world frame sits in the fleet frame: X_MM,Y_MM,THETA_DEG "
+                     "(default 0,0,0)");
+      sub.add_option("--publish-queue", a->publish_queue_frames,
+                     "Frames kept for the broker until acknowledged (default 3000); more are dropped "
+                     "and counted")
+          ->check(CLI::Range(1, 1000000));
+      sub.add_option("--publish-wait-s", a->publish_wait_s,
+                     "At the end, wait up to this long for the broker's last acknowledgements "
+                     "(default 10)")
+          ->check(CLI::Range(0.0, 3600.0));
+      add_broker_credentials(sub, a->publish);
       return [a] { return run_command(*a); };
     }};
 STEREOMAP_REGISTER_COMMAND(kRun);

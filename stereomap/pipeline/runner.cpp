@@ -261,6 +261,7 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
   }
   j["stages"] = stages;
   j["settings"] = to_json(config, pipeline.rig(), pipeline.mount());
+  if (options.on_summary) options.on_summary(j);
   summary.json = j;
   STEREOMAP_RETURN_IF_ERROR(
       write_file_atomically(options.outdir / "summary.json", j.dump(2) + "\n"));

@@ -44,6 +44,9 @@ struct RunOptions {
   const std::atomic<bool>* stop = nullptr;
   /// Called after each frame is written to map.cd (the live viewer hooks in here).
   std::function<void(const io::StereoFrame&, const FrameResult&, const io::CdFrame&)> on_frame;
+  /// Called once after the last frame, before summary.json is written, to add to it (the MQTT
+  /// publisher's counts); it may wait, bounded, for what it needs (the broker's last acks).
+  std::function<void(nlohmann::json&)> on_summary;
   /// Called with each skipped frame's message (the CLI prints it).
   std::function<void(const std::string&)> on_warning;
   bool progress = true;       ///< a progress line, when stderr is a terminal

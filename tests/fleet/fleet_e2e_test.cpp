@@ -1,0 +1,399 @@
+// The fleet end to end (docs/fleet.md): robots' `run --publish`, a real Mosquitto broker that the
+// test starts on a free loopback port with its own configuration, and `stereomap master`.
+// Every robot's robots/ID/map.cd must be byte-equal to the robot's own map.cd, the master map
+// must hold what `merge` makes of the same runs, and that must survive a master killed with
+// SIGKILL, a broker restarted mid-run, and a robot writing under another robot's id.
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <mosquitto.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "stereomap/core/files.h"
+#include "stereomap/io/plane_data.h"
+#include "stereomap/io/ros_map.h"
+
+namespace stereomap {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using Cells = std::set<std::pair<int, int>>;
+
+// A child process started with execv; killed (SIGKILL) if the test forgets it.
+class Child {
+ public:
+  Child() = default;
+  explicit Child(const std::vector<std::string>& argv, const fs::path& log) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      if (fd >= 0) {
+        dup2(fd, 1);
+        dup2(fd, 2);
+      }
+      std::vector<char*> args;
+      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      execv(args[0], args.data());
+      _exit(127);
+    }
+  }
+  Child(Child&& o) noexcept : pid_(o.pid_) { o.pid_ = -1; }
+  Child& operator=(Child&& o) noexcept {
+    std::swap(pid_, o.pid_);
+    return *this;
+  }
+  ~Child() {
+    if (pid_ > 0) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  // Sends `sig` and returns the exit code (128 + signal when killed by one).
+  int stop(int sig) {
+    if (pid_ <= 0) return -1;
+    kill(pid_, sig);
+    return wait();
+  }
+  int wait() {
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+  [[nodiscard]] bool running() const { return pid_ > 0 && waitpid(pid_, nullptr, WNOHANG) == 0; }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+int free_port() {
+  const int s = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t n = sizeof a;
+  getsockname(s, reinterpret_cast<sockaddr*>(&a), &n);
+  close(s);
+  return ntohs(a.sin_port);
+}
+
+bool port_open(int port) {
+  const int s = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  const bool ok = connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+  close(s);
+  return ok;
+}
+
+// Polls `done` every 20 ms for up to `seconds`.
+bool wait_until(const std::function<bool()>& done, double seconds = 60) {
+  const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
+  while (Clock::now() < deadline) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return done();
+}
+
+std::size_t cd_frames(const fs::path& cd) {
+  std::error_code ec;
+  if (!fs::exists(cd, ec)) return 0;
+  auto f = io::read_plane_data(cd);
+  return f.has_value() ? f->frames.size() : 0;
+}
+
+// World cells a ROS map marks occupied.
+Cells occupied(const fs::path& yaml) {
+  auto map = io::read_ros_map(yaml);
+  EXPECT_TRUE(map.has_value()) << map.status().message();
+  Cells cells;
+  if (!map) return cells;
+  const double res_m = map->resolution_m;
+  const int ox = static_cast<int>(std::lround(map->origin_x_m / res_m));
+  const int oy = static_cast<int>(std::lround(map->origin_y_m / res_m));
+  for (int y = 0; y < map->cells.height(); ++y)
+    for (int x = 0; x < map->cells.width(); ++x)
+      if (map->cells(x, y) == io::kPgmOccupied) cells.insert({ox + x, oy + y});
+  return cells;
+}
+
+// A file's bytes, or `otherwise` when it cannot be read.
+std::string text_of(const fs::path& p, const std::string& otherwise = "") {
+  auto bytes = read_file(p);
+  return bytes.has_value() ? *bytes : otherwise;
+}
+
+nlohmann::json json_file(const fs::path& p) {
+  auto bytes = read_file(p);
+  if (!bytes) return {};
+  return nlohmann::json::parse(*bytes, nullptr, false);
+}
+
+// A Mosquitto broker of the test's own: loopback, a free port, persistence in its folder.
+class Broker {
+ public:
+  Broker(fs::path dir, std::string extra_config) : dir_(std::move(dir)), port_(free_port()) {
+    fs::create_directories(dir_);
+    std::ofstream conf(dir_ / "mosquitto.conf");
+    conf << "listener " << port_ << " 127.0.0.1\n"
+         << "persistence true\npersistence_location " << dir_.string() << "/\n"
+         << "log_dest file " << (dir_ / "mosquitto.log").string() << "\n"
+         // The master's queue while it is down: the default (1000) would drop frames.
+         << "max_queued_messages 100000\n"
+         << extra_config;
+    // Run as root (CI), mosquitto would switch to its own user, which cannot write here.
+    if (geteuid() == 0) conf << "user root\n";
+  }
+  void start() {
+    child_ = Child({STEREOMAP_MOSQUITTO, "-c", (dir_ / "mosquitto.conf").string()},
+                   dir_ / "mosquitto.out");
+    ASSERT_TRUE(wait_until([&] { return port_open(port_); }, 10))
+        << "mosquitto did not listen on " << port_ << ": " << text_of(dir_ / "mosquitto.log", "");
+  }
+  void stop() { child_.stop(SIGTERM); }
+  [[nodiscard]] std::string url() const { return "mqtt://127.0.0.1:" + std::to_string(port_); }
+  [[nodiscard]] int port() const { return port_; }
+
+ private:
+  fs::path dir_;
+  int port_;
+  Child child_;
+};
+
+class FleetE2E : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    ASSERT_TRUE(fs::exists(STEREOMAP_MOSQUITTO))
+        << STEREOMAP_MOSQUITTO << " is missing: the fleet tests need Debian's mosquitto "
+        << "(scripts/test.sh installs it)";
+    root_ = fs::temp_directory_path() / ("stereomap_fleet_" + std::to_string(getpid()));
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+    // Two small data sets: the corridor with the camera looking right and looking left.
+    ASSERT_EQ(cli("simulate --scene corridor --frames 30 --seed 7 --mount-yaw-deg 270 -o " +
+                  (root_ / "data_a").string()), 0);
+    ASSERT_EQ(cli("simulate --scene corridor --frames 30 --seed 8 --mount-yaw-deg 90 -o " +
+                  (root_ / "data_b").string()), 0);
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+
+  void SetUp() override {
+    dir_ = root_ / ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::create_directories(dir_);
+  }
+
+  static int cli(const std::string& args) {
+    const std::string cmd = std::string(STEREOMAP_CLI) + " " + args + " >/dev/null 2>>" +
+                            (root_ / "cli.log").string();
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  // `stereomap ARGS` as a child process, its output in dir_/NAME.log.
+  Child start(const std::string& name, std::vector<std::string> args) {
+    args.insert(args.begin(), STEREOMAP_CLI);
+    return Child(args, dir_ / (name + ".log"));
+  }
+  Child master(const Broker& b, std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {"master", "--broker", b.url(), "-o", (dir_ / "master").string(),
+                                     "--checkpoint-ms", "200"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return start("master", args);
+  }
+  Child robot(const Broker& b, const std::string& id, const std::string& data,
+              std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {"run", (root_ / data).string(), "-o", (dir_ / id).string(),
+                                     "-q", "--publish", b.url(), "--robot-id", id};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return start(id, args);
+  }
+  // The master's log says it is subscribed (the n-th time: a restarted master says it again).
+  bool subscribed(std::size_t n = 1) {
+    return wait_until([&] {
+      const std::string l = log("master");
+      std::size_t count = 0;
+      for (std::size_t at = l.find("subscribed to"); at != std::string::npos; at = l.find("subscribed to", at + 1)) ++count;
+      return count >= n;
+    }, 10);
+  }
+  std::string log(const std::string& name) { return text_of(dir_ / (name + ".log"), ""); }
+  // The master has written `frames` frames of robot `id`.
+  bool master_has(const std::string& id, std::size_t frames) {
+    return cd_frames(dir_ / "master" / "robots" / id / "map.cd") >= frames;
+  }
+  void expect_same_cd(const std::string& id) {
+    EXPECT_EQ(text_of(dir_ / "master" / "robots" / id / "map.cd", "missing"),
+              text_of(dir_ / id / "map.cd", "robot's missing"))
+        << "robots/" << id << "/map.cd";
+  }
+
+  static fs::path root_;
+  fs::path dir_;
+};
+fs::path FleetE2E::root_;
+
+TEST_F(FleetE2E, RobotsMapsReachTheMasterWholeAndTheMasterMapIsTheirMerge) {
+  Broker broker(dir_ / "broker", "allow_anonymous true\n");
+  broker.start();
+  Child m = master(broker);
+  ASSERT_TRUE(subscribed()) << log("master");
+  // A robot that sends rubbish: counted and dropped, the master goes on.
+  {
+    mosquitto_lib_init();
+    mosquitto* bad = mosquitto_new("bad-robot", true, nullptr);
+    ASSERT_EQ(mosquitto_connect(bad, "127.0.0.1", broker.port(), 10), 0);
+    const std::string rubbish = "stereomap-frame 1 seq=0 resolution_mm=100\nnot a record\n\n";
+    mosquitto_publish(bad, nullptr, "stereomap/robots/zz/frames", static_cast<int>(rubbish.size()),
+                      rubbish.data(), 1, false);
+    for (int i = 0; i < 20; ++i) mosquitto_loop(bad, 10, 1);
+    mosquitto_disconnect(bad);
+    mosquitto_destroy(bad);
+  }
+  Child a = robot(broker, "a", "data_a");
+  Child b = robot(broker, "b", "data_b");
+  Child c = robot(broker, "c", "data_a", {"--fleet-pose", "3000,-2000,90"});
+  EXPECT_EQ(a.wait(), 0) << log("a");
+  EXPECT_EQ(b.wait(), 0) << log("b");
+  EXPECT_EQ(c.wait(), 0) << log("c");
+  for (const char* id : {"a", "b", "c"}) {
+    const auto s = json_file(dir_ / id / "summary.json");
+    EXPECT_EQ(s["publish"]["frames"], 30) << id;
+    EXPECT_EQ(s["publish"]["acknowledged"], 30) << id;
+    EXPECT_EQ(s["publish"]["unsent"], 0) << id;
+  }
+  ASSERT_TRUE(wait_until([&] { return master_has("a", 30) && master_has("b", 30) && master_has("c", 30); }))
+      << log("master");
+  EXPECT_EQ(m.stop(SIGTERM), 0) << log("master");
+  for (const char* id : {"a", "b", "c"}) expect_same_cd(id);
+  const auto stats = json_file(dir_ / "master" / "master.json");
+  EXPECT_EQ(stats["frames"], 90);
+  EXPECT_EQ(stats["missing"], 0);
+  EXPECT_EQ(stats["malformed"], 1);
+  EXPECT_NE(log("master").find("stereomap/robots/zz/frames:"), std::string::npos) << log("master");
+
+  // The master map is the fleet's detections: for robots a and b (fleet pose 0) exactly what
+  // `merge` makes of their runs; robot c is run a turned a quarter and moved by (3 m, -2 m).
+  ASSERT_EQ(cli("merge " + (dir_ / "a").string() + " " + (dir_ / "b").string() + " -o " +
+                (dir_ / "merged").string()), 0);
+  Cells expected = occupied(dir_ / "merged" / "detections.yaml");
+  ASSERT_GT(expected.size(), 20u);
+  for (auto [x, y] : occupied(dir_ / "a" / "detections.yaml")) {
+    // Cell centre (x + ½, y + ½)·100 mm turned by 90°: (−(y + ½), x + ½)·100, then moved.
+    expected.insert({static_cast<int>(std::floor(-(y + 0.5))) + 30, static_cast<int>(std::floor(x + 0.5)) - 20});
+  }
+  EXPECT_EQ(occupied(dir_ / "master" / "map.yaml"), expected);
+  EXPECT_EQ(occupied(dir_ / "master" / "detections.yaml"), expected);
+  EXPECT_TRUE(fs::exists(dir_ / "master" / "map.png"));
+  broker.stop();
+}
+
+TEST_F(FleetE2E, MasterKilledMidRunAndRestartedLosesAndDoublesNothing) {
+  Broker broker(dir_ / "broker", "allow_anonymous true\n");
+  broker.start();
+  Child m = master(broker);
+  ASSERT_TRUE(subscribed()) << log("master");
+  // 30 frames at 10 Hz: 3 s, so the kill lands mid-run.
+  Child a = robot(broker, "a", "data_a", {"--realtime"});
+  Child b = robot(broker, "b", "data_b", {"--realtime"});
+  ASSERT_TRUE(wait_until([&] { return master_has("a", 8); })) << log("master");
+  EXPECT_EQ(m.stop(SIGKILL), 128 + SIGKILL);
+  const std::size_t at_kill = cd_frames(dir_ / "master" / "robots" / "a" / "map.cd");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // frames queue at the broker
+  m = master(broker);
+  EXPECT_EQ(a.wait(), 0) << log("a");
+  EXPECT_EQ(b.wait(), 0) << log("b");
+  ASSERT_TRUE(wait_until([&] { return master_has("a", 30) && master_has("b", 30); })) << log("master");
+  EXPECT_EQ(m.stop(SIGTERM), 0) << log("master");
+  EXPECT_LT(at_kill, 30u) << "the kill came after the run: the test proves nothing";
+  expect_same_cd("a");
+  expect_same_cd("b");
+  const auto stats = json_file(dir_ / "master" / "master.json");
+  EXPECT_EQ(stats["frames"], 60);
+  EXPECT_EQ(stats["missing"], 0);
+  broker.stop();
+}
+
+TEST_F(FleetE2E, BrokerRestartedMidRunRobotsReconnectNothingLost) {
+  Broker broker(dir_ / "broker", "allow_anonymous true\n");
+  broker.start();
+  Child m = master(broker);
+  ASSERT_TRUE(subscribed()) << log("master");
+  Child a = robot(broker, "a", "data_a", {"--realtime"});
+  ASSERT_TRUE(wait_until([&] { return master_has("a", 6); })) << log("master");
+  broker.stop();  // SIGTERM: mosquitto saves its persistence file
+  const std::size_t at_stop = cd_frames(dir_ / "master" / "robots" / "a" / "map.cd");
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  broker.start();
+  EXPECT_EQ(a.wait(), 0) << log("a");
+  ASSERT_TRUE(wait_until([&] { return master_has("a", 30); }, 30)) << log("master");
+  EXPECT_EQ(m.stop(SIGTERM), 0) << log("master");
+  expect_same_cd("a");
+  const auto s = json_file(dir_ / "a" / "summary.json");
+  EXPECT_EQ(s["publish"]["unsent"], 0);
+  EXPECT_EQ(s["publish"]["acknowledged"], 30);
+  EXPECT_GE(s["publish"]["connects"].get<int>(), 2);
+  EXPECT_LT(at_stop, 30u) << "the broker stopped after the run: the test proves nothing";
+  broker.stop();
+}
+
+TEST_F(FleetE2E, ARobotCannotWriteIntoAnotherRobotsTopic) {
+  // Passwords and an ACL: robot users publish under their own id only (%u), the master reads.
+  const fs::path pw = dir_ / "passwords";
+  for (const char* user : {"master", "r1", "r2"}) {
+    const std::string cmd = std::string("mosquitto_passwd ") + (fs::exists(pw) ? "" : "-c ") + "-b " +
+                            pw.string() + " " + user + " secret-" + user;
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    std::ofstream(dir_ / (std::string(user) + ".pw")) << "secret-" << user << "\n";
+  }
+  std::ofstream(dir_ / "acl") << "user master\ntopic read stereomap/robots/#\n\n"
+                              << "pattern write stereomap/robots/%u/#\n";
+  Broker broker(dir_ / "broker", "allow_anonymous false\npassword_file " + pw.string() +
+                                     "\nacl_file " + (dir_ / "acl").string() + "\n");
+  broker.start();
+  // Without a password the master is refused, in one line.
+  Child anonymous = master(broker);
+  EXPECT_EQ(anonymous.wait(), 2);
+  EXPECT_NE(log("master").find("refused the connection"), std::string::npos) << log("master");
+  Child m = master(broker, {"--user", "master", "--password-file", (dir_ / "master.pw").string()});
+  ASSERT_TRUE(subscribed()) << log("master");
+  // r2 claims to be r1: the broker drops what it publishes under stereomap/robots/r1/.
+  Child intruder = start("intruder", {"run", (root_ / "data_a").string(), "-o", (dir_ / "intruder").string(),
+                                      "-q", "--publish", broker.url(), "--robot-id", "r1",
+                                      "--user", "r2", "--password-file", (dir_ / "r2.pw").string(),
+                                      "--publish-wait-s", "2"});
+  Child r2 = robot(broker, "r2", "data_b", {"--user", "r2", "--password-file", (dir_ / "r2.pw").string()});
+  EXPECT_EQ(intruder.wait(), 0) << log("intruder");
+  EXPECT_EQ(r2.wait(), 0) << log("r2");
+  ASSERT_TRUE(wait_until([&] { return master_has("r2", 30); })) << log("master");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(m.stop(SIGTERM), 0) << log("master");
+  expect_same_cd("r2");
+  EXPECT_FALSE(fs::exists(dir_ / "master" / "robots" / "r1")) << "r2 wrote into r1's topic";
+  broker.stop();
+}
+
+}  // namespace
+}  // namespace stereomap
