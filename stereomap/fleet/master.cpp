@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <future>
 #include <thread>
 
 #include "stereomap/core/field_text.h"
@@ -148,6 +149,7 @@ Status FleetMap::recover() {
       auto info = decode_info(*bytes, (dir / "info.json").string());
       if (!info) return info.status();
       r.info = std::move(*info);
+      r.info_written = true;
     }
     const fs::path cd_path = dir / "map.cd";
     if (fs::exists(cd_path, ec)) {
@@ -301,9 +303,10 @@ Status FleetMap::on_info(const std::string& id, const std::string& topic,
     }
     return Status::ok();
   }
-  STEREOMAP_RETURN_IF_ERROR(write_file_atomically(options_.outdir / "robots" / id / "info.json",
-                                                  std::string(payload) + "\n")
-                                .with_context("robot " + id));
+  // info.json is written at the next checkpoint, off this thread: a hundred robots joining at
+  // once would otherwise stall the messages behind two fsync()s each. Until then a restart gets
+  // the description again from the broker, which retains it.
+  r.info_payload = std::string(payload);
   r.info = std::move(*info);
   std::vector<io::CdFrame> waiting;
   waiting.swap(r.unplaced);
@@ -340,35 +343,52 @@ nlohmann::json FleetMap::stats_json() const {
   return j;
 }
 
-Status FleetMap::checkpoint() {
-  // The robots' streams first: no map on disk shows frames their map.cd could lose.
+FleetCheckpoint FleetMap::snapshot() {
+  FleetCheckpoint c;
+  c.outdir = options_.outdir;
+  c.detections = detections_;
   for (auto& [id, r] : robots_) {
-    if (r.cd && !r.cd->closed()) STEREOMAP_RETURN_IF_ERROR(r.cd->sync());
+    if (!r.path_mm.empty()) c.paths_mm.push_back(r.path_mm);
+    if (r.cd && !r.cd->closed()) c.cd_paths.push_back(r.cd->path());
+    if (r.info && !r.info_written) {
+      c.infos.emplace_back(options_.outdir / "robots" / id / "info.json", r.info_payload + "\n");
+      r.info_written = true;
+    }
   }
-  const fs::path& out = options_.outdir;
-  mapping::CellBox box = detections_->bounds();
-  std::vector<std::vector<Point2>> paths;
-  for (const auto& [id, r] : robots_) {
-    for (const Point2& p : r.path_mm) box.extend(geometry_.cell_of(p));
-    if (!r.path_mm.empty()) paths.push_back(r.path_mm);
+  c.stats = stats_json();
+  dirty_ = false;
+  return c;
+}
+
+Status write_checkpoint(const FleetCheckpoint& c) {
+  // The robots' streams first: no map on disk shows frames their map.cd could lose. Any
+  // descriptor of a file syncs its data, so the writer's own FILE is not needed here.
+  for (const fs::path& cd : c.cd_paths) STEREOMAP_RETURN_IF_ERROR(sync_path(cd, cd));
+  for (const auto& [path, text] : c.infos) STEREOMAP_RETURN_IF_ERROR(write_file_atomically(path, text));
+  const fs::path& out = c.outdir;
+  const mapping::DetectionGrid& det = *c.detections;
+  const mapping::GridGeometry& geometry = det.geometry();
+  mapping::CellBox box = det.bounds();
+  for (const auto& path : c.paths_mm) {
+    for (const Point2& p : path) box.extend(geometry.cell_of(p));
   }
   if (!box.empty()) {
     STEREOMAP_RETURN_IF_ERROR(
         mapping::check_map_span(box, mapping::kExportBytesPerCell, (out / "map.pgm").string()));
     // .cd records carry the cells each frame hit, not the free space it saw: the master map is
     // the fleet's detections, as `run` writes map.pgm without an overlay.
-    const io::RosMap map = io::detections_to_ros_map(*detections_, box);
+    const io::RosMap map = io::detections_to_ros_map(det, box);
     STEREOMAP_RETURN_IF_ERROR(io::write_ros_map(out / "map", map));
     STEREOMAP_RETURN_IF_ERROR(io::write_ros_map(out / "detections", map));
     io::MapPicture picture;
-    picture.detections = &*detections_;
-    picture.robot_paths = std::move(paths);
-    STEREOMAP_RETURN_IF_ERROR(io::write_map_png(out / "map.png", picture, geometry_.resolution_mm));
+    picture.detections = &det;
+    picture.robot_paths = c.paths_mm;
+    STEREOMAP_RETURN_IF_ERROR(io::write_map_png(out / "map.png", picture, geometry.resolution_mm));
   }
-  STEREOMAP_RETURN_IF_ERROR(write_file_atomically(out / "master.json", stats_json().dump(2) + "\n"));
-  dirty_ = false;
-  return Status::ok();
+  return write_file_atomically(out / "master.json", c.stats.dump(2) + "\n");
 }
+
+Status FleetMap::checkpoint() { return write_checkpoint(snapshot()); }
 
 Status FleetMap::close() {
   STEREOMAP_RETURN_IF_ERROR(checkpoint());
@@ -460,6 +480,7 @@ Status run_master(const MasterOptions& options, const std::atomic<bool>& stop) {
 
   using Clock = std::chrono::steady_clock;
   auto last_checkpoint = Clock::now();
+  std::future<Status> writing;
   bool link_lost_noted = false;
   while (!stop.load()) {
     rc = mosquitto_loop(m->get(), 100, 1);
@@ -478,12 +499,26 @@ Status run_master(const MasterOptions& options, const std::atomic<bool>& stop) {
       }
       if (mosquitto_reconnect(m->get()) == MOSQ_ERR_SUCCESS) link_lost_noted = false;
     }
-    if (map->dirty() && Clock::now() - last_checkpoint >= std::chrono::milliseconds(options.checkpoint_ms)) {
-      STEREOMAP_RETURN_IF_ERROR(map->checkpoint());
+    // One checkpoint at a time, written on its own thread while messages go on.
+    if (writing.valid() && writing.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+      Status st = writing.get();
+      if (!st) {
+        ctx.failure = std::move(st);
+        break;
+      }
+    }
+    if (!writing.valid() && map->dirty() &&
+        Clock::now() - last_checkpoint >= std::chrono::milliseconds(options.checkpoint_ms)) {
+      writing = std::async(std::launch::async,
+                           [c = map->snapshot()] { return write_checkpoint(c); });
       last_checkpoint = Clock::now();
     }
   }
   mosquitto_disconnect(m->get());
+  if (writing.valid()) {
+    Status st = writing.get();
+    if (!st && ctx.failure) ctx.failure = std::move(st);
+  }
   if (!ctx.failure) {
     (void)map->close();
     return ctx.failure;

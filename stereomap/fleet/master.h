@@ -34,6 +34,21 @@ struct FleetMapOptions {
   std::function<void(const std::string&)> on_note;
 };
 
+/// What a checkpoint writes, copied out of a FleetMap so that another thread can write it
+/// while messages go on arriving (the map's files take tens of fsync()s).
+struct FleetCheckpoint {
+  std::filesystem::path outdir;
+  std::optional<mapping::DetectionGrid> detections;
+  std::vector<std::vector<Point2>> paths_mm;
+  nlohmann::json stats;
+  std::vector<std::filesystem::path> cd_paths;  ///< fsync()ed before the maps are written
+  std::vector<std::pair<std::filesystem::path, std::string>> infos;  ///< info.json not yet written
+};
+
+/// Writes a checkpoint: the robots' map.cd fsync()ed, then info.json, the maps and master.json,
+/// each atomically.
+Status write_checkpoint(const FleetCheckpoint& checkpoint);
+
 /// One robot as the master sees it.
 struct RobotRecord {
   std::optional<RobotInfo> info;
@@ -45,6 +60,8 @@ struct RobotRecord {
   long gaps = 0;
   std::vector<Point2> path_mm;       ///< fleet frame; placed frames only
   std::vector<io::CdFrame> unplaced; ///< frames that came before the robot's info
+  std::string info_payload;          ///< as received, for info.json
+  bool info_written = false;         ///< info.json is on disk (or is in a checkpoint being written)
   std::FILE* gaps_file = nullptr;
 };
 
@@ -61,7 +78,9 @@ class FleetMap {
   /// only when the master's own files cannot be written (a full disk).
   Status on_message(std::string_view topic, std::string_view payload, std::int64_t received_us);
 
-  /// Flushes and fsync()s every robot's map.cd, then rewrites the maps and master.json.
+  /// What a checkpoint would write now; marks the robots' info.json as written.
+  FleetCheckpoint snapshot();
+  /// write_checkpoint(snapshot()): every robot's map.cd fsync()ed, then the maps and master.json.
   Status checkpoint();
   /// The last checkpoint; closes the files.
   Status close();

@@ -164,6 +164,7 @@ class Broker {
          << "log_dest file " << (dir_ / "mosquitto.log").string() << "\n"
          // The master's queue while it is down: the default (1000) would drop frames.
          << "max_queued_messages 100000\n"
+         << "set_tcp_nodelay true\n"
          << extra_config;
     // Run as root (CI), mosquitto would switch to its own user, which cannot write here.
     if (geteuid() == 0) conf << "user root\n";
