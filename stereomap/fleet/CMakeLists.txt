@@ -7,4 +7,4 @@ stereomap_add_module(fleet
   SOURCES messages.cpp client.cpp publisher.cpp master.cpp
   DEPS stereomap::core stereomap::io stereomap::mapping PkgConfig::libmosquitto
        nlohmann_json::nlohmann_json Threads::Threads
-  TESTS messages_test.cpp master_test.cpp)
+  TESTS messages_test.cpp master_test.cpp publisher_test.cpp)

@@ -2,6 +2,8 @@
 
 #include <mosquitto.h>
 
+#include <algorithm>
+
 namespace stereomap::fleet {
 
 FramePublisher::FramePublisher(PublisherOptions options, RobotInfo info)
@@ -28,27 +30,46 @@ Expected<std::unique_ptr<FramePublisher>> FramePublisher::start(const PublisherO
   mosquitto_disconnect_callback_set(p->client_.get(), &FramePublisher::on_disconnect);
   mosquitto_publish_callback_set(p->client_.get(), &FramePublisher::on_publish);
   const BrokerAddress& b = p->options_.client.broker;
-  // A refused or unreachable broker now is not an error: the loop thread retries, and frames
-  // wait in the queue meanwhile. A name that does not resolve is.
-  const int rc =
-      mosquitto_connect_async(p->client_.get(), b.host.c_str(), b.port, p->options_.client.keepalive_s);
+  // Our own thread calls mosquitto_loop(): libmosquitto's loop_start thread does not retry a
+  // first connection that failed (a robot started before its broker would never connect).
+  mosquitto_threaded_set(p->client_.get(), true);
+  const int rc = mosquitto_connect_async(p->client_.get(), b.host.c_str(), b.port,
+                                         p->options_.client.keepalive_s);
   if (rc == MOSQ_ERR_EAI || rc == MOSQ_ERR_INVAL) {
     return Status::error("--publish mqtt://" + broker_text(b) + ": " + mqtt_error_text(rc));
   }
-  const int lrc = mosquitto_loop_start(p->client_.get());
-  if (lrc != MOSQ_ERR_SUCCESS) {
-    return Status::error("cannot start the MQTT thread: " + mqtt_error_text(lrc));
-  }
-  p->loop_started_ = true;
+  FramePublisher* self = p.get();
+  p->thread_ = std::thread([self, connecting = rc != MOSQ_ERR_SUCCESS] { self->network_loop(connecting); });
   return p;
 }
 
-FramePublisher::~FramePublisher() {
-  if (loop_started_) {
-    mosquitto_disconnect(client_.get());
-    mosquitto_loop_stop(client_.get(), true);
+void FramePublisher::network_loop(bool connecting) {
+  int delay_s = options_.client.reconnect_delay_s;
+  auto pause = [&] {
+    for (int i = 0; i < delay_s * 20 && !stop_.load(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    delay_s = std::min(delay_s * 2, 4);
+  };
+  while (!stop_.load()) {
+    if (connecting) {
+      if (mosquitto_reconnect(client_.get()) != MOSQ_ERR_SUCCESS) {
+        pause();
+        continue;
+      }
+      connecting = false;
+    }
+    if (mosquitto_loop(client_.get(), 100, 1) != MOSQ_ERR_SUCCESS) {
+      if (stop_.load()) break;
+      connecting = true;
+      pause();
+    } else if (connected_flag()) {
+      delay_s = options_.client.reconnect_delay_s;
+    }
   }
 }
+
+FramePublisher::~FramePublisher() { (void)finish(std::chrono::milliseconds(0)); }
 
 // With the lock held. A frame that libmosquitto refuses now (no connection) stays queued and
 // goes out on the next connection.
@@ -110,12 +131,22 @@ PublisherStats FramePublisher::finish(std::chrono::milliseconds timeout) {
     std::unique_lock lock(mutex_);
     acked_.wait_for(lock, timeout, [&] { return queue_.empty(); });
   }
-  if (loop_started_) {
-    mosquitto_disconnect(client_.get());
-    mosquitto_loop_stop(client_.get(), false);
-    loop_started_ = false;
+  if (thread_.joinable()) {
+    // The loop thread sends the DISCONNECT; its callback clears connected_ (bounded wait).
+    if (mosquitto_disconnect(client_.get()) == MOSQ_ERR_SUCCESS) {
+      for (int i = 0; i < 20 && connected_flag(); ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    }
+    stop_.store(true);
+    thread_.join();
   }
   return stats();
+}
+
+bool FramePublisher::connected_flag() const {
+  std::lock_guard lock(mutex_);
+  return connected_;
 }
 
 PublisherStats FramePublisher::stats() const {

@@ -4,6 +4,7 @@
 // network: frames wait in a bounded queue until the broker has acknowledged them, are sent
 // again after a lost link, and a frame that finds the queue full is dropped and counted.
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -11,6 +12,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <unordered_map>
 
 #include "stereomap/core/status.h"
@@ -35,8 +37,9 @@ struct PublisherStats {
 
 class FramePublisher {
  public:
-  /// Starts connecting to the broker (in the background: a broker that is down now is retried
-  /// until it is up) and publishes `info`, retained, on every connection.
+  /// Starts connecting to the broker on a thread of its own (a broker that is down now is
+  /// retried every 1, 2, 4, 4 … s until it is up) and publishes `info`, retained, on every
+  /// connection. Fails at once only on what no retry mends (a host name that does not resolve).
   [[nodiscard]] static Expected<std::unique_ptr<FramePublisher>> start(
       const PublisherOptions& options, const RobotInfo& info);
   ~FramePublisher();
@@ -63,8 +66,12 @@ class FramePublisher {
   RobotInfo info_;
   std::string frames_topic_;
   std::string info_payload_;
+  void network_loop(bool connecting);
+  bool connected_flag() const;
+
   MosquittoPtr client_;
-  bool loop_started_ = false;
+  std::thread thread_;               // the network: connects, reconnects, sends, reads acks
+  std::atomic<bool> stop_{false};
   mutable std::mutex mutex_;
   std::condition_variable acked_;
   std::map<std::int64_t, Pending> queue_;          // by sequence number

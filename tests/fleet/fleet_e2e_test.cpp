@@ -360,6 +360,35 @@ TEST_F(FleetE2E, BrokerRestartedMidRunRobotsReconnectNothingLost) {
   broker.stop();
 }
 
+TEST_F(FleetE2E, FramesWaitForTheLinkUpToTheQueuesBound) {
+  Broker broker(dir_ / "broker", "allow_anonymous true\n");
+  broker.start();
+  Child m = master(broker);
+  ASSERT_TRUE(subscribed()) << log("master");
+  broker.stop();  // the master's session is saved with the broker's database
+  // The robot starts with the broker down and keeps 5 frames for it; the rest are dropped.
+  Child a = robot(broker, "a", "data_a", {"--realtime", "--publish-queue", "5"});
+  ASSERT_TRUE(wait_until([&] { return cd_frames(dir_ / "a" / "map.cd") >= 12; }));
+  broker.start();
+  EXPECT_EQ(a.wait(), 0) << log("a");
+  const auto s = json_file(dir_ / "a" / "summary.json")["publish"];
+  const long acknowledged = s["acknowledged"].get<long>();
+  EXPECT_GE(s["dropped_queue_full"].get<long>(), 7) << s;  // frames 5..11 at least
+  EXPECT_EQ(s["unsent"], s["dropped_queue_full"]) << s;  // what was kept was sent
+  EXPECT_EQ(acknowledged + s["unsent"].get<long>(), 30) << s;
+  ASSERT_TRUE(wait_until([&] { return master_has("a", static_cast<std::size_t>(acknowledged)); }, 30))
+      << log("master");
+  EXPECT_EQ(m.stop(SIGTERM), 0) << log("master");
+  auto got = io::read_plane_data(dir_ / "master" / "robots" / "a" / "map.cd");
+  auto own = io::read_plane_data(dir_ / "a" / "map.cd");
+  ASSERT_TRUE(got.has_value() && own.has_value());
+  ASSERT_EQ(got->frames.size(), static_cast<std::size_t>(acknowledged));
+  for (std::size_t k = 0; k < 5; ++k) EXPECT_EQ(got->frames[k], own->frames[k]) << "frame " << k;
+  const auto stats = json_file(dir_ / "master" / "master.json")["robots"]["a"];
+  EXPECT_EQ(stats["frames"].get<long>() + stats["missing"].get<long>(), stats["next_seq"].get<long>());
+  broker.stop();
+}
+
 TEST_F(FleetE2E, ARobotCannotWriteIntoAnotherRobotsTopic) {
   // Passwords and an ACL: robot users publish under their own id only (%u), the master reads.
   const fs::path pw = dir_ / "passwords";
