@@ -425,5 +425,38 @@ TEST_F(FleetE2E, ARobotCannotWriteIntoAnotherRobotsTopic) {
   broker.stop();
 }
 
+TEST_F(FleetE2E, OverTlsWithTheBrokersCa) {
+  // A CA of the test's own and a broker certificate for 127.0.0.1 (EC keys: made in ms).
+  const std::string d = dir_.string();
+  const std::string make_certs =
+      "cd " + d + " && openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes "
+      "-keyout ca.key -out ca.pem -days 1 -subj /CN=stereomap-test-ca 2>/dev/null && "
+      "openssl req -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -keyout server.key "
+      "-out server.csr -subj /CN=127.0.0.1 2>/dev/null && "
+      "printf 'subjectAltName=IP:127.0.0.1' > san.ext && "
+      "openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key -CAcreateserial -out server.pem "
+      "-days 1 -extfile san.ext 2>/dev/null";
+  ASSERT_EQ(std::system(make_certs.c_str()), 0) << make_certs;
+  Broker broker(dir_ / "broker", "allow_anonymous true\ncafile " + d + "/ca.pem\ncertfile " + d +
+                                     "/server.pem\nkeyfile " + d + "/server.key\n");
+  broker.start();
+  const std::string tls = "mqtts://127.0.0.1:" + std::to_string(broker.port());
+  Child m = start("master", {"master", "--broker", tls, "--cafile", d + "/ca.pem", "-o",
+                             (dir_ / "master").string(), "--checkpoint-ms", "200"});
+  ASSERT_TRUE(subscribed()) << log("master");
+  Child a = start("a", {"run", (root_ / "data_a").string(), "-o", (dir_ / "a").string(), "-q",
+                        "--publish", tls, "--cafile", d + "/ca.pem", "--robot-id", "a"});
+  // Without TLS the same port takes nothing.
+  Child plain = robot(broker, "plain", "data_b", {"--publish-wait-s", "1"});
+  EXPECT_EQ(a.wait(), 0) << log("a");
+  EXPECT_EQ(plain.wait(), 0) << log("plain");
+  ASSERT_TRUE(wait_until([&] { return master_has("a", 30); })) << log("master");
+  EXPECT_EQ(m.stop(SIGTERM), 0) << log("master");
+  expect_same_cd("a");
+  EXPECT_EQ(json_file(dir_ / "plain" / "summary.json")["publish"]["acknowledged"], 0);
+  EXPECT_FALSE(fs::exists(dir_ / "master" / "robots" / "plain"));
+  broker.stop();
+}
+
 }  // namespace
 }  // namespace stereomap
