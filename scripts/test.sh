@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 # The fleet tests (tests/fleet, both builds) start a Mosquitto broker of their own: test-only,
 # so the broker is installed here, not by setup.sh (which installs its client library).
 source scripts/apt.sh
-install_missing test mosquitto
+install_missing test mosquitto openssl
 if [[ "${1:-}" == "--sanitize" ]]; then
   scripts/setup.sh --sanitize
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
