@@ -126,9 +126,12 @@ const CommandSpec kFleetSim{
     "fleet-sim", "Load harness: N robots replaying a run's map.cd to an MQTT broker (docs/fleet.md)",
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<FleetSimArgs>();
-      sub.add_option("robots", a->robots, "Number of robots, [1, 1000]")
+      // libmosquitto waits with select(), which takes descriptors below 1024 only, and each
+      // robot holds three (measured: 341 of 600 connected): more robots, more processes.
+      sub.add_option("robots", a->robots, "Number of robots, [1, 300] (more: several processes, "
+                                          "each with its own --id-prefix)")
           ->required()
-          ->check(CLI::Range(1, 1000));
+          ->check(CLI::Range(1, 300));
       sub.add_option("run", a->run, "A run output folder (its map.cd) or a .cd file")->required();
       sub.add_option("--broker", a->broker.url, "mqtt://HOST:PORT")->required();
       sub.add_option("--rate-hz", a->rate_hz, "Frames per second per robot (default 10)")

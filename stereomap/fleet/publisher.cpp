@@ -59,7 +59,9 @@ void FramePublisher::network_loop(bool connecting) {
       }
       connecting = false;
     }
-    if (mosquitto_loop(client_.get(), 100, 1) != MOSQ_ERR_SUCCESS) {
+    const int rc = mosquitto_loop(client_.get(), 100, 1);
+    // A first connection still being made (connect_async) is not a failure.
+    if (rc != MOSQ_ERR_SUCCESS && rc != MOSQ_ERR_CONN_PENDING) {
       if (stop_.load()) break;
       connecting = true;
       pause();
