@@ -18,7 +18,7 @@ fi
 # Why each package is here: docs/dependencies.md.
 packages=(build-essential cmake ninja-build pkg-config libopencv-dev opencv-doc libgtest-dev
   libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
-  libcpp-httplib-dev)
+  libcpp-httplib-dev libmosquitto-dev)
 # The ROS 1 parts (docs/ros.md): bags through rosbag_storage and the messages they carry. The
 # sanitizer build leaves them out (CMakeLists.txt, STEREOMAP_ROS), so it does not install them.
 if [[ "${1:-}" != "--sanitize" ]]; then

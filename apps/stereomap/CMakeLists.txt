@@ -24,6 +24,12 @@ if(STEREOMAP_HAVE_ROS)
 else()
   target_compile_definitions(stereomap PRIVATE STEREOMAP_HAVE_ROS=0)
 endif()
+# The fleet's commands and `run --publish` where libmosquitto was found (stereomap/fleet).
+if(TARGET stereomap_fleet)
+  target_sources(stereomap PRIVATE cmd_master.cpp cmd_fleet_sim.cpp)
+  target_link_libraries(stereomap PRIVATE stereomap::fleet)
+  target_compile_definitions(stereomap PRIVATE STEREOMAP_HAVE_MQTT=1)
+endif()
 # The demo's input: the Aloe pair shipped with opencv-doc.
 target_compile_definitions(stereomap PRIVATE
   STEREOMAP_OPENCV_DATA="/usr/share/doc/opencv-doc/examples/data")

@@ -48,6 +48,9 @@ struct RunOptions {
   /// Called at every checkpoint and at the end, after the map files are written, with the
   /// robot's path so far (the ROS bag output hooks in here); a failure stops the run.
   std::function<Status(const std::vector<Point2>& path)> on_checkpoint;
+  /// Called once after the last frame, before summary.json is written, to add to it (the MQTT
+  /// publisher's counts); it may wait, bounded, for what it needs (the broker's last acks).
+  std::function<void(nlohmann::json&)> on_summary;
   /// Called with each skipped frame's message (the CLI prints it).
   std::function<void(const std::string&)> on_warning;
   bool progress = true;       ///< a progress line, when stderr is a terminal
