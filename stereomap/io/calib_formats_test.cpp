@@ -402,6 +402,14 @@ TEST_F(CalibFormats, BrokenXmlThatCrashedOpenCvIsRefused) {
                                59));
   EXPECT_EQ(error_of("nul.xml"),
             path("nul.xml") + ": not a valid OpenCV FileStorage file (a NUL byte: not text)");
+  // fuzz/calib_fuzzer finding 14: `%` and 0xff bytes before "YAML:1.0" aborted the process
+  // (OpenCV rethrew out of a handler: std::terminate).
+  write("directive.yaml", "%" + std::string(90, '\xff') +
+                              "YAML:1.0\n---\nimage_width: 64\nM1: !!opencv-matrix\n   rows: 3\n"
+                              "   cols: 3\n   dt: d\n   data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n");
+  EXPECT_EQ(error_of("directive.yaml"),
+            path("directive.yaml") + ": not a valid OpenCV FileStorage file (a first line "
+                                     "starting with % must be %YAML:1.x)");
 }
 
 TEST_F(CalibFormats, AFileInNoFormatNamesTheFormatsTried) {

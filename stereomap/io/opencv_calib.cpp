@@ -1,5 +1,6 @@
 #include "stereomap/io/opencv_calib.h"
 
+#include <cctype>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -194,6 +195,20 @@ Expected<Calibration> read_opencv_calibration(const fs::path& path, const std::s
   // by fuzz/calib_fuzzer) and reads memory as a C string: such files are refused before it.
   if (text.find('\0') != std::string::npos) {
     return fail(Status::error("not a valid OpenCV FileStorage file (a NUL byte: not text)"));
+  }
+  // A directive line that is not a YAML version (`%` then bytes OpenCV cannot read, found by
+  // fuzz/calib_fuzzer) made OpenCV rethrow out of a handler and abort the process.
+  if (!text.empty() && text[0] == '%') {
+    const std::string directive = text.substr(0, text.find('\n'));
+    const bool version = directive.size() >= 9 &&
+                         (directive.compare(0, 6, "%YAML:") == 0 ||
+                          directive.compare(0, 6, "%YAML ") == 0) &&
+                         directive.compare(6, 2, "1.") == 0 &&
+                         std::isdigit(static_cast<unsigned char>(directive[8]));
+    if (!version) {
+      return fail(Status::error("not a valid OpenCV FileStorage file (a first line starting "
+                                "with % must be %YAML:1.x)"));
+    }
   }
   if (const std::size_t first = text.find_first_not_of(" \t\r\n");
       first != std::string::npos && text[first] == '<') {
