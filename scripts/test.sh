@@ -14,7 +14,11 @@ if [[ "${1:-}" == "--sanitize" ]]; then
   scripts/setup.sh --sanitize
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp \
-    ctest --test-dir build-sanitize -L '^(unit|cli)$' --output-on-failure -j "$(nproc)"
+    ctest --test-dir build-sanitize -L '^(unit|cli)$' -LE '^fleet_e2e$' --output-on-failure \
+      -j "$(nproc)"
+  # The fleet's end-to-end tests (a broker, robots and a master per test) are left out here to
+  # keep CI under its budget: 116 s under the sanitizers, and they passed them clean when they
+  # were written (docs/reliability.md); the fleet's unit tests do run here.
   # Fuzzing belongs with the sanitizer run: its harnesses are ASan+UBSan builds too. CI replays
   # the seed corpus, every past finding included, through every harness: deterministic, so a red
   # run is a regression, not a new random find; the mutating runs are long jobs

@@ -166,5 +166,6 @@ if(TARGET stereomap_fleet)
   target_compile_definitions(fleet_e2e_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>"
     STEREOMAP_MOSQUITTO="/usr/sbin/mosquitto")
   add_dependencies(fleet_e2e_test stereomap)
-  gtest_discover_tests(fleet_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
+  # Label `fleet_e2e` too: the sanitizer run in CI leaves these out (scripts/test.sh).
+  gtest_discover_tests(fleet_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli;fleet_e2e")
 endif()

@@ -87,29 +87,34 @@ TEST_F(ImagesTest, LinesPrintedWhileAnotherThreadDecodesAreNotCaptured) {
   for (std::size_t i = 60; i < 80 && i < png.size(); ++i) png[i] ^= 0x5a;
   std::ofstream(dir_ / "crc.png", std::ios::binary)
       .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
-  constexpr int kLines = 300;
+  // The decoder decodes kDecodes times; lines are written for as long as it runs (and at least
+  // one after its first decode has begun), so that the two always overlap.
+  constexpr int kDecodes = 50;
   ::testing::internal::CaptureStderr();
-  std::atomic<bool> done{false};
+  std::atomic<bool> started{false}, done{false};
   std::atomic<int> decoded{0}, with_libpng{0};
   std::thread decoder([&] {
-    while (!done) {
+    for (int k = 0; k < kDecodes; ++k) {
+      started = true;
       auto r = read_gray(dir_ / "crc.png");
       ++decoded;
       if (!r && r.status().message().find("libpng") != std::string::npos) ++with_libpng;
     }
+    done = true;
   });
-  for (int k = 0; k < kLines; ++k) {
-    print_stderr_line("line " + std::to_string(k));
+  while (!started) std::this_thread::yield();
+  int written = 0;
+  do {
+    print_stderr_line("line " + std::to_string(written++));
     std::this_thread::yield();
-  }
-  done = true;
+  } while (!done);
   decoder.join();
   const std::string printed = ::testing::internal::GetCapturedStderr();
   int lines = 0;
   for (const char c : printed) lines += c == '\n';
-  EXPECT_EQ(lines, kLines) << printed.substr(0, 200);
-  EXPECT_NE(printed.find("line " + std::to_string(kLines - 1) + "\n"), std::string::npos);
-  EXPECT_GT(decoded.load(), 0);
+  EXPECT_EQ(lines, written) << printed.substr(0, 200);
+  EXPECT_NE(printed.find("line " + std::to_string(written - 1) + "\n"), std::string::npos);
+  EXPECT_EQ(decoded.load(), kDecodes);
   EXPECT_EQ(with_libpng.load(), decoded.load());
 }
 
