@@ -3,8 +3,9 @@
 # it, with its pose; images are symbolic links, so the looped set costs no disk), sampling the
 # process's resident memory every few seconds. Prints the figures docs/reliability.md keeps.
 #   scripts/soak.sh DATASET [FRAMES] [WORKDIR]     default 100000 frames, WORKDIR build/soak
+#   SOAK_CONFIG=FILE scripts/soak.sh …              the run with --config FILE
 # The run uses the default preset; the output (map.cd of every frame, checkpoints) is kept in
-# WORKDIR/out, the memory samples in WORKDIR/rss.csv (seconds, frames written, RSS in KiB).
+# WORKDIR/out, the memory samples in WORKDIR/rss.csv (seconds, bytes of map.cd, RSS in KiB).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dataset=$(realpath "${1:?usage: scripts/soak.sh DATASET [FRAMES] [WORKDIR]}")
@@ -35,9 +36,9 @@ with open(os.path.join(dst, "poses.csv"), "w") as out:
 EOF
 
 start=$(date +%s.%N)
-"$bin" run "$work/data" -o "$work/out" -q &
+"$bin" run "$work/data" -o "$work/out" -q ${SOAK_CONFIG:+--config "$SOAK_CONFIG"} &
 pid=$!
-echo "seconds,frames,rss_kib" >"$work/rss.csv"
+echo "seconds,map_cd_bytes,rss_kib" >"$work/rss.csv"
 while kill -0 "$pid" 2>/dev/null; do
   rss=$(awk '/^VmRSS:/ {print $2}' "/proc/$pid/status" 2>/dev/null || true)
   cd_bytes=$(stat -c %s "$work/out/map.cd" 2>/dev/null || echo 0)
