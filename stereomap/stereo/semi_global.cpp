@@ -884,20 +884,21 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
         static_cast<std::uint16_t>(sgm_jump_penalty(o.p1, o.p2, o.p2_adaptation, step));
   }
 
-  // Census of both images, split over two threads when there are; of the images smoothed
-  // first when asked (texture near the Nyquist frequency aliases census at whole disparities).
+  // The images smoothed first when asked (texture near the Nyquist frequency aliases census at
+  // whole disparities). On this thread: OpenCV keeps thread-local data for every thread that
+  // calls it, and run_parallel's threads are new each frame, so a blur there leaked one block a
+  // frame (the 10^5-frame soak, docs/reliability.md); GaussianBlur is parallel by itself.
+  GrayView left_in = left, right_in = right;
+  if (o.prefilter_sigma_px > 0) {
+    cv::GaussianBlur(as_mat(left), smoothed_left_, cv::Size(0, 0), o.prefilter_sigma_px);
+    cv::GaussianBlur(as_mat(right), smoothed_right_, cv::Size(0, 0), o.prefilter_sigma_px);
+    left_in = as_view<std::uint8_t>(std::as_const(smoothed_left_));
+    right_in = as_view<std::uint8_t>(std::as_const(smoothed_right_));
+  }
+  // Census of both images, split over two threads when there are.
   run_parallel(std::min(threads_, 2), [&](int i) {
-    auto one = [&](GrayView image, cv::Mat& smoothed, Image<std::uint64_t>& census) {
-      if (o.prefilter_sigma_px > 0) {
-        cv::GaussianBlur(as_mat(image), smoothed, cv::Size(0, 0), o.prefilter_sigma_px);
-        census_transform(as_view<std::uint8_t>(std::as_const(smoothed)), o.census, census.view(),
-                         kernels_);
-      } else {
-        census_transform(image, o.census, census.view(), kernels_);
-      }
-    };
-    if (i == 0) one(left, smoothed_left_, census_left_);
-    if (i == 1 || threads_ < 2) one(right, smoothed_right_, census_right_);
+    if (i == 0) census_transform(left_in, o.census, census_left_.view(), kernels_);
+    if (i == 1 || threads_ < 2) census_transform(right_in, o.census, census_right_.view(), kernels_);
   });
 
   const int rows = band_rows(w, h);
