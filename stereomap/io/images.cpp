@@ -34,6 +34,7 @@ struct Header {
   bool known = false;
   long long width = -1;  // -1: the header did not say (cut short)
   long long height = -1;
+  bool malformed = false;  // a header that cannot be a valid one of its format
 };
 
 Header read_header(std::string_view bytes) {
@@ -88,6 +89,9 @@ Header read_header(std::string_view bytes) {
     }
     h.width = field[0];
     h.height = field[1];
+    // Both sides must be there: OpenCV's own PNM parser reads on past what ours stopped at
+    // ("P5\n400&000999999" made it allocate over 256 MB: fuzz/image, finding 16).
+    h.malformed = field[0] < 0 || field[1] < 0;
   } else if (bytes.compare(0, 2, "BM") == 0) {
     h.known = true;
     if (bytes.size() >= 26) {
@@ -104,6 +108,9 @@ Status check_header(const std::string& name, std::string_view bytes) {
   if (!h.known) {
     return Status::error(name +
                          ": not an image format stereomap reads (PNG, JPEG, PNM, PFM, BMP)");
+  }
+  if (h.malformed) {
+    return Status::error(name + ": not a valid PNM image (its header has no width and height)");
   }
   // Each side first: two 32-bit PNG sides overflow a 64-bit product (fuzz/map_yaml, finding 13).
   if (h.width >= 0 && h.height >= 0 &&

@@ -162,6 +162,14 @@ TEST_F(ImagesTest, HeadersOverThePixelLimitAreRefusedBeforeDecoding) {
   EXPECT_NE(tall.status().message().find("image is 1 x 2147483648 pixels, more than"),
             std::string::npos)
       << tall.status().message();
+  // fuzz/image finding 16: a PNM header our parser could not finish went to OpenCV's, which
+  // read a huge height out of it.
+  std::ofstream(dir_ / "odd.pgm", std::ios::binary) << "P5\n000400&000999999.990";
+  auto odd = read_unchanged(dir_ / "odd.pgm");
+  ASSERT_FALSE(odd.has_value());
+  EXPECT_EQ(odd.status().message(), (dir_ / "odd.pgm").string() +
+                                        ": not a valid PNM image (its header has no width and "
+                                        "height)");
   // Within the limit, the same header check lets it through.
   std::ofstream(dir_ / "ok.pgm", std::ios::binary) << "P5\n2 1\n255\n" << std::string("\x01\x02");
   auto ok = read_unchanged(dir_ / "ok.pgm");
