@@ -90,7 +90,7 @@ if(STEREOMAP_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists
   add_subdirectory(tests)
 endif()
 
-if(STEREOMAP_FUZZ)
+if(STEREOMAP_FUZZ OR STEREOMAP_BUILD_TESTS)
   add_subdirectory(fuzz)
 endif()
 

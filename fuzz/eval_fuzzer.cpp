@@ -1,9 +1,9 @@
 // `eval`'s whole work on hostile ground truth: gt/visible.yaml, gt/doorways.csv and the run's
-// map.yaml (split by FuzzedDataProvider's escaped strings, the run's YAML is the rest) beside
+// map.yaml (split by fuzz/input_parts.h, the run's YAML is the rest) beside
 // fixed small PGMs and a fixed gt/map.yaml; read_ground_truth(), read_cell_map() and, when both
 // read, evaluate_map(). The numbers in them (origins, resolutions, doorway ends) are what buy
 // work: libFuzzer's -timeout and -malloc_limit_mb are the checks that matter here.
-#include <fuzzer/FuzzedDataProvider.h>
+#include "fuzz/input_parts.h"
 
 #include "fuzz/fuzz_common.h"
 #include "fuzz/seed_files.h"
@@ -12,10 +12,10 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace stereomap;
-  FuzzedDataProvider in(data, size);
-  const std::string visible_yaml = in.ConsumeRandomLengthString();
-  const std::string doorways_csv = in.ConsumeRandomLengthString();
-  const std::string run_yaml = in.ConsumeRemainingBytesAsString();
+  fuzz::InputParts in(data, size);
+  const std::string visible_yaml = in.next();
+  const std::string doorways_csv = in.next();
+  const std::string run_yaml = in.rest();
   fuzz::write_scratch("gt/map.yaml", fuzz::kMapYaml);
   fuzz::write_scratch("gt/map.pgm", fuzz::small_map_pgm());
   fuzz::write_scratch("gt/visible.pgm", fuzz::small_map_pgm());

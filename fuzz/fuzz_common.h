@@ -35,8 +35,8 @@ inline const std::filesystem::path& scratch_dir() {
     std::filesystem::path made(pattern);
     static const std::filesystem::path to_remove = made;
     std::atexit([] {
-      std::error_code ec;
-      std::filesystem::remove_all(to_remove, ec);
+      std::error_code ignored;
+      std::filesystem::remove_all(to_remove, ignored);
     });
     return made;
   }();

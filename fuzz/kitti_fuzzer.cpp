@@ -1,7 +1,7 @@
 // A KITTI odometry sequence (read_kitti, what `run DIR` reads for a KITTI folder): calib.txt,
-// poses.txt and times.txt from one input, split by FuzzedDataProvider's escaped strings
+// poses.txt and times.txt from one input, split by fuzz/input_parts.h
 // (`\` then any other byte ends a part; `\\` is a backslash), beside one (empty) image pair.
-#include <fuzzer/FuzzedDataProvider.h>
+#include "fuzz/input_parts.h"
 
 #include "fuzz/fuzz_common.h"
 #include "stereomap/io/kitti.h"
@@ -12,10 +12,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static const auto right = fuzz::write_scratch("seq/image_1/000000.png", "");
   (void)left;
   (void)right;
-  FuzzedDataProvider in(data, size);
-  const std::string calib = in.ConsumeRandomLengthString();
-  const std::string poses = in.ConsumeRandomLengthString();
-  const std::string times = in.ConsumeRemainingBytesAsString();
+  fuzz::InputParts in(data, size);
+  const std::string calib = in.next();
+  const std::string poses = in.next();
+  const std::string times = in.rest();
   const auto dir = fuzz::write_scratch("seq/calib.txt", calib).parent_path();
   fuzz::write_scratch("seq/poses.txt", poses);
   fuzz::write_scratch("seq/times.txt", times);

@@ -1,8 +1,8 @@
 // `merge` on hostile inputs: a run folder (its map.yaml and map.cd fuzzed, map.pgm fixed) and a
-// map.yaml file (fuzzed, beside the same fixed PGM), split by FuzzedDataProvider's escaped
-// strings in that order; merge_maps() over both. Origins far apart buy a large union box:
+// map.yaml file (fuzzed, beside the same fixed PGM), split by fuzz/input_parts.h in
+// that order; merge_maps() over both. Origins far apart buy a large union box:
 // libFuzzer's -timeout and -malloc_limit_mb check that the span limit holds.
-#include <fuzzer/FuzzedDataProvider.h>
+#include "fuzz/input_parts.h"
 
 #include <filesystem>
 #include <vector>
@@ -13,10 +13,10 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace stereomap;
-  FuzzedDataProvider in(data, size);
-  const std::string folder_yaml = in.ConsumeRandomLengthString();
-  const std::string folder_cd = in.ConsumeRandomLengthString();
-  const std::string file_yaml = in.ConsumeRemainingBytesAsString();
+  fuzz::InputParts in(data, size);
+  const std::string folder_yaml = in.next();
+  const std::string folder_cd = in.next();
+  const std::string file_yaml = in.rest();
   fuzz::write_scratch("a/map.yaml", folder_yaml);
   fuzz::write_scratch("a/map.pgm", fuzz::small_map_pgm());
   fuzz::write_scratch("a/map.cd", folder_cd);

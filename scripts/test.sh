@@ -2,8 +2,8 @@
 # Sets up (scripts/setup.sh) and runs every test through ctest.
 #   scripts/test.sh              Release build: unit, end-to-end and browser tests (installs
 #                                chromium and tests/browser's npm packages when missing)
-#   scripts/test.sh --sanitize   ASan+UBSan build: unit, command-line and end-to-end tests, then
-#                                a short run of every fuzz harness (scripts/fuzz.sh)
+#   scripts/test.sh --sanitize   ASan+UBSan build: unit, command-line and end-to-end tests, and
+#                                a short, fixed-seed run of every fuzz harness (label fuzz)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # The fleet tests (tests/fleet, both builds) start a Mosquitto broker of their own: test-only,
@@ -12,18 +12,18 @@ source scripts/apt.sh
 install_missing test mosquitto openssl
 if [[ "${1:-}" == "--sanitize" ]]; then
   scripts/setup.sh --sanitize
+  # unit and cli: the unit, command-line and end-to-end tests; fuzz: every fuzz harness over its
+  # seed corpus (every past finding) and 10 000 mutants of it from a fixed seed, built with GCC
+  # (fuzz/replay_main.cpp): deterministic, so a red run is a regression, not a random find. The
+  # coverage-guided runs need clang's libFuzzer and are long jobs: scripts/fuzz.sh.
+  # Left out to keep CI within its budget (docs/reliability.md#what-ci-runs): the fleet's
+  # end-to-end tests (a broker, robots and a master per test; 116 s here, clean under the
+  # sanitizers when they were written; the fleet's unit tests do run) and the demo (120 s here;
+  # the `run` path it covers is the RunE2E tests', which run).
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp \
-    ctest --test-dir build-sanitize -L '^(unit|cli)$' -LE '^fleet_e2e$' --output-on-failure \
-      -j "$(nproc)"
-  # The fleet's end-to-end tests (a broker, robots and a master per test) are left out here to
-  # keep CI under its budget: 116 s under the sanitizers, and they passed them clean when they
-  # were written (docs/reliability.md); the fleet's unit tests do run here.
-  # Fuzzing belongs with the sanitizer run: its harnesses are ASan+UBSan builds too. CI replays
-  # the seed corpus, every past finding included, through every harness: deterministic, so a red
-  # run is a regression, not a new random find; the mutating runs are long jobs
-  # (STEREOMAP_FUZZ_SECONDS=N, docs/reliability.md has the figures).
-  scripts/fuzz.sh --seconds "${STEREOMAP_FUZZ_SECONDS:-0}"
+    ctest --test-dir build-sanitize -L '^(unit|cli|fuzz)$' -LE '^fleet_e2e$' \
+      -E '^cli\.demo_maps_the_corridor$' --output-on-failure -j "$(nproc)"
 else
   scripts/setup.sh
   # The browser tests (tests/browser, ctest label `browser`) need Debian's Chromium and the npm

@@ -278,7 +278,7 @@ Expected<Calibration> read_calibration(const fs::path& path) {
   switch (format_of(root)) {
     case CalibFormat::kStereomap: return read_stereomap_calibration(path, root);
     case CalibFormat::kCameraInfo: return read_camera_info_pair(path);
-    case CalibFormat::kOpenCv: return read_opencv_calibration(path, *text);
+    case CalibFormat::kOpenCv: return read_opencv_calibration(path, root);
     case CalibFormat::kUnknown: break;
   }
   return Status::error(path.string() +

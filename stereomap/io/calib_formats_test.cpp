@@ -402,14 +402,38 @@ TEST_F(CalibFormats, BrokenXmlThatCrashedOpenCvIsRefused) {
                                59));
   EXPECT_EQ(error_of("nul.xml"),
             path("nul.xml") + ": not a valid OpenCV FileStorage file (a NUL byte: not text)");
-  // fuzz/calib_fuzzer finding 14: `%` and 0xff bytes before "YAML:1.0" aborted the process
-  // (OpenCV rethrew out of a handler: std::terminate).
+}
+
+// fuzz/calib_fuzzer findings 14 and 15: OpenCV 4.6's YAML parser aborted the whole process
+// (std::terminate: it rethrows out of a noexcept frame) on `%` and 0xff bytes before "YAML:1.0",
+// and on a key `:data:` in a matrix, which passed every check made on the text first. A YAML file
+// is now read by yaml-cpp; OpenCV's parser only reads its own output of the checked keys.
+TEST_F(CalibFormats, YamlThatAbortedOpenCvsParserIsReadWithoutIt) {
   write("directive.yaml", "%" + std::string(90, '\xff') +
                               "YAML:1.0\n---\nimage_width: 64\nM1: !!opencv-matrix\n   rows: 3\n"
                               "   cols: 3\n   dt: d\n   data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n");
   EXPECT_EQ(error_of("directive.yaml"),
-            path("directive.yaml") + ": not a valid OpenCV FileStorage file (a first line "
-                                     "starting with % must be %YAML:1.x)");
+            path("directive.yaml") + ": image_height: must be a whole number of pixels");
+  const std::string m1_head =
+      "%YAML:1.0\n---\nimage_width: 64\nimage_height: 48\nM1: !!opencv-matrix\n   rows: 3\n"
+      "   cols: 3\n   dt: d\n";
+  write("colon-key.yaml", m1_head + "   :data: [ 50, 0, 31.5, 0, 50, 23.5, 0, 0, 1 ]\n");
+  EXPECT_EQ(error_of("colon-key.yaml"),
+            path("colon-key.yaml") +
+                ": M1: not a matrix (an opencv-matrix with rows, cols, dt and data)");
+  // The shapes the copy refuses, each by the key's name.
+  write("short.yaml", m1_head + "   data: [ 50, 0, 31.5 ]\n");
+  EXPECT_EQ(error_of("short.yaml"),
+            path("short.yaml") + ": M1: not a matrix (an opencv-matrix with rows, cols, dt and data)");
+  write("channels.yaml", "image_width: 64\nimage_height: 48\nM1: !!opencv-matrix\n   rows: 1\n"
+                         "   cols: 3\n   dt: 3d\n   data: [ 1, 2, 3 ]\n");
+  EXPECT_EQ(error_of("channels.yaml"),
+            path("channels.yaml") + ": M1: not a matrix (an opencv-matrix with rows, cols, dt and data)");
+  write("unit.yaml", m1_head + "   data: [ 50, 0, 31.5, 0, 50, 23.5, 0, 0, 1 ]\nT_unit: \"a\\nb\"\n");
+  EXPECT_EQ(error_of("unit.yaml"), path("unit.yaml") + ": T_unit = '...': must be mm, cm or m");
+  write("size.yaml", "imageSize: [ 64.5, 48 ]\nM1: !!opencv-matrix\n   rows: 1\n   cols: 1\n"
+                     "   dt: d\n   data: [ 1 ]\n");
+  EXPECT_EQ(error_of("size.yaml"), path("size.yaml") + ": imageSize[0]: must be a whole number of pixels");
 }
 
 TEST_F(CalibFormats, AFileInNoFormatNamesTheFormatsTried) {

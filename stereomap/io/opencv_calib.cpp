@@ -1,11 +1,14 @@
 #include "stereomap/io/opencv_calib.h"
 
+#include <algorithm>
 #include <cctype>
+#include <climits>
 #include <cmath>
 #include <string>
 #include <vector>
 
 #include <opencv2/calib3d.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include "stereomap/io/calib_checks.h"
 
@@ -17,19 +20,6 @@ namespace {
 
 // A baseline this short is not a stereo rig but T written in metres or centimetres.
 constexpr double kMinBaselineMm = 1.0;
-
-bool starts_with(const std::string& text, const char* prefix) {
-  const std::size_t at = text.find_first_not_of(" \t\r\n");
-  return at != std::string::npos && text.compare(at, std::char_traits<char>::length(prefix),
-                                                 prefix) == 0;
-}
-
-// cv::FileStorage reads YAML from memory only after its "%YAML" header; a hand-made file may
-// lack it (yaml-cpp found M1 in it), so the header is supplied.
-std::string storage_text(const std::string& text) {
-  if (starts_with(text, "<") || starts_with(text, "{") || starts_with(text, "%YAML")) return text;
-  return "%YAML:1.0\n" + text;
-}
 
 // The largest rows or cols of a matrix in a calibration file: P is 3×4, Q 4×4, and OpenCV's
 // longest distortion model has 14 coefficients.
@@ -185,6 +175,126 @@ Status rectification(Calibration& c, double unit_mm) {
   return Status::ok();
 }
 
+// --- YAML through yaml-cpp ---------------------------------------------------------------
+// OpenCV 4.6's YAML parser has aborted the process on hostile files (fuzz/calib_fuzzer findings
+// 14 and 15: a handler rethrows out of a noexcept frame, std::terminate) and cannot be made safe
+// by looking at the text first. A YAML or JSON file is therefore read with yaml-cpp, only the
+// keys below are taken, each checked for its shape, and written again by cv::FileStorage: what
+// OpenCV's parser then reads is OpenCV's own output of checked numbers. XML stays with OpenCV.
+
+const char* const kMatrixKeys[] = {"M1", "D1", "M2", "D2", "R", "T",
+                                   "R1", "R2", "P1", "P2", "Q"};
+
+Status not_a_matrix(const std::string& key) {
+  return Status::error(key + ": not a matrix (an opencv-matrix with rows, cols, dt and data)");
+}
+
+// A whole number from a scalar written as an integer or as a real with no fraction.
+bool whole_number(const YAML::Node& n, long long& out) {
+  if (!n.IsScalar()) return false;
+  try {
+    out = n.as<long long>();
+    return true;
+  } catch (const YAML::Exception&) {
+  }
+  try {
+    const double v = n.as<double>();
+    if (!(std::abs(v) < 1e9) || v != std::floor(v)) return false;
+    out = static_cast<long long>(v);
+    return true;
+  } catch (const YAML::Exception&) {
+    return false;
+  }
+}
+
+// An opencv-matrix node (rows, cols, a one-channel dt, rows × cols numbers) as doubles.
+Expected<cv::Mat> yaml_matrix(const YAML::Node& n, const std::string& key) {
+  if (!n.IsMap()) return not_a_matrix(key);
+  int side[2] = {0, 0};
+  for (int i = 0; i < 2; ++i) {
+    const char* name = i == 0 ? "rows" : "cols";
+    long long v = -1;
+    if (!n[name]) return not_a_matrix(key);
+    if (!whole_number(n[name], v) || n[name].as<std::string>().find('.') != std::string::npos ||
+        v < 0 || v > kMaxMatrixSide) {
+      return Status::error(key + "." + name + ": must be a whole number in [0, " +
+                           std::to_string(kMaxMatrixSide) + "]");
+    }
+    side[i] = static_cast<int>(v);
+  }
+  const YAML::Node dt = n["dt"];
+  const YAML::Node data = n["data"];
+  // One-channel element types only ("3d" would be a 3-channel matrix): u c w s i f d h.
+  if (!dt || !dt.IsScalar() || dt.Scalar().size() != 1 ||
+      std::string("ucwsifdh").find(dt.Scalar()[0]) == std::string::npos || !data ||
+      !data.IsSequence() || side[0] * side[1] == 0 ||
+      data.size() != static_cast<std::size_t>(side[0] * side[1])) {
+    return not_a_matrix(key);
+  }
+  cv::Mat m(side[0], side[1], CV_64F);
+  for (int i = 0; i < side[0] * side[1]; ++i) {
+    try {
+      m.at<double>(i / side[1], i % side[1]) = data[static_cast<std::size_t>(i)].as<double>();
+    } catch (const YAML::Exception&) {
+      return not_a_matrix(key);
+    }
+  }
+  return m;
+}
+
+Status yaml_pixels(const YAML::Node& n, const std::string& key, int& out) {
+  long long v = 0;
+  if (!whole_number(n, v) || v < INT_MIN || v > INT_MAX) {
+    return Status::error(key + ": must be a whole number of pixels");
+  }
+  out = static_cast<int>(v);
+  return Status::ok();
+}
+
+// The keys read_into() reads, taken from `root` and checked, as cv::FileStorage YAML text.
+Expected<std::string> storage_from_yaml(const YAML::Node& root) {
+  if (!root.IsMap()) return Status::error("not a valid OpenCV FileStorage file (not a map)");
+  cv::FileStorage out(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  for (const char* key : kMatrixKeys) {
+    const YAML::Node n = root[key];
+    if (!n || n.IsNull()) continue;
+    auto m = yaml_matrix(n, key);
+    if (!m) return m.status();
+    out << key << *m;
+  }
+  for (const char* key : {"image_width", "image_height"}) {
+    const YAML::Node n = root[key];
+    if (!n) continue;
+    int v = 0;
+    STEREOMAP_RETURN_IF_ERROR(yaml_pixels(n, key, v));
+    out << key << v;
+  }
+  for (const char* key : {"imageSize", "image_size"}) {
+    const YAML::Node n = root[key];
+    if (!n) continue;
+    if (!n.IsSequence() || n.size() != 2) {
+      return Status::error(std::string(key) + ": must be [width, height]");
+    }
+    int w = 0, h = 0;
+    STEREOMAP_RETURN_IF_ERROR(yaml_pixels(n[0], std::string(key) + "[0]", w));
+    STEREOMAP_RETURN_IF_ERROR(yaml_pixels(n[1], std::string(key) + "[1]", h));
+    out << key << cv::Size(w, h);
+  }
+  if (const YAML::Node n = root["T_unit"]) {
+    const std::string unit = n.IsScalar() ? n.Scalar() : std::string();
+    if (unit != "mm" && unit != "cm" && unit != "m") {
+      const bool printable = unit.size() <= 16 &&
+                             std::all_of(unit.begin(), unit.end(), [](char ch) {
+                               return std::isprint(static_cast<unsigned char>(ch)) != 0;
+                             });
+      return Status::error("T_unit = '" + (printable ? unit : std::string("...")) +
+                           "': must be mm, cm or m");
+    }
+    out << "T_unit" << unit;
+  }
+  return out.releaseAndGetString();
+}
+
 }  // namespace
 
 Expected<Calibration> read_opencv_calibration(const fs::path& path, const std::string& text) {
@@ -195,20 +305,6 @@ Expected<Calibration> read_opencv_calibration(const fs::path& path, const std::s
   // by fuzz/calib_fuzzer) and reads memory as a C string: such files are refused before it.
   if (text.find('\0') != std::string::npos) {
     return fail(Status::error("not a valid OpenCV FileStorage file (a NUL byte: not text)"));
-  }
-  // A directive line that is not a YAML version (`%` then bytes OpenCV cannot read, found by
-  // fuzz/calib_fuzzer) made OpenCV rethrow out of a handler and abort the process.
-  if (!text.empty() && text[0] == '%') {
-    const std::string directive = text.substr(0, text.find('\n'));
-    const bool version = directive.size() >= 9 &&
-                         (directive.compare(0, 6, "%YAML:") == 0 ||
-                          directive.compare(0, 6, "%YAML ") == 0) &&
-                         directive.compare(6, 2, "1.") == 0 &&
-                         std::isdigit(static_cast<unsigned char>(directive[8]));
-    if (!version) {
-      return fail(Status::error("not a valid OpenCV FileStorage file (a first line starting "
-                                "with % must be %YAML:1.x)"));
-    }
   }
   if (const std::size_t first = text.find_first_not_of(" \t\r\n");
       first != std::string::npos && text[first] == '<') {
@@ -225,7 +321,7 @@ Expected<Calibration> read_opencv_calibration(const fs::path& path, const std::s
   }
   cv::FileStorage fs;
   try {
-    fs.open(storage_text(text), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
   } catch (const cv::Exception& e) {
     return fail(Status::error("not a valid OpenCV FileStorage file (" + e.err + ")"));
   }
@@ -241,6 +337,12 @@ Expected<Calibration> read_opencv_calibration(const fs::path& path, const std::s
   st = validate(c);
   if (!st) return fail(st);
   return c;
+}
+
+Expected<Calibration> read_opencv_calibration(const fs::path& path, const YAML::Node& root) {
+  auto text = storage_from_yaml(root);
+  if (!text) return Status::error(path.string() + ": " + text.status().message());
+  return read_opencv_calibration(path, *text);
 }
 
 }  // namespace stereomap::io
