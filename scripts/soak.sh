@@ -4,6 +4,7 @@
 # process's resident memory every few seconds. Prints the figures docs/reliability.md keeps.
 #   scripts/soak.sh DATASET [FRAMES] [WORKDIR]     default 100000 frames, WORKDIR build/soak
 #   SOAK_CONFIG=FILE scripts/soak.sh …              the run with --config FILE
+#   SOAK_BIN=FILE scripts/soak.sh …                 another stereomap binary (default build/bin/)
 # The run uses the default preset; the output (map.cd of every frame, checkpoints) is kept in
 # WORKDIR/out, the memory samples in WORKDIR/rss.csv (seconds, bytes of map.cd, RSS in KiB).
 set -euo pipefail
@@ -11,7 +12,7 @@ cd "$(dirname "$0")/.."
 dataset=$(realpath "${1:?usage: scripts/soak.sh DATASET [FRAMES] [WORKDIR]}")
 frames=${2:-100000}
 work=${3:-build/soak}
-bin=build/bin/stereomap
+bin=${SOAK_BIN:-build/bin/stereomap}
 [[ -x $bin ]] || { echo "soak: $bin is missing: run scripts/setup.sh first" >&2; exit 2; }
 [[ -f $dataset/poses.csv ]] || { echo "soak: $dataset/poses.csv: no such file" >&2; exit 2; }
 

@@ -1,13 +1,17 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <random>
+#include <vector>
 
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/core/field_text.h"
 #include "stereomap/core/files.h"
 #include "stereomap/core/geometry.h"
+#include "stereomap/core/histogram.h"
 #include "stereomap/core/image.h"
 #include "stereomap/core/progress.h"
 #include "stereomap/core/status.h"
@@ -166,6 +170,51 @@ TEST(Progress, SilentWhenDisabled) {
 }
 
 // A quoted field keeps an error on one line: control bytes escaped, long fields cut.
+// Nearest rank on the sorted samples: the value a vector of every sample would give.
+double exact_percentile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  const double rank = std::ceil(p / 100.0 * static_cast<double>(v.size()));
+  return v[static_cast<std::size_t>(std::clamp(rank, 1.0, static_cast<double>(v.size()))) - 1];
+}
+
+TEST(LogHistogram, PercentilesWithinHalfABinOfTheExactNearestRank) {
+  std::mt19937 rng(7);
+  std::lognormal_distribution<double> frame_ms(std::log(12.0), 0.6);  // a frame time's spread
+  LogHistogram h;
+  std::vector<double> all;
+  double sum = 0;
+  for (int i = 0; i < 100000; ++i) {
+    const double v = frame_ms(rng);
+    h.add(v);
+    all.push_back(v);
+    sum += v;
+  }
+  EXPECT_EQ(h.count(), 100000);
+  EXPECT_NEAR(h.mean(), sum / 100000, 1e-9);
+  for (double p : {1.0, 50.0, 90.0, 99.0, 99.9}) {
+    const double exact = exact_percentile(all, p);
+    EXPECT_NEAR(h.percentile(p), exact, 0.005 * exact) << "p" << p;
+  }
+  EXPECT_DOUBLE_EQ(h.percentile(0), *std::min_element(all.begin(), all.end()));
+  EXPECT_DOUBLE_EQ(h.percentile(100), *std::max_element(all.begin(), all.end()));
+}
+
+TEST(LogHistogram, FewValuesAndTheEdgesAreExact) {
+  LogHistogram h;
+  EXPECT_DOUBLE_EQ(h.percentile(50), 0.0);
+  EXPECT_DOUBLE_EQ(h.mean(), 0.0);
+  h.add(3.25);
+  EXPECT_DOUBLE_EQ(h.percentile(50), 3.25);
+  EXPECT_DOUBLE_EQ(h.percentile(99), 3.25);
+  h.add(0.0);     // below the lowest bin: counted there
+  h.add(5e9);     // above the highest: counted in the last
+  h.add(NAN);     // not a duration: ignored
+  EXPECT_EQ(h.count(), 3);
+  EXPECT_DOUBLE_EQ(h.percentile(1), 0.0);
+  EXPECT_DOUBLE_EQ(h.percentile(100), 5e9);
+  EXPECT_NEAR(h.percentile(50), 3.25, 0.005 * 3.25);
+}
+
 TEST(FieldText, EscapesControlBytesAndCutsLongFields) {
   EXPECT_EQ(field_text("1.5e3"), "1.5e3");
   EXPECT_EQ(field_text(std::string("a\r\nb\t\0\x7f", 7)), "a\\r\\nb\\t\\x00\\x7f");

@@ -25,13 +25,6 @@ namespace {
 // (master.json), so that a robot sending rubbish cannot flood the terminal.
 constexpr long kMaxDropNotes = 20;
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
-  return v[k];
-}
-
 // Appends one `first,last` line to gaps.csv and flushes it, before the frame after the gap is
 // written: a restart then counts the gap and expects the right sequence number.
 Status append_gap(RobotRecord& r, const fs::path& path, std::int64_t first, std::int64_t last) {
@@ -249,9 +242,7 @@ Status FleetMap::on_frame(const std::string& id, const std::string& topic,
          " is not the master's " + exact_number_text(options_.resolution_mm));
     return Status::ok();
   }
-  if (m->sent_us > 0 && latency_ms_.size() < 10'000'000) {
-    latency_ms_.push_back(static_cast<double>(received_us - m->sent_us) / 1000.0);
-  }
+  if (m->sent_us > 0) latency_ms_.add(static_cast<double>(received_us - m->sent_us) / 1000.0);
   auto r = robot(id);
   if (!r) return r.status();
   RobotRecord& rec = **r;
@@ -334,12 +325,10 @@ nlohmann::json FleetMap::stats_json() const {
   j["duplicates"] = dup;
   j["missing"] = missing;
   j["robots"] = robots;
-  j["latency_ms"] = {{"count", latency_ms_.size()},
-                     {"p50", percentile(latency_ms_, 0.50)},
-                     {"p99", percentile(latency_ms_, 0.99)},
-                     {"max", latency_ms_.empty() ? 0.0
-                                                 : *std::max_element(latency_ms_.begin(),
-                                                                     latency_ms_.end())}};
+  j["latency_ms"] = {{"count", latency_ms_.count()},
+                     {"p50", latency_ms_.percentile(50)},
+                     {"p99", latency_ms_.percentile(99)},
+                     {"max", latency_ms_.max()}};
   return j;
 }
 

@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "stereomap/core/histogram.h"
 #include "stereomap/core/status.h"
 #include "stereomap/fleet/client.h"
 #include "stereomap/fleet/messages.h"
@@ -107,7 +108,7 @@ class FleetMap {
   mapping::GridGeometry geometry_;
   std::optional<mapping::DetectionGrid> detections_;
   std::map<std::string, RobotRecord> robots_;
-  std::vector<double> latency_ms_;
+  LogHistogram latency_ms_;  ///< fixed memory however long the master runs
   long malformed_ = 0;
   long frames_ = 0;
   long messages_ = 0;

@@ -160,6 +160,8 @@ TEST(Timing, NearestRankPercentiles) {
   auto s = t.summarize();
   EXPECT_DOUBLE_EQ(s["match"].mean_ms, 3.0);
   EXPECT_EQ(s["match"].count, 2);
+  EXPECT_NEAR(s["match"].p50_ms, 2.0, 0.01);  // within half a 1 % bin
+  EXPECT_NEAR(s["match"].p99_ms, 4.0, 0.02);
 }
 
 }  // namespace

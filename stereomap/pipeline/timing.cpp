@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 
 namespace stereomap::pipeline {
 
@@ -16,12 +15,12 @@ double percentile(std::vector<double> samples, double p) {
 
 std::map<std::string, TimingSummary> StageTimings::summarize() const {
   std::map<std::string, TimingSummary> out;
-  for (const auto& [name, v] : samples_) {
+  for (const auto& [name, h] : stages_) {
     TimingSummary s;
-    s.count = static_cast<long>(v.size());
-    s.mean_ms = v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-    s.p50_ms = percentile(v, 50);
-    s.p99_ms = percentile(v, 99);
+    s.count = h.count();
+    s.mean_ms = h.mean();
+    s.p50_ms = h.percentile(50);
+    s.p99_ms = h.percentile(99);
     out[name] = s;
   }
   return out;
