@@ -50,7 +50,7 @@ void BM_Disparity(benchmark::State& state, MatcherKind kind, int width, int heig
                   int max_disparity, int threads, bool eight_paths) {
   const Pair& pair = aloe(width, height);
   if (pair.left.empty()) {
-    state.SkipWithError("Aloe pair not found (install opencv-doc)");
+    state.SkipWithError("Aloe pair not found (apt-get install opencv-doc)");
     return;
   }
   stereomap::stereo::MatcherOptions options;
@@ -95,7 +95,7 @@ void BM_SemiGlobalKernels(benchmark::State& state, stereomap::stereo::SgmKernels
                           int width, int height, int max_disparity) {
   const Pair& pair = aloe(width, height);
   if (pair.left.empty()) {
-    state.SkipWithError("Aloe pair not found (install opencv-doc)");
+    state.SkipWithError("Aloe pair not found (apt-get install opencv-doc)");
     return;
   }
   if (kernels > stereomap::stereo::sgm_supported_kernels()) {

@@ -5,10 +5,13 @@
 // build, under ASan+UBSan, that is CI's short run of every harness: every past finding replayed
 // and a few thousand mutants near the seeds, the same ones on every machine, so a red run is
 // reproducible. Coverage-guided runs need libFuzzer (clang): scripts/fuzz.sh.
-//   <harness>_replay [--timeout SECONDS] [--mutants N] [--seed S] PATH...
+//   <harness>_replay [--timeout SECONDS] [--mutants N] [--seed S] [--from K] PATH...
+// --from K runs only mutants K..N-1 (and no seed input): `--mutants 101 --from 100` reruns
+// mutant 100 alone, as a long run reported it.
 // Exit 0: every input ran within the limit; 1: one was slower; 2: bad arguments or no input. A
 // crash, a sanitizer report or a broken promise (fuzz_common.h) aborts; the input is then saved
-// as replay-crash-<harness>-<input> in the working folder and named on stderr.
+// as replay-crash-<harness>-<input> in the working folder and named on stderr; a slow one as
+// replay-slow-<harness>-<input>.
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -116,7 +119,8 @@ void mutate(std::vector<char>& bytes, std::mt19937_64& rng) {
 
 int usage(const char* why) {
   std::fprintf(stderr,
-               "replay: %s (usage: replay [--timeout SECONDS] [--mutants N] [--seed S] PATH...)\n",
+               "replay: %s (usage: replay [--timeout SECONDS] [--mutants N] [--seed S] [--from K] "
+               "PATH...)\n",
                why);
   return 2;
 }
@@ -125,11 +129,11 @@ int usage(const char* why) {
 
 int main(int argc, char** argv) {
   double limit_s = 1.0;  // libFuzzer's -timeout=1 in scripts/fuzz.sh
-  unsigned long long mutants = 0, seed = 1;
+  unsigned long long mutants = 0, seed = 1, from = 0;
   std::vector<fs::path> inputs;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--timeout" || arg == "--mutants" || arg == "--seed") {
+    if (arg == "--timeout" || arg == "--mutants" || arg == "--seed" || arg == "--from") {
       if (++i == argc) return usage((arg + " needs a number").c_str());
       char* end = nullptr;
       if (arg == "--timeout") {
@@ -138,7 +142,7 @@ int main(int argc, char** argv) {
       } else {
         const unsigned long long v = std::strtoull(argv[i], &end, 10);
         if (end == argv[i] || *end != '\0') return usage(("bad " + arg).c_str());
-        (arg == "--mutants" ? mutants : seed) = v;
+        (arg == "--mutants" ? mutants : arg == "--seed" ? seed : from) = v;
       }
       continue;
     }
@@ -193,12 +197,19 @@ int main(int argc, char** argv) {
       slowest = name;
     }
     if (s > limit_s) {
-      std::fprintf(stderr, "replay: %s took %.2f s, over the %.2f s limit\n", name.c_str(), s,
-                   limit_s);
+      // Saved beside the crash files' names, with "slow" for "crash", to rerun alone.
+      std::string saved = g_crash_path;
+      if (const auto at = saved.rfind("replay-crash-"); at != std::string::npos) {
+        saved.replace(at, 13, "replay-slow-");
+      }
+      std::ofstream(saved, std::ios::binary).write(bytes.data(),
+                                                   static_cast<std::streamsize>(bytes.size()));
+      std::fprintf(stderr, "replay: %s took %.2f s, over the %.2f s limit (saved as %s)\n",
+                   name.c_str(), s, limit_s, saved.c_str());
       ++slow;
     }
   };
-  for (std::size_t i = 0; i < seeds.size(); ++i) {
+  for (std::size_t i = 0; i < seeds.size() && from == 0; ++i) {
     std::snprintf(g_crash_path, sizeof g_crash_path, "%sreplay-crash-%s-%s", here.c_str(),
                   harness.c_str(), inputs[i].filename().c_str());
     run_one(seeds[i], inputs[i].filename().string());
@@ -211,6 +222,7 @@ int main(int argc, char** argv) {
     for (unsigned edits = 1 + static_cast<unsigned>(rng() % 4); edits > 0; --edits) {
       mutate(bytes, rng);
     }
+    if (k < from) continue;
     std::snprintf(g_crash_path, sizeof g_crash_path, "%sreplay-crash-%s-seed%llu-mutant%llu",
                   here.c_str(), harness.c_str(), seed, k);
     run_one(bytes, "mutant " + std::to_string(k) + " of " +

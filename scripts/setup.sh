@@ -16,7 +16,7 @@ fi
 [[ -n "${CI:-}" ]] && cmake_args+=(-DSTEREOMAP_WERROR=ON)
 
 # Why each package is here: docs/dependencies.md.
-packages=(build-essential cmake ninja-build pkg-config libopencv-dev opencv-doc libgtest-dev
+packages=(build-essential cmake ninja-build pkg-config libopencv-dev libgtest-dev
   libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   libcpp-httplib-dev libmosquitto-dev)
 # The ROS 1 parts (docs/ros.md): bags through rosbag_storage and the messages they carry. The

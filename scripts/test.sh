@@ -6,10 +6,11 @@
 #                                a short, fixed-seed run of every fuzz harness (label fuzz)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# The fleet tests (tests/fleet, both builds) start a Mosquitto broker of their own: test-only,
-# so the broker is installed here, not by setup.sh (which installs its client library).
+# Test-only packages, installed here, not by setup.sh: the fleet tests (tests/fleet, both builds)
+# start a Mosquitto broker of their own (setup.sh installs only its client library), and the
+# unit tests read opencv-doc's real images (Middlebury's Aloe pair, 13 chessboard pairs).
 source scripts/apt.sh
-install_missing test mosquitto openssl
+install_missing test mosquitto openssl opencv-doc
 if [[ "${1:-}" == "--sanitize" ]]; then
   scripts/setup.sh --sanitize
   # unit and cli: the unit, command-line and end-to-end tests; fuzz: every fuzz harness over its
@@ -26,15 +27,17 @@ if [[ "${1:-}" == "--sanitize" ]]; then
       -E '^cli\.demo_maps_the_corridor$' --output-on-failure -j "$(nproc)"
 else
   scripts/setup.sh
-  # The browser tests (tests/browser, ctest label `browser`) need Debian's Chromium and the npm
-  # package playwright-core; they are test-only, so they are installed here, not in setup.sh.
+  # The browser tests (tests/browser, ctest label `browser`) need Debian's Chromium, Node.js
+  # (Debian 12's 18.20 will do) with npm, and the npm package playwright-core; they are
+  # test-only, so they are installed here, not in setup.sh. Node and npm go by their commands,
+  # not by package name: a Node.js installed otherwise (NodeSource, nvm) is used as it is.
   install_missing test chromium
+  command -v node >/dev/null 2>&1 || install_missing test nodejs
+  command -v npm >/dev/null 2>&1 || install_missing test npm
   if [[ ! -d tests/browser/node_modules ]]; then
-    if ! command -v npm >/dev/null 2>&1; then
-      echo "test: npm is missing: the browser tests need Node.js 20 and npm" >&2
-      exit 2
-    fi
     (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error)
   fi
+  # A build configured before node was installed has no browser tests registered: look again.
+  grep -q '^STEREOMAP_NODE:FILEPATH=/' build/CMakeCache.txt || cmake build >/dev/null
   ctest --test-dir build --output-on-failure -j "$(nproc)"
 fi

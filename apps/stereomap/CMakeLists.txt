@@ -30,9 +30,6 @@ if(TARGET stereomap_fleet)
   target_link_libraries(stereomap PRIVATE stereomap::fleet)
   target_compile_definitions(stereomap PRIVATE STEREOMAP_HAVE_MQTT=1)
 endif()
-# The demo's input: the Aloe pair shipped with opencv-doc.
-target_compile_definitions(stereomap PRIVATE
-  STEREOMAP_OPENCV_DATA="/usr/share/doc/opencv-doc/examples/data")
 
 if(STEREOMAP_BUILD_TESTS)
   # End-to-end checks of the calibrate and rectify commands (exit codes, one-line errors).

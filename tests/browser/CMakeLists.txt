@@ -12,6 +12,16 @@ if(NOT STEREOMAP_NODE)
   message(WARNING "node not found: the viewer's JavaScript and browser tests are not registered")
   return()
 endif()
+# Node 18 (Debian 12's nodejs) is the oldest that runs them: node:test, and playwright-core
+# 1.61, the last release that supports it (package.json).
+execute_process(COMMAND ${STEREOMAP_NODE} --version OUTPUT_VARIABLE stereomap_node_version
+  OUTPUT_STRIP_TRAILING_WHITESPACE)
+string(REGEX REPLACE "^v([0-9]+).*" "\\1" stereomap_node_major "${stereomap_node_version}")
+if(stereomap_node_major LESS 18)
+  message(WARNING "node ${stereomap_node_version} is older than 18: the viewer's JavaScript "
+    "and browser tests are not registered")
+  return()
+endif()
 
 set(browser_artifacts ${CMAKE_BINARY_DIR}/browser-artifacts)
 set(browser_env
@@ -28,7 +38,7 @@ set_tests_properties(viewer_js_unit PROPERTIES LABELS "js" TIMEOUT 120)
 
 foreach(name viewer live live_run large)
   add_test(NAME viewer_browser_${name}
-    COMMAND ${STEREOMAP_NODE} --test --test-concurrency=1 ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs
+    COMMAND ${STEREOMAP_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(viewer_browser_${name} PROPERTIES
     LABELS "browser" TIMEOUT 300 ENVIRONMENT "${browser_env}"
