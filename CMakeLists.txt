@@ -23,20 +23,8 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
-find_package(yaml-cpp REQUIRED)
-find_package(nlohmann_json 3 REQUIRED)
+include(cmake/StereomapDependencies.cmake)
 find_package(CLI11 REQUIRED)
-find_package(Threads REQUIRED)
-# cpp-httplib for the viewer. Upstream installs a CMake package with httplib::httplib; Debian 12's
-# libcpp-httplib-dev ships only a pkg-config file (a compiled library whose flags, e.g.
-# CPPHTTPLIB_OPENSSL_SUPPORT, must match), so fall back to that under the same target name.
-find_package(httplib QUIET)
-if(NOT TARGET httplib::httplib)
-  find_package(PkgConfig REQUIRED)
-  pkg_check_modules(cpp_httplib REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
-  add_library(httplib::httplib ALIAS PkgConfig::cpp_httplib)
-endif()
 
 # libmosquitto (Debian libmosquitto-dev) for the fleet: `run --publish`, `master`, `fleet-sim`.
 # Optional: without it those parts are left out and everything else builds (docs/fleet.md).
@@ -98,3 +86,5 @@ if(STEREOMAP_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+include(cmake/StereomapInstall.cmake)

@@ -1,4 +1,5 @@
 # Shared build settings for stereomap's own targets only (never for imported ones).
+include(GNUInstallDirs)
 add_library(stereomap_flags INTERFACE)
 target_compile_options(stereomap_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion)
@@ -26,7 +27,10 @@ function(stereomap_add_module name)
   set(target stereomap_${name})
   add_library(${target} STATIC ${ARG_SOURCES})
   add_library(stereomap::${name} ALIAS ${target})
-  target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
+  # Installed as stereomap::<name> too (cmake/StereomapInstall.cmake).
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${target} PUBLIC ${ARG_DEPS} PRIVATE stereomap_flags)
   if(STEREOMAP_BUILD_TESTS AND ARG_TESTS)
     add_executable(${name}_test ${ARG_TESTS})

@@ -8,9 +8,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 # Test-only packages, installed here, not by setup.sh: the fleet tests (tests/fleet, both builds)
 # start a Mosquitto broker of their own (setup.sh installs only its client library), and the
-# unit tests read opencv-doc's real images (Middlebury's Aloe pair, 13 chessboard pairs).
+# unit tests read opencv-doc's real images (Middlebury's Aloe pair, 13 chessboard pairs); the
+# man page and completion test formats the page with groff and parses the zsh script with zsh.
 source scripts/apt.sh
-install_missing test mosquitto openssl opencv-doc
+install_missing test mosquitto openssl opencv-doc groff-base zsh
 if [[ "${1:-}" == "--sanitize" ]]; then
   scripts/setup.sh --sanitize
   # unit and cli: the unit, command-line and end-to-end tests; fuzz: every fuzz harness over its

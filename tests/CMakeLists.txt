@@ -49,6 +49,9 @@ stereomap_cli_error(no_command_lists_the_commands
 stereomap_cli_error(run_matcher_is_checked_while_parsing
   "^stereomap run: --matcher: foo not in [{]sgm,bt,opencv-bm,opencv-sgbm,ground-truth[}]"
   run unused-input -o unused-run --matcher foo)
+add_test(NAME cli.man_page_and_completions
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_docs.sh $<TARGET_FILE:stereomap>)
+set_tests_properties(cli.man_page_and_completions PROPERTIES LABELS cli)
 add_test(NAME cli.help_command_is_the_command_help COMMAND stereomap help run)
 set_tests_properties(cli.help_command_is_the_command_help PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "Usage: stereomap run \\[OPTIONS\\] input.*-o,--output DIR")
@@ -169,3 +172,11 @@ if(TARGET stereomap_fleet)
   # Label `fleet_e2e` too: the sanitizer run in CI leaves these out (scripts/test.sh).
   gtest_discover_tests(fleet_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli;fleet_e2e")
 endif()
+
+# The install, find_package(stereomap) from a project outside, and the .deb packages
+# (cmake/StereomapInstall.cmake, docs/packaging.md). Release build only: scripts/test.sh runs
+# the sanitizer build's unit, cli and fuzz labels, not this one.
+add_test(NAME package_install_and_deb
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.sh ${CMAKE_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(package_install_and_deb PROPERTIES LABELS package TIMEOUT 600)

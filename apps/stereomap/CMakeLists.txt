@@ -1,6 +1,7 @@
 # One source file per subcommand; each registers itself (see command.h).
 add_executable(stereomap
   main.cpp
+  cli_docs.cpp
   cmd_calibrate.cpp
   cmd_demo.cpp
   cmd_disparity.cpp
@@ -18,6 +19,23 @@ target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::
   stereomap::stereo stereomap::vision stereomap::mapping stereomap::pipeline stereomap::sim stereomap::viewer
   nlohmann_json::nlohmann_json stereomap_flags)
 target_include_directories(stereomap PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(stereomap PRIVATE STEREOMAP_VERSION="${PROJECT_VERSION}")
+
+# The man page and the completion scripts, made by the binary from its own option declarations
+# (cli_docs.h) and installed with it (cmake/StereomapInstall.cmake).
+set(stereomap_generated_docs ${CMAKE_BINARY_DIR}/share/man/man1/stereomap.1
+  ${CMAKE_BINARY_DIR}/share/bash-completion/completions/stereomap
+  ${CMAKE_BINARY_DIR}/share/zsh/vendor-completions/_stereomap)
+add_custom_command(OUTPUT ${stereomap_generated_docs}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/share/man/man1
+          ${CMAKE_BINARY_DIR}/share/bash-completion/completions
+          ${CMAKE_BINARY_DIR}/share/zsh/vendor-completions
+  COMMAND sh -c "\"$1\" man > \"$2\" && \"$1\" completion bash > \"$3\" && \"$1\" completion zsh > \"$4\""
+          sh $<TARGET_FILE:stereomap> ${stereomap_generated_docs}
+  DEPENDS stereomap
+  COMMENT "Writing the man page and the completion scripts"
+  VERBATIM)
+add_custom_target(stereomap_docs ALL DEPENDS ${stereomap_generated_docs})
 if(STEREOMAP_HAVE_ROS)
   target_link_libraries(stereomap PRIVATE stereomap::ros)
   target_compile_definitions(stereomap PRIVATE STEREOMAP_HAVE_ROS=1)

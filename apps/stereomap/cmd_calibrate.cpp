@@ -143,7 +143,7 @@ Status run(const CalibrateArgs& a) {
 }
 
 CommandSpec spec{
-    "calibrate", "calibrate a stereo camera from chessboard image pairs; writes calib.yaml",
+    "calibrate", "Calibrate a stereo camera from chessboard image pairs; writes calib.yaml",
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<CalibrateArgs>();
       sub.add_option("--left", a->left,

@@ -370,7 +370,7 @@ Runner setup_planes(CLI::App& sub) {
 }
 
 const CommandSpec kPlanes{
-    "planes", "find planar objects in a disparity image (floor removal, HSS, meld/mask, labels)",
+    "planes", "Find planar objects in a disparity image (floor removal, HSS, meld/mask, labels)",
     setup_planes};
 STEREOMAP_REGISTER_COMMAND(kPlanes);
 

@@ -84,7 +84,7 @@ Status run(const RectifyArgs& a) {
 }
 
 CommandSpec spec{
-    "rectify", "rectify one raw stereo pair with calib.yaml; writes DIR/left.png, DIR/right.png",
+    "rectify", "Rectify one raw stereo pair with calib.yaml; writes DIR/left.png, DIR/right.png",
     [](CLI::App& sub) -> Runner {
       auto a = std::make_shared<RectifyArgs>();
       sub.add_option("left", a->left, "raw left image")->type_name("FILE")->required();

@@ -14,6 +14,7 @@
 #include <new>
 #include <opencv2/core/utils/logger.hpp>
 
+#include "apps/stereomap/cli_docs.h"
 #include "apps/stereomap/command.h"
 #include "stereomap/core/stderr_lock.h"
 
@@ -124,7 +125,10 @@ int run_main(int argc, char** argv) {
   ::setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", /*overwrite=*/0);
   CLI::App app{"stereomap: 2D maps from a stereo camera in real time", "stereomap"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "stereomap 0.1.0");
+  app.set_version_flag("--version", "stereomap " STEREOMAP_VERSION);
+  app.footer("`stereomap help COMMAND` shows a command's options; `stereomap man` prints the man "
+             "page and `stereomap completion bash|zsh` a completion script, both made from "
+             "these options.");
   auto& registry = command_registry();
   std::sort(registry.begin(), registry.end(),
             [](const CommandSpec& a, const CommandSpec& b) { return a.name < b.name; });
@@ -138,6 +142,21 @@ int run_main(int argc, char** argv) {
   for (const auto& spec : registry) commands.push_back(spec.name);
   const std::string first = argc > 1 ? argv[1] : "";
   std::vector<char*> args(argv, argv + argc);
+  // The man page and the completion scripts, from the options just declared (cli_docs.h).
+  if (first == "man" && argc == 2) {
+    std::cout << man_page(app);
+    return kExitOk;
+  }
+  if (first == "completion") {
+    const std::string shell = argc == 3 ? argv[2] : "";
+    if (shell == "bash" || shell == "zsh") {
+      std::cout << (shell == "bash" ? bash_completion(app) : zsh_completion(app));
+      return kExitOk;
+    }
+    std::cerr << "stereomap completion: give one shell, bash or zsh"
+              << (shell.empty() ? std::string() : " (not '" + shell + "')") << "\n";
+    return kExitError;
+  }
   if (first == "help") {
     // `help COMMAND` is `COMMAND --help`; `help` alone the top level's help.
     const std::string topic = argc > 2 ? argv[2] : "";
