@@ -132,13 +132,16 @@ const CommandSpec kFleetSim{
                                           "each with its own --id-prefix)")
           ->required()
           ->check(CLI::Range(1, 300));
-      sub.add_option("run", a->run, "A run output folder (its map.cd) or a .cd file")->required();
-      sub.add_option("--broker", a->broker.url, "mqtt://HOST:PORT")->required();
+      sub.add_option("run", a->run, "A run output folder (its map.cd) or a .cd file")
+          ->type_name("PATH")
+          ->required();
+      sub.add_option("--broker", a->broker.url, "mqtt://HOST:PORT")->type_name("URL")->required();
       sub.add_option("--rate-hz", a->rate_hz, "Frames per second per robot (default 10)")
           ->check(CLI::Range(0.01, 1000.0));
       sub.add_option("--frames", a->frames, "Frames per robot (default: all of map.cd)")
           ->check(CLI::Range(0L, 100000000L));
-      sub.add_option("--id-prefix", a->prefix, "Robot ids are PREFIX000, PREFIX001, … (default sim)");
+      sub.add_option("--id-prefix", a->prefix, "Robot ids are PREFIX000, PREFIX001, … (default sim)")
+          ->type_name("PREFIX");
       sub.add_option("--spacing-mm", a->spacing_mm, "Fleet poses along x, this far apart (default 20000)");
       sub.add_option("--publish-queue", a->queue_frames, "Each robot's queue, frames (default 3000)")
           ->check(CLI::Range(1, 1000000));

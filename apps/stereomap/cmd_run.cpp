@@ -363,25 +363,37 @@ const CommandSpec kRun{
                      "Also write the run as a ROS bag: /map, /path, /planes (docs/ros.md)")
           ->type_name("FILE");
       sub.add_option("--left-topic", a->bag.left_image, "Bag: left images (Image or CompressedImage)")
+          ->type_name("TOPIC")
           ->capture_default_str();
-      sub.add_option("--right-topic", a->bag.right_image, "Bag: right images")->capture_default_str();
+      sub.add_option("--right-topic", a->bag.right_image, "Bag: right images")
+          ->type_name("TOPIC")
+          ->capture_default_str();
       sub.add_option("--left-info-topic", a->bag.left_info, "Bag: left CameraInfo")
+          ->type_name("TOPIC")
           ->capture_default_str();
       sub.add_option("--right-info-topic", a->bag.right_info, "Bag: right CameraInfo")
+          ->type_name("TOPIC")
           ->capture_default_str();
       sub.add_option("--odom-topic", a->bag.odom,
                      "Bag: nav_msgs/Odometry (without it: tf --odom-frame -> --base-frame)")
+          ->type_name("TOPIC")
           ->capture_default_str();
-      sub.add_option("--odom-frame", a->bag.odom_frame, "Bag: the odometry frame")->capture_default_str();
+      sub.add_option("--odom-frame", a->bag.odom_frame, "Bag: the odometry frame")
+          ->type_name("FRAME")
+          ->capture_default_str();
       sub.add_option("--base-frame", a->bag.base_frame,
                      "Bag: the robot's frame on the floor; /tf_static gives it -> the camera")
+          ->type_name("FRAME")
           ->capture_default_str();
       sub.add_option("--publish", a->publish.url,
-                     "Send every frame to an MQTT broker, mqtt://HOST:PORT (docs/fleet.md)");
-      sub.add_option("--robot-id", a->robot_id, "This robot's id in the fleet: [A-Za-z0-9_-]{1,64}");
+                     "Send every frame to an MQTT broker, mqtt://HOST:PORT (docs/fleet.md)")
+          ->type_name("URL");
+      sub.add_option("--robot-id", a->robot_id, "This robot's id in the fleet: [A-Za-z0-9_-]{1,64}")
+          ->type_name("ID");
       sub.add_option("--fleet-pose", a->fleet_pose,
                      "Where this run's world frame sits in the fleet frame: X_MM,Y_MM,THETA_DEG "
-                     "(default 0,0,0)");
+                     "(default 0,0,0)")
+          ->type_name("X_MM,Y_MM,THETA_DEG");
       sub.add_option("--publish-queue", a->publish_queue_frames,
                      "Frames kept for the broker until acknowledged (default 3000); more are dropped "
                      "and counted")

@@ -24,10 +24,13 @@ struct BrokerArgs {
 
 /// Adds `--user`, `--password-file` and `--cafile` (the URL's own flag is the command's).
 inline void add_broker_credentials(CLI::App& sub, BrokerArgs& a) {
-  sub.add_option("--user", a.user, "Username at the broker (its ACL decides what it may publish)");
+  sub.add_option("--user", a.user, "Username at the broker (its ACL decides what it may publish)")
+      ->type_name("NAME");
   sub.add_option("--password-file", a.password_file,
-                 "File whose first line is the password (not on the command line: ps shows it)");
-  sub.add_option("--cafile", a.cafile, "CA certificate (PEM) of the broker's TLS certificate");
+                 "File whose first line is the password (not on the command line: ps shows it)")
+      ->type_name("FILE");
+  sub.add_option("--cafile", a.cafile, "CA certificate (PEM) of the broker's TLS certificate")
+      ->type_name("FILE");
 }
 
 #ifdef STEREOMAP_HAVE_MQTT
