@@ -95,6 +95,10 @@ FleetMap::~FleetMap() {
 }
 
 Expected<FleetMap> FleetMap::open(const FleetMapOptions& options) {
+  if (options.max_payload_bytes < 1 || options.max_payload_bytes > (std::size_t{256} << 20)) {
+    return Status::error("max_payload_bytes = " + std::to_string(options.max_payload_bytes) +
+                         ": must be in [1, 268435456]");
+  }
   FleetMap m;
   m.options_ = options;
   m.geometry_ = mapping::GridGeometry{options.resolution_mm};
@@ -217,6 +221,13 @@ Status FleetMap::on_message(std::string_view topic, std::string_view payload,
                             std::int64_t received_us) {
   ++messages_;
   const std::string name = field_text(topic, 120);
+  // Refused before it is parsed: a robot (or anyone with the broker's password) sending
+  // megabytes must not cost the message thread the time to read them.
+  if (payload.size() > options_.max_payload_bytes) {
+    drop(name + ": a payload of " + std::to_string(payload.size()) + " bytes is over the limit of " +
+         std::to_string(options_.max_payload_bytes));
+    return Status::ok();
+  }
   const TopicParts parts = parse_topic(topic);
   switch (parts.kind) {
     case TopicParts::Kind::kFrames:

@@ -8,6 +8,7 @@
 // run_master() connects it to a broker.
 
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -28,9 +29,19 @@
 
 namespace stereomap::fleet {
 
+struct RobotRecord;
+
+/// The largest message payload the master reads (docs/fleet.md, "Malformed messages"): a frame
+/// of map.cd is 100 – 1 200 bytes; the largest frame our pipeline can write at the default cell
+/// size is under 1 MiB (argued there). Bigger payloads are refused unread, as malformed.
+inline constexpr std::size_t kMaxPayloadBytes = std::size_t{1} << 20;
+
 struct FleetMapOptions {
   std::filesystem::path outdir;
   double resolution_mm = 100.0;  ///< the master map's cell; every robot's must be the same
+  /// Payloads longer than this are counted as malformed and dropped before they are parsed;
+  /// bytes, [1, 256 MiB] (MQTT's own limit).
+  std::size_t max_payload_bytes = kMaxPayloadBytes;
   /// Called with each note (a gap, a dropped message, a robot that joined): one line each.
   std::function<void(const std::string&)> on_note;
 };

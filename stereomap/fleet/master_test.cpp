@@ -19,9 +19,10 @@ class FleetMapTest : public io::testing::TempDirTest {
  protected:
   FleetMapTest() : TempDirTest("stereomap_fleet_map_") {}
 
-  FleetMap open() {
+  FleetMap open(std::size_t max_payload_bytes = kMaxPayloadBytes) {
     FleetMapOptions o;
     o.outdir = dir_;
+    o.max_payload_bytes = max_payload_bytes;
     o.on_note = [this](const std::string& s) { notes_.push_back(s); };
     auto m = FleetMap::open(o);
     EXPECT_TRUE(m.has_value()) << m.status().message();
@@ -128,6 +129,49 @@ TEST_F(FleetMapTest, MalformedMessagesAreCountedAndDroppedNotFatal) {
                                        "'stereomap-frame 1' first line) (dropped)";
                          }),
             notes_.end());
+}
+
+TEST_F(FleetMapTest, PayloadsOverTheLimitAreMalformedAndNotedAFewTimes) {
+  FleetMap m = open();
+  // A frame that parses but is over 1 MiB: 80 000 cells of "i 0 1.0000;".
+  FrameMessage big;
+  io::CdObject o;
+  o.distance_mm = 1000;
+  for (int i = 0; i < 80000; ++i) o.cells.push_back({i, 0, 1.0});
+  big.frame.objects.push_back(o);
+  const std::string p = encode_frame(big);
+  ASSERT_GT(p.size(), kMaxPayloadBytes);
+  ASSERT_TRUE(decode_frame(p, "big").has_value());  // refused for its size alone
+  for (int k = 0; k < 25; ++k) send(m, "stereomap/robots/r1/frames", p);
+  send(m, "stereomap/robots/r1/info", std::string(kMaxPayloadBytes + 1, '{'));
+  EXPECT_EQ(m.malformed(), 26);
+  EXPECT_EQ(m.frames(), 0);
+  // The notes stop at 20, the last saying so; each names the topic and the sizes.
+  ASSERT_EQ(notes_.size(), 20u);
+  EXPECT_EQ(notes_[0], "stereomap/robots/r1/frames: a payload of " + std::to_string(p.size()) +
+                           " bytes is over the limit of 1048576 (dropped)");
+  EXPECT_NE(notes_.back().find("further drops are only counted"), std::string::npos);
+  // The robot's next frame of a normal size is taken as frame 0.
+  send(m, "stereomap/robots/r1/frames", payload(0, 0));
+  EXPECT_EQ(m.frames(), 1);
+}
+
+TEST_F(FleetMapTest, APayloadOfExactlyTheLimitIsTaken) {
+  const std::string p0 = payload(0, 3);
+  FleetMap m = open(p0.size());
+  send(m, "stereomap/robots/r1/frames", p0);
+  send(m, "stereomap/robots/r1/frames", payload(1, 4));  // one cell more: over the limit
+  EXPECT_EQ(m.frames(), 1);
+  EXPECT_EQ(m.malformed(), 1);
+}
+
+TEST_F(FleetMapTest, TheLimitIsValidated) {
+  FleetMapOptions o;
+  o.outdir = dir_;
+  o.max_payload_bytes = 0;
+  auto m = FleetMap::open(o);
+  ASSERT_FALSE(m.has_value());
+  EXPECT_EQ(m.status().message(), "max_payload_bytes = 0: must be in [1, 268435456]");
 }
 
 TEST_F(FleetMapTest, FramesBeforeTheInfoArePlacedWhenItComes) {
