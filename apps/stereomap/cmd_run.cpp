@@ -235,19 +235,7 @@ Status run_command(const RunArgs& a) {
     const int max_d = pipe->config().matcher.max_disparity;
     options.on_frame = [live, max_d](const io::StereoFrame& frame,
                                      const pipeline::FrameResult& r, const io::CdFrame& cd) {
-      viewer::LiveFrame lf;
-      lf.robot_x = cd.robot_x;
-      lf.robot_y = cd.robot_y;
-      lf.theta_deg = cd.robot_theta_deg;
-      for (const auto& obj : cd.objects) {
-        viewer::LiveObject object;
-        object.distance_mm = obj.distance_mm;
-        for (const auto& c : obj.cells) {
-          object.cells.push_back({c.x, c.y, static_cast<float>(c.probability)});
-        }
-        lf.objects.push_back(std::move(object));
-      }
-      live->push_frame(lf);
+      live->push_frame(viewer::live_frame_of(cd));
       // Thumbnails a few times a second are all a page needs.
       if (frame.index % 3 == 0) {
         if (auto png = viewer::encode_png_thumbnail(as_view<std::uint8_t>(frame.left), {}); png) {
@@ -304,7 +292,11 @@ Status run_command(const RunArgs& a) {
     static std::unique_ptr<io::FrameSource> kept;
     kept = std::move(input->source);
   }
-  if (live) live->close();
+  if (live) {
+    live->close();
+    // Pages get "run finished" before the server goes (at most a second).
+    live->wait_for_streams(std::chrono::seconds(1));
+  }
   if (server) server->stop();
   if (!summary) return summary.status();
 #if STEREOMAP_HAVE_ROS

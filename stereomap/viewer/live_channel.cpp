@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <thread>
 
 namespace stereomap::viewer {
 namespace {
@@ -45,6 +46,44 @@ void append_event(std::string& out, std::string_view name, std::string_view data
 
 }  // namespace
 
+std::string json_quoted(std::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20) {
+      static constexpr char kHex[] = "0123456789abcdef";
+      out += "\\u00";
+      out += kHex[u >> 4];
+      out += kHex[u & 15];
+    } else {
+      out += c;
+    }
+  }
+  out += '"';
+  return out;
+}
+
+LiveFrame live_frame_of(const io::CdFrame& frame) {
+  LiveFrame lf;
+  lf.robot_x = frame.robot_x;
+  lf.robot_y = frame.robot_y;
+  lf.theta_deg = frame.robot_theta_deg;
+  lf.objects.reserve(frame.objects.size());
+  for (const io::CdObject& o : frame.objects) {
+    LiveObject object;
+    object.distance_mm = o.distance_mm;
+    object.cells.reserve(o.cells.size());
+    for (const io::CdCell& c : o.cells) {
+      object.cells.push_back({c.x, c.y, static_cast<float>(c.probability)});
+    }
+    lf.objects.push_back(std::move(object));
+  }
+  return lf;
+}
+
 Status validate(const LiveChannelOptions& o) {
   if (o.resolution_mm < 1 || o.resolution_mm > 10000) {
     return Status::error("live.resolution_mm = " + std::to_string(o.resolution_mm) +
@@ -70,7 +109,15 @@ std::string format_frame_json(const LiveFrame& frame, std::int64_t& rejected_cel
   for (const auto& object : frame.objects) cell_count += object.cells.size();
   std::string out;
   out.reserve(64 + frame.objects.size() * 32 + cell_count * 20);
-  out += "{\"pose\":[";
+  out += '{';
+  if (!frame.robot_id.empty()) {
+    out += "\"robot\":";
+    out += json_quoted(frame.robot_id);
+    out += ",\"frame\":";
+    append_int(out, frame.robot_frame);
+    out += ',';
+  }
+  out += "\"pose\":[";
   append_int(out, frame.robot_x);
   out += ',';
   append_int(out, frame.robot_y);
@@ -205,6 +252,15 @@ std::unique_ptr<LiveSubscription> LiveChannel::subscribe(std::optional<std::int6
   ++stats_.subscribers;
   const std::int64_t start = first_seq ? std::max<std::int64_t>(*first_seq, 0) : oldest_seq_;
   return std::unique_ptr<LiveSubscription>(new LiveSubscription(shared_from_this(), start));
+}
+
+void LiveChannel::wait_for_streams(std::chrono::milliseconds timeout) const {
+  // A stream ends on its own thread within one wait of its next() (the server's 250 ms poll);
+  // polling here keeps the streams' path free of a second condition.
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (stats().subscribers > 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
 }
 
 LiveSubscription::~LiveSubscription() {

@@ -27,9 +27,11 @@
 #include <condition_variable>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "stereomap/core/status.h"
+#include "stereomap/io/plane_data.h"
 
 namespace stereomap::viewer {
 
@@ -52,7 +54,15 @@ struct LiveFrame {
   int robot_y = 0;    ///< robot's world cell y
   int theta_deg = 0;  ///< heading, whole degrees; normalised to [0, 359]
   std::vector<LiveObject> objects;
+  /// A fleet master's frame (`master --serve`): the robot it came from, and its index in that
+  /// robot's robots/ID/map.cd (0, 1, …), by which a page joins it to the file. Empty for a
+  /// run's own frames, which the channel's sequence numbers join to its map.cd.
+  std::string robot_id;
+  std::int64_t robot_frame = -1;
 };
+
+/// A .cd frame as the channel takes it (cells, poses and ranges as in the file).
+LiveFrame live_frame_of(const io::CdFrame& frame);
 
 /// The camera's field of view, drawn by the page as a wedge at the current pose.
 struct CameraFov {
@@ -105,6 +115,9 @@ class LiveChannel : public std::enable_shared_from_this<LiveChannel> {
   /// Ends the run: streams send what is left, then an `end` event, and finish. Further pushes
   /// are ignored (and return -1).
   void close();
+  /// After close(): waits until every open stream has finished, at most `timeout`. Call it
+  /// before stopping the server, whose stop() would otherwise cut a stream's last events.
+  void wait_for_streams(std::chrono::milliseconds timeout) const;
 
   /// The latest images (empty pointer when none was set yet).
   [[nodiscard]] std::shared_ptr<const std::string> left_image_png() const;
@@ -179,9 +192,13 @@ class LiveSubscription {
 };
 
 /// Formats one frame as the JSON of a `frame` event (`{"pose":[x,y,theta],"objects":[{"d":mm,
-/// "cells":[x,y,p,…]},…]}`; the sequence number travels in the event's `id:`); exposed for tests.
+/// "cells":[x,y,p,…]},…]}`, with `"robot":"ID","frame":N,` first for a master's frame; the
+/// sequence number travels in the event's `id:`); exposed for tests.
 /// Cells with a non-finite probability are left out and counted in `rejected_cells`;
 /// probabilities are clamped to [0, 1] and written with 4 decimals as in `.cd`.
 std::string format_frame_json(const LiveFrame& frame, std::int64_t& rejected_cells);
+
+/// `text` as a JSON string, quotes included (", \ and control characters escaped).
+std::string json_quoted(std::string_view text);
 
 }  // namespace stereomap::viewer

@@ -74,6 +74,22 @@ TEST(FormatFrameJson, WritesPoseObjectsAndCellsLikeTheCdFile) {
   EXPECT_EQ(rejected, 0);
 }
 
+TEST(FormatFrameJson, AMastersFrameNamesItsRobotAndItsIndexInTheRobotsMapCd) {
+  io::CdFrame cd;
+  cd.robot_x = 4;
+  cd.robot_y = -1;
+  cd.robot_theta_deg = 180;
+  cd.objects.push_back({1, 1500, {{7, 8, 0.5}, {7, 9, 1.0}}});
+  LiveFrame f = live_frame_of(cd);
+  f.robot_id = "a\"b";  // escaped, whatever the master let through
+  f.robot_frame = 17;
+  std::int64_t rejected = 0;
+  EXPECT_EQ(format_frame_json(f, rejected),
+            "{\"robot\":\"a\\\"b\",\"frame\":17,\"pose\":[4,-1,180],\"objects\":[{\"d\":1500,"
+            "\"cells\":[7,8,0.5000,7,9,1.0000]}]}");
+  EXPECT_EQ(json_quoted(std::string("x\\\n\x01", 4)), "\"x\\\\\\u000a\\u0001\"");
+}
+
 TEST(FormatFrameJson, LeavesOutNonFiniteProbabilitiesAndCountsThem) {
   LiveFrame f;
   f.theta_deg = 725;
@@ -209,6 +225,34 @@ TEST(LiveChannel, FovIsSentInHelloAndWhenItChanges) {
   ASSERT_EQ(events.size(), 1u);
   EXPECT_EQ(events[0].event, "fov");
   EXPECT_EQ(events[0].data, "{\"mount_yaw_deg\":0.0000,\"hfov_deg\":45.0000,\"range_mm\":2000.0000}");
+}
+
+// The regression behind it: `run --serve` and `master --serve` stopped the server right after
+// close(), and a page could miss the `end` event.
+TEST(LiveChannel, WaitForStreamsReturnsWhenTheLastStreamEndedOrAtTheTimeout) {
+  auto ch = make_channel();
+  auto sub = ch->subscribe(std::nullopt);
+  ch->push_frame(frame_with_cell(0));
+  ch->close();
+  std::thread page([&] {
+    std::this_thread::sleep_for(milliseconds(100));
+    std::string text;
+    while (sub->next(milliseconds(10), text) != LiveSubscription::Next::kFinished) {}
+    sub.reset();  // the server drops a finished stream
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  ch->wait_for_streams(milliseconds(5000));
+  const auto waited = std::chrono::steady_clock::now() - t0;
+  page.join();
+  EXPECT_EQ(ch->stats().subscribers, 0);
+  EXPECT_GE(waited, milliseconds(100));
+  EXPECT_LT(waited, milliseconds(4000));
+  // A stream that never ends: the wait gives up at its timeout.
+  auto stuck = ch->subscribe(std::nullopt);
+  const auto t1 = std::chrono::steady_clock::now();
+  ch->wait_for_streams(milliseconds(200));
+  EXPECT_GE(std::chrono::steady_clock::now() - t1, milliseconds(200));
+  EXPECT_EQ(ch->stats().subscribers, 1);
 }
 
 TEST(LiveChannel, CloseSendsWhatIsLeftThenEnd) {

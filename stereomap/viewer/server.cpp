@@ -200,25 +200,6 @@ std::optional<std::int64_t> parse_seq(const std::string& text) {
   return value;
 }
 
-std::string json_escape(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (u < 0x20) {
-      static constexpr char kHex[] = "0123456789abcdef";
-      out += "\\u00";
-      out += kHex[u >> 4];
-      out += kHex[u & 15];
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
 // Serves a regular file by streaming it: map.cd of a long run can be tens of MB, and during a
 // live run it grows, so the length is the one seen when the request came in.
 void serve_file(const std::filesystem::path& path, httplib::Response& res) {
@@ -274,7 +255,8 @@ Status validate(const ServerOptions& o) {
 }
 
 Expected<std::unique_ptr<Server>> Server::start(const ServerOptions& options,
-                                                std::shared_ptr<LiveChannel> live) {
+                                                std::shared_ptr<LiveChannel> live,
+                                                std::shared_ptr<const RobotLayers> robots) {
   STEREOMAP_RETURN_IF_ERROR(validate(options));
   std::error_code ec;
   const auto status = std::filesystem::status(options.outdir, ec);
@@ -291,6 +273,7 @@ Expected<std::unique_ptr<Server>> Server::start(const ServerOptions& options,
   server->outdir_ = std::filesystem::canonical(options.outdir, ec);
   if (ec) return Status::error(options.outdir.string() + ": " + ec.message());
   server->live_ = std::move(live);
+  server->robots_ = std::move(robots);
   server->loopback_ = is_loopback_address(options.bind_address);
   server->http_ = std::make_unique<httplib::Server>();
   httplib::Server& http = *server->http_;
@@ -408,8 +391,17 @@ void Server::install_routes() {
     }
     if (raw == "/api/info") {
       const std::string body = std::string("{\"live\":") + (live_ ? "true" : "false") +
-                               ",\"run\":\"" + json_escape(outdir_.filename().string()) + "\"}";
+                               ",\"run\":" + json_quoted(outdir_.filename().string()) +
+                               (robots_ ? ",\"master\":true}" : "}");
       res.set_content(body, "application/json");
+      return;
+    }
+    if (raw == "/api/robots") {
+      if (!robots_) return not_found(res);
+      // The channel's count first: every frame before it was written to its robot's map.cd
+      // before it was pushed, and its robot added to the layers before that.
+      const std::int64_t next_seq = live_ ? live_->stats().frames_pushed : 0;
+      res.set_content(robots_->json(next_seq), "application/json");
       return;
     }
     if (raw.rfind("/live/", 0) == 0) {

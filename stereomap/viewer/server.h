@@ -5,7 +5,9 @@
 // URLs:
 //   /                       the page (index.html); other assets at /<name> (/app.mjs, ...)
 //   /run/<path>             a regular file inside OUTDIR (map.cd, map.pgm, gt/map.yaml, ...)
-//   /api/info               JSON: {"live": bool, "run": "<folder name>"}
+//   /api/info               JSON: {"live": bool, "run": "<folder name>"}, "master": true with
+//                           robot layers
+//   /api/robots             a fleet master's robots (RobotLayers::json; 404 without them)
 //   /live/events            Server-Sent Events from the LiveChannel (404 without one)
 //   /live/left.png          latest left image, /live/disparity.png the disparity thumbnail
 // Anything else, and any path that leaves OUTDIR (`..`, `%2e%2e`, `%2f`, absolute paths,
@@ -20,6 +22,7 @@
 
 #include "stereomap/core/status.h"
 #include "stereomap/viewer/live_channel.h"
+#include "stereomap/viewer/robot_layers.h"
 
 namespace httplib {
 class Server;
@@ -52,9 +55,12 @@ struct ServerOptions {
 class Server {
  public:
   /// Validates the options, checks OUTDIR, binds (the error names the address and port) and
-  /// starts serving. `live` may be null (offline viewing of a finished run).
+  /// starts serving. `live` may be null (offline viewing of a finished run). `robots`: a fleet
+  /// master's folder, whose page shows a layer per robot (`live` then carries every robot's
+  /// frames, each with its robot id).
   static Expected<std::unique_ptr<Server>> start(const ServerOptions& options,
-                                                 std::shared_ptr<LiveChannel> live = nullptr);
+                                                 std::shared_ptr<LiveChannel> live = nullptr,
+                                                 std::shared_ptr<const RobotLayers> robots = nullptr);
   ~Server();
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;
@@ -77,6 +83,7 @@ class Server {
   ServerOptions options_;
   std::filesystem::path outdir_;
   std::shared_ptr<LiveChannel> live_;
+  std::shared_ptr<const RobotLayers> robots_;
   std::unique_ptr<httplib::Server> http_;
   std::thread thread_;
   int port_ = 0;

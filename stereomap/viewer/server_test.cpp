@@ -122,10 +122,11 @@ class ViewerServer : public ::testing::Test {
   static void write(const fs::path& p, const std::string& bytes) {
     std::ofstream(p, std::ios::binary) << bytes;
   }
-  Server& start(std::shared_ptr<LiveChannel> live = nullptr, ServerOptions o = {}) {
+  Server& start(std::shared_ptr<LiveChannel> live = nullptr, ServerOptions o = {},
+                std::shared_ptr<const RobotLayers> robots = nullptr) {
     o.outdir = run_;
     o.port = 0;  // ephemeral: tests run in parallel
-    auto s = Server::start(o, std::move(live));
+    auto s = Server::start(o, std::move(live), std::move(robots));
     EXPECT_TRUE(s) << s.status().message();
     server_ = std::move(*s);
     return *server_;
@@ -223,7 +224,7 @@ TEST_F(ViewerServer, EveryTraversalAttemptIs404) {
 
 TEST_F(ViewerServer, UnknownRoutesAre404AndLiveRoutesNeedAChannel) {
   const int port = start().port();
-  for (const char* target : {"/nothing", "/index.htm", "/api/infox", "/assets/app.mjs",
+  for (const char* target : {"/nothing", "/index.htm", "/api/infox", "/api/robots", "/assets/app.mjs",
                              "/live/events", "/live/left.png", "/live/disparity.png",
                              "/app.mjs/", "/APP.MJS"}) {
     EXPECT_EQ(get(port, target).status, 404) << target;
@@ -396,6 +397,50 @@ TEST_F(ViewerServer, EventStreamDeliversPushedFramesInOrder) {
     ++k;
   }
   EXPECT_EQ(events.back().data, "{\"frames\":50}");
+}
+
+// `master --serve`: the master's folder, its robots with their layers, and every robot's frames
+// in one stream, each naming its robot and its index in robots/ID/map.cd.
+TEST_F(ViewerServer, AMastersPageGetsItsRobotsTheirFilesAndTheirFramesTagged) {
+  fs::create_directories(run_ / "robots" / "a");
+  const std::string cd = "# stereomap-cd 1 resolution_mm=100\n1 2 90 -1 -1\n\n";
+  write(run_ / "robots" / "a" / "map.cd", cd);
+  auto robots = std::make_shared<RobotLayers>(100.0);
+  auto live = LiveChannel::create({}).value();
+  robots->update("b", 0, std::nullopt);  // frames came, its description not yet
+  robots->update("a", 1, Pose2D{-500, 3000, deg_to_rad(180)});
+  LiveFrame f = test_frame(1);
+  f.robot_id = "a";
+  f.robot_frame = 0;
+  live->push_frame(f);
+  const int port = start(live, {}, robots).port();
+  EXPECT_EQ(get(port, "/api/info").body, "{\"live\":true,\"run\":\"run\",\"master\":true}");
+  const Reply list = get(port, "/api/robots");
+  EXPECT_EQ(list.status, 200);
+  EXPECT_EQ(list.header("Content-Type"), "application/json");
+  EXPECT_EQ(list.body,
+            "{\"resolution_mm\":100,\"map_version\":0,\"live_next_seq\":1,\"robots\":["
+            "{\"id\":\"a\",\"cd\":\"robots/a/map.cd\",\"frames\":1,"
+            "\"fleet_pose\":{\"x_mm\":-500,\"y_mm\":3000,\"theta_deg\":180}},"
+            "{\"id\":\"b\",\"cd\":\"robots/b/map.cd\",\"frames\":0,\"fleet_pose\":null}]}");
+  // A checkpoint and b's description: the next answer says so.
+  robots->map_written();
+  robots->update("b", 2, Pose2D{0, 0, 0});
+  EXPECT_NE(get(port, "/api/robots").body.find("\"map_version\":1,"), std::string::npos);
+  EXPECT_NE(get(port, "/api/robots").body.find(
+                "\"frames\":2,\"fleet_pose\":{\"x_mm\":0,\"y_mm\":0,\"theta_deg\":0}}"),
+            std::string::npos);
+  // A robot's layer is its map.cd, served as any file of the folder.
+  const Reply file = get(port, "/run/robots/a/map.cd");
+  EXPECT_EQ(file.status, 200);
+  EXPECT_EQ(file.body, cd);
+  live->close();
+  const auto events = read_stream(port, "/live/events?from=0", {},
+                                  [](const auto& e) { return !e.empty() && e.back().event == "end"; });
+  ASSERT_EQ(count_frames(events), 1);
+  EXPECT_EQ(events[1].id, "0");
+  EXPECT_EQ(events[1].data.rfind("{\"robot\":\"a\",\"frame\":0,\"pose\":[1,0,90],", 0), 0u)
+      << events[1].data;
 }
 
 TEST_F(ViewerServer, EventStreamResumesAfterLastEventId) {
