@@ -162,10 +162,22 @@ endif()
 if(TARGET stereomap_fleet)
   add_executable(fleet_e2e_test fleet/fleet_e2e_test.cpp)
   target_link_libraries(fleet_e2e_test PRIVATE stereomap::io PkgConfig::libmosquitto
-    nlohmann_json::nlohmann_json GTest::gtest_main stereomap_flags)
+    nlohmann_json::nlohmann_json httplib::httplib GTest::gtest_main stereomap_flags)
   target_compile_definitions(fleet_e2e_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>"
     STEREOMAP_MOSQUITTO="/usr/sbin/mosquitto")
   add_dependencies(fleet_e2e_test stereomap)
   # Label `fleet_e2e` too: the sanitizer run in CI leaves these out (scripts/test.sh).
   gtest_discover_tests(fleet_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli;fleet_e2e")
+
+  # The fleet's options name their values as the other commands' do (FILE, DIR, URL, …):
+  # CLI11 says TEXT for a string option without a type name.
+  add_test(NAME cli.help_master_names_its_values COMMAND stereomap help master)
+  set_tests_properties(cli.help_master_names_its_values PROPERTIES LABELS cli FAIL_REGULAR_EXPRESSION "TEXT"
+    PASS_REGULAR_EXPRESSION "--broker URL.*-o,--output DIR.*--client-id ID.*--serve.*--bind ADDRESS.*--user NAME.*--password-file FILE.*--cafile FILE")
+  add_test(NAME cli.help_fleet_sim_names_its_values COMMAND stereomap help fleet-sim)
+  set_tests_properties(cli.help_fleet_sim_names_its_values PROPERTIES LABELS cli FAIL_REGULAR_EXPRESSION "TEXT"
+    PASS_REGULAR_EXPRESSION "run PATH.*--broker URL.*--id-prefix PREFIX.*--user NAME")
+  add_test(NAME cli.help_run_names_its_values COMMAND stereomap help run)
+  set_tests_properties(cli.help_run_names_its_values PROPERTIES LABELS cli FAIL_REGULAR_EXPRESSION "TEXT"
+    PASS_REGULAR_EXPRESSION "--publish URL.*--robot-id ID.*--fleet-pose X_MM,Y_MM,THETA_DEG.*--user NAME.*--password-file FILE.*--cafile FILE")
 endif()

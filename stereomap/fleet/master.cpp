@@ -175,6 +175,9 @@ Status FleetMap::recover() {
     r.next_seq = r.frames + r.missing;
     frames_ += r.frames;
   }
+  if (options_.on_robot) {
+    for (const auto& [id, r] : robots_) options_.on_robot(id, r, nullptr);
+  }
   if (!robots_.empty()) {
     note("read back " + std::to_string(robots_.size()) + " robots, " + std::to_string(frames_) +
          " frames from " + options_.outdir.string());
@@ -274,6 +277,7 @@ Status FleetMap::on_frame(const std::string& id, const std::string& topic,
   ++rec.frames;
   ++frames_;
   place(rec, m->frame);
+  if (options_.on_robot) options_.on_robot(id, rec, &m->frame);
   return Status::ok();
 }
 
@@ -314,6 +318,7 @@ Status FleetMap::on_info(const std::string& id, const std::string& topic,
   waiting.swap(r.unplaced);
   for (const io::CdFrame& f : waiting) place(r, f);
   dirty_ = true;
+  if (options_.on_robot) options_.on_robot(id, r, nullptr);
   return Status::ok();
 }
 
@@ -509,8 +514,11 @@ Status run_master(const MasterOptions& options, const std::atomic<bool>& stop) {
     }
     if (!writing.valid() && map->dirty() &&
         Clock::now() - last_checkpoint >= std::chrono::milliseconds(options.checkpoint_ms)) {
-      writing = std::async(std::launch::async,
-                           [c = map->snapshot()] { return write_checkpoint(c); });
+      writing = std::async(std::launch::async, [c = map->snapshot(), &options] {
+        Status st = write_checkpoint(c);
+        if (st && options.on_checkpoint) options.on_checkpoint();
+        return st;
+      });
       last_checkpoint = Clock::now();
     }
   }
@@ -523,7 +531,9 @@ Status run_master(const MasterOptions& options, const std::atomic<bool>& stop) {
     (void)map->close();
     return ctx.failure;
   }
-  return map->close();
+  Status closed = map->close();
+  if (closed && options.on_checkpoint) options.on_checkpoint();
+  return closed;
 }
 
 }  // namespace stereomap::fleet

@@ -44,6 +44,12 @@ struct FleetMapOptions {
   std::size_t max_payload_bytes = kMaxPayloadBytes;
   /// Called with each note (a gap, a dropped message, a robot that joined): one line each.
   std::function<void(const std::string&)> on_note;
+  /// Called on the message thread when a robot's record changed (`master --serve` follows the
+  /// robots with it): after a frame was appended to robots/ID/map.cd and flushed (`frame` is
+  /// that frame, `record.frames - 1` its index there), when its first description came, and
+  /// once for each robot read back by open() (`frame` null in both). Must not call the FleetMap.
+  std::function<void(const std::string& id, const RobotRecord& record,
+                     const io::CdFrame* frame)> on_robot;
 };
 
 /// What a checkpoint writes, copied out of a FleetMap so that another thread can write it
@@ -130,6 +136,9 @@ struct MasterOptions {
   ClientOptions client;          ///< client_id defaults to `stereomap-master`; session persistent
   FleetMapOptions map;
   int checkpoint_ms = 2000;      ///< maps rewritten at most this often while frames come
+  /// Called after each checkpoint's files were written (on the checkpoint's thread), and after
+  /// the last one.
+  std::function<void()> on_checkpoint;
 };
 
 /// Connects to the broker with a persistent session, subscribes to every robot's topics and

@@ -18,7 +18,8 @@ set(browser_env
   STEREOMAP_BIN=$<TARGET_FILE:stereomap>
   STEREOMAP_LIVE_PRODUCER=$<TARGET_FILE:viewer_live_producer>
   STEREOMAP_ARTIFACTS=${browser_artifacts}
-  STEREOMAP_CHROMIUM=/usr/bin/chromium)
+  STEREOMAP_CHROMIUM=/usr/bin/chromium
+  STEREOMAP_MOSQUITTO=/usr/sbin/mosquitto)
 
 # The page's modules on their own (no browser): .cd parsing, map files, view geometry.
 add_test(NAME viewer_js_unit
@@ -26,7 +27,12 @@ add_test(NAME viewer_js_unit
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(viewer_js_unit PROPERTIES LABELS "js" TIMEOUT 120)
 
-foreach(name viewer live live_run large)
+set(browser_tests viewer live live_run large)
+# `master --serve` with a broker of its own and fleet-sim: where the fleet is built.
+if(TARGET stereomap_fleet)
+  list(APPEND browser_tests master)
+endif()
+foreach(name ${browser_tests})
   add_test(NAME viewer_browser_${name}
     COMMAND ${STEREOMAP_NODE} --test --test-concurrency=1 ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

@@ -4,6 +4,7 @@
 
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
+import net from 'node:net';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -15,6 +16,7 @@ export const STEREOMAP_BIN = process.env.STEREOMAP_BIN || path.join(BUILD, 'bin/
 export const LIVE_PRODUCER = process.env.STEREOMAP_LIVE_PRODUCER || path.join(BUILD, 'bin/viewer_live_producer');
 export const ARTIFACTS = process.env.STEREOMAP_ARTIFACTS || path.join(BUILD, 'browser-artifacts');
 export const CHROMIUM = process.env.STEREOMAP_CHROMIUM || '/usr/bin/chromium';
+export const MOSQUITTO = process.env.STEREOMAP_MOSQUITTO || '/usr/sbin/mosquitto';
 
 export const CD_HEADER =
   '# stereomap-cd 1 resolution_mm=100 units: robot x y in cells, theta in whole degrees 0-359, distance in mm\n';
@@ -177,4 +179,51 @@ export async function canvasSize(page, canvasId) {
     const r = document.getElementById(id).getBoundingClientRect();
     return { width: r.width, height: r.height, left: r.left, top: r.top };
   }, canvasId);
+}
+
+// A free TCP port on the loopback (the kernel's choice, released at once).
+export function freePort() {
+  return new Promise((resolve, reject) => {
+    const server = net.createServer();
+    server.on('error', reject);
+    server.listen(0, '127.0.0.1', () => {
+      const { port } = server.address();
+      server.close(() => resolve(port));
+    });
+  });
+}
+
+// A Mosquitto broker of the test's own, configured as tests/fleet/fleet_e2e_test.cpp's Broker
+// does: loopback, a free port, persistence in its folder, `user root` when run as root.
+export async function startBroker(dir) {
+  fs.mkdirSync(dir, { recursive: true });
+  const port = await freePort();
+  const conf = path.join(dir, 'mosquitto.conf');
+  fs.writeFileSync(conf, [
+    `listener ${port} 127.0.0.1`,
+    'allow_anonymous true',
+    'persistence true',
+    `persistence_location ${dir}/`,
+    `log_dest file ${path.join(dir, 'mosquitto.log')}`,
+    'max_queued_messages 100000',
+    'set_tcp_nodelay true',
+    ...(process.getuid && process.getuid() === 0 ? ['user root'] : []),
+    '',
+  ].join('\n'));
+  const child = spawn(MOSQUITTO, ['-c', conf], { stdio: 'ignore' });
+  const exited = new Promise((res) => child.on('exit', (code, signal) => res({ code, signal })));
+  const deadline = Date.now() + 10000;
+  for (;;) {
+    const open = await new Promise((res) => {
+      const s = net.connect(port, '127.0.0.1', () => { s.destroy(); res(true); });
+      s.on('error', () => res(false));
+    });
+    if (open) break;
+    if (Date.now() > deadline) {
+      child.kill('SIGKILL');
+      throw new Error(`mosquitto did not listen on ${port}`);
+    }
+    await new Promise((res) => setTimeout(res, 50));
+  }
+  return { url: `mqtt://127.0.0.1:${port}`, port, process: child, exited };
 }

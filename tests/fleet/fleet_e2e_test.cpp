@@ -2,7 +2,8 @@
 // test starts on a free loopback port with its own configuration, and `stereomap master`.
 // Every robot's robots/ID/map.cd must be byte-equal to the robot's own map.cd, the master map
 // must hold what `merge` makes of the same runs, and that must survive a master killed with
-// SIGKILL, a broker restarted mid-run, and a robot writing under another robot's id.
+// SIGKILL, a broker restarted mid-run, and a robot writing under another robot's id. With
+// --serve, the master's viewer must list the robots and stream each one's frames as written.
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -25,11 +26,13 @@
 #include <thread>
 #include <vector>
 
+#include <httplib.h>
 #include <nlohmann/json.hpp>
 
 #include "stereomap/core/files.h"
 #include "stereomap/io/plane_data.h"
 #include "stereomap/io/ros_map.h"
+#include "stereomap/viewer/sse_test_util.h"
 
 namespace stereomap {
 namespace {
@@ -455,6 +458,122 @@ TEST_F(FleetE2E, OverTlsWithTheBrokersCa) {
   expect_same_cd("a");
   EXPECT_EQ(json_file(dir_ / "plain" / "summary.json")["publish"]["acknowledged"], 0);
   EXPECT_FALSE(fs::exists(dir_ / "master" / "robots" / "plain"));
+  broker.stop();
+}
+
+// `master --serve`: what the viewer's page reads. /api/robots lists each robot with its layer
+// (robots/ID/map.cd and its fleet pose), the event stream carries every frame as written, tagged
+// with its robot and its index in that robot's map.cd, and SIGTERM ends the stream and the server
+// after everything was written.
+TEST_F(FleetE2E, MasterServeListsTheRobotsAndStreamsTheirFramesAsWritten) {
+  Broker broker(dir_ / "broker", "allow_anonymous true\n");
+  broker.start();
+  const int http_port = free_port();
+  Child m = master(broker, {"--serve", "--port", std::to_string(http_port)});
+  ASSERT_TRUE(subscribed()) << log("master");
+  ASSERT_TRUE(wait_until([&] { return port_open(http_port); }, 10)) << log("master");
+  EXPECT_NE(log("master").find("live map at http://127.0.0.1:" + std::to_string(http_port) + "/"),
+            std::string::npos) << log("master");
+  httplib::Client http("127.0.0.1", http_port);
+  http.set_read_timeout(10, 0);
+  auto info = http.Get("/api/info");
+  ASSERT_TRUE(info);
+  EXPECT_EQ(info->body, "{\"live\":true,\"run\":\"master\",\"master\":true}");
+
+  // A page's stream, open while the robots map.
+  std::vector<viewer::SseEvent> events;
+  std::thread page([&] {
+    httplib::Client c("127.0.0.1", http_port);
+    c.set_read_timeout(60, 0);
+    std::string text;
+    c.Get("/live/events?from=0", [&](const char* data, std::size_t n) {
+      text.append(data, n);
+      events = viewer::parse_sse(text);
+      return events.empty() || events.back().event != "end";
+    });
+  });
+  // An assertion below that returns early must not leave the thread running: the master goes
+  // first (its stream then ends), then the thread is joined.
+  struct JoinPage {
+    std::thread& page;
+    Child& master;
+    ~JoinPage() {
+      if (!page.joinable()) return;
+      master.stop(SIGKILL);
+      page.join();
+    }
+  } join_page{page, m};
+  Child a = robot(broker, "a", "data_a", {"--realtime"});
+  Child c = robot(broker, "c", "data_a", {"--realtime", "--fleet-pose", "3000,-2000,90"});
+  // While they map, the list grows: a robot appears once its first frame is written.
+  ASSERT_TRUE(wait_until([&] {
+    auto r = http.Get("/api/robots");
+    if (!r || r->status != 200) return false;
+    const auto j = nlohmann::json::parse(r->body, nullptr, false);
+    return j.is_object() && j["robots"].size() == 2 && j["robots"][0]["frames"].get<long>() > 0 &&
+           j["robots"][0]["frames"].get<long>() < 30;
+  }, 20)) << "no robot listed while it mapped: " << log("master");
+  EXPECT_EQ(a.wait(), 0) << log("a");
+  EXPECT_EQ(c.wait(), 0) << log("c");
+  ASSERT_TRUE(wait_until([&] { return master_has("a", 30) && master_has("c", 30); })) << log("master");
+  ASSERT_TRUE(wait_until([&] {
+    auto r = http.Get("/api/robots");
+    return r && nlohmann::json::parse(r->body)["map_version"].get<long>() > 0;
+  }, 10));
+  auto list = http.Get("/api/robots");
+  ASSERT_TRUE(list);
+  EXPECT_EQ(list->get_header_value("Content-Type"), "application/json");
+  const auto robots = nlohmann::json::parse(list->body);
+  EXPECT_EQ(robots["resolution_mm"], 100);
+  EXPECT_EQ(robots["live_next_seq"], 60);
+  ASSERT_EQ(robots["robots"].size(), 2u) << robots;
+  EXPECT_EQ(robots["robots"][0], nlohmann::json::parse(
+      R"({"id":"a","cd":"robots/a/map.cd","frames":30,"fleet_pose":{"x_mm":0,"y_mm":0,"theta_deg":0}})"));
+  EXPECT_EQ(robots["robots"][1], nlohmann::json::parse(
+      R"({"id":"c","cd":"robots/c/map.cd","frames":30,"fleet_pose":{"x_mm":3000,"y_mm":-2000,"theta_deg":90}})"));
+  // Each layer's file and the master map are the folder's files, and nothing outside it.
+  auto cd = http.Get("/run/robots/c/map.cd");
+  ASSERT_TRUE(cd);
+  EXPECT_EQ(cd->body, text_of(dir_ / "master" / "robots" / "c" / "map.cd"));
+  for (const char* file : {"/run/map.yaml", "/run/map.pgm", "/run/map.png", "/run/master.json"}) {
+    auto r = http.Get(file);
+    ASSERT_TRUE(r) << file;
+    EXPECT_EQ(r->status, 200) << file;
+  }
+  auto out = http.Get("/run/..%2fmaster.log");
+  ASSERT_TRUE(out);
+  EXPECT_EQ(out->status, 404);
+
+  EXPECT_EQ(m.stop(SIGTERM), 0) << log("master");
+  page.join();  // the stream ended: the server closed it
+  EXPECT_FALSE(port_open(http_port)) << "the server outlived the master";
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.front().event, "hello");
+  EXPECT_EQ(events.back().event, "end");
+  EXPECT_EQ(events.back().data, "{\"frames\":60}");
+  // Every frame once, in each robot's order, as its robots/ID/map.cd holds it.
+  for (const char* id : {"a", "c"}) {
+    auto file = io::read_plane_data(dir_ / "master" / "robots" / id / "map.cd");
+    ASSERT_TRUE(file.has_value()) << file.status().message();
+    long next = 0;
+    for (const viewer::SseEvent& e : events) {
+      if (e.event != "frame") continue;
+      const auto f = nlohmann::json::parse(e.data);
+      if (f["robot"] != id) continue;
+      ASSERT_EQ(f["frame"], next) << id;
+      const io::CdFrame& want = file->frames.at(static_cast<std::size_t>(next));
+      EXPECT_EQ(f["pose"], nlohmann::json::array({want.robot_x, want.robot_y, want.robot_theta_deg}));
+      ASSERT_EQ(f["objects"].size(), want.objects.size()) << id << " frame " << next;
+      for (std::size_t k = 0; k < want.objects.size(); ++k) {
+        EXPECT_EQ(f["objects"][k]["d"], want.objects[k].distance_mm);
+        EXPECT_EQ(f["objects"][k]["cells"].size(), 3 * want.objects[k].cells.size());
+      }
+      ++next;
+    }
+    EXPECT_EQ(next, 30) << id;
+  }
+  expect_same_cd("a");
+  expect_same_cd("c");
   broker.stop();
 }
 

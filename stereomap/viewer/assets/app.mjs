@@ -1,6 +1,7 @@
 // The map viewer page: loads a run folder served by `stereomap view` (or `run --serve`) and draws
 // it in the style of the thesis's figures 4.1 and 4.2: grid lines every metre, axes in hundreds
-// of mm, robot path in blue, detected cells in black, optional layers under them.
+// of mm, robot path in blue, detected cells in black, optional layers under them. Served by
+// `master --serve`, it shows the master map and a layer per robot instead (see "Fleet master").
 
 import { FrameStore } from './cd.mjs';
 import { parseMapYaml, parsePgm, PlacedMap } from './rosmap.mjs';
@@ -36,14 +37,16 @@ const state = {
   userMoved: false,   // the user zoomed or panned: no more automatic fitting
   playing: false,
   renderQueued: false,
-  detectionCanvas: null,
-  detectionVersion: -1,
+  main: null,         // the run's own layer: {store, raster, pose: null, colour: null, canvas, version}
+  robots: new Map(),  // a fleet master's robots: id -> layer (see robotLayer)
+  mapVersion: -1,     // the master map's version last loaded (RobotLayers::json)
   loading: null,      // progress of map.cd
   live: null,
   cdMissing: false,
   loadGeneration: 0,
 };
 state.raster = new DetectionRaster(state.store);
+state.main = { store: state.store, raster: state.raster, pose: null, colour: null, canvas: null, version: -1 };
 
 const readyHandlers = {};
 const ready = new Promise((resolve) => {
@@ -173,58 +176,70 @@ export function fovFromSettings(settings) {
   return { mount_yaw_deg: yaw, hfov_deg: hfov, range_mm: range > 0 ? range : null };
 }
 
-// Streams map.cd through the Worker; resolves when the file is read (or missing).
-function loadCd() {
-  const generation = ++state.loadGeneration;
-  state.store.clear();
-  state.raster.reset();
-  state.frame = -1;
-  state.follow = true;
-  state.cdMissing = false;
-  const started = performance.now();
-  state.loadStartedAt = started;
+// Streams a .cd file through the Worker into `store`; resolves with the Worker's last message
+// ({type: 'done' | 'missing' | 'error', …}, or {type: 'stale'} once `stale()` says a newer load
+// began). `onBatch(message)` follows each batch.
+function readCd(url, name, store, stale, onBatch) {
   return new Promise((resolve) => {
     const worker = new Worker('/cd_worker.mjs', { type: 'module' });
-    state.loading = { bytes: 0, total: 0 };
-    showProgress();
+    let first = true;
     worker.onmessage = (e) => {
-      if (generation !== state.loadGeneration) {
+      if (stale()) {
         worker.terminate();
-        resolve();
+        resolve({ type: 'stale' });
         return;
       }
       const m = e.data;
       if (m.resolutionMm) state.resolutionMm = m.resolutionMm;
       if (m.type === 'batch') {
-        if (!state.loading.total && m.total) state.store.reserveForBytes(m.total);
-        state.store.appendBatch(m.batch);
-        state.loading = { bytes: m.bytes, total: m.total };
-        framesChanged();
-        showProgress();
+        if (first && m.total) store.reserveForBytes(m.total);
+        first = false;
+        store.appendBatch(m.batch);
+        onBatch(m);
         return;
       }
       worker.terminate();
-      state.loading = null;
-      showProgress();
-      if (m.type === 'missing') {
-        state.cdMissing = true;
-      } else if (m.type === 'error') {
-        message(m.message, 'error');
-      } else if (m.type === 'done' && m.truncated) {
-        message(m.message, 'warning');
-      }
-      state.lastLoadMs = performance.now() - started;
-      framesChanged();
-      resolve();
+      resolve(m);
     };
     worker.onerror = (e) => {
-      message(`map.cd: ${e.message || 'the reader failed'}`, 'error');
-      state.loading = null;
-      showProgress();
-      resolve();
+      worker.terminate();
+      resolve({ type: 'error', message: `${name}: ${e.message || 'the reader failed'}` });
     };
-    worker.postMessage({ url: '/run/map.cd' });
+    worker.postMessage({ url, name });
   });
+}
+
+// Streams map.cd through the Worker; resolves when the file is read (or missing).
+async function loadCd() {
+  const generation = ++state.loadGeneration;
+  state.store.clear();
+  state.raster.reset();
+  state.main.version = -1;  // the raster's versions start again
+  state.frame = -1;
+  state.follow = true;
+  state.cdMissing = false;
+  const started = performance.now();
+  state.loadStartedAt = started;
+  state.loading = { bytes: 0, total: 0 };
+  showProgress();
+  const end = await readCd('/run/map.cd', 'map.cd', state.store,
+    () => generation !== state.loadGeneration, (m) => {
+      state.loading = { bytes: m.bytes, total: m.total };
+      framesChanged();
+      showProgress();
+    });
+  if (end.type === 'stale') return;
+  state.loading = null;
+  showProgress();
+  if (end.type === 'missing') {
+    state.cdMissing = true;
+  } else if (end.type === 'error') {
+    message(end.message, 'error');
+  } else if (end.type === 'done' && end.truncated) {
+    message(end.message, 'warning');
+  }
+  state.lastLoadMs = performance.now() - started;
+  framesChanged();
 }
 
 function showProgress() {
@@ -337,6 +352,216 @@ function setStatus(kind, text) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Fleet master (`stereomap master --serve`): the master map (map.yaml, in the overlay's place)
+// and a layer per robot, its frames from robots/ID/map.cd and then the live channel, placed in
+// the fleet frame by its fleet pose. /api/robots lists the robots, with the channel's next
+// sequence number at that moment: every frame before it is in its robot's map.cd.
+
+const ROBOT_COLOURS = ['#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#17becf', '#8c564b', '#e377c2', '#bcbd22'];
+// How often the page asks for the list again (robots' fleet poses, a new master map).
+const FLEET_POLL_MS = 2000;
+
+// A robot's colour from its id, so that it keeps it across reloads and as robots join.
+export function robotColour(id) {
+  let h = 0;
+  for (const ch of id) h = (h * 31 + ch.codePointAt(0)) >>> 0;
+  return ROBOT_COLOURS[h % ROBOT_COLOURS.length];
+}
+
+// The robot's layer, made with its row in the layer list the first time it is named.
+function robotLayer(id) {
+  let layer = state.robots.get(id);
+  if (layer) return layer;
+  const store = new FrameStore();
+  layer = { id, store, raster: new DetectionRaster(store), pose: null, colour: robotColour(id),
+    canvas: null, version: -1 };
+  const row = document.createElement('label');
+  row.id = `row-robot-${id}`;
+  row.dataset.robot = id;
+  layer.checkbox = document.createElement('input');
+  layer.checkbox.type = 'checkbox';
+  layer.checkbox.id = `layer-robot-${id}`;
+  layer.checkbox.checked = true;
+  layer.checkbox.addEventListener('change', requestRender);
+  const swatch = document.createElement('span');
+  swatch.className = 'swatch';
+  swatch.style.background = layer.colour;
+  layer.count = document.createElement('span');
+  layer.count.className = 'note';
+  row.append(layer.checkbox, swatch, `robot ${id} `, layer.count);
+  const rows = $('robot-rows');
+  rows.insertBefore(row, [...rows.children].find((r) => r.dataset.robot > id) || null);
+  rows.hidden = false;
+  state.robots.set(id, layer);
+  return layer;
+}
+
+function robotsChanged() {
+  for (const r of state.robots.values()) {
+    r.count.textContent = `${r.store.frameCount} frames${r.pose ? '' : ' (no fleet pose yet)'}`;
+  }
+  if (!state.fitted && contentBounds()) fitView();
+  updateLayerRows();
+  updateFrameLabel();
+  requestRender();
+}
+
+// /api/robots: makes a layer for each robot listed and takes their fleet poses.
+async function fetchRobots() {
+  const list = await fetchOk('/api/robots', 'json');
+  if (!list) return null;
+  state.resolutionMm = list.resolution_mm || state.resolutionMm;
+  for (const r of list.robots) {
+    const layer = robotLayer(r.id);
+    if (r.fleet_pose) layer.pose = r.fleet_pose;
+  }
+  return list;
+}
+
+// The list, then every robot's map.cd (four at a time); resolves with the sequence number the
+// live stream must start from, or null without a list.
+async function loadFleet() {
+  const generation = ++state.loadGeneration;
+  let list = null;
+  try {
+    list = await fetchRobots();
+  } catch (e) {
+    message(`/api/robots: ${e.message}`, 'error');
+  }
+  if (!list) return null;
+  if (state.mapVersion < 0) state.mapVersion = list.map_version;
+  const queue = [...list.robots];
+  const loadOne = async () => {
+    for (let r = queue.shift(); r; r = queue.shift()) {
+      const layer = robotLayer(r.id);
+      layer.store.clear();
+      layer.raster.reset();
+      layer.version = -1;  // the raster's versions start again
+      const end = await readCd(`/run/${r.cd}`, r.cd, layer.store,
+        () => generation !== state.loadGeneration, () => robotsChanged());
+      // A truncated end is the frame the master is writing: the stream sends it again.
+      if (end.type === 'error') message(end.message, 'error');
+    }
+  };
+  await Promise.all([0, 1, 2, 3].map(loadOne));
+  robotsChanged();
+  return generation === state.loadGeneration ? list.live_next_seq : null;
+}
+
+function startFleetLive(fromSeq) {
+  if (!state.live) {
+    state.live = new LiveClient({
+      onHello: (hello) => {
+        state.resolutionMm = hello.resolution_mm || state.resolutionMm;
+      },
+      onFrames: (batch, robot) => {
+        if (resyncing) return;
+        const layer = robotLayer(robot);
+        // A robot's frames join its map.cd by their index there; a gap (or a new robot not
+        // starting at frame 0) means frames were missed: start over.
+        const joins = layer.store.frameCount > 0 || batch.recFrame[0] === 0;
+        if (!joins || !layer.store.appendBatch(batch)) {
+          fleetResync();
+          return;
+        }
+        if (!layer.pose) pollFleet();
+        robotsChanged();
+      },
+      onImages: () => {},
+      onFov: () => {},
+      onResync: () => fleetResync(),
+      onEnd: (end) => {
+        state.fleetEnded = true;
+        setStatus('finished', `master stopped: ${end.frames} frames`);
+      },
+      onState: (text) => setStatus(text),
+    });
+  }
+  state.live.start(fromSeq);
+}
+
+async function fleetResync() {
+  if (resyncing) return;
+  resyncing = true;
+  state.live.stop();
+  const next = await loadFleet();
+  resyncing = false;
+  if (next !== null) startFleetLive(next);
+}
+
+// New fleet poses and robots from the list; the master map again when it was rewritten.
+let polling = false;
+async function pollFleet() {
+  if (polling || resyncing || state.fleetEnded) return;
+  polling = true;
+  try {
+    const list = await fetchRobots();
+    if (list && list.map_version !== state.mapVersion) {
+      state.mapVersion = list.map_version;
+      await Promise.all([loadLayers(), loadMasterSummary()]);
+    }
+  } catch (e) {
+    // The master may be stopping; the next poll or the stream's state says more.
+  }
+  polling = false;
+  robotsChanged();
+}
+
+async function loadMasterSummary() {
+  let stats = null;
+  try {
+    stats = await fetchOk('/run/master.json', 'json');
+  } catch (e) {
+    message(`master.json: ${e.message}`, 'error');
+  }
+  const box = $('summary');
+  if (!stats) {
+    box.className = 'note';
+    box.textContent = 'No master.json yet (the master writes it at its first checkpoint).';
+    return;
+  }
+  box.className = '';
+  box.textContent = '';
+  const table = document.createElement('table');
+  const latency = stats.latency_ms || {};
+  for (const [name, value, unit] of [
+    ['robots', Object.keys(stats.robots || {}).length, ''],
+    ['frames', stats.frames, ''],
+    ['missing', stats.missing, 'frames'],
+    ['duplicates', stats.duplicates, 'dropped'],
+    ['malformed', stats.malformed, 'messages'],
+    ['latency p50', latency.p50, 'ms'],
+    ['latency p99', latency.p99, 'ms'],
+  ]) {
+    if (typeof value !== 'number') continue;
+    const tr = table.insertRow();
+    tr.insertCell().textContent = name;
+    const td = tr.insertCell();
+    td.className = 'num';
+    td.textContent = formatNumber(value);
+    tr.insertCell().textContent = unit;
+  }
+  box.appendChild(table);
+}
+
+async function mainMaster() {
+  $('label-overlay').textContent = 'master map (map.pgm)';
+  $('layer-overlay').checked = true;
+  $('summary-title').textContent = 'Master';
+  const next = await loadFleet();
+  await Promise.all([loadLayers(), loadMasterSummary()]);
+  updateLayerRows();
+  robotsChanged();
+  if (!state.userMoved) fitView();
+  if (state.info.live && next !== null) {
+    setStatus('connecting');
+    startFleetLive(next);
+    setInterval(pollFleet, FLEET_POLL_MS);
+  }
+  render();
+}
+
+// ---------------------------------------------------------------------------------------------
 // Frames, slider, play
 
 function framesChanged() {
@@ -365,6 +590,12 @@ function setFrame(frame) {
 function updateFrameLabel() {
   const n = state.store.frameCount;
   const label = $('frame-label');
+  if (state.info.master) {
+    let frames = 0;
+    for (const r of state.robots.values()) frames += r.store.frameCount;
+    label.textContent = `${state.robots.size} robots, ${frames} frames`;
+    return;
+  }
   if (n === 0) {
     label.textContent = state.cdMissing && !state.info.live ? 'no map.cd' : 'no frames';
     return;
@@ -409,7 +640,7 @@ function currentFov() {
 }
 
 function updateLayerRows() {
-  const hasCd = state.store.frameCount > 0;
+  const hasCd = state.store.frameCount > 0 || [...state.robots.values()].some((r) => r.store.frameCount > 0);
   const rows = {
     'row-detections': hasCd,
     'row-path': hasCd,
@@ -490,6 +721,17 @@ function contentBounds() {
   const res = state.resolutionMm;
   const sb = state.store.bounds;
   if (sb) add(sb.minX * res, sb.minY * res, (sb.maxX + 1) * res, (sb.maxY + 1) * res);
+  for (const r of state.robots.values()) {
+    const rb = r.store.bounds;
+    if (!rb || !r.pose) continue;
+    // The robot's box turned into the fleet frame: the box of its four corners.
+    const a = (r.pose.theta_deg * Math.PI) / 180;
+    for (const [x, y] of [[rb.minX, rb.minY], [rb.maxX + 1, rb.minY], [rb.minX, rb.maxY + 1], [rb.maxX + 1, rb.maxY + 1]]) {
+      const fx = r.pose.x_mm + Math.cos(a) * x * res - Math.sin(a) * y * res;
+      const fy = r.pose.y_mm + Math.sin(a) * x * res + Math.cos(a) * y * res;
+      add(fx, fy, fx, fy);
+    }
+  }
   for (const m of Object.values(state.maps)) {
     const p = m.placed;
     add(p.x0Mm, p.y0Mm, p.x0Mm + p.widthMm, p.y0Mm + p.heightMm);
@@ -509,6 +751,9 @@ function render() {
   lastRender = performance.now();
   const fov = currentFov();
   state.raster.showUpTo(state.frame);
+  // A master's robots: every frame received, for those placed in the fleet frame and ticked.
+  const robots = [...state.robots.values()].filter((r) => r.pose && r.checkbox.checked);
+  for (const r of robots) r.raster.showUpTo(r.store.frameCount - 1);
   const side = state.compare === 'side' && !!state.maps.sonar;
   drawPane($('map'), {
     overlay: layerOn('overlay'),
@@ -517,6 +762,7 @@ function render() {
     detections: layerOn('detections'),
     path: layerOn('path'),
     fov: layerOn('fov') && fov,
+    robots,
   });
   if (side) {
     drawPane($('map-sonar'), { sonar: true, path: layerOn('path'), fov: layerOn('fov') && fov });
@@ -539,9 +785,16 @@ function drawPane(canvas, layers) {
   if (layers.gt && state.maps.gt) drawPlaced(ctx, state.maps.gt.placed, state.maps.gt.canvas);
   drawGrid(ctx, w, h);
   if (layers.fov) drawFov(ctx, layers.fov);
-  if (layers.detections) drawDetections(ctx);
+  const robots = layers.robots || [];
+  if (layers.detections) {
+    drawDetections(ctx, state.main);
+    for (const robot of robots) drawDetections(ctx, robot);
+  }
   // The path goes over the detections, as the thesis's blue points do.
-  if (layers.path) drawPath(ctx);
+  if (layers.path) {
+    drawPath(ctx, state.main, state.frame);
+    for (const robot of robots) drawPath(ctx, robot, robot.store.frameCount - 1);
+  }
   drawAxisLabels(ctx, w, h);
 }
 
@@ -611,19 +864,33 @@ function cellCentre(x, y) {
   return state.view.toScreen((x + 0.5) * res, (y + 0.5) * res);
 }
 
-function drawPath(ctx) {
-  const store = state.store;
-  const last = state.frame;
+// A point of a layer's world frame (mm) on the screen: through the robot's fleet pose for a
+// master's robot, as the master places its cells.
+function layerToScreen(layer, xMm, yMm) {
+  const p = layer.pose;
+  if (!p) return state.view.toScreen(xMm, yMm);
+  const a = (p.theta_deg * Math.PI) / 180;
+  const c = Math.cos(a);
+  const s = Math.sin(a);
+  return state.view.toScreen(p.x_mm + c * xMm - s * yMm, p.y_mm + s * xMm + c * yMm);
+}
+
+// A layer's robot path up to its frame `last`.
+function drawPath(ctx, layer, last) {
+  const store = layer.store;
   if (last < 0) return;
+  const res = state.resolutionMm;
+  const centre = (x, y) => layerToScreen(layer, (x + 0.5) * res, (y + 0.5) * res);
   const pose = store.framePose.data;
-  ctx.strokeStyle = COLORS.path;
-  ctx.fillStyle = COLORS.path;
+  const colour = layer.colour || COLORS.path;
+  ctx.strokeStyle = colour;
+  ctx.fillStyle = colour;
   ctx.lineWidth = 1.5;
   ctx.beginPath();
   let px = NaN;
   let py = NaN;
   for (let f = 0; f <= last; f++) {
-    const [sx, sy] = cellCentre(pose[3 * f], pose[3 * f + 1]);
+    const [sx, sy] = centre(pose[3 * f], pose[3 * f + 1]);
     if (f === 0) ctx.moveTo(sx, sy);
     else if (Math.abs(sx - px) + Math.abs(sy - py) >= 0.5) ctx.lineTo(sx, sy);
     else continue;
@@ -642,14 +909,14 @@ function drawPath(ctx) {
       const key = pose[3 * f] * 65536 + pose[3 * f + 1];
       if (seen.has(key)) continue;
       seen.add(key);
-      const [sx, sy] = cellCentre(pose[3 * f], pose[3 * f + 1]);
+      const [sx, sy] = centre(pose[3 * f], pose[3 * f + 1]);
       ctx.fillRect(sx - r, sy - r, 2 * r, 2 * r);
     }
   }
   // The current pose: a dot and a tick along the heading.
   const [x, y, theta] = store.pose(last);
-  const [sx, sy] = cellCentre(x, y);
-  const a = (theta * Math.PI) / 180;
+  const [sx, sy] = centre(x, y);
+  const a = ((theta + (layer.pose ? layer.pose.theta_deg : 0)) * Math.PI) / 180;
   ctx.beginPath();
   ctx.arc(sx, sy, 4, 0, 2 * Math.PI);
   ctx.fill();
@@ -687,25 +954,48 @@ function drawFov(ctx, fov) {
   ctx.stroke();
 }
 
-function drawDetections(ctx) {
-  const raster = state.raster;
+// A layer's detections: its raster (a pixel per cell, rows top down) drawn through the layer's
+// placement, the robot's fleet pose for a master's robot (the image turned with it: exact for
+// whole-cell shifts and quarter turns, as the master map's cells are; other angles the master
+// resamples).
+function drawDetections(ctx, layer) {
+  const raster = layer.raster;
   if (raster.width === 0) return;
-  if (!state.detectionCanvas || state.detectionCanvas.width !== raster.width ||
-      state.detectionCanvas.height !== raster.height) {
-    state.detectionCanvas = document.createElement('canvas');
-    state.detectionCanvas.width = raster.width;
-    state.detectionCanvas.height = raster.height;
-    state.detectionVersion = -1;
+  if (!layer.canvas || layer.canvas.width !== raster.width || layer.canvas.height !== raster.height) {
+    layer.canvas = document.createElement('canvas');
+    layer.canvas.width = raster.width;
+    layer.canvas.height = raster.height;
+    layer.version = -1;
   }
-  if (state.detectionVersion !== raster.version) {
-    const c = state.detectionCanvas.getContext('2d');
+  if (layer.version !== raster.version) {
+    const c = layer.canvas.getContext('2d');
     c.putImageData(new ImageData(raster.rgba, raster.width, raster.height), 0, 0);
-    state.detectionVersion = raster.version;
+    if (layer.colour) {
+      // The raster's cells are black; a robot's take its colour.
+      c.globalCompositeOperation = 'source-in';
+      c.fillStyle = layer.colour;
+      c.fillRect(0, 0, raster.width, raster.height);
+      c.globalCompositeOperation = 'source-over';
+    }
+    layer.version = raster.version;
   }
   const res = state.resolutionMm;
-  const [x0, y0] = state.view.toScreen(raster.minX * res, (raster.minY + raster.height) * res);
-  const [x1, y1] = state.view.toScreen((raster.minX + raster.width) * res, raster.minY * res);
-  ctx.drawImage(state.detectionCanvas, x0, y0, x1 - x0, y1 - y0);
+  if (!layer.pose) {
+    const [x0, y0] = state.view.toScreen(raster.minX * res, (raster.minY + raster.height) * res);
+    const [x1, y1] = state.view.toScreen((raster.minX + raster.width) * res, raster.minY * res);
+    ctx.drawImage(layer.canvas, x0, y0, x1 - x0, y1 - y0);
+    return;
+  }
+  // Pixel corner (u, v) is the world point ((minX + u)·res, (minY + height − v)·res) of the
+  // robot's frame; pose and view together are affine, so three points give the canvas its map.
+  const at = (u, v) => layerToScreen(layer, (raster.minX + u) * res, (raster.minY + raster.height - v) * res);
+  const [ex, ey] = at(0, 0);
+  const [ax, ay] = at(1, 0);
+  const [cx, cy] = at(0, 1);
+  ctx.save();
+  ctx.transform(ax - ex, ay - ey, cx - ex, cy - ey, ex, ey);
+  ctx.drawImage(layer.canvas, 0, 0);
+  ctx.restore();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -852,7 +1142,17 @@ export function tooltipText(wx, wy) {
   }
   const cx = (i + 0.5) * res;
   const cy = (j + 0.5) * res;
-  for (const [name, label] of [['overlay', 'overlay'], ['sonar', 'sonar'], ['gt', 'ground truth']]) {
+  for (const r of state.robots.values()) {
+    if (!r.pose || !r.checkbox.checked) continue;
+    // The cell's centre in the robot's own frame: the fleet pose undone.
+    const a = -(r.pose.theta_deg * Math.PI) / 180;
+    const dx = cx - r.pose.x_mm;
+    const dy = cy - r.pose.y_mm;
+    const [ri, rj] = cellOf(Math.cos(a) * dx - Math.sin(a) * dy, Math.sin(a) * dx + Math.cos(a) * dy, res);
+    const info = r.raster.cellInfo(ri, rj);
+    if (info.hits) lines.push(`robot ${r.id}: its cell (${ri}, ${rj}), hits ${info.hits} · p ${info.probability.toFixed(4)}`);
+  }
+  for (const [name, label] of [['overlay', state.info.master ? 'master map' : 'overlay'], ['sonar', 'sonar'], ['gt', 'ground truth']]) {
     if (!state.maps[name]) continue;
     const text = describeMap(label, state.maps[name].placed, cx, cy);
     if (text) lines.push(text);
@@ -935,6 +1235,11 @@ async function main() {
   }
   $('run-name').textContent = state.info.run || '';
   document.title = `${state.info.run || 'run'} · stereomap viewer`;
+  if (state.info.master) {
+    await mainMaster();
+    readyHandlers.resolve({ frames: 0, robots: state.robots.size });
+    return;
+  }
   await Promise.all([loadLayers(), loadSummary(), loadCd()]);
   updateLayerRows();
   updateFrameLabel();

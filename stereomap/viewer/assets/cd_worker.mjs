@@ -12,7 +12,7 @@ import { CdParser, CdFormatError, batchTransferables } from './cd.mjs';
 const BATCH_BYTES = 512 * 1024;
 
 self.onmessage = async (event) => {
-  const { url } = event.data;
+  const { url, name } = event.data;
   try {
     const response = await fetch(url, { cache: 'no-store' });
     if (response.status === 404) {
@@ -21,7 +21,7 @@ self.onmessage = async (event) => {
     }
     if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
     const total = Number(response.headers.get('Content-Length')) || 0;
-    const parser = new CdParser('map.cd');
+    const parser = new CdParser(name || 'map.cd');
     const reader = response.body.getReader();
     const decoder = new TextDecoder('ascii');
     let sinceBatch = 0;

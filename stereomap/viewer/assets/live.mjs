@@ -1,18 +1,19 @@
 // Live mode's event stream (the server's /live/events, fed by viewer::LiveChannel). Frames are
 // numbered like map.cd's frames; the page loads map.cd first, then asks for the frames after it.
 // Events: hello, frame (id = frame number), images, fov, resync (this page fell behind: reload
-// map.cd), end (the run finished).
+// map.cd), end (the run finished). A fleet master's frames name their robot and their index in
+// its robots/ID/map.cd ({"robot": ID, "frame": N, …}): each robot's frames are batched apart.
 
 import { BatchBuilder, batchFromLiveFrame } from './cd.mjs';
 
 export class LiveClient {
-  // handlers: {onHello(info), onFrames(batch), onImages(version), onFov(fov), onResync(),
-  // onEnd(info), onState(text)}. Frames are merged into one batch per animation frame, so a burst
-  // of events costs one redraw.
+  // handlers: {onHello(info), onFrames(batch, robot), onImages(version), onFov(fov), onResync(),
+  // onEnd(info), onState(text)}. Frames are merged into one batch per robot ('' for a run's own
+  // frames) and animation frame, so a burst of events costs one redraw.
   constructor(handlers) {
     this.h = handlers;
     this.source = null;
-    this.builder = new BatchBuilder();
+    this.builders = new Map();
     this.flushPending = false;
     this.lastSeq = -1;
   }
@@ -30,9 +31,15 @@ export class LiveClient {
     });
     source.addEventListener('hello', (e) => this.h.onHello(JSON.parse(e.data)));
     source.addEventListener('frame', (e) => {
-      const seq = Number(e.lastEventId);
-      this.lastSeq = seq;
-      batchFromLiveFrame(seq, JSON.parse(e.data), this.builder);
+      this.lastSeq = Number(e.lastEventId);
+      const frame = JSON.parse(e.data);
+      const robot = frame.robot === undefined ? '' : frame.robot;
+      let builder = this.builders.get(robot);
+      if (!builder) {
+        builder = new BatchBuilder();
+        this.builders.set(robot, builder);
+      }
+      batchFromLiveFrame(robot === '' ? this.lastSeq : frame.frame, frame, builder);
       this.scheduleFlush();
     });
     source.addEventListener('images', (e) => this.h.onImages(JSON.parse(e.data).images));
@@ -59,8 +66,9 @@ export class LiveClient {
 
   flush() {
     this.flushPending = false;
-    if (this.builder.recordCount === 0) return;
-    this.h.onFrames(this.builder.take(0));
+    for (const [robot, builder] of this.builders) {
+      if (builder.recordCount > 0) this.h.onFrames(builder.take(0), robot);
+    }
   }
 
   stop() {
@@ -68,7 +76,7 @@ export class LiveClient {
       this.source.close();
       this.source = null;
     }
-    this.builder = new BatchBuilder();
+    this.builders = new Map();
     this.flushPending = false;
   }
 }
