@@ -62,6 +62,7 @@ Status run_master_command(const MasterArgs& a) {
   if (a.serve) {
     std::error_code ec;
     std::filesystem::create_directories(a.outdir, ec);
+    if (ec) return Status::error(a.outdir + ": cannot create the master folder: " + ec.message());
     viewer::LiveChannelOptions lo;
     lo.resolution_mm = static_cast<int>(a.resolution_mm);
     // A fleet's frames come many times faster than one run's: a ring of a minute of 100 robots
