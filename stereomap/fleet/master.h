@@ -31,9 +31,10 @@ namespace stereomap::fleet {
 
 struct RobotRecord;
 
-/// The largest message payload the master reads (docs/fleet.md, "Malformed messages"): a frame
-/// of map.cd is 100 – 1 200 bytes; the largest frame our pipeline can write at the default cell
-/// size is under 1 MiB (argued there). Bigger payloads are refused unread, as malformed.
+/// The largest message payload the master reads (docs/fleet.md, "The payload limit"): the
+/// simulated runs' frames are 160 – 690 bytes on average, 2 331 at most; a frame of 89 objects
+/// crossing the whole rasteriser window at the widest cell indices still fits. Bigger payloads
+/// are refused unparsed, as malformed.
 inline constexpr std::size_t kMaxPayloadBytes = std::size_t{1} << 20;
 
 struct FleetMapOptions {
