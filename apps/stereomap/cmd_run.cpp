@@ -235,19 +235,7 @@ Status run_command(const RunArgs& a) {
     const int max_d = pipe->config().matcher.max_disparity;
     options.on_frame = [live, max_d](const io::StereoFrame& frame,
                                      const pipeline::FrameResult& r, const io::CdFrame& cd) {
-      viewer::LiveFrame lf;
-      lf.robot_x = cd.robot_x;
-      lf.robot_y = cd.robot_y;
-      lf.theta_deg = cd.robot_theta_deg;
-      for (const auto& obj : cd.objects) {
-        viewer::LiveObject object;
-        object.distance_mm = obj.distance_mm;
-        for (const auto& c : obj.cells) {
-          object.cells.push_back({c.x, c.y, static_cast<float>(c.probability)});
-        }
-        lf.objects.push_back(std::move(object));
-      }
-      live->push_frame(lf);
+      live->push_frame(viewer::live_frame_of(cd));
       // Thumbnails a few times a second are all a page needs.
       if (frame.index % 3 == 0) {
         if (auto png = viewer::encode_png_thumbnail(as_view<std::uint8_t>(frame.left), {}); png) {
@@ -304,7 +292,11 @@ Status run_command(const RunArgs& a) {
     static std::unique_ptr<io::FrameSource> kept;
     kept = std::move(input->source);
   }
-  if (live) live->close();
+  if (live) {
+    live->close();
+    // Pages get "run finished" before the server goes (at most a second).
+    live->wait_for_streams(std::chrono::seconds(1));
+  }
   if (server) server->stop();
   if (!summary) return summary.status();
 #if STEREOMAP_HAVE_ROS
@@ -363,25 +355,37 @@ const CommandSpec kRun{
                      "Also write the run as a ROS bag: /map, /path, /planes (docs/ros.md)")
           ->type_name("FILE");
       sub.add_option("--left-topic", a->bag.left_image, "Bag: left images (Image or CompressedImage)")
+          ->type_name("TOPIC")
           ->capture_default_str();
-      sub.add_option("--right-topic", a->bag.right_image, "Bag: right images")->capture_default_str();
+      sub.add_option("--right-topic", a->bag.right_image, "Bag: right images")
+          ->type_name("TOPIC")
+          ->capture_default_str();
       sub.add_option("--left-info-topic", a->bag.left_info, "Bag: left CameraInfo")
+          ->type_name("TOPIC")
           ->capture_default_str();
       sub.add_option("--right-info-topic", a->bag.right_info, "Bag: right CameraInfo")
+          ->type_name("TOPIC")
           ->capture_default_str();
       sub.add_option("--odom-topic", a->bag.odom,
                      "Bag: nav_msgs/Odometry (without it: tf --odom-frame -> --base-frame)")
+          ->type_name("TOPIC")
           ->capture_default_str();
-      sub.add_option("--odom-frame", a->bag.odom_frame, "Bag: the odometry frame")->capture_default_str();
+      sub.add_option("--odom-frame", a->bag.odom_frame, "Bag: the odometry frame")
+          ->type_name("FRAME")
+          ->capture_default_str();
       sub.add_option("--base-frame", a->bag.base_frame,
                      "Bag: the robot's frame on the floor; /tf_static gives it -> the camera")
+          ->type_name("FRAME")
           ->capture_default_str();
       sub.add_option("--publish", a->publish.url,
-                     "Send every frame to an MQTT broker, mqtt://HOST:PORT (docs/fleet.md)");
-      sub.add_option("--robot-id", a->robot_id, "This robot's id in the fleet: [A-Za-z0-9_-]{1,64}");
+                     "Send every frame to an MQTT broker, mqtt://HOST:PORT (docs/fleet.md)")
+          ->type_name("URL");
+      sub.add_option("--robot-id", a->robot_id, "This robot's id in the fleet: [A-Za-z0-9_-]{1,64}")
+          ->type_name("ID");
       sub.add_option("--fleet-pose", a->fleet_pose,
                      "Where this run's world frame sits in the fleet frame: X_MM,Y_MM,THETA_DEG "
-                     "(default 0,0,0)");
+                     "(default 0,0,0)")
+          ->type_name("X_MM,Y_MM,THETA_DEG");
       sub.add_option("--publish-queue", a->publish_queue_frames,
                      "Frames kept for the broker until acknowledged (default 3000); more are dropped "
                      "and counted")

@@ -95,6 +95,10 @@ FleetMap::~FleetMap() {
 }
 
 Expected<FleetMap> FleetMap::open(const FleetMapOptions& options) {
+  if (options.max_payload_bytes < 1 || options.max_payload_bytes > (std::size_t{256} << 20)) {
+    return Status::error("max_payload_bytes = " + std::to_string(options.max_payload_bytes) +
+                         ": must be in [1, 268435456]");
+  }
   FleetMap m;
   m.options_ = options;
   m.geometry_ = mapping::GridGeometry{options.resolution_mm};
@@ -171,6 +175,9 @@ Status FleetMap::recover() {
     r.next_seq = r.frames + r.missing;
     frames_ += r.frames;
   }
+  if (options_.on_robot) {
+    for (const auto& [id, r] : robots_) options_.on_robot(id, r, nullptr);
+  }
   if (!robots_.empty()) {
     note("read back " + std::to_string(robots_.size()) + " robots, " + std::to_string(frames_) +
          " frames from " + options_.outdir.string());
@@ -217,6 +224,13 @@ Status FleetMap::on_message(std::string_view topic, std::string_view payload,
                             std::int64_t received_us) {
   ++messages_;
   const std::string name = field_text(topic, 120);
+  // Refused before it is parsed: a robot (or anyone with the broker's password) sending
+  // megabytes must not cost the message thread the time to read them.
+  if (payload.size() > options_.max_payload_bytes) {
+    drop(name + ": a payload of " + std::to_string(payload.size()) + " bytes is over the limit of " +
+         std::to_string(options_.max_payload_bytes));
+    return Status::ok();
+  }
   const TopicParts parts = parse_topic(topic);
   switch (parts.kind) {
     case TopicParts::Kind::kFrames:
@@ -263,6 +277,7 @@ Status FleetMap::on_frame(const std::string& id, const std::string& topic,
   ++rec.frames;
   ++frames_;
   place(rec, m->frame);
+  if (options_.on_robot) options_.on_robot(id, rec, &m->frame);
   return Status::ok();
 }
 
@@ -303,6 +318,7 @@ Status FleetMap::on_info(const std::string& id, const std::string& topic,
   waiting.swap(r.unplaced);
   for (const io::CdFrame& f : waiting) place(r, f);
   dirty_ = true;
+  if (options_.on_robot) options_.on_robot(id, r, nullptr);
   return Status::ok();
 }
 
@@ -498,8 +514,11 @@ Status run_master(const MasterOptions& options, const std::atomic<bool>& stop) {
     }
     if (!writing.valid() && map->dirty() &&
         Clock::now() - last_checkpoint >= std::chrono::milliseconds(options.checkpoint_ms)) {
-      writing = std::async(std::launch::async,
-                           [c = map->snapshot()] { return write_checkpoint(c); });
+      writing = std::async(std::launch::async, [c = map->snapshot(), &options] {
+        Status st = write_checkpoint(c);
+        if (st && options.on_checkpoint) options.on_checkpoint();
+        return st;
+      });
       last_checkpoint = Clock::now();
     }
   }
@@ -512,7 +531,9 @@ Status run_master(const MasterOptions& options, const std::atomic<bool>& stop) {
     (void)map->close();
     return ctx.failure;
   }
-  return map->close();
+  Status closed = map->close();
+  if (closed && options.on_checkpoint) options.on_checkpoint();
+  return closed;
 }
 
 }  // namespace stereomap::fleet

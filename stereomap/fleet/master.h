@@ -8,6 +8,7 @@
 // run_master() connects it to a broker.
 
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -28,11 +29,28 @@
 
 namespace stereomap::fleet {
 
+struct RobotRecord;
+
+/// The largest message payload the master reads (docs/fleet.md, "The payload limit"): the
+/// simulated runs' frames are 160 – 690 bytes on average, 2 331 at most; a frame of 89 objects
+/// crossing the whole rasteriser window at the widest cell indices still fits. Bigger payloads
+/// are refused unparsed, as malformed.
+inline constexpr std::size_t kMaxPayloadBytes = std::size_t{1} << 20;
+
 struct FleetMapOptions {
   std::filesystem::path outdir;
   double resolution_mm = 100.0;  ///< the master map's cell; every robot's must be the same
+  /// Payloads longer than this are counted as malformed and dropped before they are parsed;
+  /// bytes, [1, 256 MiB] (MQTT's own limit).
+  std::size_t max_payload_bytes = kMaxPayloadBytes;
   /// Called with each note (a gap, a dropped message, a robot that joined): one line each.
   std::function<void(const std::string&)> on_note;
+  /// Called on the message thread when a robot's record changed (`master --serve` follows the
+  /// robots with it): after a frame was appended to robots/ID/map.cd and flushed (`frame` is
+  /// that frame, `record.frames - 1` its index there), when its first description came, and
+  /// once for each robot read back by open() (`frame` null in both). Must not call the FleetMap.
+  std::function<void(const std::string& id, const RobotRecord& record,
+                     const io::CdFrame* frame)> on_robot;
 };
 
 /// What a checkpoint writes, copied out of a FleetMap so that another thread can write it
@@ -119,6 +137,9 @@ struct MasterOptions {
   ClientOptions client;          ///< client_id defaults to `stereomap-master`; session persistent
   FleetMapOptions map;
   int checkpoint_ms = 2000;      ///< maps rewritten at most this often while frames come
+  /// Called after each checkpoint's files were written (on the checkpoint's thread), and after
+  /// the last one.
+  std::function<void()> on_checkpoint;
 };
 
 /// Connects to the broker with a persistent session, subscribes to every robot's topics and
