@@ -19,11 +19,13 @@ fi
 packages=(build-essential cmake ninja-build pkg-config libopencv-dev opencv-doc libgtest-dev
   libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   libcpp-httplib-dev libmosquitto-dev)
-# The ROS 1 parts (docs/ros.md): bags through rosbag_storage and the messages they carry. The
+# The ROS 1 parts (docs/ros.md): bags through rosbag_storage and the messages they carry, the
+# live node through roscpp and message_filters. The
 # sanitizer build leaves them out (CMakeLists.txt, STEREOMAP_ROS), so it does not install them.
 if [[ "${1:-}" != "--sanitize" ]]; then
   packages+=(librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev
-    libstd-msgs-dev libtf2-msgs-dev libvisualization-msgs-dev)
+    libstd-msgs-dev libtf2-msgs-dev libvisualization-msgs-dev libmap-msgs-dev libroscpp-dev
+    libmessage-filters-dev)
 fi
 source scripts/apt.sh
 install_missing setup "${packages[@]}"

@@ -29,6 +29,9 @@ else
   # The browser tests (tests/browser, ctest label `browser`) need Debian's Chromium and the npm
   # package playwright-core; they are test-only, so they are installed here, not in setup.sh.
   install_missing test chromium
+  # The live ROS node's tests (tests/ros/live_node_test.cpp; the sanitizer build has no ROS
+  # parts) start a ROS master (python3-rosmaster) and play and record bags (python3-rosbag).
+  install_missing test python3-rosmaster python3-rosbag
   if [[ ! -d tests/browser/node_modules ]]; then
     if ! command -v npm >/dev/null 2>&1; then
       echo "test: npm is missing: the browser tests need Node.js 20 and npm" >&2

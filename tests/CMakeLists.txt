@@ -150,6 +150,16 @@ if(STEREOMAP_HAVE_ROS)
   target_compile_definitions(bag_run_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
   add_dependencies(bag_run_test stereomap)
   gtest_discover_tests(bag_run_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli;ros")
+  # The live node against a ROS master of each test's own, fed by `rosbag play` (python3-rosmaster
+  # and python3-rosbag, installed by scripts/test.sh). Label `ros_live` too, to pick them out.
+  add_executable(live_node_test ros/live_node_test.cpp)
+  target_include_directories(live_node_test PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(live_node_test PRIVATE stereomap::ros stereomap::io
+    nlohmann_json::nlohmann_json GTest::gtest_main stereomap_flags)
+  target_compile_definitions(live_node_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
+  add_dependencies(live_node_test stereomap)
+  gtest_discover_tests(live_node_test DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "cli;ros;ros_live" TIMEOUT 180 RUN_SERIAL TRUE)
   # A data set as a bag, for the speed table of docs/ros.md.
   add_executable(make_test_bag ros/make_test_bag.cpp)
   target_include_directories(make_test_bag PRIVATE ${PROJECT_SOURCE_DIR})

@@ -19,6 +19,8 @@ target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::
   nlohmann_json::nlohmann_json stereomap_flags)
 target_include_directories(stereomap PRIVATE ${PROJECT_SOURCE_DIR})
 if(STEREOMAP_HAVE_ROS)
+  # `stereomap ros`, the live node, only where it can be built (docs/ros.md).
+  target_sources(stereomap PRIVATE cmd_ros.cpp)
   target_link_libraries(stereomap PRIVATE stereomap::ros)
   target_compile_definitions(stereomap PRIVATE STEREOMAP_HAVE_ROS=1)
 else()

@@ -55,17 +55,21 @@ Expected<std::optional<io::StereoFrame>> ReadAheadSource::next() {
 }
 
 std::optional<Expected<std::optional<io::StereoFrame>>> ReadAheadSource::next_unless(
-    const std::atomic<bool>* stop) {
+    const std::atomic<bool>* stop, const std::function<void()>& idle) {
   State& s = *state_;
   std::unique_lock lock(s.mutex);
   for (;;) {
     if (!s.queue.empty()) break;
-    if (stop == nullptr) {
+    if (stop == nullptr && !idle) {
       s.changed.wait(lock, [&] { return !s.queue.empty(); });
     } else {
       // The flag is set by a signal handler, which cannot notify: poll it.
-      if (stop->load()) return std::nullopt;
-      s.changed.wait_for(lock, kStopPoll, [&] { return !s.queue.empty(); });
+      if (stop != nullptr && stop->load()) return std::nullopt;
+      if (!s.changed.wait_for(lock, kStopPoll, [&] { return !s.queue.empty(); }) && idle) {
+        lock.unlock();
+        idle();
+        lock.lock();
+      }
     }
   }
   // The end marker stays queued so that later calls see the end too.

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -34,8 +35,9 @@ class ReadAheadSource final : public io::FrameSource {
   Expected<std::optional<io::StereoFrame>> next() override;
   /// Like next(), but returns std::nullopt within kStopPoll of `*stop` becoming true (`stop` may
   /// be null): a read blocked in the kernel (a hung mount, a camera) cannot hold up a stop.
+  /// While it waits it calls `idle` (when given) on the caller's thread every kStopPoll.
   std::optional<Expected<std::optional<io::StereoFrame>>> next_unless(
-      const std::atomic<bool>* stop);
+      const std::atomic<bool>* stop, const std::function<void()>& idle = {});
   /// Asks the reader to stop and waits up to `wait` for the read in progress, if any. True when
   /// the reader has finished; false when a read is still running (after the destructor that
   /// thread then still uses the source given to the constructor, and whatever that refers to).

@@ -160,7 +160,7 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
       break;
     }
     // Waits for the frame, but not past a stop: the read may be stuck (a hung mount, a camera).
-    auto waited = source.next_unless(options.stop);
+    auto waited = source.next_unless(options.stop, options.on_idle);
     if (!waited) {
       summary.interrupted = true;
       break;

@@ -48,6 +48,9 @@ struct RunOptions {
   /// Called at every checkpoint and at the end, after the map files are written, with the
   /// robot's path so far (the ROS bag output hooks in here); a failure stops the run.
   std::function<Status(const std::vector<Point2>& path)> on_checkpoint;
+  /// Called on the run's thread about every 20 ms while it waits for the next frame (the live
+  /// ROS node publishes its map at a set rate from here, where the grids are not changing).
+  std::function<void()> on_idle;
   /// Called once after the last frame, before summary.json is written, to add to it (the MQTT
   /// publisher's counts); it may wait, bounded, for what it needs (the broker's last acks).
   std::function<void(nlohmann::json&)> on_summary;

@@ -8,17 +8,10 @@
 #include <cstdio>
 #include <map>
 
-#include <geometry_msgs/PoseStamped.h>
-#include <nav_msgs/OccupancyGrid.h>
-#include <nav_msgs/Odometry.h>
-#include <nav_msgs/Path.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
-#include <sensor_msgs/CameraInfo.h>
-#include <sensor_msgs/CompressedImage.h>
-#include <sensor_msgs/Image.h>
-#include <tf2_msgs/TFMessage.h>
-#include <visualization_msgs/Marker.h>
+
+#include "stereomap/ros/messages.h"
 
 namespace stereomap::ros {
 
@@ -30,23 +23,9 @@ constexpr const char* kCompressedType = "sensor_msgs/CompressedImage";
 constexpr const char* kOdometryType = "nav_msgs/Odometry";
 constexpr const char* kTfType = "tf2_msgs/TFMessage";
 
-::ros::Time to_time(std::uint64_t ns) {
-  // rosbag refuses messages stamped before ros::TIME_MIN (1 ns); 0 means "no stamp" in ROS.
-  ::ros::Time t;
-  t.fromNSec(ns == 0 ? 1 : ns);
-  return t;
-}
-
-double yaw_of(double x, double y, double z, double w) {
-  return std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
-}
-
-geometry_msgs::Quaternion quaternion_of_yaw(double yaw) {
-  geometry_msgs::Quaternion q;
-  q.z = std::sin(yaw / 2);
-  q.w = std::cos(yaw / 2);
-  return q;
-}
+using messages::from_ros;
+using messages::to_ros;
+using messages::to_time;
 
 Status error_of(const std::string& path, const std::exception& e) {
   return Status::error(path + ": " + e.what());
@@ -159,17 +138,7 @@ Expected<std::optional<CameraInfoMsg>> BagReader::first_camera_info(const std::s
       }
       auto msg = m.instantiate<sensor_msgs::CameraInfo>();
       if (!msg) return Status::error(state_->path + ": " + topic + ": cannot read a CameraInfo");
-      CameraInfoMsg c;
-      c.stamp_ns = msg->header.stamp.toNSec();
-      c.frame_id = msg->header.frame_id;
-      c.width = static_cast<int>(msg->width);
-      c.height = static_cast<int>(msg->height);
-      c.distortion_model = msg->distortion_model;
-      c.D = msg->D;
-      for (int i = 0; i < 9; ++i) c.K[i] = msg->K[i];
-      for (int i = 0; i < 9; ++i) c.R[i] = msg->R[i];
-      for (int i = 0; i < 12; ++i) c.P[i] = msg->P[i];
-      out = c;
+      out = from_ros(*msg);
       break;
     }
     return out;
@@ -182,9 +151,7 @@ Expected<std::vector<PlanarPoseMsg>> BagReader::odometry(const std::string& topi
     Status st = for_each_message<nav_msgs::Odometry>(
         state_->bag, state_->path, topic, kOdometryType,
         [&](const nav_msgs::Odometry& o, const rosbag::MessageInstance&) {
-          const auto& q = o.pose.pose.orientation;
-          out.push_back({o.header.stamp.toNSec(), o.pose.pose.position.x, o.pose.pose.position.y,
-                         yaw_of(q.x, q.y, q.z, q.w)});
+          out.push_back(from_ros(o));
           return Status::ok();
         });
     if (!st) return st;
@@ -198,17 +165,7 @@ Expected<std::vector<TransformMsg>> BagReader::transforms(const std::string& top
     Status st = for_each_message<tf2_msgs::TFMessage>(
         state_->bag, state_->path, topic, kTfType,
         [&](const tf2_msgs::TFMessage& m, const rosbag::MessageInstance&) {
-          for (const auto& t : m.transforms) {
-            TransformMsg x;
-            x.stamp_ns = t.header.stamp.toNSec();
-            x.parent = t.header.frame_id;
-            x.child = t.child_frame_id;
-            x.translation_m = {t.transform.translation.x, t.transform.translation.y,
-                               t.transform.translation.z};
-            x.rotation_xyzw = {t.transform.rotation.x, t.transform.rotation.y,
-                               t.transform.rotation.z, t.transform.rotation.w};
-            out.push_back(x);
-          }
+          messages::append_from_ros(m, out);
           return Status::ok();
         });
     if (!st) return st;
@@ -249,21 +206,11 @@ Expected<std::optional<std::pair<bool, ImageMsg>>> BagReader::read_image(
     if (m.getDataType() == kImageType) {
       auto msg = m.instantiate<sensor_msgs::Image>();
       if (!msg) return Status::error(where + ": cannot read an Image");
-      out.stamp_ns = msg->header.stamp.toNSec();
-      out.frame_id = msg->header.frame_id;
-      out.encoding = msg->encoding;
-      out.width = static_cast<int>(msg->width);
-      out.height = static_cast<int>(msg->height);
-      out.step = static_cast<int>(msg->step);
-      out.data = std::move(msg->data);
+      out = from_ros(std::move(*msg));
     } else if (m.getDataType() == kCompressedType) {
       auto msg = m.instantiate<sensor_msgs::CompressedImage>();
       if (!msg) return Status::error(where + ": cannot read a CompressedImage");
-      out.stamp_ns = msg->header.stamp.toNSec();
-      out.frame_id = msg->header.frame_id;
-      out.compressed = true;
-      out.encoding = msg->format;
-      out.data = std::move(msg->data);
+      out = from_ros(std::move(*msg));
     } else {
       return Status::error(state_->path + ": " + m.getTopic() + " carries " + m.getDataType() +
                            ", not " + kImageType + " or " + kCompressedType);
@@ -354,7 +301,7 @@ Status BagWriter::write_odometry(const std::string& topic, const PlanarPoseMsg& 
   msg.child_frame_id = child_frame_id;
   msg.pose.pose.position.x = p.x_m;
   msg.pose.pose.position.y = p.y_m;
-  msg.pose.pose.orientation = quaternion_of_yaw(p.yaw_rad);
+  msg.pose.pose.orientation = messages::quaternion_of_yaw(p.yaw_rad);
   return guarded(state_->path, [&]() -> Status {
     state_->bag.write(topic, record_ns ? to_time(record_ns) : msg.header.stamp, msg);
     return Status::ok();
@@ -385,17 +332,7 @@ Status BagWriter::write(const std::string& topic, std::uint64_t stamp_ns,
 }
 
 Status BagWriter::write(const std::string& topic, const OccupancyGridMsg& g) {
-  nav_msgs::OccupancyGrid msg;
-  msg.header.stamp = to_time(g.stamp_ns);
-  msg.header.frame_id = g.frame_id;
-  msg.info.map_load_time = msg.header.stamp;
-  msg.info.resolution = static_cast<float>(g.resolution_m);
-  msg.info.width = static_cast<std::uint32_t>(g.width);
-  msg.info.height = static_cast<std::uint32_t>(g.height);
-  msg.info.origin.position.x = g.origin_x_m;
-  msg.info.origin.position.y = g.origin_y_m;
-  msg.info.origin.orientation.w = 1.0;
-  msg.data = g.data;
+  const nav_msgs::OccupancyGrid msg = to_ros(g);
   return guarded(state_->path, [&]() -> Status {
     state_->bag.write(topic, msg.header.stamp, msg);
     return Status::ok();
@@ -403,18 +340,7 @@ Status BagWriter::write(const std::string& topic, const OccupancyGridMsg& g) {
 }
 
 Status BagWriter::write(const std::string& topic, const PathMsg& p) {
-  nav_msgs::Path msg;
-  msg.header.stamp = to_time(p.stamp_ns);
-  msg.header.frame_id = p.frame_id;
-  for (const PlanarPoseMsg& pose : p.poses) {
-    geometry_msgs::PoseStamped ps;
-    ps.header.stamp = to_time(pose.stamp_ns);
-    ps.header.frame_id = p.frame_id;
-    ps.pose.position.x = pose.x_m;
-    ps.pose.position.y = pose.y_m;
-    ps.pose.orientation = quaternion_of_yaw(pose.yaw_rad);
-    msg.poses.push_back(ps);
-  }
+  const nav_msgs::Path msg = to_ros(p);
   return guarded(state_->path, [&]() -> Status {
     state_->bag.write(topic, msg.header.stamp, msg);
     return Status::ok();
@@ -422,27 +348,7 @@ Status BagWriter::write(const std::string& topic, const PathMsg& p) {
 }
 
 Status BagWriter::write(const std::string& topic, const SegmentsMarkerMsg& s) {
-  visualization_msgs::Marker msg;
-  msg.header.stamp = to_time(s.stamp_ns);
-  msg.header.frame_id = s.frame_id;
-  msg.ns = s.ns;
-  msg.id = s.id;
-  msg.type = visualization_msgs::Marker::LINE_LIST;
-  msg.action = visualization_msgs::Marker::ADD;
-  msg.pose.orientation.w = 1.0;
-  msg.scale.x = 0.05;  // line width, metres: half a default cell
-  msg.color.r = 1.0f;
-  msg.color.g = 0.3f;
-  msg.color.a = 1.0f;
-  for (const auto& seg : s.segments) {
-    geometry_msgs::Point a, b;
-    a.x = seg[0];
-    a.y = seg[1];
-    b.x = seg[2];
-    b.y = seg[3];
-    msg.points.push_back(a);
-    msg.points.push_back(b);
-  }
+  const visualization_msgs::Marker msg = to_ros(s);
   return guarded(state_->path, [&]() -> Status {
     state_->bag.write(topic, msg.header.stamp, msg);
     return Status::ok();
@@ -487,48 +393,24 @@ Expected<std::vector<Out>> read_all(const std::string& path, const std::string& 
 Expected<std::vector<OccupancyGridMsg>> read_occupancy_grids(const std::string& path,
                                                              const std::string& topic) {
   return read_all<nav_msgs::OccupancyGrid, OccupancyGridMsg>(
-      path, topic, "nav_msgs/OccupancyGrid", [](const nav_msgs::OccupancyGrid& m) {
-        OccupancyGridMsg g;
-        g.stamp_ns = m.header.stamp.toNSec();
-        g.frame_id = m.header.frame_id;
-        g.resolution_m = m.info.resolution;
-        g.width = static_cast<int>(m.info.width);
-        g.height = static_cast<int>(m.info.height);
-        g.origin_x_m = m.info.origin.position.x;
-        g.origin_y_m = m.info.origin.position.y;
-        g.data = m.data;
-        return g;
-      });
+      path, topic, "nav_msgs/OccupancyGrid", [](const nav_msgs::OccupancyGrid& m) { return from_ros(m); });
+}
+
+Expected<std::vector<OccupancyGridUpdateMsg>> read_occupancy_grid_updates(
+    const std::string& path, const std::string& topic) {
+  return read_all<map_msgs::OccupancyGridUpdate, OccupancyGridUpdateMsg>(
+      path, topic, "map_msgs/OccupancyGridUpdate",
+      [](const map_msgs::OccupancyGridUpdate& m) { return from_ros(m); });
 }
 
 Expected<std::vector<PathMsg>> read_paths(const std::string& path, const std::string& topic) {
-  return read_all<nav_msgs::Path, PathMsg>(path, topic, "nav_msgs/Path", [](const nav_msgs::Path& m) {
-    PathMsg p;
-    p.stamp_ns = m.header.stamp.toNSec();
-    p.frame_id = m.header.frame_id;
-    for (const auto& ps : m.poses) {
-      const auto& q = ps.pose.orientation;
-      p.poses.push_back({ps.header.stamp.toNSec(), ps.pose.position.x, ps.pose.position.y,
-                         yaw_of(q.x, q.y, q.z, q.w)});
-    }
-    return p;
-  });
+  return read_all<nav_msgs::Path, PathMsg>(path, topic, "nav_msgs/Path", [](const nav_msgs::Path& m) { return from_ros(m); });
 }
 
 Expected<std::vector<SegmentsMarkerMsg>> read_segment_markers(const std::string& path,
                                                               const std::string& topic) {
   return read_all<visualization_msgs::Marker, SegmentsMarkerMsg>(
-      path, topic, "visualization_msgs/Marker", [](const visualization_msgs::Marker& m) {
-        SegmentsMarkerMsg s;
-        s.stamp_ns = m.header.stamp.toNSec();
-        s.frame_id = m.header.frame_id;
-        s.ns = m.ns;
-        s.id = m.id;
-        for (std::size_t i = 0; i + 1 < m.points.size(); i += 2) {
-          s.segments.push_back({m.points[i].x, m.points[i].y, m.points[i + 1].x, m.points[i + 1].y});
-        }
-        return s;
-      });
+      path, topic, "visualization_msgs/Marker", [](const visualization_msgs::Marker& m) { return from_ros(m); });
 }
 
 }  // namespace stereomap::ros

@@ -88,6 +88,18 @@ struct OccupancyGridMsg {
   std::vector<std::int8_t> data;
 };
 
+/// map_msgs/OccupancyGridUpdate: a rectangle of an OccupancyGrid's cells, (x, y) the cell of
+/// the last full grid that its first cell replaces.
+struct OccupancyGridUpdateMsg {
+  std::uint64_t stamp_ns = 0;
+  std::string frame_id = "map";
+  int x = 0;
+  int y = 0;
+  int width = 0;
+  int height = 0;
+  std::vector<std::int8_t> data;
+};
+
 /// nav_msgs/Path of planar poses.
 struct PathMsg {
   std::uint64_t stamp_ns = 0;
@@ -175,6 +187,8 @@ class BagWriter {
 /// nav_msgs/Path, every marker (for tests and tools).
 Expected<std::vector<OccupancyGridMsg>> read_occupancy_grids(const std::string& path,
                                                              const std::string& topic);
+Expected<std::vector<OccupancyGridUpdateMsg>> read_occupancy_grid_updates(
+    const std::string& path, const std::string& topic);
 Expected<std::vector<PathMsg>> read_paths(const std::string& path, const std::string& topic);
 Expected<std::vector<SegmentsMarkerMsg>> read_segment_markers(const std::string& path,
                                                               const std::string& topic);

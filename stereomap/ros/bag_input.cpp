@@ -10,6 +10,7 @@
 
 #include "stereomap/core/files.h"
 #include "stereomap/io/images.h"
+#include "stereomap/ros/stereo_frames.h"
 
 namespace stereomap::ros {
 
@@ -23,14 +24,7 @@ using Vector3 = std::array<double, 3>;
 // Bag values go through metres, radians and quaternions; kept to 1e-6 of stereomap's units
 // (mm, degrees), a value written from a data set reads back as the same double, so a bag maps
 // exactly as the folder it was made from.
-double snap(double v) { return std::round(v * 1e6) / 1e6; }
-
-std::string seconds_text(std::uint64_t ns) {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%llu.%09llu s", static_cast<unsigned long long>(ns / 1000000000ULL),
-                static_cast<unsigned long long>(ns % 1000000000ULL));
-  return buf;
-}
+double snap(double v) { return snap_micro(v); }
 
 Matrix3 matrix_of(const std::array<double, 4>& q) {
   const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
@@ -86,27 +80,6 @@ TransformMsg compose(const TransformMsg& a, const TransformMsg& b) {
   return c;
 }
 
-// The chain of /tf_static transforms from `base` down to `frame`, composed; nullopt when the
-// frames do not connect.
-std::optional<TransformMsg> chain(const std::vector<TransformMsg>& transforms,
-                                  const std::string& base, const std::string& frame) {
-  std::map<std::string, TransformMsg> parent_of;  // by child; a later transform replaces
-  for (const TransformMsg& t : transforms) parent_of[t.child] = t;
-  TransformMsg acc;
-  acc.parent = frame;
-  acc.child = frame;
-  std::string at = frame;
-  // A tree of a robot has a few levels; the bound also ends a cycle.
-  for (int depth = 0; depth < 64; ++depth) {
-    if (at == base) return acc;
-    auto it = parent_of.find(at);
-    if (it == parent_of.end()) return std::nullopt;
-    acc = compose(it->second, acc);
-    at = it->second.parent;
-  }
-  return std::nullopt;
-}
-
 std::string topics_found(const BagReader& bag) {
   std::string out;
   for (const BagTopic& t : bag.topics()) {
@@ -121,37 +94,6 @@ long messages_on(const BagReader& bag, const std::string& topic) {
   }
   return 0;
 }
-
-// Pose lookup at a stamp: the odometry message with that stamp, or the line between the two
-// around it; outside their span nothing.
-class PoseTrack {
- public:
-  explicit PoseTrack(std::vector<PlanarPoseMsg> poses) : poses_(std::move(poses)) {}
-  [[nodiscard]] std::optional<Pose2D> at(std::uint64_t ns) const {
-    if (poses_.empty() || ns < poses_.front().stamp_ns || ns > poses_.back().stamp_ns) {
-      return std::nullopt;
-    }
-    auto hi = std::lower_bound(poses_.begin(), poses_.end(), ns,
-                               [](const PlanarPoseMsg& p, std::uint64_t t) { return p.stamp_ns < t; });
-    PlanarPoseMsg p = *hi;
-    if (hi->stamp_ns != ns) {
-      const PlanarPoseMsg& a = *(hi - 1);
-      const double u = static_cast<double>(ns - a.stamp_ns) / static_cast<double>(hi->stamp_ns - a.stamp_ns);
-      p.x_m = a.x_m + u * (hi->x_m - a.x_m);
-      p.y_m = a.y_m + u * (hi->y_m - a.y_m);
-      p.yaw_rad = a.yaw_rad + u * wrap_angle(hi->yaw_rad - a.yaw_rad);
-    }
-    double deg = snap(rad_to_deg(wrap_angle(p.yaw_rad)));
-    if (deg <= -180.0) deg += 360.0;  // (−180, 180], as poses.csv
-    return Pose2D{snap(p.x_m * 1000.0), snap(p.y_m * 1000.0), deg_to_rad(deg)};
-  }
-  [[nodiscard]] std::string span() const {
-    return seconds_text(poses_.front().stamp_ns) + " to " + seconds_text(poses_.back().stamp_ns);
-  }
-
- private:
-  std::vector<PlanarPoseMsg> poses_;
-};
 
 // The image pairs of a bag, in order: a left and a right image with the same header stamp make
 // a frame (stereo drivers stamp both images of a pair alike).
@@ -195,49 +137,8 @@ class BagSource final : public io::FrameSource {
  private:
   static constexpr std::size_t kMaxPending = 64;
 
-  Expected<cv::Mat> gray_of(const ImageMsg& m, const std::string& topic) const {
-    const std::string name = reader_.path() + ": " + topic + " at " + seconds_text(m.stamp_ns);
-    cv::Mat gray;
-    if (m.compressed) {
-      auto d = io::decode_gray(
-          std::string_view(reinterpret_cast<const char*>(m.data.data()), m.data.size()), name);
-      if (!d) return d.status();
-      gray = *d;
-    } else {
-      int channels = 0, code = -1;
-      if (m.encoding == "mono8" || m.encoding == "8UC1") {
-        channels = 1;
-      } else if (m.encoding == "bgr8") {
-        channels = 3;
-        code = cv::COLOR_BGR2GRAY;
-      } else if (m.encoding == "rgb8") {
-        channels = 3;
-        code = cv::COLOR_RGB2GRAY;
-      } else {
-        return Status::error(name + ": encoding '" + m.encoding +
-                             "': stereomap reads mono8, bgr8 and rgb8 (or a CompressedImage)");
-      }
-      const long long row = static_cast<long long>(m.width) * channels;
-      if (m.width <= 0 || m.height <= 0 || m.step < row ||
-          static_cast<long long>(m.data.size()) < static_cast<long long>(m.step) * m.height) {
-        return Status::error(name + ": " + std::to_string(m.data.size()) + " bytes do not hold " +
-                             std::to_string(m.width) + "x" + std::to_string(m.height) + " " +
-                             m.encoding + " pixels with step " + std::to_string(m.step));
-      }
-      const cv::Mat wrapped(m.height, m.width, channels == 1 ? CV_8UC1 : CV_8UC3,
-                            const_cast<std::uint8_t*>(m.data.data()), static_cast<std::size_t>(m.step));
-      if (code < 0) {
-        gray = wrapped.clone();
-      } else {
-        cv::cvtColor(wrapped, gray, code);
-      }
-    }
-    if (gray.cols != width_ || gray.rows != height_) {
-      return Status::error(name + ": is " + std::to_string(gray.cols) + "x" +
-                           std::to_string(gray.rows) + ", the camera_info says " +
-                           std::to_string(width_) + "x" + std::to_string(height_));
-    }
-    return gray;
+  std::string name_of(const ImageMsg& m, const std::string& topic) const {
+    return reader_.path() + ": " + topic + " at " + seconds_text(m.stamp_ns);
   }
 
   Expected<std::optional<io::StereoFrame>> make_frame(const ImageMsg& left, const ImageMsg& right) {
@@ -246,9 +147,9 @@ class BagSource final : public io::FrameSource {
     if (!first_stamp_) first_stamp_ = left.stamp_ns;
     f.time_s = static_cast<double>(static_cast<long long>(left.stamp_ns - *first_stamp_)) * 1e-9;
     f.name = topics_.left_image + " at " + seconds_text(left.stamp_ns);
-    auto l = gray_of(left, topics_.left_image);
+    auto l = gray_of_image(left, width_, height_, name_of(left, topics_.left_image));
     if (!l) return l.status();
-    auto r = gray_of(right, topics_.right_image);
+    auto r = gray_of_image(right, width_, height_, name_of(right, topics_.right_image));
     if (!r) return r.status();
     f.left = *l;
     f.right = *r;
@@ -315,6 +216,27 @@ Expected<std::vector<PlanarPoseMsg>> odometry_of(const BagReader& bag, const Bag
 }
 
 }  // namespace
+
+// The chain of /tf_static transforms from `base` down to `frame`, composed; nullopt when the
+// frames do not connect.
+std::optional<TransformMsg> transform_chain(const std::vector<TransformMsg>& transforms,
+                                            const std::string& base, const std::string& frame) {
+  std::map<std::string, TransformMsg> parent_of;  // by child; a later transform replaces
+  for (const TransformMsg& t : transforms) parent_of[t.child] = t;
+  TransformMsg acc;
+  acc.parent = frame;
+  acc.child = frame;
+  std::string at = frame;
+  // A tree of a robot has a few levels; the bound also ends a cycle.
+  for (int depth = 0; depth < 64; ++depth) {
+    if (at == base) return acc;
+    auto it = parent_of.find(at);
+    if (it == parent_of.end()) return std::nullopt;
+    acc = compose(it->second, acc);
+    at = it->second.parent;
+  }
+  return std::nullopt;
+}
 
 Expected<StereoRig> rig_from_camera_info(const CameraInfoMsg& left, const CameraInfoMsg& right,
                                          const std::string& where) {
@@ -460,7 +382,7 @@ Expected<pipeline::OpenedInput> open_bag_input(const fs::path& path, const BagTo
   if (messages_on(*bag, t.tf_static) > 0 && !info[0]->frame_id.empty()) {
     auto tf = bag->transforms(t.tf_static);
     if (!tf) return tf.status();
-    if (auto c = chain(*tf, t.base_frame, info[0]->frame_id)) {
+    if (auto c = transform_chain(*tf, t.base_frame, info[0]->frame_id)) {
       auto m = mount_from_transform(*c, where + ": " + t.tf_static);
       if (!m) return m.status();
       mount = *m;
@@ -484,7 +406,7 @@ Expected<pipeline::OpenedInput> open_bag_input(const fs::path& path, const BagTo
   STEREOMAP_RETURN_IF_ERROR(bag->start_images(t.left_image, t.right_image));
   in.rig = *rig;
   in.mount = pipeline::effective_mount(config, mount);
-  in.source = std::make_unique<BagSource>(std::move(*bag), t, PoseTrack(std::move(*odometry)),
+  in.source = std::make_unique<BagSource>(std::move(*bag), t, PoseTrack(*odometry),
                                           rig->intrinsics.width, rig->intrinsics.height,
                                           std::min(lefts, rights), rate);
   in.kind = "bag";

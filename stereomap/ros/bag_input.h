@@ -5,6 +5,8 @@
 // camera's optical frame, REP-103: z forward, x right, y down).
 
 #include <filesystem>
+#include <optional>
+#include <vector>
 #include <string>
 
 #include "stereomap/core/geometry.h"
@@ -26,6 +28,11 @@ Expected<pipeline::OpenedInput> open_bag_input(const std::filesystem::path& bag,
 /// `where` prefixes the messages.
 Expected<StereoRig> rig_from_camera_info(const CameraInfoMsg& left, const CameraInfoMsg& right,
                                          const std::string& where);
+
+/// The chain of transforms from `base` down to `frame` (as /tf_static gives them), composed;
+/// nullopt when the frames do not connect. A later transform of the same child replaces.
+std::optional<TransformMsg> transform_chain(const std::vector<TransformMsg>& transforms,
+                                            const std::string& base, const std::string& frame);
 
 /// The mount of a camera whose optical frame sits at `base_to_optical` in the base frame
 /// (REP-103 optical axes). Refuses a camera rolled about its optical axis (the mount has yaw and

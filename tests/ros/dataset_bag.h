@@ -68,6 +68,8 @@ struct BagEdits {
   bool tf_static = true;
   std::function<void(int, ros::ImageMsg&, ros::ImageMsg&)> images;
   std::function<void(ros::CameraInfoMsg&)> right_info;
+  /// Changes frame i's odometry message (recorded at the frame's stamp whatever its own).
+  std::function<void(int, ros::PlanarPoseMsg&)> odometry;
 };
 
 inline Status write_bag_from(const std::filesystem::path& data, const std::filesystem::path& bag,
@@ -99,9 +101,11 @@ inline Status write_bag_from(const std::filesystem::path& data, const std::files
     if (edits.images) edits.images(i, left, right);
     STEREOMAP_RETURN_IF_ERROR(w->write(t.left_image, left));
     STEREOMAP_RETURN_IF_ERROR(w->write(t.right_image, right));
-    const ros::PlanarPoseMsg odometry{stamp, f.odometry.x_mm / 1000.0, f.odometry.y_mm / 1000.0,
-                                      f.odometry.theta_rad};
-    STEREOMAP_RETURN_IF_ERROR(w->write_odometry(t.odom, odometry, t.odom_frame, t.base_frame));
+    ros::PlanarPoseMsg odometry{stamp, f.odometry.x_mm / 1000.0, f.odometry.y_mm / 1000.0,
+                                f.odometry.theta_rad};
+    if (edits.odometry) edits.odometry(i, odometry);
+    STEREOMAP_RETURN_IF_ERROR(
+        w->write_odometry(t.odom, odometry, t.odom_frame, t.base_frame, stamp));
   }
   return w->close();
 }
