@@ -151,6 +151,11 @@ class LiveInput {
     std::lock_guard lock(mutex_);
     return {dropped_, dropped_before_rig_, odometry_back_, first_taken_};
   }
+  /// At the end: the drops no line has told yet.
+  void log_untold_drops() {
+    std::lock_guard lock(mutex_);
+    if (dropped_since_log_ > 0) log_drops();
+  }
   /// The stamp of a frame of this input, from its time_s.
   std::uint64_t stamp_of(double time_s) {
     std::lock_guard lock(mutex_);
@@ -186,15 +191,19 @@ class LiveInput {
       // Throttled: the first drop at once, then at most one line every log_every_s.
       if (dropped_since_log_ > 0 && (dropped_ == dropped_since_log_ ||
                                      seconds_since(log_due_) >= o_.log_every_s)) {
-        log("dropped " + std::to_string(dropped_since_log_) + " frames in the last " +
-            number(seconds_since(log_due_)) + " s: mapping is slower than the camera (a queue of " +
-            std::to_string(o_.queue_frames) + " frames, --queue-frames); " +
-            std::to_string(dropped_) + " dropped in all");
-        dropped_since_log_ = 0;
-        log_due_ = Clock::now();
+        log_drops();
       }
       changed_.notify_all();
     }
+  }
+
+  void log_drops() {
+    log("dropped " + std::to_string(dropped_since_log_) + " frames in the last " +
+        number(seconds_since(log_due_)) + " s: mapping is slower than the camera (a queue of " +
+        std::to_string(o_.queue_frames) + " frames, --queue-frames); " +
+        std::to_string(dropped_) + " dropped in all");
+    dropped_since_log_ = 0;
+    log_due_ = Clock::now();
   }
 
   FrameItem make_frame(const ImageMsg& left, const ImageMsg& right) {
@@ -543,6 +552,7 @@ Expected<pipeline::RunSummary> run_live_node(const LiveNodeOptions& o) {
   };
   LiveSource source(input);
   auto summary = pipeline::run(*pipe, source, run);
+  input.log_untold_drops();
   // roscpp sends on its own thread and has no flush: give the last /map and /path (published
   // by the final checkpoint) a moment to reach the subscribers before the node leaves.
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
