@@ -3,6 +3,16 @@ add_subdirectory(browser)
 # End-to-end tests of the `stereomap` binary (label `cli`); unit tests sit beside the code.
 set(STEREOMAP_TEST_DATA /usr/share/doc/opencv-doc/examples/data)
 # Patterns may not contain ";" (a CMake list separator): use "." for it.
+
+# stereomap_discovered_labels(TARGET LABEL...): gives every test gtest_discover_tests found in
+# TARGET these labels. `gtest_discover_tests(... PROPERTIES LABELS "a;b")` keeps only "a" (CMake
+# 3.25 spreads the list over set_tests_properties' arguments, so "b" became a property name), and
+# the sanitizer run's -LE fleet_e2e matched no test.
+function(stereomap_discovered_labels target)
+  set(script ${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake)
+  file(WRITE ${script} "if(DEFINED ${target}_TESTS)\n  set_tests_properties(\${${target}_TESTS} PROPERTIES LABELS \"${ARGN}\")\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${script})
+endfunction()
 set(expect_error ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh)
 
 # stereomap_cli_error(NAME PATTERN ARGS...): `stereomap ARGS` exits 2 with one matching line.
@@ -149,7 +159,8 @@ if(STEREOMAP_HAVE_ROS)
     nlohmann_json::nlohmann_json GTest::gtest_main stereomap_flags)
   target_compile_definitions(bag_run_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
   add_dependencies(bag_run_test stereomap)
-  gtest_discover_tests(bag_run_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli;ros")
+  gtest_discover_tests(bag_run_test DISCOVERY_TIMEOUT 60)
+  stereomap_discovered_labels(bag_run_test cli ros)
   # The live node against a ROS master of each test's own, fed by `rosbag play` (python3-rosmaster
   # and python3-rosbag, installed by scripts/test.sh). Label `ros_live` too, to pick them out.
   add_executable(live_node_test ros/live_node_test.cpp)
@@ -159,7 +170,8 @@ if(STEREOMAP_HAVE_ROS)
   target_compile_definitions(live_node_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
   add_dependencies(live_node_test stereomap)
   gtest_discover_tests(live_node_test DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "cli;ros;ros_live" TIMEOUT 180 RUN_SERIAL TRUE)
+    PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+  stereomap_discovered_labels(live_node_test cli ros ros_live)
   # A data set as a bag, for the speed table of docs/ros.md.
   add_executable(make_test_bag ros/make_test_bag.cpp)
   target_include_directories(make_test_bag PRIVATE ${PROJECT_SOURCE_DIR})
@@ -177,5 +189,6 @@ if(TARGET stereomap_fleet)
     STEREOMAP_MOSQUITTO="/usr/sbin/mosquitto")
   add_dependencies(fleet_e2e_test stereomap)
   # Label `fleet_e2e` too: the sanitizer run in CI leaves these out (scripts/test.sh).
-  gtest_discover_tests(fleet_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli;fleet_e2e")
+  gtest_discover_tests(fleet_e2e_test DISCOVERY_TIMEOUT 60)
+  stereomap_discovered_labels(fleet_e2e_test cli fleet_e2e)
 endif()
