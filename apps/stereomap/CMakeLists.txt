@@ -10,6 +10,7 @@ add_executable(stereomap
   cmd_merge.cpp
   cmd_planes.cpp
   cmd_rectify.cpp
+  cmd_ros.cpp
   cmd_run.cpp
   cmd_simulate.cpp
   cmd_view.cpp
@@ -19,8 +20,6 @@ target_link_libraries(stereomap PRIVATE CLI11::CLI11 stereomap::core stereomap::
   nlohmann_json::nlohmann_json stereomap_flags)
 target_include_directories(stereomap PRIVATE ${PROJECT_SOURCE_DIR})
 if(STEREOMAP_HAVE_ROS)
-  # `stereomap ros`, the live node, only where it can be built (docs/ros.md).
-  target_sources(stereomap PRIVATE cmd_ros.cpp)
   target_link_libraries(stereomap PRIVATE stereomap::ros)
   target_compile_definitions(stereomap PRIVATE STEREOMAP_HAVE_ROS=1)
 else()

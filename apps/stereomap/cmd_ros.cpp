@@ -1,6 +1,7 @@
 // `stereomap ros -o OUTDIR [--config FILE] [options] [NAME:=VALUE ...]`: the live ROS 1 node
 // (stereomap/ros/live_node.h, docs/ros.md). This file parses options and handles SIGINT and
-// SIGTERM, which end the node with its run folder written, as they end `run`.
+// SIGTERM, which end the node with its run folder written, as they end `run`. Built in every
+// build, so that `ros --help` is the same everywhere; without ROS it says so in one line.
 
 #include <signal.h>
 
@@ -45,7 +46,13 @@ Status ros_command(RosArgs& a) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
+#if STEREOMAP_HAVE_ROS
   auto summary = ros::run_live_node(a.node);
+#else
+  Expected<pipeline::RunSummary> summary = Status::error(
+      "this stereomap was built without ROS (Debian's ROS packages were not found when it was "
+      "configured; docs/ros.md)");
+#endif
   if (!summary) return summary.status();
   if (!a.quiet && summary->frames + summary->skipped > 0) {
     print_summary(*summary, a.node.outdir.string());

@@ -291,7 +291,6 @@ class Publisher {
     ros_.publish(m);
     publish_update(r.cells, stamp);
     ++unpublished_;
-    if (!first_done_) first_done_ = Clock::now();
     last_done_ = Clock::now();
     publish_if_due();
   }
@@ -363,7 +362,7 @@ class Publisher {
   std::uint64_t last_stamp_ = 0;
   mapping::CellBox map_box_;
   long unpublished_ = 0, maps_ = 0, updates_ = 0;
-  std::optional<Clock::time_point> first_done_, last_done_;
+  std::optional<Clock::time_point> last_done_;
 };
 
 // Over `base`, every key of `over` (mappings merged key by key, anything else replaced).
