@@ -114,6 +114,12 @@ class LiveNode : public ::testing::Test {
 
   // Plays the bag at its recorded rate once the node has subscribed to every topic of it.
   int play(const fs::path& bag) {
+    // The node says it is waiting once it has advertised and subscribed; a second more lets the
+    // recorder connect to its topics (rosbag record says nothing then), so that the first
+    // frame's /planes is recorded too.
+    EXPECT_TRUE(wait_until([&] { return node_log().find("waiting for") != std::string::npos; }, 30))
+        << node_log();
+    std::this_thread::sleep_for(std::chrono::seconds(1));
     Child player({kRosbagPlay, "-q", "--wait-for-subscribers", bag.string()},
                  dir_ / "player.log");
     return player.wait();
