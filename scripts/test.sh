@@ -35,6 +35,9 @@ else
   install_missing test chromium
   command -v node >/dev/null 2>&1 || install_missing test nodejs
   command -v npm >/dev/null 2>&1 || install_missing test npm
+  # The live ROS node's tests (tests/ros/live_node_test.cpp; the sanitizer build has no ROS
+  # parts) start a ROS master (python3-rosmaster) and play and record bags (python3-rosbag).
+  install_missing test python3-rosmaster python3-rosbag
   if [[ ! -d tests/browser/node_modules ]]; then
     (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error)
   fi

@@ -11,6 +11,7 @@ add_executable(stereomap
   cmd_merge.cpp
   cmd_planes.cpp
   cmd_rectify.cpp
+  cmd_ros.cpp
   cmd_run.cpp
   cmd_simulate.cpp
   cmd_view.cpp
