@@ -45,8 +45,10 @@ complete_words() {  # complete_words WORD... : COMPREPLY for the last word, spac
   bash -c 'source ./stereomap.bash; COMP_WORDS=("$@"); COMP_CWORD=$(($# - 1)); _stereomap
            printf "%s\n" "${COMPREPLY[@]}" | sort | tr "\n" " "' completion "$@"
 }
-got=$(complete_words stereomap r)
-[[ $got == "rectify run " ]] || fail "stereomap r<TAB> gave '$got'"
+got=$(complete_words stereomap re)
+[[ $got == "rectify " ]] || fail "stereomap re<TAB> gave '$got'"
+got=$(complete_words stereomap ru)
+[[ $got == "run " ]] || fail "stereomap ru<TAB> gave '$got'"
 got=$(complete_words stereomap run --mat)
 [[ $got == "--matcher " ]] || fail "stereomap run --mat<TAB> gave '$got'"
 got=$(complete_words stereomap run --matcher '')

@@ -203,6 +203,10 @@ double stop_mid_run(const fs::path& dataset, const fs::path& out, int sig, std::
     _exit(127);
   }
   wait_for_frames(out / "map.cd", frames);
+  // Time for the next frame to be read and to reach its pacing wait (the data set's clock makes
+  // that wait 1000 s, so no further frame can finish meanwhile): on a loaded machine the signal
+  // could otherwise come while the frame was still being read, and the run rightly map one less.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const auto sent = std::chrono::steady_clock::now();
   kill(pid, sig);
   // Bounded: a run that ignores the signal is killed after 10 s and fails the test.
