@@ -16,7 +16,10 @@ fi
 [[ -n "${CI:-}" ]] && cmake_args+=(-DSTEREOMAP_WERROR=ON)
 
 # Why each package is here: docs/dependencies.md.
-packages=(build-essential cmake ninja-build pkg-config libopencv-dev libgtest-dev
+# OpenCV: only the five modules' -dev packages (libopencv-dev would pull every module, VTK and
+# more; cmake/StereomapOpenCV.cmake finds the modules without its CMake package).
+packages=(build-essential cmake ninja-build pkg-config libopencv-core-dev libopencv-imgproc-dev
+  libopencv-imgcodecs-dev libopencv-calib3d-dev libopencv-videoio-dev libgtest-dev
   libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   libcpp-httplib-dev libmosquitto-dev)
 # The ROS 1 parts (docs/ros.md): bags through rosbag_storage and the messages they carry, the
