@@ -16,6 +16,8 @@ import {
 
 const BLACK = [0, 0, 0, 255];
 const WHITE = [255, 255, 255, 255];
+const FREE = [220, 236, 254, 255];      // map.pgm's 254, tinted (view.mjs LAYER_RGB.free)
+const UNKNOWN = [205, 205, 205, 255];
 // rgba(255, 196, 0, 0.22) over white, as Chromium blends it.
 const FOV_TINT = [255, 242, 199, 255];
 // 20 px per cell: cell centres are far from the grid lines on the cell edges.
@@ -105,7 +107,10 @@ test('layers toggle: detections, overlay greys, ground truth, sonar', async () =
 
   await setChecked('layer-overlay', true);
   assert.deepEqual(await cellPixel('map', OVERLAY_GREY_CELL), [100, 100, 100, 255]);
-  assert.deepEqual(await cellPixel('map', [3, 4]), [254, 254, 254, 255]);  // free
+  // Free (PGM 254) is tinted, so that it does not look like the white background around the map.
+  assert.deepEqual(await cellPixel('map', [3, 4]), FREE);
+  assert.deepEqual(await cellPixel('map', [-7, -2]), UNKNOWN);
+  assert.deepEqual(await cellPixel('map', [-12, 2]), WHITE, 'outside map.pgm');
   await screenshot(page, 'viewer-3-overlay');
   await setChecked('layer-overlay', false);
   assert.deepEqual(await cellPixel('map', OVERLAY_GREY_CELL), WHITE);
@@ -120,6 +125,75 @@ test('layers toggle: detections, overlay greys, ground truth, sonar', async () =
   await setChecked('layer-sonar', true);
   assert.deepEqual(await cellPixel('map', SONAR_ONLY_CELL), [230, 120, 0, 255]);
   await screenshot(page, 'viewer-5-sonar-overlay');
+});
+
+// The legend's swatch centres must have the colour of what its row names, on the canvas itself
+// (so that an exported PNG carries it).
+async function legend(canvasId) {
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+  const rows = await page.evaluate((id) => window.stereomapViewer.state.lastLegend[id], canvasId);
+  const out = {};
+  for (const r of rows) {
+    out[r.label] = await pixel(page, canvasId, Math.floor(r.x + r.w / 2), Math.floor(r.y + r.h / 2));
+  }
+  return out;
+}
+
+test('the legend names what is drawn, with the colours drawn', async () => {
+  await setChecked('layer-sonar', false);
+  const base = await legend('map');
+  assert.deepEqual(Object.keys(base), ['detected (map.cd)', 'robot path', 'camera field of view']);
+  assert.deepEqual(base['detected (map.cd)'], BLACK);
+  const [r, g, b] = base['robot path'];
+  assert.ok(b > 200 && r < 100 && g < 130, `path swatch ${[r, g, b]}`);
+  await setChecked('layer-overlay', true);
+  await setChecked('layer-gt', true);
+  await setChecked('layer-sonar', true);
+  const all = await legend('map');
+  assert.deepEqual(Object.keys(all), ['overlay: occupied', 'overlay: free', 'overlay: unknown',
+    'sonar: occupied', 'ground truth: wall', 'detected (map.cd)', 'robot path', 'camera field of view']);
+  assert.deepEqual(all['overlay: occupied'], BLACK);
+  assert.deepEqual(all['overlay: free'], FREE);
+  assert.deepEqual(all['overlay: unknown'], UNKNOWN);
+  assert.deepEqual(all['sonar: occupied'], [230, 120, 0, 255]);
+  assert.deepEqual(all['ground truth: wall'], [31, 157, 58, 255]);
+  await screenshot(page, 'viewer-5b-legend');
+  await setChecked('layer-overlay', false);
+  await setChecked('layer-gt', false);
+  await setChecked('layer-detections', false);
+  assert.deepEqual(Object.keys(await legend('map')), ['sonar: occupied', 'robot path', 'camera field of view']);
+  await setChecked('layer-detections', true);
+});
+
+test('the scale bar is as long as its label says; axes are labelled in metres', async () => {
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+  const bar = await page.evaluate(() => window.stereomapViewer.state.lastScaleBar);
+  // 200 px per metre: half a metre is 100 px, the longest 1-2-5 length within 120 px.
+  assert.equal(bar.label, '50 cm');
+  assert.equal(bar.x1 - bar.x0, 100);
+  // The bar is dark from end to end on the canvas, and white just past its ends.
+  for (const x of [bar.x0, bar.x0 + 50, bar.x1 - 1]) {
+    const [r, g, b] = await pixel(page, 'map', x, bar.y + 1);
+    assert.ok(r < 60 && g < 60 && b < 60, `scale bar at x ${x}: ${[r, g, b]}`);
+  }
+  assert.deepEqual(await pixel(page, 'map', bar.x0 - 3, bar.y + 1), WHITE);
+  // The axis labels are metres: at 200 px per metre the grid line at x = 1 m is labelled "1"
+  // (hundreds of mm would say "10"). Read back through the canvas's text calls.
+  const labels = await page.evaluate(() => {
+    const canvas = document.getElementById('map');
+    const ctx = canvas.getContext('2d');
+    const texts = [];
+    const fillText = ctx.fillText;
+    ctx.fillText = function (t, ...rest) {
+      texts.push(String(t));
+      return fillText.call(this, t, ...rest);
+    };
+    window.stereomapViewer.renderNow();
+    ctx.fillText = fillText;
+    return texts;
+  });
+  for (const t of ['-2', '-1', '0', '1', '2', 'x, y in metres']) assert.ok(labels.includes(t), `label ${t} in ${labels}`);
+  assert.ok(!labels.includes('10'), 'no hundreds of mm');
 });
 
 test('side by side puts the sonar map in its own pane (fig. 4.2)', async () => {

@@ -1,11 +1,14 @@
 // The map viewer page: loads a run folder served by `stereomap view` (or `run --serve`) and draws
-// it in the style of the thesis's figures 4.1 and 4.2: grid lines every metre, axes in hundreds
-// of mm, robot path in blue, detected cells in black, optional layers under them. Served by
+// it in the style of the thesis's figures 4.1 and 4.2: grid lines every metre, axes in metres,
+// robot path in blue, detected cells in black, optional layers under them, a legend of what is
+// drawn and a scale bar. Served by
 // `master --serve`, it shows the master map and a layer per robot instead (see "Fleet master").
 
 import { FrameStore } from './cd.mjs';
 import { parseMapYaml, parsePgm, PlacedMap } from './rosmap.mjs';
-import { ViewTransform, DetectionRaster, gridLines, axisLabel, cellOf } from './view.mjs';
+import {
+  ViewTransform, DetectionRaster, gridLines, axisLabel, cellOf, scaleBar, legendEntries, occupancyGreyRgba,
+} from './view.mjs';
 import { LiveClient } from './live.mjs';
 
 const $ = (id) => document.getElementById(id);
@@ -44,6 +47,8 @@ const state = {
   live: null,
   cdMissing: false,
   loadGeneration: 0,
+  lastLegend: {},     // canvas id -> the legend's rows as drawn (drawLegend)
+  lastScaleBar: null,
 };
 state.raster = new DetectionRaster(state.store);
 state.main = { store: state.store, raster: state.raster, pose: null, colour: null, canvas: null, version: -1 };
@@ -104,7 +109,8 @@ function rasterCanvas(placed, colour) {
   return canvas;
 }
 
-const greys = (v) => [v, v, v, 255];
+// The PGM's greys, free cells tinted (view.mjs occupancyGreyRgba), by the map's own YAML.
+const greysOf = (yaml) => (v) => occupancyGreyRgba(v, yaml.negate, yaml.free_thresh);
 
 function occupancyTint(rgb, yaml, minP) {
   return (v) => {
@@ -127,7 +133,7 @@ async function loadLayers() {
         delete state.maps[name];
         return;
       }
-      const entry = { placed, canvas: rasterCanvas(placed, greys) };
+      const entry = { placed, canvas: rasterCanvas(placed, greysOf(placed.yaml)) };
       if (name === 'sonar') {
         entry.tinted = rasterCanvas(placed, occupancyTint([230, 120, 0], placed.yaml, 0.5));
       }
@@ -796,6 +802,86 @@ function drawPane(canvas, layers) {
     for (const robot of robots) drawPath(ctx, robot, robot.store.frameCount - 1);
   }
   drawAxisLabels(ctx, w, h);
+  drawScaleBar(ctx, w, h);
+  const hasOwnFrames = state.store.frameCount > 0;
+  state.lastLegend[canvas.id] = drawLegend(ctx, w, legendEntries({
+    overlay: layers.overlay && !!state.maps.overlay,
+    master: !!state.info.master,
+    sonar: layers.sonar && !!state.maps.sonar,
+    sonarTinted: layers.sonarTinted && !!state.maps.sonar,
+    gt: layers.gt && !!state.maps.gt,
+    detections: layers.detections && hasOwnFrames,
+    path: layers.path && hasOwnFrames,
+    fov: !!layers.fov && state.frame >= 0,
+    robots: layers.detections || layers.path ? robots.map((r) => ({ id: r.id, colour: r.colour })) : [],
+  }));
+}
+
+// The legend in the pane's top right corner: a row per thing drawn. Returns the rows with their
+// swatch rectangles (CSS px), for the tests.
+function drawLegend(ctx, w, rows) {
+  if (!rows.length) return [];
+  const rowH = 16;
+  const pad = 6;
+  const swatch = 12;
+  ctx.font = '11px system-ui, sans-serif';
+  const textW = Math.max(...rows.map((r) => ctx.measureText(r.label).width));
+  const boxW = Math.ceil(pad + swatch + 6 + textW + pad);
+  const boxH = pad * 2 + rows.length * rowH - 4;
+  const x0 = Math.round(w - boxW - 8);
+  const y0 = 8;
+  ctx.fillStyle = 'rgba(255, 255, 255, 0.92)';
+  ctx.fillRect(x0, y0, boxW, boxH);
+  ctx.strokeStyle = '#999999';
+  ctx.lineWidth = 1;
+  ctx.strokeRect(x0 + 0.5, y0 + 0.5, boxW - 1, boxH - 1);
+  ctx.textAlign = 'left';
+  ctx.textBaseline = 'middle';
+  return rows.map((row, k) => {
+    const sx = x0 + pad;
+    const sy = y0 + pad + k * rowH;
+    const colour = row.colour || `rgb(${row.rgb.join(', ')})`;
+    if (row.kind === 'line') {
+      ctx.fillStyle = colour;
+      ctx.fillRect(sx, sy + swatch / 2 - 1.5, swatch, 3);
+    } else if (row.kind === 'wedge') {
+      ctx.fillStyle = COLORS.fovFill;
+      ctx.beginPath();
+      ctx.moveTo(sx, sy + swatch);
+      ctx.arc(sx, sy + swatch, swatch, -Math.PI / 2, 0);
+      ctx.closePath();
+      ctx.fill();
+      ctx.strokeStyle = COLORS.fovLine;
+      ctx.stroke();
+    } else {
+      ctx.fillStyle = colour;
+      ctx.fillRect(sx, sy, swatch, swatch);
+      ctx.strokeStyle = '#777777';
+      ctx.strokeRect(sx + 0.5, sy + 0.5, swatch - 1, swatch - 1);
+    }
+    ctx.fillStyle = COLORS.label;
+    ctx.fillText(row.label, sx + swatch + 6, sy + swatch / 2);
+    return { label: row.label, x: sx, y: sy, w: swatch, h: swatch };
+  });
+}
+
+// A scale bar in the bottom right corner, above the axis labels: 1, 2 or 5 × 10^k m long.
+function drawScaleBar(ctx, w, h) {
+  const bar = scaleBar(state.view.pxPerM, 120);
+  const x1 = Math.round(w - 12);
+  const x0 = Math.round(x1 - bar.px);
+  const y = Math.round(h - 34);
+  ctx.fillStyle = COLORS.background;
+  ctx.fillRect(x0 - 6, y - 16, x1 - x0 + 12, 22);
+  ctx.fillStyle = '#222222';
+  ctx.fillRect(x0, y, x1 - x0, 3);
+  ctx.fillRect(x0, y - 5, 2, 8);
+  ctx.fillRect(x1 - 2, y - 5, 2, 8);
+  ctx.font = '11px system-ui, sans-serif';
+  ctx.textAlign = 'center';
+  ctx.textBaseline = 'bottom';
+  ctx.fillText(bar.label, (x0 + x1) / 2, y - 2);
+  state.lastScaleBar = { ...bar, x0, x1, y };
 }
 
 function drawPlaced(ctx, placed, image) {
@@ -829,7 +915,8 @@ function drawGrid(ctx, w, h) {
   state.lastGrid = { gx, gy };
 }
 
-// Labels in hundreds of mm along the bottom and the left edge, as in the thesis's figures.
+// Labels in metres along the bottom and the left edge (the thesis labels its figures in hundreds
+// of mm; a metre is easier to read).
 function drawAxisLabels(ctx, w, h) {
   const view = state.view;
   const { gx, gy } = state.lastGrid;
@@ -843,7 +930,7 @@ function drawAxisLabels(ctx, w, h) {
     const sx = view.toScreen(x, 0)[0];
     if (sx - lastX < labelGap || sx < 14 || sx > w - 10) continue;
     lastX = sx;
-    ctx.fillText(axisLabel(x), sx, h - 2);
+    ctx.fillText(axisLabel(x, gx.spacingMm), sx, h - 2);
   }
   ctx.textAlign = 'left';
   ctx.textBaseline = 'middle';
@@ -852,11 +939,11 @@ function drawAxisLabels(ctx, w, h) {
     const sy = view.toScreen(0, y)[1];
     if (lastY - sy < 18 || sy < 8 || sy > h - 16) continue;
     lastY = sy;
-    ctx.fillText(axisLabel(y), 3, sy);
+    ctx.fillText(axisLabel(y, gy.spacingMm), 3, sy);
   }
   ctx.textAlign = 'right';
   ctx.textBaseline = 'bottom';
-  ctx.fillText('x, y: hundreds of mm', w - 4, h - 14);
+  ctx.fillText('x, y in metres', w - 4, h - 14);
 }
 
 function cellCentre(x, y) {

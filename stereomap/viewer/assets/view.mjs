@@ -84,10 +84,74 @@ export function gridLines(loMm, hiMm, pxPerM, minGapPx = 12) {
   return { spacingMm: spacing, lines };
 }
 
-// Axis label of a world coordinate: hundreds of mm, as the thesis labels its maps.
-export function axisLabel(mm) {
-  const v = Math.round(mm / 100);
-  return String(v === 0 ? 0 : v);
+// Axis label of a world coordinate in metres, with as many decimals as the grid spacing needs
+// (grid lines are at least a metre apart, so usually none: "0", "1", "-2").
+export function axisLabel(mm, spacingMm = 1000) {
+  const decimals = Math.max(0, Math.ceil(-Math.log10(spacingMm / 1000) - 1e-9));
+  const text = (mm / 1000).toFixed(decimals);
+  return Number(text) === 0 ? (0).toFixed(decimals) : text;
+}
+
+// The scale bar: the longest length of 1, 2 or 5 × 10^k metres that fits in `maxPx` screen
+// pixels at this zoom. Returns {metres, px, label}.
+export function scaleBar(pxPerM, maxPx = 120) {
+  let metres = 10 ** Math.floor(Math.log10(maxPx / pxPerM));
+  for (const step of [5, 2]) {
+    if (step * metres * pxPerM <= maxPx) {
+      metres *= step;
+      break;
+    }
+  }
+  // Powers of ten in floating point (0.1 · 5): round to the 1-2-5 value meant.
+  metres = Number(metres.toPrecision(1));
+  const label = metres >= 1000 ? `${metres / 1000} km` : metres >= 1 ? `${metres} m` :
+    metres >= 0.01 ? `${Math.round(metres * 100)} cm` : `${Math.round(metres * 1000)} mm`;
+  return { metres, px: metres * pxPerM, label };
+}
+
+// Colours of the map's layers, shared by the drawing and its legend (RGB 0-255).
+export const LAYER_RGB = {
+  occupied: [0, 0, 0],
+  unknown: [205, 205, 205],
+  // Free space is tinted blue so that it stands apart from the white background (map_server's
+  // PGM has it at 254, nearly white).
+  free: [220, 236, 254],
+  detections: [0, 0, 0],
+  path: [21, 80, 232],
+  sonar: [230, 120, 0],
+  gt: [31, 157, 58],
+  fov: [255, 196, 0],
+};
+
+// How a map_server PGM value is drawn: its grey, except free cells (p <= free_thresh), which take
+// the free tint at the same lightness ((v - 34, v - 18, v): 254 gives LAYER_RGB.free).
+export function occupancyGreyRgba(v, negate = 0, freeThresh = 0.196) {
+  const p = negate ? v / 255 : (255 - v) / 255;
+  if (p <= freeThresh) return [Math.max(0, v - 34), Math.max(0, v - 18), v, 255];
+  return [v, v, v, 255];
+}
+
+// The legend's rows for what a pane shows: `shown` names the layers drawn ({overlay, sonar
+// (greys), sonarTinted, gt, detections, path, fov, robots: [{id, colour}]}, master: the overlay
+// is a fleet's master map, which has no free cells). Each row is {label, kind: 'cell' | 'line' |
+// 'wedge', rgb or colour (CSS)}.
+export function legendEntries(shown) {
+  const rows = [];
+  const rgb = (name) => LAYER_RGB[name];
+  const greys = (what) => {
+    rows.push({ label: `${what}: occupied`, kind: 'cell', rgb: rgb('occupied') });
+    if (!shown.master) rows.push({ label: `${what}: free`, kind: 'cell', rgb: rgb('free') });
+    rows.push({ label: `${what}: unknown`, kind: 'cell', rgb: rgb('unknown') });
+  };
+  if (shown.overlay) greys(shown.master ? 'master map' : 'overlay');
+  if (shown.sonar) greys('sonar');
+  if (shown.sonarTinted) rows.push({ label: 'sonar: occupied', kind: 'cell', rgb: rgb('sonar') });
+  if (shown.gt) rows.push({ label: 'ground truth: wall', kind: 'cell', rgb: rgb('gt') });
+  if (shown.detections) rows.push({ label: 'detected (map.cd)', kind: 'cell', rgb: rgb('detections') });
+  if (shown.path) rows.push({ label: 'robot path', kind: 'line', rgb: rgb('path') });
+  if (shown.fov) rows.push({ label: 'camera field of view', kind: 'wedge', rgb: rgb('fov') });
+  for (const r of shown.robots || []) rows.push({ label: `robot ${r.id}`, kind: 'cell', colour: r.colour });
+  return rows;
 }
 
 // Grid cell of a world point (contracts.md: cell i covers [i·res, (i+1)·res)).

@@ -4,7 +4,8 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { parseMapYaml, parsePgm, PlacedMap, MapFormatError } from '../../../stereomap/viewer/assets/rosmap.mjs';
 import {
-  ViewTransform, gridLines, axisLabel, cellOf, DetectionRaster,
+  ViewTransform, gridLines, axisLabel, cellOf, DetectionRaster, scaleBar, occupancyGreyRgba,
+  legendEntries, LAYER_RGB,
 } from '../../../stereomap/viewer/assets/view.mjs';
 import { CdParser, FrameStore } from '../../../stereomap/viewer/assets/cd.mjs';
 import { cdText } from '../helpers.mjs';
@@ -87,14 +88,60 @@ test('view transform: x right, y up, zoom about a point, pan', () => {
   assert.deepEqual(v.toScreen(10000, 2500), [800, 300]);
 });
 
-test('grid lines every metre, coarser only when they would crowd; labels in hundreds of mm', () => {
+test('grid lines every metre, coarser only when they would crowd; labels in metres', () => {
   assert.deepEqual(gridLines(-1500, 2500, 50), { spacingMm: 1000, lines: [-1000, 0, 1000, 2000] });
   assert.equal(gridLines(0, 100000, 5).spacingMm, 5000);
   assert.equal(gridLines(0, 100000, 1).spacingMm, 20000);
-  assert.equal(axisLabel(1000), '10');
-  assert.equal(axisLabel(-2000), '-20');
+  assert.equal(axisLabel(1000), '1');
+  assert.equal(axisLabel(-2000), '-2');
+  assert.equal(axisLabel(20000, 20000), '20');
   assert.equal(axisLabel(0), '0');
   assert.equal(axisLabel(-0.4), '0');
+  // Finer spacings get decimals.
+  assert.equal(axisLabel(1500, 500), '1.5');
+  assert.equal(axisLabel(-250, 50), '-0.25');
+  assert.equal(axisLabel(-1, 100), '0.0');
+});
+
+test('scale bar: the longest 1-2-5 length within the width, labelled in its unit', () => {
+  assert.deepEqual(scaleBar(40, 120), { metres: 2, px: 80, label: '2 m' });
+  assert.deepEqual(scaleBar(100, 120), { metres: 1, px: 100, label: '1 m' });
+  assert.deepEqual(scaleBar(200, 120), { metres: 0.5, px: 100, label: '50 cm' });
+  assert.deepEqual(scaleBar(4000, 120), { metres: 0.02, px: 80, label: '2 cm' });
+  assert.deepEqual(scaleBar(0.5, 120), { metres: 200, px: 100, label: '200 m' });
+  assert.deepEqual(scaleBar(0.1, 120), { metres: 1000, px: 100, label: '1 km' });
+  assert.deepEqual(scaleBar(24, 120), { metres: 5, px: 120, label: '5 m' });
+  for (let z = 0.5; z <= 4000; z *= 1.37) {
+    const b = scaleBar(z, 120);
+    assert.ok(b.px <= 120 + 1e-9 && b.px > 120 / 2.5 - 1e-9, `zoom ${z}: ${b.px} px`);
+    const mantissa = Number((b.metres / 10 ** Math.floor(Math.log10(b.metres))).toPrecision(3));
+    assert.ok([1, 2, 5].includes(mantissa), `zoom ${z}: ${b.metres} m`);
+  }
+});
+
+test('PGM greys: occupied and unknown as they are, free tinted apart from the white background', () => {
+  assert.deepEqual(occupancyGreyRgba(0), [0, 0, 0, 255]);
+  assert.deepEqual(occupancyGreyRgba(205), [205, 205, 205, 255]);  // p 0.1961 > free_thresh 0.196
+  assert.deepEqual(occupancyGreyRgba(254), [...LAYER_RGB.free, 255]);
+  assert.deepEqual(occupancyGreyRgba(100), [100, 100, 100, 255]);
+  assert.deepEqual(occupancyGreyRgba(206), [172, 188, 206, 255]);
+  assert.deepEqual(occupancyGreyRgba(0, 1), [0, 0, 0, 255], 'negate: 0 is free');
+  assert.notDeepEqual(LAYER_RGB.free, [255, 255, 255]);
+});
+
+test('legend: a row per thing drawn, in drawing order', () => {
+  assert.deepEqual(legendEntries({}), []);
+  const labels = (shown) => legendEntries(shown).map((r) => r.label);
+  assert.deepEqual(labels({ overlay: true, detections: true, path: true, fov: true }), [
+    'overlay: occupied', 'overlay: free', 'overlay: unknown', 'detected (map.cd)', 'robot path',
+    'camera field of view',
+  ]);
+  assert.deepEqual(labels({ sonarTinted: true, gt: true }), ['sonar: occupied', 'ground truth: wall']);
+  assert.deepEqual(labels({ sonar: true }), ['sonar: occupied', 'sonar: free', 'sonar: unknown']);
+  const master = legendEntries({ overlay: true, master: true, robots: [{ id: 'a', colour: '#d62728' }] });
+  assert.deepEqual(master.map((r) => r.label), ['master map: occupied', 'master map: unknown', 'robot a']);
+  assert.equal(master[2].colour, '#d62728');
+  assert.deepEqual(legendEntries({ overlay: true })[1].rgb, LAYER_RGB.free);
 });
 
 test('cells: [i·res, (i+1)·res), negative indexes', () => {
