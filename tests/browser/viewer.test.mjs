@@ -333,6 +333,66 @@ test('the summary panel shows summary.json', async () => {
   await screenshot(page, 'viewer-10-summary-fit');
 });
 
+test('the URL keeps frame, centre, zoom and layers, without a history entry per change', async () => {
+  const historyBefore = await page.evaluate(() => history.length);
+  await page.evaluate(() => window.stereomapViewer.setView(100, 500, 200));
+  await page.locator('#frame').fill('4');
+  await setChecked('layer-overlay', false);
+  await setChecked('layer-path', false);
+  await setChecked('layer-fov', false);
+  await setChecked('layer-gt', true);
+  const want = '#frame=4&x=100&y=500&zoom=200&layers=detections,gt';
+  await page.waitForFunction((h) => location.hash === h, want, { timeout: 5000 })
+    .catch(async () => assert.fail(`hash ${await page.evaluate(() => location.hash)}, want ${want}`));
+  // The wheel and the slider change it again, in place.
+  await page.mouse.move(400, 300);
+  await page.mouse.wheel(0, -100);
+  await page.waitForFunction(() => !/zoom=200&/.test(location.hash), null, { timeout: 5000 });
+  assert.equal(await page.evaluate(() => history.length), historyBefore, 'replaceState, not pushState');
+  await page.evaluate((v) => window.stereomapViewer.setView(v.cxMm, v.cyMm, v.pxPerM), VIEW);
+  await page.locator('#frame').fill(String(LAST));
+  // The last frame is left out (it follows new frames).
+  await page.waitForFunction(() => location.hash === '#x=0&y=500&zoom=200&layers=detections,gt');
+
+  // A new page opened on the link shows that view: frame 4, the centre and zoom (no fit), only
+  // the detections and the ground truth.
+  const other = await browser.context.newPage();
+  try {
+    await other.goto(`${server.url}${want}`);
+    await other.evaluate(() => window.stereomapViewer.ready);
+    await other.evaluate(() => window.stereomapViewer.renderNow());
+    const view = await other.evaluate(() => {
+      const v = window.stereomapViewer.state.view;
+      return { cxMm: v.cxMm, cyMm: v.cyMm, pxPerM: v.pxPerM };
+    });
+    assert.deepEqual(view, { cxMm: 100, cyMm: 500, pxPerM: 200 });
+    assert.equal(await other.locator('#frame-label').textContent(), `frame 4 / ${LAST}`);
+    for (const [name, on] of Object.entries({ detections: true, path: false, overlay: false, sonar: false, gt: true, fov: false })) {
+      assert.equal(await other.locator(`#layer-${name}`).isChecked(), on, `layer ${name}`);
+    }
+    const at = async (cell) => {
+      const size = await canvasSize(other, 'map');
+      const { x, y } = cellCentreOnCanvas(view, size, ...cell);
+      return pixel(other, 'map', x, y);
+    };
+    assert.deepEqual(await at([5, 4]), BLACK, 'hit in frame 4');
+    const [r, g, b] = await at([5, 6]);
+    assert.ok(g > r + 60 && g > b + 60, `(5, 6): first hit in frame 5, so only the green wall: ${[r, g, b]}`);
+    assert.deepEqual(await at([0, 2]), WHITE, 'no path');
+    assert.equal(await other.evaluate(() => location.hash), want, 'the hash is kept as it came');
+    await screenshot(other, 'viewer-11-from-link');
+    // A hash pasted into the address bar (the same page: hashchange): side by side opens the
+    // sonar pane, no frame goes to the last one.
+    await other.goto(`${server.url}#x=0&y=500&zoom=200&layers=detections&compare=side`);
+    await other.evaluate(() => window.stereomapViewer.ready);
+    assert.equal(await other.locator('#pane-sonar').isVisible(), true);
+    assert.equal(await other.locator('#frame-label').textContent(), `frame ${LAST} / ${LAST}`);
+    assert.equal(await other.locator('#layer-gt').isChecked(), false);
+  } finally {
+    await other.close();
+  }
+});
+
 test('a missing OUTDIR is one clear line and exit code 2', () => {
   const r = spawnSync(STEREOMAP_BIN, ['view', '/nonexistent/run', '--port', '0'], { encoding: 'utf8' });
   assert.equal(r.status, 2);

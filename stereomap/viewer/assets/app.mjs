@@ -8,6 +8,7 @@ import { FrameStore } from './cd.mjs';
 import { parseMapYaml, parsePgm, PlacedMap } from './rosmap.mjs';
 import {
   ViewTransform, DetectionRaster, gridLines, axisLabel, cellOf, scaleBar, legendEntries, occupancyGreyRgba,
+  parseViewHash, formatViewHash,
 } from './view.mjs';
 import { LiveClient } from './live.mjs';
 
@@ -49,6 +50,8 @@ const state = {
   loadGeneration: 0,
   lastLegend: {},     // canvas id -> the legend's rows as drawn (drawLegend)
   lastScaleBar: null,
+  wanted: {},         // the view asked for by the URL's hash (parseViewHash), applied as it loads
+  hashLive: false,    // the hash follows the view (once the asked-for view was applied)
 };
 state.raster = new DetectionRaster(state.store);
 state.main = { store: state.store, raster: state.raster, pose: null, colour: null, canvas: null, version: -1 };
@@ -387,7 +390,7 @@ function robotLayer(id) {
   layer.checkbox = document.createElement('input');
   layer.checkbox.type = 'checkbox';
   layer.checkbox.id = `layer-robot-${id}`;
-  layer.checkbox.checked = true;
+  layer.checkbox.checked = state.wanted.layers ? state.wanted.layers.has(`robot:${id}`) : true;
   layer.checkbox.addEventListener('change', requestRender);
   const swatch = document.createElement('span');
   swatch.className = 'swatch';
@@ -552,7 +555,7 @@ async function loadMasterSummary() {
 
 async function mainMaster() {
   $('label-overlay').textContent = 'master map (map.pgm)';
-  $('layer-overlay').checked = true;
+  $('layer-overlay').checked = !state.wanted.layers || state.wanted.layers.has('overlay');
   $('summary-title').textContent = 'Master';
   const next = await loadFleet();
   await Promise.all([loadLayers(), loadMasterSummary()]);
@@ -774,6 +777,70 @@ function render() {
     drawPane($('map-sonar'), { sonar: true, path: layerOn('path'), fov: layerOn('fov') && fov });
   }
   $('scale').textContent = `${(state.view.pxPerM).toFixed(1)} px per metre`;
+  scheduleHashUpdate();
+}
+
+// ---------------------------------------------------------------------------------------------
+// The view in the URL (view.mjs parseViewHash): frame, centre, zoom, layers, side by side.
+
+const STATIC_LAYERS = ['detections', 'path', 'overlay', 'sonar', 'gt', 'fov'];
+
+// The layer checkboxes as the hash asks, before anything is loaded (rows appear as their files
+// do, with the box as asked); robots' boxes are set as their rows are made (robotLayer).
+function applyWantedLayers() {
+  const { layers } = state.wanted;
+  if (!layers) return;
+  for (const name of STATIC_LAYERS) $(`layer-${name}`).checked = layers.has(name);
+}
+
+// The centre and zoom asked for, kept through the load (no automatic fit).
+function applyWantedView() {
+  const w = state.wanted;
+  if (w.zoom === undefined) return;
+  state.view.set(w.x, w.y, w.zoom);
+  state.fitted = true;
+  state.userMoved = true;
+}
+
+// Once the run is loaded: the frame and the comparison mode asked for; from then on the hash
+// follows the view.
+function applyWantedRest() {
+  const w = state.wanted;
+  if (state.store.frameCount > 0 && !state.info.master) {
+    // No frame: the last one, following new frames.
+    setFrame(w.frame === undefined ? state.store.frameCount - 1 : w.frame - state.store.baseFrame);
+  }
+  const compare = w.compare === 'side' && state.maps.sonar ? 'side' : 'overlay';
+  if (compare !== state.compare) setCompare(compare);
+  state.hashLive = true;
+  scheduleHashUpdate();
+}
+
+export function currentViewHash() {
+  const layers = STATIC_LAYERS.filter((name) => $(`layer-${name}`).checked);
+  for (const r of state.robots.values()) if (r.checkbox.checked) layers.push(`robot:${r.id}`);
+  const following = state.follow || state.frame < 0 || state.info.master;
+  return formatViewHash({
+    frame: following ? null : state.store.baseFrame + state.frame,
+    x: state.view.cxMm,
+    y: state.view.cyMm,
+    zoom: state.view.pxPerM,
+    layers,
+    compare: state.compare,
+  });
+}
+
+// history.replaceState (no history entry per change), at most every HASH_UPDATE_MS: Chromium
+// ignores a page that calls it hundreds of times in a few seconds, as a drag would.
+const HASH_UPDATE_MS = 200;
+let hashTimer = null;
+function scheduleHashUpdate() {
+  if (!state.hashLive || hashTimer) return;
+  hashTimer = setTimeout(() => {
+    hashTimer = null;
+    const hash = currentViewHash();
+    if (location.hash !== hash) history.replaceState(history.state, '', hash);
+  }, HASH_UPDATE_MS);
 }
 
 function drawPane(canvas, layers) {
@@ -1283,6 +1350,14 @@ function installControls() {
   installPointer($('map'));
   installPointer($('map-sonar'));
   new ResizeObserver(() => resizeCanvases()).observe($('maps'));
+  // A hash typed or pasted into the address bar (replaceState, ours, fires no hashchange).
+  window.addEventListener('hashchange', () => {
+    state.wanted = parseViewHash(location.hash);
+    applyWantedLayers();
+    applyWantedView();
+    applyWantedRest();
+    requestRender();
+  });
   window.addEventListener('keydown', (e) => {
     if (e.target.tagName === 'INPUT' && e.target.type !== 'checkbox') return;
     if (e.key === 'ArrowRight') setFrame(state.frame + 1);
@@ -1313,8 +1388,11 @@ window.stereomapViewer = {
 };
 
 async function main() {
+  state.wanted = parseViewHash(location.hash);
   installControls();
   resizeCanvases();
+  applyWantedLayers();
+  applyWantedView();
   try {
     state.info = (await fetchOk('/api/info', 'json')) || state.info;
   } catch (e) {
@@ -1324,6 +1402,7 @@ async function main() {
   document.title = `${state.info.run || 'run'} · stereomap viewer`;
   if (state.info.master) {
     await mainMaster();
+    applyWantedRest();
     readyHandlers.resolve({ frames: 0, robots: state.robots.size });
     return;
   }
@@ -1339,6 +1418,7 @@ async function main() {
   } else if (state.store.frameCount === 0 && !Object.keys(state.maps).length) {
     message('This folder has no map.cd and no map.pgm: is it the output folder of `stereomap run`?');
   }
+  applyWantedRest();
   render();
   readyHandlers.resolve({ loadMs: state.lastLoadMs, frames: state.store.frameCount });
 }

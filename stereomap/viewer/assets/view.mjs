@@ -264,3 +264,57 @@ export class DetectionRaster {
     return { hits: this.hits[i], probability: this.prob[i] };
   }
 }
+
+// The view in the page's URL (its hash), so that a link shows the same map:
+// `#frame=47&x=1200&y=-300&zoom=80&layers=detections,path,overlay&compare=side`. frame is the
+// frame number shown (left out: the last, following new frames), x and y the centre in mm, zoom
+// the screen pixels per metre, layers the layers switched on (a fleet master's robots as
+// `robot:ID`), compare `side` for the sonar map side by side. Every key is optional; values
+// that do not parse are ignored.
+export function parseViewHash(hash) {
+  const out = {};
+  // Split by hand, not with URLSearchParams: layer names are decoded after the list is split at
+  // its commas, so that a robot id with a comma (encoded) stays one name.
+  const raw = new Map();
+  for (const part of String(hash || '').replace(/^#/, '').split('&')) {
+    const eq = part.indexOf('=');
+    if (eq > 0) raw.set(part.slice(0, eq), part.slice(eq + 1));
+  }
+  const decode = (v) => {
+    try {
+      return decodeURIComponent(v.replace(/\+/g, ' '));
+    } catch {
+      return null;
+    }
+  };
+  const params = { get: (key) => (raw.has(key) ? decode(raw.get(key)) : null), has: (key) => raw.has(key) };
+  const number = (key) => {
+    const v = params.get(key);
+    if (v === null || v.trim() === '') return undefined;
+    const x = Number(v);
+    return Number.isFinite(x) ? x : undefined;
+  };
+  const frame = number('frame');
+  if (Number.isInteger(frame) && frame >= 0) out.frame = frame;
+  const x = number('x');
+  const y = number('y');
+  const zoom = number('zoom');
+  if (x !== undefined && y !== undefined && zoom > 0) Object.assign(out, { x, y, zoom });
+  if (params.has('layers')) {
+    out.layers = new Set(raw.get('layers').split(',').map(decode).filter((s) => s));
+  }
+  if (params.get('compare') === 'side' || params.get('compare') === 'overlay') out.compare = params.get('compare');
+  return out;
+}
+
+// The hash for a view ({frame (null: the last), x, y, zoom, layers: [names], compare}); x and y
+// are rounded to the mm, zoom to 4 significant digits.
+export function formatViewHash({ frame = null, x, y, zoom, layers = [], compare = 'overlay' }) {
+  const parts = [];
+  if (frame !== null && frame !== undefined) parts.push(`frame=${frame}`);
+  const mm = (v) => String(Math.round(v) || 0);
+  parts.push(`x=${mm(x)}`, `y=${mm(y)}`, `zoom=${Number(zoom.toPrecision(4))}`);
+  parts.push(`layers=${layers.map((name) => encodeURIComponent(name).replace(/%3A/gi, ':')).join(',')}`);
+  if (compare === 'side') parts.push('compare=side');
+  return `#${parts.join('&')}`;
+}

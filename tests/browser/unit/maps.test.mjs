@@ -5,7 +5,7 @@ import assert from 'node:assert/strict';
 import { parseMapYaml, parsePgm, PlacedMap, MapFormatError } from '../../../stereomap/viewer/assets/rosmap.mjs';
 import {
   ViewTransform, gridLines, axisLabel, cellOf, DetectionRaster, scaleBar, occupancyGreyRgba,
-  legendEntries, LAYER_RGB,
+  legendEntries, LAYER_RGB, parseViewHash, formatViewHash,
 } from '../../../stereomap/viewer/assets/view.mjs';
 import { CdParser, FrameStore } from '../../../stereomap/viewer/assets/cd.mjs';
 import { cdText } from '../helpers.mjs';
@@ -178,4 +178,21 @@ test('detection raster: hits are frames, probability is the latest, replay back 
   assert.equal(at(-4, -4), 0);
   r.showUpTo(-1);
   assert.equal(r.cellInfo(2, 3).hits, 0);
+});
+
+test('view hash: written and read back; bad values ignored', () => {
+  const hash = formatViewHash({ frame: 47, x: 1200.4, y: -299.6, zoom: 80.123456,
+    layers: ['detections', 'path', 'robot:a b', 'robot:c,d'], compare: 'side' });
+  assert.equal(hash, '#frame=47&x=1200&y=-300&zoom=80.12&layers=detections,path,robot:a%20b,robot:c%2Cd&compare=side');
+  assert.deepEqual(parseViewHash(hash), {
+    frame: 47, x: 1200, y: -300, zoom: 80.12,
+    layers: new Set(['detections', 'path', 'robot:a b', 'robot:c,d']), compare: 'side',
+  });
+  // The last frame (following) is no frame; no layers on is an empty list, not "all".
+  assert.equal(formatViewHash({ frame: null, x: -0.2, y: 0, zoom: 40, layers: [] }), '#x=0&y=0&zoom=40&layers=');
+  assert.deepEqual(parseViewHash('#x=0&y=0&zoom=40&layers='), { x: 0, y: 0, zoom: 40, layers: new Set() });
+  assert.deepEqual(parseViewHash(''), {});
+  assert.deepEqual(parseViewHash('#frame=-1&x=1&y=2&zoom=0&compare=up'), {}, 'no frame -1, no zoom 0');
+  assert.deepEqual(parseViewHash('#frame=2.5&x=1&zoom=3'), {}, 'a centre needs x, y and zoom');
+  assert.deepEqual(parseViewHash('frame=3&x=&y=1&zoom=2'), { frame: 3 });
 });
