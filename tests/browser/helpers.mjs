@@ -6,6 +6,7 @@ import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import net from 'node:net';
 import os from 'node:os';
+import zlib from 'node:zlib';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -226,4 +227,72 @@ export async function startBroker(dir) {
     await new Promise((res) => setTimeout(res, 50));
   }
   return { url: `mqtt://127.0.0.1:${port}`, port, process: child, exited };
+}
+
+// Decodes a PNG file (8-bit RGB or RGBA, not interlaced, as Chromium writes them) into
+// {width, height, rgba(x, y)}: enough to check pixels of a downloaded or screenshot PNG.
+export function readPng(file) {
+  const buf = fs.readFileSync(file);
+  if (buf.subarray(0, 8).toString('latin1') !== '\x89PNG\r\n\x1a\n') throw new Error(`${file}: not a PNG`);
+  let pos = 8;
+  let width = 0;
+  let height = 0;
+  let bitDepth = 0;
+  let colourType = 0;
+  let interlace = 0;
+  const idat = [];
+  while (pos < buf.length) {
+    const len = buf.readUInt32BE(pos);
+    const type = buf.subarray(pos + 4, pos + 8).toString('latin1');
+    const data = buf.subarray(pos + 8, pos + 8 + len);
+    if (type === 'IHDR') {
+      width = data.readUInt32BE(0);
+      height = data.readUInt32BE(4);
+      [bitDepth, colourType] = [data[8], data[9]];
+      interlace = data[12];
+    } else if (type === 'IDAT') {
+      idat.push(data);
+    } else if (type === 'IEND') {
+      break;
+    }
+    pos += 12 + len;
+  }
+  const channels = { 2: 3, 6: 4 }[colourType];
+  if (bitDepth !== 8 || !channels || interlace) {
+    throw new Error(`${file}: bit depth ${bitDepth}, colour type ${colourType}, interlace ${interlace}: not read here`);
+  }
+  const raw = zlib.inflateSync(Buffer.concat(idat));
+  const stride = width * channels;
+  const out = Buffer.alloc(height * stride);
+  for (let y = 0; y < height; y++) {
+    const filter = raw[y * (stride + 1)];
+    const line = raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1));
+    for (let i = 0; i < stride; i++) {
+      const a = i >= channels ? out[y * stride + i - channels] : 0;
+      const b = y > 0 ? out[(y - 1) * stride + i] : 0;
+      const c = i >= channels && y > 0 ? out[(y - 1) * stride + i - channels] : 0;
+      let v = line[i];
+      if (filter === 1) v += a;
+      else if (filter === 2) v += b;
+      else if (filter === 3) v += (a + b) >> 1;
+      else if (filter === 4) {
+        const p = a + b - c;
+        const pa = Math.abs(p - a);
+        const pb = Math.abs(p - b);
+        const pc = Math.abs(p - c);
+        v += pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      } else if (filter !== 0) {
+        throw new Error(`${file}: row ${y}: filter ${filter}`);
+      }
+      out[y * stride + i] = v & 255;
+    }
+  }
+  return {
+    width,
+    height,
+    rgba: (x, y) => {
+      const o = y * stride + x * channels;
+      return channels === 4 ? [...out.subarray(o, o + 4)] : [...out.subarray(o, o + 3), 255];
+    },
+  };
 }

@@ -5,10 +5,11 @@
 import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
+import path from 'node:path';
 import { spawnSync } from 'node:child_process';
 import {
   STEREOMAP_BIN, launchBrowser, startView, stopServer, screenshot, tempDir,
-  cellCentreOnCanvas, pixel, canvasSize,
+  cellCentreOnCanvas, pixel, canvasSize, readPng, ARTIFACTS,
 } from './helpers.mjs';
 import {
   FRAMES, writeRun, expectedCell, detectedCells, OVERLAY_GREY_CELL, SONAR_ONLY_CELL, GT_ONLY_CELL,
@@ -391,6 +392,74 @@ test('the URL keeps frame, centre, zoom and layers, without a history entry per 
   } finally {
     await other.close();
   }
+});
+
+test('Save PNG downloads the map as shown, legend and scale bar included', async () => {
+  await page.evaluate((v) => window.stereomapViewer.setView(v.cxMm, v.cyMm, v.pxPerM), VIEW);
+  await setChecked('layer-path', true);
+  const save = async (name) => {
+    const [download] = await Promise.all([page.waitForEvent('download'), page.locator('#export').click()]);
+    const file = path.join(ARTIFACTS, name);
+    fs.mkdirSync(ARTIFACTS, { recursive: true });
+    await download.saveAs(file);
+    return { png: readPng(file), name: download.suggestedFilename() };
+  };
+  const { png, name } = await save('viewer-12-export.png');
+  assert.equal(name, `${path.basename(dir)}-frame-${LAST}.png`);
+  const size = await canvasSize(page, 'map');
+  // The canvas's own pixels (its CSS size rounded; device scale 1).
+  const pixels = await page.evaluate(() => [document.getElementById('map').width, document.getElementById('map').height]);
+  assert.deepEqual([png.width, png.height], pixels);
+  assert.ok(Math.abs(png.width - size.width) <= 1 && Math.abs(png.height - size.height) <= 1);
+  for (const cell of detectedCells(LAST)) {
+    const { x, y } = cellCentreOnCanvas(VIEW, size, ...cell);
+    assert.deepEqual(png.rgba(x, y), BLACK, `cell ${cell} in the PNG`);
+  }
+  const empty = cellCentreOnCanvas(VIEW, size, 3, 4);
+  assert.deepEqual(png.rgba(empty.x, empty.y), WHITE);
+  // The PNG is the canvas: every 7th pixel of each 7th row equal.
+  const canvasSample = await page.evaluate(() => {
+    const c = document.getElementById('map');
+    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    const out = [];
+    for (let y = 0; y < c.height; y += 7) for (let x = 0; x < c.width; x += 7) out.push(d.slice(4 * (y * c.width + x), 4 * (y * c.width + x) + 4).join());
+    return out;
+  });
+  const pngSample = [];
+  for (let y = 0; y < png.height; y += 7) for (let x = 0; x < png.width; x += 7) pngSample.push(png.rgba(x, y).join());
+  const differing = pngSample.filter((v, k) => v !== canvasSample[k]).length;
+  assert.equal(differing, 0, `${differing} of ${pngSample.length} sampled pixels differ from the canvas`);
+  // The legend and the scale bar are in it.
+  const legendRows = await page.evaluate(() => window.stereomapViewer.state.lastLegend.map);
+  assert.deepEqual(legendRows.map((r) => r.label), ['ground truth: wall', 'detected (map.cd)', 'robot path']);
+  const gt = legendRows[0];
+  const [r, g, b] = png.rgba(gt.x + 6, gt.y + 6);
+  assert.ok(g > r + 60 && g > b + 60, `legend's ground truth swatch in the PNG: ${[r, g, b]}`);
+  assert.deepEqual(png.rgba(legendRows[1].x + 6, legendRows[1].y + 6), BLACK);
+  const bar = await page.evaluate(() => window.stereomapViewer.state.lastScaleBar);
+  const [br, bg, bb] = png.rgba(bar.x0 + 50, bar.y + 1);
+  assert.ok(br < 60 && bg < 60 && bb < 60, `scale bar in the PNG: ${[br, bg, bb]}`);
+
+  // Side by side: both panes, the sonar map on the left.
+  await setChecked('layer-sonar', true);
+  await page.locator('#compare-side').check();
+  await page.waitForFunction(() => !document.getElementById('pane-sonar').hidden);
+  const side = (await save('viewer-13-export-side.png')).png;
+  const left = await canvasSize(page, 'map-sonar');
+  const right = await canvasSize(page, 'map');
+  const panes = await page.evaluate(() => ['map-sonar', 'map'].map((id) => document.getElementById(id).width));
+  assert.equal(side.width, panes[0] + panes[1]);
+  assert.ok(Math.abs(side.width - (left.width + right.width)) <= 2);
+  const view = await page.evaluate(() => {
+    const v = window.stereomapViewer.state.view;
+    return { cxMm: v.cxMm, cyMm: v.cyMm, pxPerM: v.pxPerM };
+  });
+  const s = cellCentreOnCanvas(view, left, ...SONAR_ONLY_CELL);
+  assert.deepEqual(side.rgba(s.x, s.y), BLACK, 'the sonar pane (greys: occupied)');
+  const v = cellCentreOnCanvas(view, right, 5, 4);
+  assert.deepEqual(side.rgba(panes[0] + v.x, v.y), BLACK, 'the vision pane, to its right');
+  await page.locator('#compare-overlay').check();
+  await setChecked('layer-sonar', false);
 });
 
 test('a missing OUTDIR is one clear line and exit code 2', () => {

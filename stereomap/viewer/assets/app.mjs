@@ -781,6 +781,52 @@ function render() {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Export: the map as shown (its canvas at the screen's pixels, legend and scale bar included;
+// side by side, both panes next to each other) as a PNG download.
+
+export function exportFileName() {
+  const run = (state.info.run || 'run').replace(/[^A-Za-z0-9._-]+/g, '_');
+  const frame = !state.info.master && state.frame >= 0 ? `-frame-${state.store.baseFrame + state.frame}` : '';
+  return `${run}${frame}.png`;
+}
+
+function exportCanvas() {
+  render();
+  const panes = [$('map')];
+  if (state.compare === 'side' && state.maps.sonar) panes.unshift($('map-sonar'));
+  if (panes.length === 1) return panes[0];
+  const out = document.createElement('canvas');
+  out.width = panes.reduce((w, c) => w + c.width, 0);
+  out.height = Math.max(...panes.map((c) => c.height));
+  const ctx = out.getContext('2d');
+  ctx.fillStyle = COLORS.background;
+  ctx.fillRect(0, 0, out.width, out.height);
+  let x = 0;
+  for (const c of panes) {
+    ctx.drawImage(c, x, 0);
+    x += c.width;
+  }
+  return out;
+}
+
+function exportPng() {
+  const name = exportFileName();
+  exportCanvas().toBlob((blob) => {
+    if (!blob) {
+      message('Save PNG: the browser could not encode the map', 'error');
+      return;
+    }
+    const a = document.createElement('a');
+    a.href = URL.createObjectURL(blob);
+    a.download = name;
+    document.body.appendChild(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+  }, 'image/png');
+}
+
+// ---------------------------------------------------------------------------------------------
 // The view in the URL (view.mjs parseViewHash): frame, centre, zoom, layers, side by side.
 
 const STATIC_LAYERS = ['detections', 'path', 'overlay', 'sonar', 'gt', 'fov'];
@@ -1347,6 +1393,7 @@ function installControls() {
   });
   $('play').addEventListener('click', () => togglePlay());
   $('fit').addEventListener('click', fitView);
+  $('export').addEventListener('click', exportPng);
   installPointer($('map'));
   installPointer($('map-sonar'));
   new ResizeObserver(() => resizeCanvases()).observe($('maps'));
