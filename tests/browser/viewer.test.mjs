@@ -9,7 +9,7 @@ import path from 'node:path';
 import { spawnSync } from 'node:child_process';
 import {
   STEREOMAP_BIN, launchBrowser, startView, stopServer, screenshot, tempDir,
-  cellCentreOnCanvas, pixel, canvasSize, readPng, ARTIFACTS,
+  cellCentreOnCanvas, pixel, canvasSize, readPng, ARTIFACTS, CHROMIUM,
 } from './helpers.mjs';
 import {
   FRAMES, writeRun, expectedCell, detectedCells, OVERLAY_GREY_CELL, SONAR_ONLY_CELL, GT_ONLY_CELL,
@@ -460,6 +460,76 @@ test('Save PNG downloads the map as shown, legend and scale bar included', async
   assert.deepEqual(side.rgba(panes[0] + v.x, v.y), BLACK, 'the vision pane, to its right');
   await page.locator('#compare-overlay').check();
   await setChecked('layer-sonar', false);
+});
+
+test('a fetch that fails or times out says so, not "no summary.json"', async () => {
+  const other = await browser.context.newPage();
+  try {
+    await other.addInitScript(() => { window.stereomapFetchTimeoutMs = 500; });
+    await other.route('**/run/summary.json', () => {});  // never answered
+    await other.route('**/run/sonar.yaml', (route) => route.abort('failed'));
+    await other.route('**/run/gt/map.yaml', (route) => route.fulfill({ status: 500, body: 'boom' }));
+    await other.goto(server.url);
+    await other.evaluate(() => window.stereomapViewer.ready);
+    const summary = await other.locator('#summary').textContent();
+    assert.equal(summary, 'summary.json timed out (no answer within 0.5 s).');
+    const messages = await other.locator('#messages').textContent();
+    assert.match(messages, /summary\.json timed out \(no answer within 0\.5 s\)/);
+    assert.match(messages, /sonar\.yaml could not be fetched \(Failed to fetch: the server stopped or the network failed\)/);
+    assert.match(messages, /gt\/map\.yaml answered HTTP 500/);
+    // What did load is shown.
+    assert.equal(await other.locator('#row-overlay').isVisible(), true);
+    assert.equal(await other.locator('#row-sonar').isVisible(), false);
+    assert.equal(await other.locator('#frame-label').textContent(), `frame ${LAST} / ${LAST}`);
+    await screenshot(other, 'viewer-14-fetch-failures');
+  } finally {
+    await other.close();
+  }
+});
+
+// `chromium --headless --screenshot --virtual-time-budget=…` is how a page is captured for a
+// report. Virtual time runs ahead while the page waits for nothing it counts (a Worker is not
+// counted), so a map parsed only in a Worker was captured empty.
+test('a headless chromium --screenshot shows the map: walls black where map.cd has them', async () => {
+  const hash = '#x=0&y=500&zoom=200&layers=detections,gt';
+  const file = path.join(ARTIFACTS, 'viewer-15-headless-screenshot.png');
+  fs.mkdirSync(ARTIFACTS, { recursive: true });
+  fs.rmSync(file, { force: true });
+  const profile = tempDir('stereomap-chromium-shot-');
+  try {
+    const r = spawnSync(CHROMIUM, ['--headless', '--no-sandbox', '--disable-gpu', '--no-first-run',
+      `--user-data-dir=${profile}`, '--window-size=1200,800', `--screenshot=${file}`,
+      '--virtual-time-budget=10000', `${server.url}${hash}`], { encoding: 'utf8', timeout: 60000 });
+    assert.ok(fs.existsSync(file), `no screenshot: exit ${r.status}, ${r.stderr}`);
+  } finally {
+    fs.rmSync(profile, { recursive: true, force: true });
+  }
+  const png = readPng(file);
+  assert.deepEqual([png.width, png.height], [1200, 800]);
+  // Where the canvas is in a 1200×800 window, from the same page in the test's browser (same
+  // Chromium, same CSS).
+  const other = await browser.context.newPage();
+  let size;
+  try {
+    await other.setViewportSize({ width: 1200, height: 800 });
+    await other.goto(`${server.url}${hash}`);
+    await other.evaluate(() => window.stereomapViewer.ready);
+    size = await canvasSize(other, 'map');
+  } finally {
+    await other.close();
+  }
+  const view = { cxMm: 0, cyMm: 500, pxPerM: 200 };
+  const at = (i, j) => {
+    const { x, y } = cellCentreOnCanvas(view, size, i, j);
+    return png.rgba(Math.round(size.left + x), Math.round(size.top + y));
+  };
+  for (const cell of detectedCells(LAST)) assert.deepEqual(at(...cell), BLACK, `map.cd cell ${cell}`);
+  // The ground truth's walls where map.cd has nothing: green, so the black is map.cd's.
+  for (const cell of [[-5, 4], [-5, 0], [5, 11]]) {
+    const [r, g, b] = at(...cell);
+    assert.ok(g > r + 60 && g > b + 60, `ground truth at ${cell}: ${[r, g, b]}`);
+  }
+  for (const cell of [[3, 4], [-2, 7], [0, 4]]) assert.deepEqual(at(...cell), WHITE, `empty cell ${cell}`);
 });
 
 test('a missing OUTDIR is one clear line and exit code 2', () => {

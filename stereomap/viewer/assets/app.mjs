@@ -4,8 +4,8 @@
 // drawn and a scale bar. Served by
 // `master --serve`, it shows the master map and a layer per robot instead (see "Fleet master").
 
-import { FrameStore } from './cd.mjs';
-import { parseMapYaml, parsePgm, PlacedMap } from './rosmap.mjs';
+import { FrameStore, CdFormatError, readCdStream } from './cd.mjs';
+import { parseMapYaml, parsePgm, PlacedMap, MapFormatError } from './rosmap.mjs';
 import {
   ViewTransform, DetectionRaster, gridLines, axisLabel, cellOf, scaleBar, legendEntries, occupancyGreyRgba,
   parseViewHash, formatViewHash,
@@ -64,10 +64,46 @@ const ready = new Promise((resolve) => {
 // ---------------------------------------------------------------------------------------------
 // Loading
 
+// How long the page waits for a server's answer (its headers; a body may then take longer).
+export const FETCH_TIMEOUT_MS = 20000;
+
+class FetchTimeout extends Error {}
+class HttpError extends Error {}
+
+// fetch() that gives up when no answer came within FETCH_TIMEOUT_MS, with a FetchTimeout.
+async function fetchWithTimeout(url) {
+  const controller = new AbortController();
+  let timedOut = false;
+  // window.stereomapFetchTimeoutMs: the browser tests' shorter wait.
+  const timeoutMs = window.stereomapFetchTimeoutMs || FETCH_TIMEOUT_MS;
+  const timer = setTimeout(() => {
+    timedOut = true;
+    controller.abort();
+  }, timeoutMs);
+  try {
+    return await fetch(url, { cache: 'no-store', signal: controller.signal });
+  } catch (e) {
+    if (timedOut) throw new FetchTimeout(`no answer within ${timeoutMs / 1000} s`);
+    throw e;
+  } finally {
+    clearTimeout(timer);
+  }
+}
+
+// What went wrong with a fetch, for a message: a timeout, an HTTP status, or the network.
+function fetchFailure(e) {
+  if (e instanceof FetchTimeout) return `timed out (${e.message})`;
+  if (e instanceof HttpError) return `answered ${e.message}`;
+  if (e instanceof SyntaxError) return `is not valid JSON (${e.message})`;
+  if (e instanceof TypeError) return `could not be fetched (${e.message}: the server stopped or the network failed)`;
+  return e.message;
+}
+
+// The file's contents, null when the server says it does not exist (404); throws otherwise.
 async function fetchOk(url, kind = 'text') {
-  const response = await fetch(url, { cache: 'no-store' });
+  const response = await fetchWithTimeout(url);
   if (response.status === 404) return null;
-  if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
+  if (!response.ok) throw new HttpError(`HTTP ${response.status}`);
   return kind === 'json' ? response.json() : kind === 'buffer' ? response.arrayBuffer() : response.text();
 }
 
@@ -146,16 +182,19 @@ async function loadLayers() {
       }
       state.maps[name] = entry;
     } catch (e) {
-      message(`${path}: ${e.message}`, 'error');
+      message(e instanceof MapFormatError ? `${path}: ${e.message}` : `${path} ${fetchFailure(e)}`, 'error');
     }
   }));
 }
 
 async function loadSummary() {
+  state.summaryError = null;
   try {
     state.summary = await fetchOk('/run/summary.json', 'json');
   } catch (e) {
-    message(`summary.json: ${e.message}`, 'error');
+    // Not "no summary.json": the file may well be there.
+    state.summaryError = `summary.json ${fetchFailure(e)}`;
+    message(state.summaryError, 'error');
     state.summary = null;
   }
   state.fovFromSummary = state.summary ? fovFromSettings(state.summary.settings) : null;
@@ -188,7 +227,28 @@ export function fovFromSettings(settings) {
 // Streams a .cd file through the Worker into `store`; resolves with the Worker's last message
 // ({type: 'done' | 'missing' | 'error', …}, or {type: 'stale'} once `stale()` says a newer load
 // began). `onBatch(message)` follows each batch.
-function readCd(url, name, store, stale, onBatch) {
+// The page fetches the file; a file of up to PAGE_PARSE_MAX_BYTES is parsed here, a longer one
+// (or one of unknown length) in a Worker, to which the page hands the body (a transferable
+// ReadableStream). Why not always the Worker: headless Chromium's virtual time
+// (`chromium --headless --screenshot --virtual-time-budget=…`, how pages are captured for
+// reports) waits for the page's network requests and timers, not for a Worker; with nothing
+// pending on the page, the whole budget ran out in a few real milliseconds while the Worker was
+// still starting, and the screenshot showed "reading map.cd: 0 frames". Parsed here, reading the
+// body is a pending request until the last frame.
+async function readCd(url, name, store, stale, onBatch) {
+  let response;
+  try {
+    response = await fetchWithTimeout(url);
+  } catch (e) {
+    return { type: 'error', message: `${name}: ${fetchFailure(e)}` };
+  }
+  if (response.status === 404) return { type: 'missing' };
+  if (!response.ok) return { type: 'error', message: `${name}: HTTP ${response.status}` };
+  if (stale()) return { type: 'stale' };
+  const total = Number(response.headers.get('Content-Length')) || 0;
+  if (total > 0 && total <= PAGE_PARSE_MAX_BYTES) {
+    return parseCdOnPage(response.body, name, total, store, stale, onBatch);
+  }
   return new Promise((resolve) => {
     const worker = new Worker('/cd_worker.mjs', { type: 'module' });
     let first = true;
@@ -214,11 +274,40 @@ function readCd(url, name, store, stale, onBatch) {
       worker.terminate();
       resolve({ type: 'error', message: `${name}: ${e.message || 'the reader failed'}` });
     };
-    worker.postMessage({ url, name });
+    worker.postMessage({ body: response.body, total, name }, [response.body]);
   });
 }
 
-// Streams map.cd through the Worker; resolves when the file is read (or missing).
+// Up to 4 MB (≈ 3,500 frames of 1.2 KB) a chunk of the network (64 KB) takes a millisecond or
+// two to parse: the page stays responsive without a Worker.
+const PAGE_PARSE_MAX_BYTES = 4 * 1024 * 1024;
+
+// readCd's page-thread path: the Worker's messages, made here.
+async function parseCdOnPage(body, name, total, store, stale, onBatch) {
+  store.reserveForBytes(total);
+  try {
+    const end = await readCdStream(body, {
+      name,
+      batchBytes: 512 * 1024,
+      onBatch: (batch, bytes, resolutionMm) => {
+        if (stale()) throw new StaleLoad();
+        if (resolutionMm) state.resolutionMm = resolutionMm;
+        store.appendBatch(batch);
+        onBatch({ type: 'batch', bytes, total });
+      },
+    });
+    if (stale()) return { type: 'stale' };
+    if (end.resolutionMm) state.resolutionMm = end.resolutionMm;
+    return { type: 'done', ...end };
+  } catch (e) {
+    if (e instanceof StaleLoad) return { type: 'stale' };
+    return { type: 'error', message: e instanceof CdFormatError ? e.message : `${name}: ${e.message || e}` };
+  }
+}
+
+class StaleLoad extends Error {}
+
+// Streams map.cd through readCd; resolves when the file is read (or missing).
 async function loadCd() {
   const generation = ++state.loadGeneration;
   state.store.clear();
@@ -435,7 +524,7 @@ async function loadFleet() {
   try {
     list = await fetchRobots();
   } catch (e) {
-    message(`/api/robots: ${e.message}`, 'error');
+    message(`/api/robots ${fetchFailure(e)}`, 'error');
   }
   if (!list) return null;
   if (state.mapVersion < 0) state.mapVersion = list.map_version;
@@ -521,7 +610,7 @@ async function loadMasterSummary() {
   try {
     stats = await fetchOk('/run/master.json', 'json');
   } catch (e) {
-    message(`master.json: ${e.message}`, 'error');
+    message(`master.json ${fetchFailure(e)}`, 'error');
   }
   const box = $('summary');
   if (!stats) {
@@ -708,16 +797,28 @@ function resizeCanvases() {
   const main = $('map');
   const rect = main.getBoundingClientRect();
   const dpr = window.devicePixelRatio || 1;
+  let cleared = false;
   for (const canvas of [$('map'), $('map-sonar')]) {
     const r = canvas.getBoundingClientRect();
     if (r.width === 0) continue;
-    canvas.width = Math.round(r.width * dpr);
-    canvas.height = Math.round(r.height * dpr);
+    const w = Math.round(r.width * dpr);
+    const h = Math.round(r.height * dpr);
+    // Setting a canvas's size clears it, even to the same size: only when it changed, and then
+    // it must be drawn again (the ResizeObserver's first call comes after the first drawing,
+    // which left a blank map in a headless screenshot).
+    if (canvas.width === w && canvas.height === h) continue;
+    canvas.width = w;
+    canvas.height = h;
+    cleared = true;
   }
   const oldW = state.view.widthPx;
+  const oldH = state.view.heightPx;
   state.view.resize(rect.width, rect.height);
   if (!state.fitted && state.store.bounds) fitView();
-  else if (oldW !== rect.width) requestRender();
+  // A cleared canvas is drawn again before the browser paints (ResizeObserver callbacks run
+  // before the paint): a headless screenshot resizes the window just before it captures.
+  if (cleared) render();
+  else if (oldW !== rect.width || oldH !== rect.height) requestRender();
 }
 
 // The world rectangle of everything loaded, in mm.
@@ -1206,7 +1307,7 @@ function renderSummary() {
   const s = state.summary;
   if (!s) {
     box.className = 'note';
-    box.textContent = 'No summary.json in this run.';
+    box.textContent = state.summaryError ? `${state.summaryError}.` : 'No summary.json in this run.';
     return;
   }
   box.className = '';
@@ -1443,7 +1544,7 @@ async function main() {
   try {
     state.info = (await fetchOk('/api/info', 'json')) || state.info;
   } catch (e) {
-    message(`the server did not answer /api/info: ${e.message}`, 'error');
+    message(`/api/info ${fetchFailure(e)}`, 'error');
   }
   $('run-name').textContent = state.info.run || '';
   document.title = `${state.info.run || 'run'} · stereomap viewer`;

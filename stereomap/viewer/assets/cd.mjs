@@ -543,3 +543,38 @@ export function batchFromLiveFrame(seq, frame, builder = new BatchBuilder()) {
   });
   return builder;
 }
+
+// Reads a .cd body (a ReadableStream of bytes) chunk by chunk; `onBatch(batch, bytes)` gets the
+// complete records parsed at least every `batchBytes` of text and at the end. Resolves with
+// {truncated, empty, message, resolutionMm, bytes}; a malformed line rejects with its
+// CdFormatError after the records before it were handed over. Used by the Worker and, for
+// small files, by the page itself (app.mjs readCd says why).
+export async function readCdStream(body, { name = 'map.cd', batchBytes = 512 * 1024, onBatch }) {
+  const parser = new CdParser(name);
+  const reader = body.getReader();
+  const decoder = new TextDecoder('ascii');
+  let sinceBatch = 0;
+  let bytes = 0;
+  const post = () => {
+    onBatch(parser.takeBatch(), bytes, parser.resolutionMm);
+    sinceBatch = 0;
+  };
+  for (;;) {
+    const { done, value } = await reader.read();
+    if (done) break;
+    bytes += value.byteLength;
+    sinceBatch += value.byteLength;
+    try {
+      parser.push(decoder.decode(value, { stream: true }));
+    } catch (e) {
+      // Records before the bad line are still worth showing.
+      post();
+      throw e;
+    }
+    if (sinceBatch >= batchBytes) post();
+  }
+  parser.push(decoder.decode());
+  const end = parser.finish();
+  post();
+  return { truncated: end.truncated, empty: end.empty, message: end.message, resolutionMm: parser.resolutionMm, bytes };
+}

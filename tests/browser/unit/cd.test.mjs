@@ -4,7 +4,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import {
-  CdParser, CdFormatError, FrameStore, BatchBuilder, batchFromLiveFrame,
+  CdParser, CdFormatError, FrameStore, BatchBuilder, batchFromLiveFrame, readCdStream,
 } from '../../../stereomap/viewer/assets/cd.mjs';
 import { cdText, CD_HEADER } from '../helpers.mjs';
 
@@ -218,4 +218,53 @@ test('a live page that joined late numbers frames from the first it got', () => 
   assert.equal(store.baseFrame, 40);
   assert.equal(store.endFrame, 42);
   assert.deepEqual(dump(store).map((f) => f.frame), [40, 41]);
+});
+
+// A ReadableStream of the text's bytes in chunks of `size` (as the network hands them over).
+function chunkedStream(text, size) {
+  const bytes = Buffer.from(text, 'ascii');
+  let pos = 0;
+  return new ReadableStream({
+    pull(controller) {
+      if (pos >= bytes.length) {
+        controller.close();
+        return;
+      }
+      controller.enqueue(new Uint8Array(bytes.subarray(pos, pos + size)));
+      pos += size;
+    },
+  });
+}
+
+test('readCdStream: the page and the Worker read a body chunk by chunk into the same frames', async () => {
+  const text = cdText(FRAMES) + '0 9 90 1 500\n5 10 0.7';  // a truncated last record
+  const whole = new FrameStore();
+  const parser = new CdParser();
+  parser.push(text);
+  parser.finish();
+  whole.appendBatch(parser.takeBatch());
+  for (const size of [1, 7, 64, 100000]) {
+    const store = new FrameStore();
+    let batches = 0;
+    let lastBytes = 0;
+    const end = await readCdStream(chunkedStream(text, size), {
+      batchBytes: 50,
+      onBatch: (batch, bytes) => {
+        batches++;
+        assert.ok(bytes >= lastBytes);
+        lastBytes = bytes;
+        store.appendBatch(batch);
+      },
+    });
+    assert.deepEqual(dump(store), dump(whole), `chunks of ${size}`);
+    assert.equal(end.bytes, text.length);
+    assert.equal(end.truncated, true);
+    assert.equal(end.resolutionMm, 100);
+    assert.ok(batches >= (size < 50 ? Math.floor(text.length / 50) : 1), `${batches} batches for chunks of ${size}`);
+  }
+  // A malformed line: the frames before it are handed over, then the error.
+  const bad = `${cdText(FRAMES.slice(0, 2))}0 2 90 1 500\nnot a cell\n\n`;
+  const store = new FrameStore();
+  await assert.rejects(readCdStream(chunkedStream(bad, 16), { onBatch: (b) => store.appendBatch(b) }), CdFormatError);
+  assert.equal(store.frameCount, 2);
 });
