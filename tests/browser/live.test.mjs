@@ -9,8 +9,11 @@
 import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
+import path from 'node:path';
+import { spawnSync } from 'node:child_process';
 import {
-  launchBrowser, startProducer, screenshot, tempDir, cellCentreOnCanvas, pixel, canvasSize,
+  launchBrowser, startProducer, screenshot, tempDir, cellCentreOnCanvas, pixel, canvasSize, readPng,
+  ARTIFACTS, CHROMIUM,
 } from './helpers.mjs';
 
 const BLACK = [0, 0, 0, 255];
@@ -118,6 +121,43 @@ test('a page that fell behind the ring reloads map.cd and goes on', async () => 
   await waitFrames(49);
   assert.equal(await loads(), 2);
   assert.deepEqual(await cellPixel([48, 8]), BLACK);
+});
+
+// A screenshot of a live run: `live=0` in the hash reads map.cd without the event stream, whose
+// open request would keep headless Chromium's virtual time (and the screenshot) waiting forever.
+test('live=0: map.cd as it is, no stream; a headless chromium --screenshot finishes and shows it', async () => {
+  const other = await browser.context.newPage();
+  try {
+    await other.goto(`${producer.url}#live=0`);
+    await other.evaluate(() => window.stereomapViewer.ready);
+    assert.equal(await other.locator('#status').textContent(), 'not following the run (live=0 in the URL)');
+    assert.equal(await other.evaluate(() => window.stereomapViewer.state.live), null);
+    assert.equal(await other.evaluate(() => window.stereomapViewer.state.store.frameCount), 49);
+    await other.waitForFunction(() => /live=0/.test(location.hash));
+  } finally {
+    await other.close();
+  }
+  const file = path.join(ARTIFACTS, 'live-5-headless-screenshot.png');
+  fs.mkdirSync(ARTIFACTS, { recursive: true });
+  fs.rmSync(file, { force: true });
+  const profile = tempDir('stereomap-chromium-shot-');
+  const started = Date.now();
+  try {
+    const r = spawnSync(CHROMIUM, ['--headless', '--no-sandbox', '--disable-gpu', '--no-first-run',
+      `--user-data-dir=${profile}`, '--window-size=1200,800', `--screenshot=${file}`,
+      '--virtual-time-budget=10000', `${producer.url}#x=1000&y=500&zoom=200&layers=detections&live=0`],
+    { encoding: 'utf8', timeout: 60000 });
+    assert.ok(fs.existsSync(file), `no screenshot after ${Date.now() - started} ms: exit ${r.status}, ${r.stderr}`);
+  } finally {
+    fs.rmSync(profile, { recursive: true, force: true });
+  }
+  const png = readPng(file);
+  const size = await canvasSize(page, 'map');  // the same 1200×800 layout
+  const view = { cxMm: 1000, cyMm: 500, pxPerM: 200 };
+  for (let k = 5; k < 16; k++) {
+    const { x, y } = cellCentreOnCanvas(view, size, k, 8);
+    assert.deepEqual(png.rgba(Math.round(size.left + x), Math.round(size.top + y)), hasObject(k) ? BLACK : WHITE, `frame ${k}`);
+  }
 });
 
 test('the page says when the run has finished', async () => {

@@ -147,6 +147,25 @@ test('the master page shows a layer per robot and follows them while they publis
   assert.deepEqual(await cellPixel([20, 8]), BLACK, 'the master map under sim000');
   assert.deepEqual(await cellPixel([70, 8]), rgb(colours.sim001), 'sim001 still on');
   await screenshot(page, 'master-3-sim000-off');
+  // The legend names the master map's greys (no free space) and the robots shown; the URL keeps
+  // which robots are on, and a page opened on it shows the same.
+  await page.evaluate(() => window.stereomapViewer.renderNow());
+  const legend = await state(() => window.stereomapViewer.state.lastLegend.map.map((r) => r.label));
+  assert.deepEqual(legend, ['master map: occupied', 'master map: unknown', 'robot sim001']);
+  await page.waitForFunction(() => /layers=detections,path,overlay,fov,robot:sim001$/.test(location.hash));
+  const hash = await state(() => location.hash);
+  assert.doesNotMatch(hash, /frame=/, 'a master has no frame slider');
+  const linked = await browser.context.newPage();
+  try {
+    await linked.goto(`${/live map at (http:\/\/\S+)/.exec(masterErr)[1]}${hash}`);
+    await linked.evaluate(() => window.stereomapViewer.ready);
+    await linked.locator('#row-robot-sim000').waitFor({ state: 'visible' });
+    assert.equal(await linked.locator('#layer-robot-sim000').isChecked(), false);
+    assert.equal(await linked.locator('#layer-robot-sim001').isChecked(), true);
+    assert.equal(await linked.locator('#layer-overlay').isChecked(), true);
+  } finally {
+    await linked.close();
+  }
   assert.deepEqual(await cellPixel([FRAMES, 8]), UNKNOWN, 'a frame never sent, in the master map');
   assert.deepEqual(await cellPixel([20, 12]), WHITE, 'outside the master map');
   await page.click('#layer-overlay');

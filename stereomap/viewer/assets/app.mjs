@@ -651,7 +651,9 @@ async function mainMaster() {
   updateLayerRows();
   robotsChanged();
   if (!state.userMoved) fitView();
-  if (state.info.live && next !== null) {
+  if (state.info.live && state.wanted.live === false) {
+    setStatus('', 'not following the master (live=0 in the URL)');
+  } else if (state.info.live && next !== null) {
     setStatus('connecting');
     startFleetLive(next);
     setInterval(pollFleet, FLEET_POLL_MS);
@@ -974,6 +976,7 @@ export function currentViewHash() {
     zoom: state.view.pxPerM,
     layers,
     compare: state.compare,
+    live: state.wanted.live,
   });
 }
 
@@ -1560,7 +1563,9 @@ async function main() {
   // The first fit happened with the first frames; now that everything is in, fit again unless
   // the user has moved the map meanwhile.
   if (!state.userMoved) fitView();
-  if (state.info.live) {
+  if (state.info.live && state.wanted.live === false) {
+    setStatus('', 'not following the run (live=0 in the URL)');
+  } else if (state.info.live) {
     setStatus('connecting');
     startLive(state.cdMissing ? null : Math.max(0, state.store.endFrame - 1));
   } else if (state.store.frameCount === 0 && !Object.keys(state.maps).length) {

@@ -269,8 +269,10 @@ export class DetectionRaster {
 // `#frame=47&x=1200&y=-300&zoom=80&layers=detections,path,overlay&compare=side`. frame is the
 // frame number shown (left out: the last, following new frames), x and y the centre in mm, zoom
 // the screen pixels per metre, layers the layers switched on (a fleet master's robots as
-// `robot:ID`), compare `side` for the sonar map side by side. Every key is optional; values
-// that do not parse are ignored.
+// `robot:ID`), compare `side` for the sonar map side by side, live `0` for a live run's map as
+// map.cd had it at load, without the event stream (for headless screenshots: an open stream
+// keeps virtual time from advancing). Every key is optional; values that do not parse are
+// ignored.
 export function parseViewHash(hash) {
   const out = {};
   // Split by hand, not with URLSearchParams: layer names are decoded after the list is split at
@@ -304,17 +306,19 @@ export function parseViewHash(hash) {
     out.layers = new Set(raw.get('layers').split(',').map(decode).filter((s) => s));
   }
   if (params.get('compare') === 'side' || params.get('compare') === 'overlay') out.compare = params.get('compare');
+  if (params.get('live') === '0') out.live = false;
   return out;
 }
 
 // The hash for a view ({frame (null: the last), x, y, zoom, layers: [names], compare}); x and y
 // are rounded to the mm, zoom to 4 significant digits.
-export function formatViewHash({ frame = null, x, y, zoom, layers = [], compare = 'overlay' }) {
+export function formatViewHash({ frame = null, x, y, zoom, layers = [], compare = 'overlay', live = true }) {
   const parts = [];
   if (frame !== null && frame !== undefined) parts.push(`frame=${frame}`);
   const mm = (v) => String(Math.round(v) || 0);
   parts.push(`x=${mm(x)}`, `y=${mm(y)}`, `zoom=${Number(zoom.toPrecision(4))}`);
   parts.push(`layers=${layers.map((name) => encodeURIComponent(name).replace(/%3A/gi, ':')).join(',')}`);
   if (compare === 'side') parts.push('compare=side');
+  if (live === false) parts.push('live=0');
   return `#${parts.join('&')}`;
 }

@@ -195,4 +195,7 @@ test('view hash: written and read back; bad values ignored', () => {
   assert.deepEqual(parseViewHash('#frame=-1&x=1&y=2&zoom=0&compare=up'), {}, 'no frame -1, no zoom 0');
   assert.deepEqual(parseViewHash('#frame=2.5&x=1&zoom=3'), {}, 'a centre needs x, y and zoom');
   assert.deepEqual(parseViewHash('frame=3&x=&y=1&zoom=2'), { frame: 3 });
+  assert.deepEqual(parseViewHash('#live=0'), { live: false });
+  assert.deepEqual(parseViewHash('#live=1'), {});
+  assert.equal(formatViewHash({ x: 0, y: 0, zoom: 40, live: false }), '#x=0&y=0&zoom=40&layers=&live=0');
 });
