@@ -940,6 +940,7 @@ function applyWantedLayers() {
   const { layers } = state.wanted;
   if (!layers) return;
   for (const name of STATIC_LAYERS) $(`layer-${name}`).checked = layers.has(name);
+  for (const r of state.robots.values()) r.checkbox.checked = layers.has(`robot:${r.id}`);
 }
 
 // The centre and zoom asked for, kept through the load (no automatic fit).
