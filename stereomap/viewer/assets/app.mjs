@@ -1,11 +1,15 @@
 // The map viewer page: loads a run folder served by `stereomap view` (or `run --serve`) and draws
-// it in the style of the thesis's figures 4.1 and 4.2: grid lines every metre, axes in hundreds
-// of mm, robot path in blue, detected cells in black, optional layers under them. Served by
+// it in the style of the thesis's figures 4.1 and 4.2: grid lines every metre, axes in metres,
+// robot path in blue, detected cells in black, optional layers under them, a legend of what is
+// drawn and a scale bar. Served by
 // `master --serve`, it shows the master map and a layer per robot instead (see "Fleet master").
 
-import { FrameStore } from './cd.mjs';
-import { parseMapYaml, parsePgm, PlacedMap } from './rosmap.mjs';
-import { ViewTransform, DetectionRaster, gridLines, axisLabel, cellOf } from './view.mjs';
+import { FrameStore, CdFormatError, readCdStream } from './cd.mjs';
+import { parseMapYaml, parsePgm, PlacedMap, MapFormatError } from './rosmap.mjs';
+import {
+  ViewTransform, DetectionRaster, gridLines, axisLabel, cellOf, scaleBar, legendEntries, occupancyGreyRgba,
+  parseViewHash, formatViewHash,
+} from './view.mjs';
 import { LiveClient } from './live.mjs';
 
 const $ = (id) => document.getElementById(id);
@@ -44,6 +48,10 @@ const state = {
   live: null,
   cdMissing: false,
   loadGeneration: 0,
+  lastLegend: {},     // canvas id -> the legend's rows as drawn (drawLegend)
+  lastScaleBar: null,
+  wanted: {},         // the view asked for by the URL's hash (parseViewHash), applied as it loads
+  hashLive: false,    // the hash follows the view (once the asked-for view was applied)
 };
 state.raster = new DetectionRaster(state.store);
 state.main = { store: state.store, raster: state.raster, pose: null, colour: null, canvas: null, version: -1 };
@@ -56,10 +64,46 @@ const ready = new Promise((resolve) => {
 // ---------------------------------------------------------------------------------------------
 // Loading
 
+// How long the page waits for a server's answer (its headers; a body may then take longer).
+export const FETCH_TIMEOUT_MS = 20000;
+
+class FetchTimeout extends Error {}
+class HttpError extends Error {}
+
+// fetch() that gives up when no answer came within FETCH_TIMEOUT_MS, with a FetchTimeout.
+async function fetchWithTimeout(url) {
+  const controller = new AbortController();
+  let timedOut = false;
+  // window.stereomapFetchTimeoutMs: the browser tests' shorter wait.
+  const timeoutMs = window.stereomapFetchTimeoutMs || FETCH_TIMEOUT_MS;
+  const timer = setTimeout(() => {
+    timedOut = true;
+    controller.abort();
+  }, timeoutMs);
+  try {
+    return await fetch(url, { cache: 'no-store', signal: controller.signal });
+  } catch (e) {
+    if (timedOut) throw new FetchTimeout(`no answer within ${timeoutMs / 1000} s`);
+    throw e;
+  } finally {
+    clearTimeout(timer);
+  }
+}
+
+// What went wrong with a fetch, for a message: a timeout, an HTTP status, or the network.
+function fetchFailure(e) {
+  if (e instanceof FetchTimeout) return `timed out (${e.message})`;
+  if (e instanceof HttpError) return `answered ${e.message}`;
+  if (e instanceof SyntaxError) return `is not valid JSON (${e.message})`;
+  if (e instanceof TypeError) return `could not be fetched (${e.message}: the server stopped or the network failed)`;
+  return e.message;
+}
+
+// The file's contents, null when the server says it does not exist (404); throws otherwise.
 async function fetchOk(url, kind = 'text') {
-  const response = await fetch(url, { cache: 'no-store' });
+  const response = await fetchWithTimeout(url);
   if (response.status === 404) return null;
-  if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
+  if (!response.ok) throw new HttpError(`HTTP ${response.status}`);
   return kind === 'json' ? response.json() : kind === 'buffer' ? response.arrayBuffer() : response.text();
 }
 
@@ -104,7 +148,8 @@ function rasterCanvas(placed, colour) {
   return canvas;
 }
 
-const greys = (v) => [v, v, v, 255];
+// The PGM's greys, free cells tinted (view.mjs occupancyGreyRgba), by the map's own YAML.
+const greysOf = (yaml) => (v) => occupancyGreyRgba(v, yaml.negate, yaml.free_thresh);
 
 function occupancyTint(rgb, yaml, minP) {
   return (v) => {
@@ -127,7 +172,7 @@ async function loadLayers() {
         delete state.maps[name];
         return;
       }
-      const entry = { placed, canvas: rasterCanvas(placed, greys) };
+      const entry = { placed, canvas: rasterCanvas(placed, greysOf(placed.yaml)) };
       if (name === 'sonar') {
         entry.tinted = rasterCanvas(placed, occupancyTint([230, 120, 0], placed.yaml, 0.5));
       }
@@ -137,16 +182,19 @@ async function loadLayers() {
       }
       state.maps[name] = entry;
     } catch (e) {
-      message(`${path}: ${e.message}`, 'error');
+      message(e instanceof MapFormatError ? `${path}: ${e.message}` : `${path} ${fetchFailure(e)}`, 'error');
     }
   }));
 }
 
 async function loadSummary() {
+  state.summaryError = null;
   try {
     state.summary = await fetchOk('/run/summary.json', 'json');
   } catch (e) {
-    message(`summary.json: ${e.message}`, 'error');
+    // Not "no summary.json": the file may well be there.
+    state.summaryError = `summary.json ${fetchFailure(e)}`;
+    message(state.summaryError, 'error');
     state.summary = null;
   }
   state.fovFromSummary = state.summary ? fovFromSettings(state.summary.settings) : null;
@@ -179,7 +227,28 @@ export function fovFromSettings(settings) {
 // Streams a .cd file through the Worker into `store`; resolves with the Worker's last message
 // ({type: 'done' | 'missing' | 'error', …}, or {type: 'stale'} once `stale()` says a newer load
 // began). `onBatch(message)` follows each batch.
-function readCd(url, name, store, stale, onBatch) {
+// The page fetches the file; a file of up to PAGE_PARSE_MAX_BYTES is parsed here, a longer one
+// (or one of unknown length) in a Worker, to which the page hands the body (a transferable
+// ReadableStream). Why not always the Worker: headless Chromium's virtual time
+// (`chromium --headless --screenshot --virtual-time-budget=…`, how pages are captured for
+// reports) waits for the page's network requests and timers, not for a Worker; with nothing
+// pending on the page, the whole budget ran out in a few real milliseconds while the Worker was
+// still starting, and the screenshot showed "reading map.cd: 0 frames". Parsed here, reading the
+// body is a pending request until the last frame.
+async function readCd(url, name, store, stale, onBatch) {
+  let response;
+  try {
+    response = await fetchWithTimeout(url);
+  } catch (e) {
+    return { type: 'error', message: `${name}: ${fetchFailure(e)}` };
+  }
+  if (response.status === 404) return { type: 'missing' };
+  if (!response.ok) return { type: 'error', message: `${name}: HTTP ${response.status}` };
+  if (stale()) return { type: 'stale' };
+  const total = Number(response.headers.get('Content-Length')) || 0;
+  if (total > 0 && total <= PAGE_PARSE_MAX_BYTES) {
+    return parseCdOnPage(response.body, name, total, store, stale, onBatch);
+  }
   return new Promise((resolve) => {
     const worker = new Worker('/cd_worker.mjs', { type: 'module' });
     let first = true;
@@ -205,11 +274,40 @@ function readCd(url, name, store, stale, onBatch) {
       worker.terminate();
       resolve({ type: 'error', message: `${name}: ${e.message || 'the reader failed'}` });
     };
-    worker.postMessage({ url, name });
+    worker.postMessage({ body: response.body, total, name }, [response.body]);
   });
 }
 
-// Streams map.cd through the Worker; resolves when the file is read (or missing).
+// Up to 4 MB (≈ 3,500 frames of 1.2 KB) a chunk of the network (64 KB) takes a millisecond or
+// two to parse: the page stays responsive without a Worker.
+const PAGE_PARSE_MAX_BYTES = 4 * 1024 * 1024;
+
+// readCd's page-thread path: the Worker's messages, made here.
+async function parseCdOnPage(body, name, total, store, stale, onBatch) {
+  store.reserveForBytes(total);
+  try {
+    const end = await readCdStream(body, {
+      name,
+      batchBytes: 512 * 1024,
+      onBatch: (batch, bytes, resolutionMm) => {
+        if (stale()) throw new StaleLoad();
+        if (resolutionMm) state.resolutionMm = resolutionMm;
+        store.appendBatch(batch);
+        onBatch({ type: 'batch', bytes, total });
+      },
+    });
+    if (stale()) return { type: 'stale' };
+    if (end.resolutionMm) state.resolutionMm = end.resolutionMm;
+    return { type: 'done', ...end };
+  } catch (e) {
+    if (e instanceof StaleLoad) return { type: 'stale' };
+    return { type: 'error', message: e instanceof CdFormatError ? e.message : `${name}: ${e.message || e}` };
+  }
+}
+
+class StaleLoad extends Error {}
+
+// Streams map.cd through readCd; resolves when the file is read (or missing).
 async function loadCd() {
   const generation = ++state.loadGeneration;
   state.store.clear();
@@ -381,7 +479,7 @@ function robotLayer(id) {
   layer.checkbox = document.createElement('input');
   layer.checkbox.type = 'checkbox';
   layer.checkbox.id = `layer-robot-${id}`;
-  layer.checkbox.checked = true;
+  layer.checkbox.checked = state.wanted.layers ? state.wanted.layers.has(`robot:${id}`) : true;
   layer.checkbox.addEventListener('change', requestRender);
   const swatch = document.createElement('span');
   swatch.className = 'swatch';
@@ -426,7 +524,7 @@ async function loadFleet() {
   try {
     list = await fetchRobots();
   } catch (e) {
-    message(`/api/robots: ${e.message}`, 'error');
+    message(`/api/robots ${fetchFailure(e)}`, 'error');
   }
   if (!list) return null;
   if (state.mapVersion < 0) state.mapVersion = list.map_version;
@@ -512,7 +610,7 @@ async function loadMasterSummary() {
   try {
     stats = await fetchOk('/run/master.json', 'json');
   } catch (e) {
-    message(`master.json: ${e.message}`, 'error');
+    message(`master.json ${fetchFailure(e)}`, 'error');
   }
   const box = $('summary');
   if (!stats) {
@@ -546,14 +644,16 @@ async function loadMasterSummary() {
 
 async function mainMaster() {
   $('label-overlay').textContent = 'master map (map.pgm)';
-  $('layer-overlay').checked = true;
+  $('layer-overlay').checked = !state.wanted.layers || state.wanted.layers.has('overlay');
   $('summary-title').textContent = 'Master';
   const next = await loadFleet();
   await Promise.all([loadLayers(), loadMasterSummary()]);
   updateLayerRows();
   robotsChanged();
   if (!state.userMoved) fitView();
-  if (state.info.live && next !== null) {
+  if (state.info.live && state.wanted.live === false) {
+    setStatus('', 'not following the master (live=0 in the URL)');
+  } else if (state.info.live && next !== null) {
     setStatus('connecting');
     startFleetLive(next);
     setInterval(pollFleet, FLEET_POLL_MS);
@@ -699,16 +799,28 @@ function resizeCanvases() {
   const main = $('map');
   const rect = main.getBoundingClientRect();
   const dpr = window.devicePixelRatio || 1;
+  let cleared = false;
   for (const canvas of [$('map'), $('map-sonar')]) {
     const r = canvas.getBoundingClientRect();
     if (r.width === 0) continue;
-    canvas.width = Math.round(r.width * dpr);
-    canvas.height = Math.round(r.height * dpr);
+    const w = Math.round(r.width * dpr);
+    const h = Math.round(r.height * dpr);
+    // Setting a canvas's size clears it, even to the same size: only when it changed, and then
+    // it must be drawn again (the ResizeObserver's first call comes after the first drawing,
+    // which left a blank map in a headless screenshot).
+    if (canvas.width === w && canvas.height === h) continue;
+    canvas.width = w;
+    canvas.height = h;
+    cleared = true;
   }
   const oldW = state.view.widthPx;
+  const oldH = state.view.heightPx;
   state.view.resize(rect.width, rect.height);
   if (!state.fitted && state.store.bounds) fitView();
-  else if (oldW !== rect.width) requestRender();
+  // A cleared canvas is drawn again before the browser paints (ResizeObserver callbacks run
+  // before the paint): a headless screenshot resizes the window just before it captures.
+  if (cleared) render();
+  else if (oldW !== rect.width || oldH !== rect.height) requestRender();
 }
 
 // The world rectangle of everything loaded, in mm.
@@ -768,6 +880,118 @@ function render() {
     drawPane($('map-sonar'), { sonar: true, path: layerOn('path'), fov: layerOn('fov') && fov });
   }
   $('scale').textContent = `${(state.view.pxPerM).toFixed(1)} px per metre`;
+  scheduleHashUpdate();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Export: the map as shown (its canvas at the screen's pixels, legend and scale bar included;
+// side by side, both panes next to each other) as a PNG download.
+
+export function exportFileName() {
+  const run = (state.info.run || 'run').replace(/[^A-Za-z0-9._-]+/g, '_');
+  const frame = !state.info.master && state.frame >= 0 ? `-frame-${state.store.baseFrame + state.frame}` : '';
+  return `${run}${frame}.png`;
+}
+
+function exportCanvas() {
+  render();
+  const panes = [$('map')];
+  if (state.compare === 'side' && state.maps.sonar) panes.unshift($('map-sonar'));
+  if (panes.length === 1) return panes[0];
+  const out = document.createElement('canvas');
+  out.width = panes.reduce((w, c) => w + c.width, 0);
+  out.height = Math.max(...panes.map((c) => c.height));
+  const ctx = out.getContext('2d');
+  ctx.fillStyle = COLORS.background;
+  ctx.fillRect(0, 0, out.width, out.height);
+  let x = 0;
+  for (const c of panes) {
+    ctx.drawImage(c, x, 0);
+    x += c.width;
+  }
+  return out;
+}
+
+function exportPng() {
+  const name = exportFileName();
+  exportCanvas().toBlob((blob) => {
+    if (!blob) {
+      message('Save PNG: the browser could not encode the map', 'error');
+      return;
+    }
+    const a = document.createElement('a');
+    a.href = URL.createObjectURL(blob);
+    a.download = name;
+    document.body.appendChild(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+  }, 'image/png');
+}
+
+// ---------------------------------------------------------------------------------------------
+// The view in the URL (view.mjs parseViewHash): frame, centre, zoom, layers, side by side.
+
+const STATIC_LAYERS = ['detections', 'path', 'overlay', 'sonar', 'gt', 'fov'];
+
+// The layer checkboxes as the hash asks, before anything is loaded (rows appear as their files
+// do, with the box as asked); robots' boxes are set as their rows are made (robotLayer).
+function applyWantedLayers() {
+  const { layers } = state.wanted;
+  if (!layers) return;
+  for (const name of STATIC_LAYERS) $(`layer-${name}`).checked = layers.has(name);
+  for (const r of state.robots.values()) r.checkbox.checked = layers.has(`robot:${r.id}`);
+}
+
+// The centre and zoom asked for, kept through the load (no automatic fit).
+function applyWantedView() {
+  const w = state.wanted;
+  if (w.zoom === undefined) return;
+  state.view.set(w.x, w.y, w.zoom);
+  state.fitted = true;
+  state.userMoved = true;
+}
+
+// Once the run is loaded: the frame and the comparison mode asked for; from then on the hash
+// follows the view.
+function applyWantedRest() {
+  const w = state.wanted;
+  if (state.store.frameCount > 0 && !state.info.master) {
+    // No frame: the last one, following new frames.
+    setFrame(w.frame === undefined ? state.store.frameCount - 1 : w.frame - state.store.baseFrame);
+  }
+  const compare = w.compare === 'side' && state.maps.sonar ? 'side' : 'overlay';
+  if (compare !== state.compare) setCompare(compare);
+  state.hashLive = true;
+  scheduleHashUpdate();
+}
+
+export function currentViewHash() {
+  const layers = STATIC_LAYERS.filter((name) => $(`layer-${name}`).checked);
+  for (const r of state.robots.values()) if (r.checkbox.checked) layers.push(`robot:${r.id}`);
+  const following = state.follow || state.frame < 0 || state.info.master;
+  return formatViewHash({
+    frame: following ? null : state.store.baseFrame + state.frame,
+    x: state.view.cxMm,
+    y: state.view.cyMm,
+    zoom: state.view.pxPerM,
+    layers,
+    compare: state.compare,
+    live: state.wanted.live,
+  });
+}
+
+// history.replaceState (no history entry per change), at most every HASH_UPDATE_MS: Chromium
+// ignores a page that calls it hundreds of times in a few seconds, as a drag would.
+const HASH_UPDATE_MS = 200;
+let hashTimer = null;
+function scheduleHashUpdate() {
+  if (!state.hashLive || hashTimer) return;
+  hashTimer = setTimeout(() => {
+    hashTimer = null;
+    const hash = currentViewHash();
+    if (location.hash !== hash) history.replaceState(history.state, '', hash);
+  }, HASH_UPDATE_MS);
 }
 
 function drawPane(canvas, layers) {
@@ -796,6 +1020,86 @@ function drawPane(canvas, layers) {
     for (const robot of robots) drawPath(ctx, robot, robot.store.frameCount - 1);
   }
   drawAxisLabels(ctx, w, h);
+  drawScaleBar(ctx, w, h);
+  const hasOwnFrames = state.store.frameCount > 0;
+  state.lastLegend[canvas.id] = drawLegend(ctx, w, legendEntries({
+    overlay: layers.overlay && !!state.maps.overlay,
+    master: !!state.info.master,
+    sonar: layers.sonar && !!state.maps.sonar,
+    sonarTinted: layers.sonarTinted && !!state.maps.sonar,
+    gt: layers.gt && !!state.maps.gt,
+    detections: layers.detections && hasOwnFrames,
+    path: layers.path && hasOwnFrames,
+    fov: !!layers.fov && state.frame >= 0,
+    robots: layers.detections || layers.path ? robots.map((r) => ({ id: r.id, colour: r.colour })) : [],
+  }));
+}
+
+// The legend in the pane's top right corner: a row per thing drawn. Returns the rows with their
+// swatch rectangles (CSS px), for the tests.
+function drawLegend(ctx, w, rows) {
+  if (!rows.length) return [];
+  const rowH = 16;
+  const pad = 6;
+  const swatch = 12;
+  ctx.font = '11px system-ui, sans-serif';
+  const textW = Math.max(...rows.map((r) => ctx.measureText(r.label).width));
+  const boxW = Math.ceil(pad + swatch + 6 + textW + pad);
+  const boxH = pad * 2 + rows.length * rowH - 4;
+  const x0 = Math.round(w - boxW - 8);
+  const y0 = 8;
+  ctx.fillStyle = 'rgba(255, 255, 255, 0.92)';
+  ctx.fillRect(x0, y0, boxW, boxH);
+  ctx.strokeStyle = '#999999';
+  ctx.lineWidth = 1;
+  ctx.strokeRect(x0 + 0.5, y0 + 0.5, boxW - 1, boxH - 1);
+  ctx.textAlign = 'left';
+  ctx.textBaseline = 'middle';
+  return rows.map((row, k) => {
+    const sx = x0 + pad;
+    const sy = y0 + pad + k * rowH;
+    const colour = row.colour || `rgb(${row.rgb.join(', ')})`;
+    if (row.kind === 'line') {
+      ctx.fillStyle = colour;
+      ctx.fillRect(sx, sy + swatch / 2 - 1.5, swatch, 3);
+    } else if (row.kind === 'wedge') {
+      ctx.fillStyle = COLORS.fovFill;
+      ctx.beginPath();
+      ctx.moveTo(sx, sy + swatch);
+      ctx.arc(sx, sy + swatch, swatch, -Math.PI / 2, 0);
+      ctx.closePath();
+      ctx.fill();
+      ctx.strokeStyle = COLORS.fovLine;
+      ctx.stroke();
+    } else {
+      ctx.fillStyle = colour;
+      ctx.fillRect(sx, sy, swatch, swatch);
+      ctx.strokeStyle = '#777777';
+      ctx.strokeRect(sx + 0.5, sy + 0.5, swatch - 1, swatch - 1);
+    }
+    ctx.fillStyle = COLORS.label;
+    ctx.fillText(row.label, sx + swatch + 6, sy + swatch / 2);
+    return { label: row.label, x: sx, y: sy, w: swatch, h: swatch };
+  });
+}
+
+// A scale bar in the bottom right corner, above the axis labels: 1, 2 or 5 × 10^k m long.
+function drawScaleBar(ctx, w, h) {
+  const bar = scaleBar(state.view.pxPerM, 120);
+  const x1 = Math.round(w - 12);
+  const x0 = Math.round(x1 - bar.px);
+  const y = Math.round(h - 34);
+  ctx.fillStyle = COLORS.background;
+  ctx.fillRect(x0 - 6, y - 16, x1 - x0 + 12, 22);
+  ctx.fillStyle = '#222222';
+  ctx.fillRect(x0, y, x1 - x0, 3);
+  ctx.fillRect(x0, y - 5, 2, 8);
+  ctx.fillRect(x1 - 2, y - 5, 2, 8);
+  ctx.font = '11px system-ui, sans-serif';
+  ctx.textAlign = 'center';
+  ctx.textBaseline = 'bottom';
+  ctx.fillText(bar.label, (x0 + x1) / 2, y - 2);
+  state.lastScaleBar = { ...bar, x0, x1, y };
 }
 
 function drawPlaced(ctx, placed, image) {
@@ -829,7 +1133,8 @@ function drawGrid(ctx, w, h) {
   state.lastGrid = { gx, gy };
 }
 
-// Labels in hundreds of mm along the bottom and the left edge, as in the thesis's figures.
+// Labels in metres along the bottom and the left edge (the thesis labels its figures in hundreds
+// of mm; a metre is easier to read).
 function drawAxisLabels(ctx, w, h) {
   const view = state.view;
   const { gx, gy } = state.lastGrid;
@@ -843,7 +1148,7 @@ function drawAxisLabels(ctx, w, h) {
     const sx = view.toScreen(x, 0)[0];
     if (sx - lastX < labelGap || sx < 14 || sx > w - 10) continue;
     lastX = sx;
-    ctx.fillText(axisLabel(x), sx, h - 2);
+    ctx.fillText(axisLabel(x, gx.spacingMm), sx, h - 2);
   }
   ctx.textAlign = 'left';
   ctx.textBaseline = 'middle';
@@ -852,11 +1157,11 @@ function drawAxisLabels(ctx, w, h) {
     const sy = view.toScreen(0, y)[1];
     if (lastY - sy < 18 || sy < 8 || sy > h - 16) continue;
     lastY = sy;
-    ctx.fillText(axisLabel(y), 3, sy);
+    ctx.fillText(axisLabel(y, gy.spacingMm), 3, sy);
   }
   ctx.textAlign = 'right';
   ctx.textBaseline = 'bottom';
-  ctx.fillText('x, y: hundreds of mm', w - 4, h - 14);
+  ctx.fillText('x, y in metres', w - 4, h - 14);
 }
 
 function cellCentre(x, y) {
@@ -1006,7 +1311,7 @@ function renderSummary() {
   const s = state.summary;
   if (!s) {
     box.className = 'note';
-    box.textContent = 'No summary.json in this run.';
+    box.textContent = state.summaryError ? `${state.summaryError}.` : 'No summary.json in this run.';
     return;
   }
   box.className = '';
@@ -1193,9 +1498,18 @@ function installControls() {
   });
   $('play').addEventListener('click', () => togglePlay());
   $('fit').addEventListener('click', fitView);
+  $('export').addEventListener('click', exportPng);
   installPointer($('map'));
   installPointer($('map-sonar'));
   new ResizeObserver(() => resizeCanvases()).observe($('maps'));
+  // A hash typed or pasted into the address bar (replaceState, ours, fires no hashchange).
+  window.addEventListener('hashchange', () => {
+    state.wanted = parseViewHash(location.hash);
+    applyWantedLayers();
+    applyWantedView();
+    applyWantedRest();
+    requestRender();
+  });
   window.addEventListener('keydown', (e) => {
     if (e.target.tagName === 'INPUT' && e.target.type !== 'checkbox') return;
     if (e.key === 'ArrowRight') setFrame(state.frame + 1);
@@ -1226,17 +1540,21 @@ window.stereomapViewer = {
 };
 
 async function main() {
+  state.wanted = parseViewHash(location.hash);
   installControls();
   resizeCanvases();
+  applyWantedLayers();
+  applyWantedView();
   try {
     state.info = (await fetchOk('/api/info', 'json')) || state.info;
   } catch (e) {
-    message(`the server did not answer /api/info: ${e.message}`, 'error');
+    message(`/api/info ${fetchFailure(e)}`, 'error');
   }
   $('run-name').textContent = state.info.run || '';
   document.title = `${state.info.run || 'run'} · stereomap viewer`;
   if (state.info.master) {
     await mainMaster();
+    applyWantedRest();
     readyHandlers.resolve({ frames: 0, robots: state.robots.size });
     return;
   }
@@ -1246,12 +1564,15 @@ async function main() {
   // The first fit happened with the first frames; now that everything is in, fit again unless
   // the user has moved the map meanwhile.
   if (!state.userMoved) fitView();
-  if (state.info.live) {
+  if (state.info.live && state.wanted.live === false) {
+    setStatus('', 'not following the run (live=0 in the URL)');
+  } else if (state.info.live) {
     setStatus('connecting');
     startLive(state.cdMissing ? null : Math.max(0, state.store.endFrame - 1));
   } else if (state.store.frameCount === 0 && !Object.keys(state.maps).length) {
     message('This folder has no map.cd and no map.pgm: is it the output folder of `stereomap run`?');
   }
+  applyWantedRest();
   render();
   readyHandlers.resolve({ loadMs: state.lastLoadMs, frames: state.store.frameCount });
 }

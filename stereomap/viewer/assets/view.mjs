@@ -84,10 +84,74 @@ export function gridLines(loMm, hiMm, pxPerM, minGapPx = 12) {
   return { spacingMm: spacing, lines };
 }
 
-// Axis label of a world coordinate: hundreds of mm, as the thesis labels its maps.
-export function axisLabel(mm) {
-  const v = Math.round(mm / 100);
-  return String(v === 0 ? 0 : v);
+// Axis label of a world coordinate in metres, with as many decimals as the grid spacing needs
+// (grid lines are at least a metre apart, so usually none: "0", "1", "-2").
+export function axisLabel(mm, spacingMm = 1000) {
+  const decimals = Math.max(0, Math.ceil(-Math.log10(spacingMm / 1000) - 1e-9));
+  const text = (mm / 1000).toFixed(decimals);
+  return Number(text) === 0 ? (0).toFixed(decimals) : text;
+}
+
+// The scale bar: the longest length of 1, 2 or 5 × 10^k metres that fits in `maxPx` screen
+// pixels at this zoom. Returns {metres, px, label}.
+export function scaleBar(pxPerM, maxPx = 120) {
+  let metres = 10 ** Math.floor(Math.log10(maxPx / pxPerM));
+  for (const step of [5, 2]) {
+    if (step * metres * pxPerM <= maxPx) {
+      metres *= step;
+      break;
+    }
+  }
+  // Powers of ten in floating point (0.1 · 5): round to the 1-2-5 value meant.
+  metres = Number(metres.toPrecision(1));
+  const label = metres >= 1000 ? `${metres / 1000} km` : metres >= 1 ? `${metres} m` :
+    metres >= 0.01 ? `${Math.round(metres * 100)} cm` : `${Math.round(metres * 1000)} mm`;
+  return { metres, px: metres * pxPerM, label };
+}
+
+// Colours of the map's layers, shared by the drawing and its legend (RGB 0-255).
+export const LAYER_RGB = {
+  occupied: [0, 0, 0],
+  unknown: [205, 205, 205],
+  // Free space is tinted blue so that it stands apart from the white background (map_server's
+  // PGM has it at 254, nearly white).
+  free: [220, 236, 254],
+  detections: [0, 0, 0],
+  path: [21, 80, 232],
+  sonar: [230, 120, 0],
+  gt: [31, 157, 58],
+  fov: [255, 196, 0],
+};
+
+// How a map_server PGM value is drawn: its grey, except free cells (p <= free_thresh), which take
+// the free tint at the same lightness ((v - 34, v - 18, v): 254 gives LAYER_RGB.free).
+export function occupancyGreyRgba(v, negate = 0, freeThresh = 0.196) {
+  const p = negate ? v / 255 : (255 - v) / 255;
+  if (p <= freeThresh) return [Math.max(0, v - 34), Math.max(0, v - 18), v, 255];
+  return [v, v, v, 255];
+}
+
+// The legend's rows for what a pane shows: `shown` names the layers drawn ({overlay, sonar
+// (greys), sonarTinted, gt, detections, path, fov, robots: [{id, colour}]}, master: the overlay
+// is a fleet's master map, which has no free cells). Each row is {label, kind: 'cell' | 'line' |
+// 'wedge', rgb or colour (CSS)}.
+export function legendEntries(shown) {
+  const rows = [];
+  const rgb = (name) => LAYER_RGB[name];
+  const greys = (what) => {
+    rows.push({ label: `${what}: occupied`, kind: 'cell', rgb: rgb('occupied') });
+    if (!shown.master) rows.push({ label: `${what}: free`, kind: 'cell', rgb: rgb('free') });
+    rows.push({ label: `${what}: unknown`, kind: 'cell', rgb: rgb('unknown') });
+  };
+  if (shown.overlay) greys(shown.master ? 'master map' : 'overlay');
+  if (shown.sonar) greys('sonar');
+  if (shown.sonarTinted) rows.push({ label: 'sonar: occupied', kind: 'cell', rgb: rgb('sonar') });
+  if (shown.gt) rows.push({ label: 'ground truth: wall', kind: 'cell', rgb: rgb('gt') });
+  if (shown.detections) rows.push({ label: 'detected (map.cd)', kind: 'cell', rgb: rgb('detections') });
+  if (shown.path) rows.push({ label: 'robot path', kind: 'line', rgb: rgb('path') });
+  if (shown.fov) rows.push({ label: 'camera field of view', kind: 'wedge', rgb: rgb('fov') });
+  for (const r of shown.robots || []) rows.push({ label: `robot ${r.id}`, kind: 'cell', colour: r.colour });
+  return rows;
 }
 
 // Grid cell of a world point (contracts.md: cell i covers [i·res, (i+1)·res)).
@@ -199,4 +263,62 @@ export class DetectionRaster {
     if (i < 0 || !this.hits[i]) return { hits: 0, probability: null };
     return { hits: this.hits[i], probability: this.prob[i] };
   }
+}
+
+// The view in the page's URL (its hash), so that a link shows the same map:
+// `#frame=47&x=1200&y=-300&zoom=80&layers=detections,path,overlay&compare=side`. frame is the
+// frame number shown (left out: the last, following new frames), x and y the centre in mm, zoom
+// the screen pixels per metre, layers the layers switched on (a fleet master's robots as
+// `robot:ID`), compare `side` for the sonar map side by side, live `0` for a live run's map as
+// map.cd had it at load, without the event stream (for headless screenshots: an open stream
+// keeps virtual time from advancing). Every key is optional; values that do not parse are
+// ignored.
+export function parseViewHash(hash) {
+  const out = {};
+  // Split by hand, not with URLSearchParams: layer names are decoded after the list is split at
+  // its commas, so that a robot id with a comma (encoded) stays one name.
+  const raw = new Map();
+  for (const part of String(hash || '').replace(/^#/, '').split('&')) {
+    const eq = part.indexOf('=');
+    if (eq > 0) raw.set(part.slice(0, eq), part.slice(eq + 1));
+  }
+  const decode = (v) => {
+    try {
+      return decodeURIComponent(v.replace(/\+/g, ' '));
+    } catch {
+      return null;
+    }
+  };
+  const params = { get: (key) => (raw.has(key) ? decode(raw.get(key)) : null), has: (key) => raw.has(key) };
+  const number = (key) => {
+    const v = params.get(key);
+    if (v === null || v.trim() === '') return undefined;
+    const x = Number(v);
+    return Number.isFinite(x) ? x : undefined;
+  };
+  const frame = number('frame');
+  if (Number.isInteger(frame) && frame >= 0) out.frame = frame;
+  const x = number('x');
+  const y = number('y');
+  const zoom = number('zoom');
+  if (x !== undefined && y !== undefined && zoom > 0) Object.assign(out, { x, y, zoom });
+  if (params.has('layers')) {
+    out.layers = new Set(raw.get('layers').split(',').map(decode).filter((s) => s));
+  }
+  if (params.get('compare') === 'side' || params.get('compare') === 'overlay') out.compare = params.get('compare');
+  if (params.get('live') === '0') out.live = false;
+  return out;
+}
+
+// The hash for a view ({frame (null: the last), x, y, zoom, layers: [names], compare}); x and y
+// are rounded to the mm, zoom to 4 significant digits.
+export function formatViewHash({ frame = null, x, y, zoom, layers = [], compare = 'overlay', live = true }) {
+  const parts = [];
+  if (frame !== null && frame !== undefined) parts.push(`frame=${frame}`);
+  const mm = (v) => String(Math.round(v) || 0);
+  parts.push(`x=${mm(x)}`, `y=${mm(y)}`, `zoom=${Number(zoom.toPrecision(4))}`);
+  parts.push(`layers=${layers.map((name) => encodeURIComponent(name).replace(/%3A/gi, ':')).join(',')}`);
+  if (compare === 'side') parts.push('compare=side');
+  if (live === false) parts.push('live=0');
+  return `#${parts.join('&')}`;
 }
