@@ -120,7 +120,8 @@ class Obj {
   // Call after reading: any key not read is a typo or an unsupported field.
   void done() const {
     for (auto it = j_.begin(); it != j_.end(); ++it) {
-      if (!used_.count(it.key())) fail(at(it.key()), "unknown field");
+      // The key is the file's text: quoted with its control bytes escaped (fuzz finding 17).
+      if (!used_.count(it.key())) fail(at(field_text(it.key())), "unknown field");
     }
   }
 

@@ -91,6 +91,9 @@ TEST(SceneFile, InvalidScenesGiveTheDocumentedErrors) {
       {[](json& j) { j["walls"][0]["material"] = "plaster"; },
        "scene.json: walls[0].material = \"plaster\": no material of that name in materials"},
       {[](json& j) { j["walls"][0]["heigth_mm"] = 3; }, "scene.json: walls[0].heigth_mm: unknown field"},
+      // The fuzz/scene replay's finding 17: a key with a line break in it broke the one line.
+      {[](json& j) { j["walls"][0]["do\nways"] = 1; },
+       "scene.json: walls[0].do\\nways: unknown field"},
       {[](json& j) { j["walls"][0]["points"][2] = {1, 2, 3}; },
        "scene.json: walls[0].points[2]: must be [x, y] in mm"},
       {[](json& j) { j["materials"][0]["albedo"] = 1.5; },
