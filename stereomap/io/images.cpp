@@ -123,6 +123,42 @@ Status check_header(const std::string& name, std::string_view bytes) {
   return Status::ok();
 }
 
+bool is_pfm(std::string_view bytes) {
+  return bytes.size() >= 2 && bytes[0] == 'P' && (bytes[1] == 'F' || bytes[1] == 'f');
+}
+
+// OpenCV 4.6 decodes PFM only from a file: imdecode writes the bytes to a temporary file of its
+// own and, when the decoder throws (a header promising more than the file holds), never removes
+// it (finding 18). So PFM bytes go to a temporary file of ours, removed on every path, and are
+// read with imread. Throws what imread throws; `said` gets a failure to make the file.
+cv::Mat decode_pfm(std::string_view bytes, int flags, std::string& said) {
+  std::error_code ec;
+  fs::path dir = fs::temp_directory_path(ec);
+  if (ec) dir = "/tmp";
+  std::string name = (dir / "stereomap-pfm-XXXXXX").string();
+  const int fd = ::mkstemp(name.data());
+  if (fd < 0) {
+    said = "cannot make a temporary file in " + dir.string() + " to decode PFM";
+    return {};
+  }
+  struct Remove {
+    const std::string& path;
+    ~Remove() { ::unlink(path.c_str()); }
+  } remove{name};
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  if (done != bytes.size()) {
+    said = "cannot write a temporary file in " + dir.string() + " to decode PFM";
+    return {};
+  }
+  return cv::imread(name, flags);
+}
+
 // Decodes with fd 2 redirected to a temporary file: libpng and libjpeg print their own
 // warnings and errors on stderr (OpenCV installs no handlers for them), and the user must see
 // one line, ours. What they printed becomes the detail of our message. Decodes are serialised
@@ -143,7 +179,9 @@ cv::Mat decode_quietly(std::string_view bytes, int flags, std::string& said) {
   }
   cv::Mat m;
   try {
-    m = cv::imdecode(cv::_InputArray(bytes.data(), static_cast<int>(bytes.size())), flags);
+    m = is_pfm(bytes) ? decode_pfm(bytes, flags, said)
+                      : cv::imdecode(cv::_InputArray(bytes.data(), static_cast<int>(bytes.size())),
+                                     flags);
   } catch (const cv::Exception& e) {
     m.release();
     said = e.err;

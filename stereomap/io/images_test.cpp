@@ -2,10 +2,12 @@
 
 
 #include <atomic>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -73,6 +75,46 @@ TEST_F(ImagesTest, CorruptPngIsOneLineAndLibpngSaysNothingOnStderr) {
   // A good image still reads, and stderr still works after the captures.
   ASSERT_TRUE(cv::imwrite((dir_ / "good.png").string(), img));
   EXPECT_TRUE(read_gray(dir_ / "good.png").has_value());
+}
+
+// OpenCV 4.6 decodes PFM only from a file: imdecode writes the bytes to
+// $OPENCV_TEMP_PATH/__opencv_temp.XXXXXX (default /tmp) and, when the header states more data
+// than the file holds, throws past its own remove(), so every such frame left a file behind
+// (114 of them in /tmp after the fuzz runs: finding 18). PFM goes through a temporary file of
+// ours, removed on every path; nothing is left in either directory, and the frame is refused.
+TEST_F(ImagesTest, CorruptPfmLeavesNoTemporaryFileBehind) {
+  const fs::path tmp = dir_ / "tmp";
+  fs::create_directories(tmp);
+  const std::string saved_tmpdir = std::getenv("TMPDIR") ? std::getenv("TMPDIR") : "";
+  const bool had_tmpdir = std::getenv("TMPDIR") != nullptr;
+  ::setenv("OPENCV_TEMP_PATH", tmp.c_str(), 1);
+  ::setenv("TMPDIR", tmp.c_str(), 1);
+  // The fuzz input that leaked: "Pf 4x255", scale 255, 12 bytes of the 4 080 it promises.
+  const std::string cut("Pf\n4 \n255\n\x00\x40\x80\xfb\x00\x40\x80\xff\x00\x40\x80\xff", 22);
+  auto r = decode_gray(cut, "cut.pfm");
+  // A good PFM still decodes (through the same temporary file).
+  cv::Mat f(3, 5, CV_32FC1, cv::Scalar(0.25f));
+  std::vector<uchar> pfm;
+  ASSERT_TRUE(cv::imencode(".pfm", f, pfm));
+  std::ofstream(dir_ / "good.pfm", std::ios::binary)
+      .write(reinterpret_cast<const char*>(pfm.data()), static_cast<std::streamsize>(pfm.size()));
+  auto good = read_unchanged(dir_ / "good.pfm");
+  ::unsetenv("OPENCV_TEMP_PATH");
+  if (had_tmpdir) {
+    ::setenv("TMPDIR", saved_tmpdir.c_str(), 1);
+  } else {
+    ::unsetenv("TMPDIR");
+  }
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.status().message().find("cut.pfm: cannot decode image"), std::string::npos)
+      << r.status().message();
+  EXPECT_EQ(r.status().message().find('\n'), std::string::npos) << r.status().message();
+  ASSERT_TRUE(good.has_value()) << good.status().message();
+  EXPECT_EQ(good->rows, 3);
+  EXPECT_EQ(good->cols, 5);
+  std::vector<std::string> left;
+  for (const auto& e : fs::directory_iterator(tmp)) left.push_back(e.path().filename().string());
+  EXPECT_TRUE(left.empty()) << left.front();
 }
 
 // RunE2E's skipped-frame line went missing now and then under load: `run` reads frames ahead on
