@@ -23,7 +23,7 @@ struct Fixture {
 };
 
 Fixture make(const std::string& name, double yaw_deg, double tilt_deg, int width, int height,
-             RenderPath render_path, bool vectorise = true) {
+             RenderPath render_path) {
   Fixture f;
   f.scene = *builtin_scene(name);
   f.scene.camera.mount_yaw_deg = yaw_deg;
@@ -31,7 +31,8 @@ Fixture make(const std::string& name, double yaw_deg, double tilt_deg, int width
   f.scene.camera.width = width;
   f.scene.camera.height = height;
   f.world = *World::build(f.scene);
-  f.renderer = std::make_unique<Renderer>(*Renderer::create(f.world, f.scene.camera, {render_path, RightTruth::kOff, vectorise}));
+  f.renderer = std::make_unique<Renderer>(
+      std::move(*Renderer::create(f.world, f.scene.camera, {render_path, RightTruth::kOff})));
   f.path = sample_trajectory(f.scene.path, f.scene.odometry, 1);
   return f;
 }
@@ -53,13 +54,6 @@ void BM_RenderPair(benchmark::State& state) {
   run(state, f);
 }
 BENCHMARK(BM_RenderPair)->Unit(benchmark::kMillisecond);
-
-// The same frames without the AVX2 shading of the column path (its scalar code, same bytes).
-void BM_RenderPair_Scalar(benchmark::State& state) {
-  static Fixture f = make("corridor", 0, 0, 320, 240, RenderPath::kColumns, false);
-  run(state, f);
-}
-BENCHMARK(BM_RenderPair_Scalar)->Unit(benchmark::kMillisecond);
 
 void BM_RenderPair_PerSample(benchmark::State& state) {
   static Fixture f = make("corridor", 0, 0, 320, 240, RenderPath::kPerSample);

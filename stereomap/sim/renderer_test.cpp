@@ -249,69 +249,6 @@ TEST(Renderer, FastPathsMatchTheBruteForceReferenceExactly) {
   }
 }
 
-// The column path's four-at-a-time shading (AVX2, where the CPU has it) against its scalar code,
-// on whole built-in views: walls with baseboards and decals, carpet, tables, light panels.
-TEST(Renderer, VectorisedShadingMatchesTheScalarCodeExactly) {
-  struct Case {
-    const char* scene;
-    int height;  // 0: the scene's own
-  };
-  // At an odd height the middle row's centre ray is level (dz = 0), which the walk treats apart.
-  for (const Case c : {Case{"corridor", 0}, Case{"classroom", 0}, Case{"lobby", 0},
-                       Case{"corridor", 241}}) {
-    auto scene = builtin_scene(c.scene);
-    ASSERT_TRUE(scene.has_value());
-    scene->camera.tilt_deg = 0;
-    if (c.height > 0) scene->camera.height = c.height;
-    if (c.height % 2 == 1) {
-      const double cy = scene->camera.rig().intrinsics.cy;
-      ASSERT_EQ(cy, std::floor(cy));
-    }
-    auto world = World::build(*scene);
-    ASSERT_TRUE(world.has_value());
-    RenderOptions vector_opts{RenderPath::kColumns, RightTruth::kOn, true};
-    RenderOptions scalar_opts{RenderPath::kColumns, RightTruth::kOn, false};
-    auto a = Renderer::create(*world, scene->camera, vector_opts);
-    auto b = Renderer::create(*world, scene->camera, scalar_opts);
-    ASSERT_TRUE(a.has_value() && b.has_value());
-    const auto path = sample_trajectory(scene->path, scene->odometry, 1);
-    StereoRender ra, rb;
-    for (std::size_t i = 0; i < path.size(); i += path.size() / 3) {
-      SCOPED_TRACE(std::string(c.scene) + " height " + std::to_string(c.height) + " frame " +
-                   std::to_string(i));
-      a->render(path[i].truth, 1, static_cast<std::int64_t>(i), ra);
-      b->render(path[i].truth, 1, static_cast<std::int64_t>(i), rb);
-      expect_same(ra, rb);
-    }
-  }
-}
-
-// The vectorised ceiling asks emitted() only in occupied cells of its grid: every point that
-// emits must lie in one.
-TEST(World, EveryEmittingPointIsInAnOccupiedCellOfTheEmitterGrid) {
-  for (const char* name : {"corridor", "classroom", "lobby"}) {
-    auto scene = builtin_scene(name);
-    ASSERT_TRUE(scene.has_value());
-    auto world = World::build(*scene);
-    ASSERT_TRUE(world.has_value());
-    const World::EmitterGrid g = (*world)->emitter_grid();
-    ASSERT_GT(g.w, 0) << name;
-    int emitting = 0;
-    for (double y = g.origin.y - 1000; y < g.origin.y + g.cell_mm * g.h + 1000; y += 37) {
-      for (double x = g.origin.x - 1000; x < g.origin.x + g.cell_mm * g.w + 1000; x += 37) {
-        if (!((*world)->emitted(x, y) > 0.0f)) continue;
-        ++emitting;
-        const double fx = std::floor((x - g.origin.x) / g.cell_mm);
-        const double fy = std::floor((y - g.origin.y) / g.cell_mm);
-        ASSERT_TRUE(fx >= 0 && fy >= 0 && fx < g.w && fy < g.h) << name << " " << x << " " << y;
-        EXPECT_TRUE((*world)->emitter_in_cell(static_cast<int>(fx), static_cast<int>(fy)))
-            << name << " " << x;
-      }
-    }
-    EXPECT_GT(emitting, 0) << name;
-  }
-}
-
 TEST(Renderer, ColumnsPathNeedsALevelCamera) {
   Scene s = wall_scene(2000, MaterialKind::kPaint);
   s.camera.tilt_deg = 5;

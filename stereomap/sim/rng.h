@@ -41,8 +41,6 @@ class NormalTable {
     const float f = static_cast<float>(bits & 0xfffffu) * (1.0f / 1048576.0f);
     return table_[i] + f * (table_[i + 1] - table_[i]);
   }
-  /// The 4097 knots, for the vectorised sensor model.
-  [[nodiscard]] const float* knots() const { return table_.data(); }
 
  private:
   std::array<float, 4097> table_{};

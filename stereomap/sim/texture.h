@@ -72,15 +72,6 @@ class Texture {
   }
   /// Texel rows at level lv (along v).
   [[nodiscard]] static std::int64_t rows_at(int lv) { return kSize >> lv; }
-  /// The u half of sample_v's lookup on every texel row of column c at level (c.lu, lv), into
-  /// out[0, rows_at(lv)): what sample_v then interpolates along v.
-  void u_half_column(const UColumn& c, int lv, float* out) const {
-    const Level& L = levels_[static_cast<std::size_t>(c.lu * (kLog2Size + 1) + lv)];
-    const std::int64_t h = L.mask_v + 1;
-    const float* c0 = columns_.data() + L.offset + c.x0 * h;
-    const float* c1 = columns_.data() + L.offset + c.x1 * h;
-    for (std::int64_t y = 0; y < h; ++y) out[y] = u_half(c0, c1, c.ax, y);
-  }
   /// Bilinear albedo at (u, v) mm from rip-map level (lu, lv); the tile wraps. The same value
   /// as sample_v at u's column, read from the row-major levels.
   [[nodiscard]] float sample(double u_mm, double v_mm, int lu, int lv) const {
@@ -98,19 +89,6 @@ class Texture {
     const float bot = r1[c.x0] + c.ax * (r1[c.x1] - r1[c.x0]);
     return top + ay * (bot - top);
   }
-
-  /// Rip-map level (lu, lv) as sample reads it (row-major), for the vectorised lookups.
-  struct LevelView {
-    const float* texels;
-    std::int64_t width, mask_v;  // u wraps with width - 1
-    double scale_u, scale_v;
-  };
-  [[nodiscard]] LevelView level_view(int lu, int lv) const {
-    const Level& L = levels_[static_cast<std::size_t>(lu * (kLog2Size + 1) + lv)];
-    return {storage_.data() + L.offset, L.width, L.mask_v, L.scale_u, L.scale_v};
-  }
-  [[nodiscard]] double inv_u() const { return inv_u_; }
-  [[nodiscard]] double inv_v() const { return inv_v_; }
 
   /// Level-0 texel (i, j), for tests.
   [[nodiscard]] float texel(int i, int j) const {

@@ -200,23 +200,6 @@ class World {
   }
   /// Luminance of a ceiling fixture at (x, y), or 0.
   [[nodiscard]] float emitted(double x, double y) const;
-  /// The grid emitted() looks fixtures up in: cell (i, j) spans origin + cell_mm·[i, i + 1) ×
-  /// [j, j + 1). emitted() is 0 outside the grid and in cells no fixture overlaps
-  /// (emitter_in_cell), so a vectorised caller may skip those.
-  struct EmitterGrid {
-    Point2 origin;
-    double cell_mm = 1.0;
-    int w = 0, h = 0;
-  };
-  [[nodiscard]] EmitterGrid emitter_grid() const {
-    return {em_origin_, em_cell_mm_, em_cells_.empty() ? 0 : em_w_, em_cells_.empty() ? 0 : em_h_};
-  }
-  /// Whether any fixture overlaps cell (i, j) of emitter_grid(), which must hold it.
-  [[nodiscard]] bool emitter_in_cell(int i, int j) const {
-    return !em_cells_[static_cast<std::size_t>(j) * static_cast<std::size_t>(em_w_) +
-                      static_cast<std::size_t>(i)].empty();
-  }
-
   std::vector<Point2> vertices;
   std::vector<double> edge_u;  ///< per vertex: u at that vertex (perimeter or polyline distance)
   std::vector<Prism> prisms;
