@@ -116,8 +116,8 @@ Expected<pipeline::PipelineConfig> build_config(const RunArgs& a) {
 
 // --publish: each frame written to map.cd also goes to the broker with its sequence number (its
 // index in map.cd), and summary.json gets the publisher's counts.
-Status start_publishing(const RunArgs& a, const pipeline::Pipeline& pipe, const StereoRig& rig,
-                        const Mount& mount, pipeline::RunOptions& options) {
+Status start_publishing(const RunArgs& a, const pipeline::Pipeline& pipe, const Mount& mount,
+                        pipeline::RunOptions& options) {
 #ifdef STEREOMAP_HAVE_MQTT
   if (a.robot_id.empty()) return Status::error("--publish needs --robot-id");
   auto client = client_options(a.publish, "--publish");
@@ -128,7 +128,7 @@ Status start_publishing(const RunArgs& a, const pipeline::Pipeline& pipe, const 
   auto pose = fleet::parse_fleet_pose(a.fleet_pose);
   if (!pose) return pose.status().with_context("--fleet-pose");
   info.fleet_pose = *pose;
-  info.settings = pipeline::to_json(pipe.config(), rig, mount);
+  info.settings = pipeline::to_json(pipe.config(), mount);
   fleet::PublisherOptions po;
   po.client = *client;
   po.queue_frames = a.publish_queue_frames;
@@ -163,7 +163,7 @@ Status start_publishing(const RunArgs& a, const pipeline::Pipeline& pipe, const 
   };
   return Status::ok();
 #else
-  (void)pipe, (void)rig, (void)mount, (void)options;
+  (void)pipe, (void)mount, (void)options;
   return no_mqtt_support("--publish " + a.publish.url);
 #endif
 }
@@ -216,10 +216,8 @@ Status run_command(const RunArgs& a) {
     auto ch = viewer::LiveChannel::create(lo);
     if (!ch) return ch.status();
     live = *ch;
-    const StereoRig& rig = input->rig;
-    live->set_camera_fov({rad_to_deg(input->mount.yaw_rad),
-                          rad_to_deg(2 * std::atan(rig.intrinsics.width / (2 * rig.intrinsics.fx))),
-                          pipe->config().projection.max_range_mm});
+    const pipeline::FieldOfView fov = pipeline::field_of_view(pipe->config(), pipe->rig(), pipe->mount());
+    live->set_camera_fov({fov.mount_yaw_deg, fov.hfov_deg, fov.range_mm});
     viewer::ServerOptions so;
     so.outdir = a.outdir;
     so.port = a.port;
@@ -274,7 +272,7 @@ Status run_command(const RunArgs& a) {
   }
 #endif
   if (!a.publish.url.empty()) {
-    STEREOMAP_RETURN_IF_ERROR(start_publishing(a, *pipe, input->rig, input->mount, options));
+    STEREOMAP_RETURN_IF_ERROR(start_publishing(a, *pipe, input->mount, options));
   } else if (!a.robot_id.empty()) {
     return Status::error("--robot-id: only with --publish");
   }

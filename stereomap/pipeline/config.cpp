@@ -4,7 +4,11 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <optional>
 #include <set>
+#include <string>
+#include <type_traits>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -32,335 +36,394 @@ PipelineConfig thesis_base(const std::string& name, const std::string& vision_pr
   return c;
 }
 
-// --- YAML reading: every key is checked against the ones this field knows. ---
+template <typename E>
+using Names = std::vector<std::pair<const char*, E>>;
 
+const Names<stereo::CensusWindow> kCensusNames = {{"5x5", stereo::CensusWindow::k5x5},
+                                                  {"7x7", stereo::CensusWindow::k7x7},
+                                                  {"9x7", stereo::CensusWindow::k9x7}};
+const Names<stereo::P2Adaptation> kP2Names = {{"constant", stereo::P2Adaptation::kConstant},
+                                              {"intensity", stereo::P2Adaptation::kIntensity}};
+const Names<stereo::SubpixelMode> kSubpixelNames = {{"none", stereo::SubpixelMode::kNone},
+                                                    {"parabola", stereo::SubpixelMode::kParabola}};
+const Names<stereo::MedianMode> kMedianNames = {{"off", stereo::MedianMode::kOff},
+                                                {"3x3", stereo::MedianMode::k3x3}};
+const Names<vision::BinMode> kBinModeNames = {{"levels", vision::BinMode::kLevels},
+                                              {"fixed", vision::BinMode::kFixed},
+                                              {"depth", vision::BinMode::kDepth}};
+const Names<stereo::FillMode> kFillNames = {{"none", stereo::FillMode::kNone},
+                                            {"background", stereo::FillMode::kBackground}};
+const Names<stereo::SgbmMode> kSgbmModeNames = {{"sgbm", stereo::SgbmMode::kFivePaths},
+                                                {"hh", stereo::SgbmMode::kEightPaths},
+                                                {"3way", stereo::SgbmMode::kThreeWay}};
+const Names<stereo::DissimilarityMode> kDissimilarityNames = {
+    {"one-sided", stereo::DissimilarityMode::kOneSided},
+    {"symmetric", stereo::DissimilarityMode::kSymmetric}};
+const Names<vision::FloorMode> kFloorModeNames = {
+    {"off", vision::FloorMode::kOff},
+    {"floor", vision::FloorMode::kFloor},
+    {"floor-and-ceiling", vision::FloorMode::kFloorAndCeiling}};
+const Names<DistanceSource> kDistanceNames = {{"pinhole", DistanceSource::kPinhole},
+                                              {"thesis", DistanceSource::kThesisTable},
+                                              {"table", DistanceSource::kUserTable}};
+const Names<mapping::LateralScaling> kScalingNames = {
+    {"pinhole", mapping::LateralScaling::kPinhole}, {"thesis", mapping::LateralScaling::kThesis}};
+
+// --- The configuration's keys, each declared once. ---
+// declare_keys(v, c) names every key of the file format (docs/configuration.md) with the field it
+// sets, in the order the reader applies them. The reader (Reader below), the writer of
+// summary.json's settings (Writer) and the lists of known keys (Keys) are all made from it, so a
+// key is spelled in one place and what is written reads back. V has value(path, field),
+// choice(path, names, field) and matcher_kind(path, field), each returning a Status.
+template <typename V>
+Status declare_keys(V& v, PipelineConfig& c) {
+  auto& m = c.matcher;
+  auto& bt = m.bt;
+  auto& sg = m.sgm;
+  auto& cv = m.sgbm;
+  auto& vis = c.vision;
+  auto& pr = c.projection;
+  auto& w = c.window;
+  auto& oc = c.occupancy;
+  auto& so = c.sonar;
+  auto& cam = c.camera;
+#define SM_KEY(path, field) STEREOMAP_RETURN_IF_ERROR(v.value(path, field))
+#define SM_CHOICE(path, names, field) STEREOMAP_RETURN_IF_ERROR(v.choice(path, names, field))
+  SM_KEY("preset", c.preset);
+  STEREOMAP_RETURN_IF_ERROR(v.matcher_kind("matcher.kind", m.kind));
+  SM_KEY("matcher.max_disparity", m.max_disparity);
+  SM_KEY("matcher.occlusion_penalty", bt.occlusion_penalty);
+  SM_KEY("matcher.match_reward", bt.match_reward);
+  SM_KEY("matcher.resist_min_run", bt.resist_min_run);
+  SM_KEY("matcher.propagate_min_run", bt.propagate_min_run);
+  SM_KEY("matcher.overrun_step_min_run", bt.overrun_step_min_run);
+  SM_CHOICE("matcher.dissimilarity", kDissimilarityNames, bt.dissimilarity);
+  SM_CHOICE("matcher.sgm.census", kCensusNames, sg.census);
+  SM_KEY("matcher.sgm.prefilter_sigma_px", sg.prefilter_sigma_px);
+  SM_KEY("matcher.sgm.intensity_weight", sg.intensity_weight);
+  SM_KEY("matcher.sgm.intensity_cap", sg.intensity_cap);
+  SM_KEY("matcher.sgm.paths", sg.paths);
+  SM_KEY("matcher.sgm.p1", sg.p1);
+  SM_KEY("matcher.sgm.p2", sg.p2);
+  SM_CHOICE("matcher.sgm.p2_adaptation", kP2Names, sg.p2_adaptation);
+  SM_KEY("matcher.sgm.uniqueness_ratio", sg.uniqueness_ratio);
+  SM_CHOICE("matcher.sgm.subpixel", kSubpixelNames, sg.subpixel);
+  SM_KEY("matcher.sgm.lr_max_diff", sg.lr_max_diff);
+  SM_CHOICE("matcher.sgm.median", kMedianNames, sg.median);
+  SM_KEY("matcher.sgm.speckle_window_size", sg.speckle_window_size);
+  SM_KEY("matcher.sgm.speckle_range_px", sg.speckle_range_px);
+  SM_CHOICE("matcher.sgm.fill", kFillNames, sg.fill);
+  SM_KEY("matcher.sgm.fill_max_width_px", sg.fill_max_width_px);
+  SM_KEY("matcher.sgm.threads", sg.threads);
+  SM_KEY("matcher.sgm.memory_mib", sg.memory_mib);
+  SM_KEY("matcher.sgm.band_overlap_rows", sg.band_overlap_rows);
+  // OpenCV SGBM's settings, for measuring it as a peer with its best settings.
+  SM_KEY("matcher.sgbm.block_size", cv.block_size);
+  SM_KEY("matcher.sgbm.p1", cv.p1);
+  SM_KEY("matcher.sgbm.p2", cv.p2);
+  SM_KEY("matcher.sgbm.pre_filter_cap", cv.pre_filter_cap);
+  SM_KEY("matcher.sgbm.uniqueness_ratio", cv.uniqueness_ratio);
+  SM_KEY("matcher.sgbm.speckle_window_size", cv.speckle_window_size);
+  SM_KEY("matcher.sgbm.speckle_range", cv.speckle_range);
+  SM_KEY("matcher.sgbm.disp12_max_diff", cv.disp12_max_diff);
+  SM_CHOICE("matcher.sgbm.mode", kSgbmModeNames, cv.mode);
+  SM_CHOICE("bins.mode", kBinModeNames, vis.bins.mode);
+  SM_KEY("bins.step_px", vis.bins.step_px);
+  SM_KEY("bins.depth_step_mm", vis.bins.depth_step_mm);
+  SM_CHOICE("floor.mode", kFloorModeNames, vis.floor.mode);
+  SM_KEY("floor.tolerance_levels", vis.floor.tolerance_levels);
+  SM_KEY("floor.min_obstacle_height_mm", vis.floor.min_obstacle_height_mm);
+  SM_KEY("floor.ceiling_height_mm", vis.floor.ceiling_height_mm);
+  SM_KEY("hss", vis.spikes.max_run);
+  SM_KEY("meld.mask", vis.meld.mask_level);
+  SM_KEY("meld.min_range_mm", vis.range.min_range_mm);
+  SM_KEY("meld.max_range_mm", vis.range.max_range_mm);
+  SM_KEY("meld.proximity", vis.meld.proximity_px);
+  SM_KEY("meld.variance", vis.meld.variance_levels);
+  SM_KEY("planes.min_pixels", vis.planes.min_pixels);
+  SM_KEY("planes.max_spread_px", vis.planes.max_spread_px);
+  SM_CHOICE("distance.model", kDistanceNames, c.distance);
+  SM_KEY("distance.offset_px", c.disparity_offset_px);
+  SM_KEY("distance.table_mm", c.distance_table_mm);
+  SM_CHOICE("projection.scaling", kScalingNames, pr.scaling);
+  SM_KEY("projection.min_range_mm", pr.min_range_mm);
+  SM_KEY("projection.max_range_mm", pr.max_range_mm);
+  SM_KEY("projection.free_range_mm", pr.free_range_mm);
+  SM_KEY("projection.free_ray_spacing_mm", pr.free_ray_spacing_mm);
+  SM_KEY("projection.min_plane_height_mm", pr.min_plane_height_mm);
+  SM_KEY("window.enabled", w.enabled);
+  SM_KEY("window.near_mm", w.near_mm);
+  SM_KEY("window.max_disparity_cap", w.max_disparity_cap);
+  SM_KEY("window.disparity_error_px", w.disparity_error_px);
+  SM_KEY("window.depth_error_mm", w.depth_error_mm);
+  SM_KEY("window.far_cap_mm", w.far_cap_mm);
+  SM_KEY("grid.resolution_mm", c.grid.resolution_mm);
+  SM_KEY("overlay.enabled", c.overlay);
+  SM_KEY("overlay.hit_probability", oc.hit_probability);
+  SM_KEY("overlay.miss_probability", oc.miss_probability);
+  SM_KEY("overlay.min_probability", oc.min_probability);
+  SM_KEY("overlay.max_probability", oc.max_probability);
+  SM_KEY("sonar.cone_deg", so.cone_deg);
+  SM_KEY("sonar.min_range_mm", so.min_range_mm);
+  SM_KEY("sonar.max_range_mm", so.max_range_mm);
+  SM_KEY("sonar.range_tolerance_mm", so.range_tolerance_mm);
+  SM_KEY("mount.yaw_deg", c.mount_yaw_deg);
+  SM_KEY("mount.offset_x_mm", c.mount_offset_x_mm);
+  SM_KEY("mount.offset_y_mm", c.mount_offset_y_mm);
+  SM_KEY("mount.height_mm", c.mount_height_mm);
+  SM_KEY("mount.tilt_deg", c.mount_tilt_deg);
+  if (v.wants_camera(cam)) {
+    SM_KEY("camera.fx", cam.fx);
+    SM_KEY("camera.fy", cam.fy);  // the reader: fx when not given
+    SM_KEY("camera.cx", cam.cx);
+    SM_KEY("camera.cy", cam.cy);
+    SM_KEY("camera.baseline_mm", cam.baseline_mm);
+  }
+  SM_KEY("checkpoint_every_frames", c.checkpoint_every_frames);
+  SM_KEY("cd_sync_every_frames", c.cd_sync_every_frames);
+#undef SM_KEY
+#undef SM_CHOICE
+  return Status::ok();
+}
+
+// The keys declare_keys names, as the reader's lists of known keys: per section (a path's
+// parent, "" for the top level) its children in order, sections included.
+class Keys {
+ public:
+  static const Keys& all() {
+    static const Keys k = [] {
+      Keys keys;
+      PipelineConfig c;
+      c.camera.use = true;
+      (void)keys.add("preset");
+      (void)keys.add("matcher.kind");
+      (void)keys.add("matcher.preset");  // read only: applied before the other matcher keys
+      (void)declare_keys(keys, c);
+      return keys;
+    }();
+    return k;
+  }
+  template <typename T>
+  Status value(const char* path, T&) { return add(path); }
+  template <typename E>
+  Status choice(const char* path, const Names<E>&, E&) { return add(path); }
+  Status matcher_kind(const char* path, stereo::MatcherKind&) { return add(path); }
+  bool wants_camera(const CameraOverride&) const { return true; }
+
+  /// The known children of `section`, or null when it is not a section.
+  [[nodiscard]] const std::vector<std::string>* children(const std::string& section) const {
+    auto it = children_.find(section);
+    return it == children_.end() ? nullptr : &it->second;
+  }
+
+ private:
+  Status add(const std::string& path) {
+    std::string parent, name = path;
+    for (std::size_t dot = path.rfind('.'); dot != std::string::npos; dot = std::string::npos) {
+      parent = path.substr(0, dot);
+      name = path.substr(dot + 1);
+      (void)add(parent);  // the section is a key of its own parent
+    }
+    auto& list = children_[parent];
+    if (std::find(list.begin(), list.end(), name) == list.end()) list.push_back(name);
+    return Status::ok();
+  }
+  std::map<std::string, std::vector<std::string>> children_;
+};
+
+// Reads every declared key present in the YAML document into the config.
 class Reader {
  public:
-  Reader(const std::string& file) : file_(file) {}
+  Reader(const std::string& file, const YAML::Node& root) : file_(file), root_(root) {}
 
   Status fail(const std::string& field, const std::string& what) const {
     return Status::error(file_ + ": " + field + ": " + what);
   }
 
-  /// Fails on keys of `node` that are not in `known`.
-  Status only(const YAML::Node& node, const std::string& path,
-              std::initializer_list<const char*> known) const {
+  /// Fails on the first key the format does not know, and on a section that is not a mapping.
+  Status check_keys() const { return check_keys(root_, ""); }
+
+  /// The node at `path` (dotted), or an undefined node.
+  [[nodiscard]] YAML::Node at(const std::string& path) const {
+    // reset(), not `=`: assigning to a YAML::Node writes into the node it refers to.
+    YAML::Node n;
+    n.reset(root_);
+    std::size_t from = 0;
+    while (true) {
+      const std::size_t dot = path.find('.', from);
+      const std::string key = path.substr(from, dot == std::string::npos ? dot : dot - from);
+      if (!n.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+      const YAML::Node child = static_cast<const YAML::Node&>(n)[key];
+      if (!child || dot == std::string::npos) return child;
+      n.reset(child);
+      from = dot + 1;
+    }
+  }
+  [[nodiscard]] bool has(const std::string& path) const { return static_cast<bool>(at(path)); }
+
+  template <typename T>
+  Status value(const char* path, T& dst) const {
+    const YAML::Node v = at(path);
+    if (!v) return Status::ok();
+    try {
+      dst = v.as<T>();
+    } catch (const YAML::Exception&) {
+      return fail(path, "has the wrong type (" + describe<T>() + " expected)");
+    }
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(dst)) return fail(path, "must be a finite number");
+    }
+    if constexpr (std::is_same_v<T, std::vector<double>>) {
+      for (double d : dst) {
+        if (!std::isfinite(d)) return fail(path, "must be finite numbers");
+      }
+    }
+    return Status::ok();
+  }
+  Status value(const char* path, std::optional<double>& dst) const {
+    if (!has(path)) return Status::ok();
+    double v = 0;
+    STEREOMAP_RETURN_IF_ERROR(value(path, v));
+    dst = v;
+    return Status::ok();
+  }
+  // A key whose text names one of `names`; the message lists them.
+  template <typename E>
+  Status choice(const char* path, const Names<E>& names, E& dst) const {
+    std::string text;
+    STEREOMAP_RETURN_IF_ERROR(value(path, text));
+    if (text.empty()) return Status::ok();
+    std::string list;
+    for (const auto& [name, value] : names) {
+      if (text == name) {
+        dst = value;
+        return Status::ok();
+      }
+      list += (list.empty() ? "" : ", ") + std::string(name);
+    }
+    return fail(path, "'" + field_text(text) + "': must be one of " + list);
+  }
+  Status matcher_kind(const char* path, stereo::MatcherKind& dst) const {
+    std::string text;
+    STEREOMAP_RETURN_IF_ERROR(value(path, text));
+    if (text.empty()) return Status::ok();
+    auto k = stereo::parse_matcher_kind(text);
+    if (!k) return fail(path, k.status().message());
+    dst = *k;
+    return Status::ok();
+  }
+  // The camera section replaces the calibration's numbers: all of fx, cx, cy, baseline_mm.
+  bool wants_camera(CameraOverride& cam) const {
+    if (!has("camera")) return false;
+    cam.use = true;
+    return true;
+  }
+
+ private:
+  Status check_keys(const YAML::Node& node, const std::string& path) const {
     if (!node.IsMap()) return fail(path.empty() ? "(top level)" : path, "must be a mapping");
-    std::set<std::string> k(known.begin(), known.end());
+    const std::vector<std::string>& known = *Keys::all().children(path);
     for (const auto& kv : node) {
       const std::string key = kv.first.as<std::string>();
-      if (!k.count(key)) {
+      const std::string child = path.empty() ? key : path + "." + key;
+      if (std::find(known.begin(), known.end(), key) == known.end()) {
+        if (child == "planes.hull") {
+          // The hull never reached the map (a plane is drawn over its columns at one range,
+          // which the hull does not change: identical maps measured, docs/configuration.md),
+          // so `run` no longer takes it; `stereomap planes --hull` still computes it.
+          return fail(child, "removed: the hull never changed the map (`stereomap planes "
+                             "--hull` still computes it)");
+        }
         std::string list;
-        for (const char* s : known) list += (list.empty() ? "" : ", ") + std::string(s);
+        for (const std::string& s : known) list += (list.empty() ? "" : ", ") + s;
         return fail(path.empty() ? field_text(key) : path + "." + field_text(key),
                     "unknown key (known: " + list + ")");
+      }
+      if (Keys::all().children(child) != nullptr) {
+        STEREOMAP_RETURN_IF_ERROR(check_keys(kv.second, child));
       }
     }
     return Status::ok();
   }
 
   template <typename T>
-  Status get(const YAML::Node& node, const char* key, const std::string& path, T& dst) const {
-    const YAML::Node v = node[key];
-    if (!v) return Status::ok();
-    const std::string field = path.empty() ? key : path + "." + key;
-    try {
-      dst = v.as<T>();
-    } catch (const YAML::Exception&) {
-      return fail(field, "has the wrong type (" + describe<T>() + " expected)");
-    }
-    if constexpr (std::is_floating_point_v<T>) {
-      if (!std::isfinite(dst)) return fail(field, "must be a finite number");
-    }
-    return Status::ok();
-  }
-
-  Status get_opt(const YAML::Node& node, const char* key, const std::string& path,
-                 std::optional<double>& dst) const {
-    if (!node[key]) return Status::ok();
-    double v = 0;
-    STEREOMAP_RETURN_IF_ERROR(get(node, key, path, v));
-    dst = v;
-    return Status::ok();
-  }
-
- private:
-  template <typename T>
   static std::string describe() {
     if constexpr (std::is_same_v<T, bool>) return "true or false";
     else if constexpr (std::is_integral_v<T>) return "an integer";
     else if constexpr (std::is_floating_point_v<T>) return "a number";
+    else if constexpr (std::is_same_v<T, std::vector<double>>) return "a list of numbers";
     else return "text";
   }
   std::string file_;
+  YAML::Node root_;
 };
 
-// A key whose text names one of `choices`; the message lists them.
-template <typename E>
-Status get_choice(const Reader& r, const YAML::Node& node, const char* key,
-                  const std::string& path, const std::vector<std::pair<const char*, E>>& choices,
-                  E& dst) {
-  std::string text;
-  STEREOMAP_RETURN_IF_ERROR(r.get(node, key, path, text));
-  if (text.empty()) return Status::ok();
-  std::string list;
-  for (const auto& [name, value] : choices) {
-    if (text == name) {
-      dst = value;
-      return Status::ok();
+// Writes every declared key into JSON, in the reader's names and units.
+class Writer {
+ public:
+  explicit Writer(nlohmann::json& out) : out_(out) {}
+  template <typename T>
+  Status value(const char* path, const T& v) {
+    at(path) = v;
+    return Status::ok();
+  }
+  Status value(const char* path, const std::optional<double>& v) {
+    if (v) at(path) = *v;
+    return Status::ok();
+  }
+  template <typename E>
+  Status choice(const char* path, const Names<E>& names, E v) {
+    for (const auto& [name, value] : names) {
+      if (value == v) at(path) = name;
     }
-    list += (list.empty() ? "" : ", ") + std::string(name);
+    return Status::ok();
   }
-  return r.fail(path + "." + key, "'" + field_text(text) + "': must be one of " + list);
-}
-
-template <typename E>
-const char* name_of(const std::vector<std::pair<const char*, E>>& choices, E value) {
-  for (const auto& [name, v] : choices) {
-    if (v == value) return name;
+  Status matcher_kind(const char* path, stereo::MatcherKind k) {
+    at(path) = std::string(stereo::to_string(k));
+    return Status::ok();
   }
-  return "?";
-}
+  bool wants_camera(const CameraOverride& cam) const { return cam.use; }
 
-const std::vector<std::pair<const char*, stereo::CensusWindow>> kCensusNames = {
-    {"5x5", stereo::CensusWindow::k5x5},
-    {"7x7", stereo::CensusWindow::k7x7},
-    {"9x7", stereo::CensusWindow::k9x7}};
-const std::vector<std::pair<const char*, stereo::P2Adaptation>> kP2Names = {
-    {"constant", stereo::P2Adaptation::kConstant}, {"intensity", stereo::P2Adaptation::kIntensity}};
-const std::vector<std::pair<const char*, stereo::SubpixelMode>> kSubpixelNames = {
-    {"none", stereo::SubpixelMode::kNone}, {"parabola", stereo::SubpixelMode::kParabola}};
-const std::vector<std::pair<const char*, stereo::MedianMode>> kMedianNames = {
-    {"off", stereo::MedianMode::kOff}, {"3x3", stereo::MedianMode::k3x3}};
-const std::vector<std::pair<const char*, vision::BinMode>> kBinModeNames = {
-    {"levels", vision::BinMode::kLevels},
-    {"fixed", vision::BinMode::kFixed},
-    {"depth", vision::BinMode::kDepth}};
-const std::vector<std::pair<const char*, stereo::FillMode>> kFillNames = {
-    {"none", stereo::FillMode::kNone}, {"background", stereo::FillMode::kBackground}};
-
-Status apply_sgm_yaml(const YAML::Node& g, const Reader& r, stereo::SemiGlobalOptions& o) {
-  const std::string path = "matcher.sgm";
-  STEREOMAP_RETURN_IF_ERROR(r.only(g, path, {"census", "prefilter_sigma_px", "intensity_weight", "intensity_cap", "paths", "p1", "p2", "p2_adaptation",
-                                             "uniqueness_ratio", "subpixel", "lr_max_diff",
-                                             "median", "speckle_window_size", "speckle_range_px",
-                                             "fill", "fill_max_width_px", "threads", "memory_mib",
-                                             "band_overlap_rows"}));
-  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "census", path, kCensusNames, o.census));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "prefilter_sigma_px", path, o.prefilter_sigma_px));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "intensity_weight", path, o.intensity_weight));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "intensity_cap", path, o.intensity_cap));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "paths", path, o.paths));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "p1", path, o.p1));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "p2", path, o.p2));
-  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "p2_adaptation", path, kP2Names, o.p2_adaptation));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "uniqueness_ratio", path, o.uniqueness_ratio));
-  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "subpixel", path, kSubpixelNames, o.subpixel));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "lr_max_diff", path, o.lr_max_diff));
-  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "median", path, kMedianNames, o.median));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "speckle_window_size", path, o.speckle_window_size));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "speckle_range_px", path, o.speckle_range_px));
-  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "fill", path, kFillNames, o.fill));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "fill_max_width_px", path, o.fill_max_width_px));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "threads", path, o.threads));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "memory_mib", path, o.memory_mib));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "band_overlap_rows", path, o.band_overlap_rows));
-  return Status::ok();
-}
-
-const std::vector<std::pair<const char*, stereo::SgbmMode>> kSgbmModeNames = {
-    {"sgbm", stereo::SgbmMode::kFivePaths},
-    {"hh", stereo::SgbmMode::kEightPaths},
-    {"3way", stereo::SgbmMode::kThreeWay}};
-
-// OpenCV SGBM's settings, for measuring it as a peer with its best settings.
-Status apply_sgbm_yaml(const YAML::Node& g, const Reader& r, stereo::OpenCvSGBMOptions& o) {
-  const std::string path = "matcher.sgbm";
-  STEREOMAP_RETURN_IF_ERROR(r.only(g, path, {"block_size", "p1", "p2", "pre_filter_cap",
-                                             "uniqueness_ratio", "speckle_window_size",
-                                             "speckle_range", "disp12_max_diff", "mode"}));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "block_size", path, o.block_size));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "p1", path, o.p1));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "p2", path, o.p2));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "pre_filter_cap", path, o.pre_filter_cap));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "uniqueness_ratio", path, o.uniqueness_ratio));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "speckle_window_size", path, o.speckle_window_size));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "speckle_range", path, o.speckle_range));
-  STEREOMAP_RETURN_IF_ERROR(r.get(g, "disp12_max_diff", path, o.disp12_max_diff));
-  STEREOMAP_RETURN_IF_ERROR(get_choice(r, g, "mode", path, kSgbmModeNames, o.mode));
-  return Status::ok();
-}
+ private:
+  nlohmann::json& at(const std::string& path) {
+    nlohmann::json* j = &out_;
+    std::size_t from = 0;
+    for (std::size_t dot = path.find('.'); dot != std::string::npos; dot = path.find('.', from)) {
+      j = &(*j)[path.substr(from, dot - from)];
+      from = dot + 1;
+    }
+    return (*j)[path.substr(from)];
+  }
+  nlohmann::json& out_;
+};
 
 Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
-  STEREOMAP_RETURN_IF_ERROR(r.only(root, "", {"preset", "matcher", "bins", "floor", "hss", "meld",
-                                              "planes", "distance", "projection", "window", "grid",
-                                              "overlay", "sonar", "mount", "camera",
-                                              "checkpoint_every_frames", "cd_sync_every_frames"}));
-  if (const YAML::Node m = root["matcher"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(m, "matcher", {"kind", "preset", "max_disparity",
-                                                    "occlusion_penalty", "match_reward",
-                                                    "resist_min_run", "propagate_min_run",
-                                                    "overrun_step_min_run", "dissimilarity",
-                                                    "sgm", "sgbm"}));
-    std::string preset_name;
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "preset", "matcher", preset_name));
-    if (!preset_name.empty()) {
-      auto p = stereo::apply_matcher_preset(preset_name, c.matcher);
-      if (!p) return r.fail("matcher.preset", p.status().message());
-      c.matcher = *p;
-    }
-    std::string kind;
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "kind", "matcher", kind));
-    if (!kind.empty()) {
-      auto k = stereo::parse_matcher_kind(kind);
-      if (!k) return r.fail("matcher.kind", k.status().message());
-      c.matcher.kind = *k;
-    }
-    if (m["max_disparity"]) c.window.derive_max_disparity = false;
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "max_disparity", "matcher", c.matcher.max_disparity));
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "occlusion_penalty", "matcher", c.matcher.bt.occlusion_penalty));
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "match_reward", "matcher", c.matcher.bt.match_reward));
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "resist_min_run", "matcher", c.matcher.bt.resist_min_run));
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "propagate_min_run", "matcher", c.matcher.bt.propagate_min_run));
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "overrun_step_min_run", "matcher", c.matcher.bt.overrun_step_min_run));
-    std::string dis;
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "dissimilarity", "matcher", dis));
-    if (dis == "one-sided") c.matcher.bt.dissimilarity = stereo::DissimilarityMode::kOneSided;
-    else if (dis == "symmetric") c.matcher.bt.dissimilarity = stereo::DissimilarityMode::kSymmetric;
-    else if (!dis.empty()) return r.fail("matcher.dissimilarity", "'" + field_text(dis) + "': must be one-sided or symmetric");
-    if (const YAML::Node g = m["sgm"]) STEREOMAP_RETURN_IF_ERROR(apply_sgm_yaml(g, r, c.matcher.sgm));
-    if (const YAML::Node g = m["sgbm"]) STEREOMAP_RETURN_IF_ERROR(apply_sgbm_yaml(g, r, c.matcher.sgbm));
+  STEREOMAP_RETURN_IF_ERROR(r.check_keys());
+  // matcher.preset first: it sets every matcher field, which the other matcher keys then change.
+  std::string preset_name;
+  STEREOMAP_RETURN_IF_ERROR(r.value("matcher.preset", preset_name));
+  if (!preset_name.empty()) {
+    auto p = stereo::apply_matcher_preset(preset_name, c.matcher);
+    if (!p) return r.fail("matcher.preset", p.status().message());
+    c.matcher = *p;
   }
-  if (const YAML::Node b = root["bins"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(b, "bins", {"mode", "step_px", "depth_step_mm"}));
-    STEREOMAP_RETURN_IF_ERROR(get_choice(r, b, "mode", "bins", kBinModeNames, c.vision.bins.mode));
-    STEREOMAP_RETURN_IF_ERROR(r.get(b, "step_px", "bins", c.vision.bins.step_px));
-    STEREOMAP_RETURN_IF_ERROR(r.get(b, "depth_step_mm", "bins", c.vision.bins.depth_step_mm));
-  }
-  if (const YAML::Node f = root["floor"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(f, "floor", {"mode", "tolerance_levels",
-                                                  "min_obstacle_height_mm", "ceiling_height_mm"}));
-    std::string mode;
-    STEREOMAP_RETURN_IF_ERROR(r.get(f, "mode", "floor", mode));
-    if (mode == "off") c.vision.floor.mode = vision::FloorMode::kOff;
-    else if (mode == "floor") c.vision.floor.mode = vision::FloorMode::kFloor;
-    else if (mode == "floor-and-ceiling") c.vision.floor.mode = vision::FloorMode::kFloorAndCeiling;
-    else if (!mode.empty()) return r.fail("floor.mode", "'" + field_text(mode) + "': must be off, floor or floor-and-ceiling");
-    STEREOMAP_RETURN_IF_ERROR(r.get(f, "tolerance_levels", "floor", c.vision.floor.tolerance_levels));
-    STEREOMAP_RETURN_IF_ERROR(r.get(f, "min_obstacle_height_mm", "floor", c.vision.floor.min_obstacle_height_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get(f, "ceiling_height_mm", "floor", c.vision.floor.ceiling_height_mm));
-  }
-  STEREOMAP_RETURN_IF_ERROR(r.get(root, "hss", "", c.vision.spikes.max_run));
-  if (const YAML::Node m = root["meld"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(m, "meld", {"mask", "proximity", "variance",
-                                                 "min_range_mm", "max_range_mm"}));
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "mask", "meld", c.vision.meld.mask_level));
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "min_range_mm", "meld", c.vision.range.min_range_mm));
-    if (m["max_range_mm"]) c.window.derive_mask_range = false;
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "max_range_mm", "meld", c.vision.range.max_range_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "proximity", "meld", c.vision.meld.proximity_px));
-    STEREOMAP_RETURN_IF_ERROR(r.get(m, "variance", "meld", c.vision.meld.variance_levels));
-    // Labelling starts where masking stops: levels below the mask are gone anyway.
-    c.vision.labels.min_level = c.vision.meld.mask_level;
-  }
-  if (const YAML::Node p = root["planes"]) {
-    // The hull never reached the map (a plane is drawn over its columns at one range, which the
-    // hull does not change: identical maps measured, docs/configuration.md), so `run` no longer
-    // takes it; `stereomap planes --hull` still computes it.
-    if (p["hull"]) {
-      return r.fail("planes.hull", "removed: the hull never changed the map (`stereomap planes "
-                                   "--hull` still computes it)");
-    }
-    STEREOMAP_RETURN_IF_ERROR(r.only(p, "planes", {"min_pixels", "max_spread_px"}));
-    STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_pixels", "planes", c.vision.planes.min_pixels));
-    STEREOMAP_RETURN_IF_ERROR(r.get(p, "max_spread_px", "planes", c.vision.planes.max_spread_px));
-  }
-  if (const YAML::Node d = root["distance"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(d, "distance", {"model", "offset_px", "table_mm"}));
-    std::string model;
-    STEREOMAP_RETURN_IF_ERROR(r.get(d, "model", "distance", model));
-    if (model == "pinhole") c.distance = DistanceSource::kPinhole;
-    else if (model == "thesis") c.distance = DistanceSource::kThesisTable;
-    else if (model == "table") c.distance = DistanceSource::kUserTable;
-    else if (!model.empty()) return r.fail("distance.model", "'" + field_text(model) + "': must be pinhole, thesis or table");
-    STEREOMAP_RETURN_IF_ERROR(r.get(d, "offset_px", "distance", c.disparity_offset_px));
-    if (d["table_mm"]) {
-      STEREOMAP_RETURN_IF_ERROR(r.get(d, "table_mm", "distance", c.distance_table_mm));
-    }
-  }
-  if (const YAML::Node p = root["projection"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(p, "projection", {"scaling", "min_range_mm", "max_range_mm",
-                                                       "free_range_mm", "free_ray_spacing_mm",
-                                                       "min_plane_height_mm"}));
-    std::string scaling;
-    STEREOMAP_RETURN_IF_ERROR(r.get(p, "scaling", "projection", scaling));
-    if (scaling == "pinhole") c.projection.scaling = mapping::LateralScaling::kPinhole;
-    else if (scaling == "thesis") c.projection.scaling = mapping::LateralScaling::kThesis;
-    else if (!scaling.empty()) return r.fail("projection.scaling", "'" + field_text(scaling) + "': must be pinhole or thesis");
-    STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_range_mm", "projection", c.projection.min_range_mm));
-    if (p["max_range_mm"]) c.window.derive_projection_range = false;
-    STEREOMAP_RETURN_IF_ERROR(r.get(p, "max_range_mm", "projection", c.projection.max_range_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get(p, "free_range_mm", "projection", c.projection.free_range_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get(p, "free_ray_spacing_mm", "projection", c.projection.free_ray_spacing_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get(p, "min_plane_height_mm", "projection", c.projection.min_plane_height_mm));
-  }
-  if (const YAML::Node w = root["window"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(w, "window", {"enabled", "near_mm", "max_disparity_cap",
-                                                   "disparity_error_px", "depth_error_mm",
-                                                   "far_cap_mm"}));
-    STEREOMAP_RETURN_IF_ERROR(r.get(w, "enabled", "window", c.window.enabled));
-    STEREOMAP_RETURN_IF_ERROR(r.get(w, "near_mm", "window", c.window.near_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get(w, "max_disparity_cap", "window", c.window.max_disparity_cap));
-    STEREOMAP_RETURN_IF_ERROR(r.get(w, "disparity_error_px", "window", c.window.disparity_error_px));
-    STEREOMAP_RETURN_IF_ERROR(r.get(w, "depth_error_mm", "window", c.window.depth_error_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get(w, "far_cap_mm", "window", c.window.far_cap_mm));
-  }
-  if (const YAML::Node g = root["grid"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(g, "grid", {"resolution_mm"}));
-    STEREOMAP_RETURN_IF_ERROR(r.get(g, "resolution_mm", "grid", c.grid.resolution_mm));
-  }
-  if (const YAML::Node o = root["overlay"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(o, "overlay", {"enabled", "hit_probability",
-                                                    "miss_probability", "min_probability",
-                                                    "max_probability"}));
-    STEREOMAP_RETURN_IF_ERROR(r.get(o, "enabled", "overlay", c.overlay));
-    STEREOMAP_RETURN_IF_ERROR(r.get(o, "hit_probability", "overlay", c.occupancy.hit_probability));
-    STEREOMAP_RETURN_IF_ERROR(r.get(o, "miss_probability", "overlay", c.occupancy.miss_probability));
-    STEREOMAP_RETURN_IF_ERROR(r.get(o, "min_probability", "overlay", c.occupancy.min_probability));
-    STEREOMAP_RETURN_IF_ERROR(r.get(o, "max_probability", "overlay", c.occupancy.max_probability));
-  }
-  if (const YAML::Node s = root["sonar"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(s, "sonar", {"cone_deg", "min_range_mm", "max_range_mm",
-                                                  "range_tolerance_mm"}));
-    STEREOMAP_RETURN_IF_ERROR(r.get(s, "cone_deg", "sonar", c.sonar.cone_deg));
-    STEREOMAP_RETURN_IF_ERROR(r.get(s, "min_range_mm", "sonar", c.sonar.min_range_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get(s, "max_range_mm", "sonar", c.sonar.max_range_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get(s, "range_tolerance_mm", "sonar", c.sonar.range_tolerance_mm));
-  }
-  if (const YAML::Node m = root["mount"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(m, "mount", {"yaw_deg", "offset_x_mm", "offset_y_mm",
-                                                  "height_mm", "tilt_deg"}));
-    STEREOMAP_RETURN_IF_ERROR(r.get_opt(m, "yaw_deg", "mount", c.mount_yaw_deg));
-    STEREOMAP_RETURN_IF_ERROR(r.get_opt(m, "offset_x_mm", "mount", c.mount_offset_x_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get_opt(m, "offset_y_mm", "mount", c.mount_offset_y_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get_opt(m, "height_mm", "mount", c.mount_height_mm));
-    STEREOMAP_RETURN_IF_ERROR(r.get_opt(m, "tilt_deg", "mount", c.mount_tilt_deg));
-  }
-  if (const YAML::Node cam = root["camera"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.only(cam, "camera", {"fx", "fy", "cx", "cy", "baseline_mm"}));
+  STEREOMAP_RETURN_IF_ERROR(declare_keys(r, c));
+  // What the reader does beyond setting fields: a D or a far range given explicitly is no longer
+  // derived from the rig (window.*), and labelling starts where masking stops (levels below the
+  // mask are gone anyway) whenever the meld section is given.
+  if (r.has("matcher.max_disparity")) c.window.derive_max_disparity = false;
+  if (r.has("meld.max_range_mm")) c.window.derive_mask_range = false;
+  if (r.has("projection.max_range_mm")) c.window.derive_projection_range = false;
+  if (root["meld"]) c.vision.labels.min_level = c.vision.meld.mask_level;
+  if (r.has("camera")) {
     for (const char* key : {"fx", "cx", "cy", "baseline_mm"}) {
-      if (!cam[key]) return r.fail(std::string("camera.") + key, "missing (camera needs fx, cx, cy, baseline_mm)");
+      if (!r.has(std::string("camera.") + key)) {
+        return r.fail(std::string("camera.") + key,
+                      "missing (camera needs fx, cx, cy, baseline_mm)");
+      }
     }
-    c.camera.use = true;
-    STEREOMAP_RETURN_IF_ERROR(r.get(cam, "fx", "camera", c.camera.fx));
-    c.camera.fy = c.camera.fx;
-    STEREOMAP_RETURN_IF_ERROR(r.get(cam, "fy", "camera", c.camera.fy));
-    STEREOMAP_RETURN_IF_ERROR(r.get(cam, "cx", "camera", c.camera.cx));
-    STEREOMAP_RETURN_IF_ERROR(r.get(cam, "cy", "camera", c.camera.cy));
-    STEREOMAP_RETURN_IF_ERROR(r.get(cam, "baseline_mm", "camera", c.camera.baseline_mm));
+    if (!r.has("camera.fy")) c.camera.fy = c.camera.fx;
   }
-  STEREOMAP_RETURN_IF_ERROR(r.get(root, "checkpoint_every_frames", "", c.checkpoint_every_frames));
-  STEREOMAP_RETURN_IF_ERROR(r.get(root, "cd_sync_every_frames", "", c.cd_sync_every_frames));
   return Status::ok();
 }
 
@@ -425,11 +488,9 @@ Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::s
     return Status::error(name + ": not valid YAML (line " + std::to_string(e.mark.line + 1) + ")");
   }
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-  Reader r(name);
+  const Reader r(name, root);
   std::string preset_name = "default";
-  if (root.IsMap() && root["preset"]) {
-    STEREOMAP_RETURN_IF_ERROR(r.get(root, "preset", "", preset_name));
-  }
+  if (root.IsMap() && root["preset"]) STEREOMAP_RETURN_IF_ERROR(r.value("preset", preset_name));
   auto c = preset(preset_name);
   if (!c) return r.fail("preset", c.status().message());
   try {
@@ -571,91 +632,37 @@ Mount effective_mount(const PipelineConfig& c, const Mount& from_input) {
   return m;
 }
 
-nlohmann::json to_json(const PipelineConfig& c, const StereoRig& rig, const Mount& mount) {
-  using nlohmann::json;
-  const auto& bt = c.matcher.bt;
-  json j;
-  j["preset"] = c.preset;
-  j["checkpoint_every_frames"] = c.checkpoint_every_frames;
-  j["cd_sync_every_frames"] = c.cd_sync_every_frames;
-  j["matcher"] = {{"kind", std::string(stereo::to_string(c.matcher.kind))},
-                  {"max_disparity", c.matcher.max_disparity},
-                  {"occlusion_penalty", bt.occlusion_penalty},
-                  {"match_reward", bt.match_reward},
-                  {"resist_min_run", bt.resist_min_run},
-                  {"propagate_min_run", bt.propagate_min_run},
-                  {"overrun_step_min_run", bt.overrun_step_min_run}};
-  const auto& sg = c.matcher.sgm;
-  j["matcher"]["sgm"] = {{"census", name_of(kCensusNames, sg.census)},
-                         {"prefilter_sigma_px", sg.prefilter_sigma_px},
-                         {"intensity_weight", sg.intensity_weight},
-                         {"intensity_cap", sg.intensity_cap},
-                         {"paths", sg.paths},
-                         {"p1", sg.p1},
-                         {"p2", sg.p2},
-                         {"p2_adaptation", name_of(kP2Names, sg.p2_adaptation)},
-                         {"uniqueness_ratio", sg.uniqueness_ratio},
-                         {"subpixel", name_of(kSubpixelNames, sg.subpixel)},
-                         {"lr_max_diff", sg.lr_max_diff},
-                         {"median", name_of(kMedianNames, sg.median)},
-                         {"speckle_window_size", sg.speckle_window_size},
-                         {"speckle_range_px", sg.speckle_range_px},
-                         {"fill", name_of(kFillNames, sg.fill)},
-                         {"fill_max_width_px", sg.fill_max_width_px},
-                         {"threads", sg.threads},
-                         {"memory_mib", sg.memory_mib},
-                         {"band_overlap_rows", sg.band_overlap_rows}};
-  const char* floor_mode = c.vision.floor.mode == vision::FloorMode::kOff     ? "off"
-                           : c.vision.floor.mode == vision::FloorMode::kFloor ? "floor"
-                                                                              : "floor-and-ceiling";
-  j["floor"] = {{"mode", floor_mode},
-                {"tolerance_levels", c.vision.floor.tolerance_levels},
-                {"min_obstacle_height_mm", c.vision.floor.min_obstacle_height_mm},
-                {"ceiling_height_mm", c.vision.floor.ceiling_height_mm}};
-  j["bins"] = {{"mode", name_of(kBinModeNames, c.vision.bins.mode)},
-               {"step_px", c.vision.bins.step_px},
-               {"depth_step_mm", c.vision.bins.depth_step_mm}};
-  j["hss"] = c.vision.spikes.max_run;
-  j["meld"] = {{"mask", c.vision.meld.mask_level},
-               {"proximity", c.vision.meld.proximity_px},
-               {"variance", c.vision.meld.variance_levels},
-               {"min_range_mm", c.vision.range.min_range_mm},
-               {"max_range_mm", c.vision.range.max_range_mm}};
-  j["planes"] = {{"min_pixels", c.vision.planes.min_pixels},
-                 {"max_spread_px", c.vision.planes.max_spread_px}};
-  j["distance"] = {{"model", c.distance == DistanceSource::kPinhole       ? "pinhole"
-                             : c.distance == DistanceSource::kThesisTable ? "thesis"
-                                                                          : "table"},
-                   {"offset_px", c.disparity_offset_px},
-                   {"max_range_mm", c.projection.max_range_mm}};
-  j["projection"] = {{"scaling", c.projection.scaling == mapping::LateralScaling::kPinhole
-                                     ? "pinhole"
-                                     : "thesis"},
-                     {"min_range_mm", c.projection.min_range_mm},
-                     {"max_range_mm", c.projection.max_range_mm},
-                     {"free_range_mm", c.projection.free_range_mm},
-                     {"min_plane_height_mm", c.projection.min_plane_height_mm}};
-  j["window"] = {{"enabled", c.window.enabled},
-                 {"near_mm", c.window.near_mm},
-                 {"max_disparity_cap", c.window.max_disparity_cap},
-                 {"disparity_error_px", c.window.disparity_error_px},
-                 {"depth_error_mm", c.window.depth_error_mm},
-                 {"far_cap_mm", c.window.far_cap_mm},
-                 {"derived", c.window.derived}};
-  j["grid"] = {{"resolution_mm", c.grid.resolution_mm}};
-  j["overlay"] = {{"enabled", c.overlay},
-                  {"hit_probability", c.occupancy.hit_probability},
-                  {"miss_probability", c.occupancy.miss_probability},
-                  {"min_probability", c.occupancy.min_probability},
-                  {"max_probability", c.occupancy.max_probability}};
-  const Intrinsics& in = rig.intrinsics;
-  j["camera"] = {{"fx", in.fx}, {"fy", in.fy}, {"cx", in.cx}, {"cy", in.cy},
-                 {"width", in.width}, {"height", in.height}, {"baseline_mm", rig.baseline_mm},
-                 {"hfov_deg", in.fx > 0 ? rad_to_deg(2 * std::atan(in.width / (2 * in.fx))) : 0.0}};
-  j["mount"] = {{"yaw_deg", rad_to_deg(mount.yaw_rad)}, {"offset_x_mm", mount.offset_x_mm},
-                {"offset_y_mm", mount.offset_y_mm}, {"height_mm", mount.height_mm},
-                {"tilt_deg", rad_to_deg(mount.tilt_rad)}};
+nlohmann::json to_json(const PipelineConfig& config, const Mount& mount) {
+  // The mount the run used (the input's, with the config's overrides), so that the settings alone
+  // reproduce the run (`run --config`, docs/configuration.md). `camera` only when the config gave
+  // one: it replaces the input's own calibration (rig_json() records the camera used).
+  PipelineConfig c = config;
+  c.mount_yaw_deg = rad_to_deg(mount.yaw_rad);
+  c.mount_offset_x_mm = mount.offset_x_mm;
+  c.mount_offset_y_mm = mount.offset_y_mm;
+  c.mount_height_mm = mount.height_mm;
+  c.mount_tilt_deg = rad_to_deg(mount.tilt_rad);
+  nlohmann::json j = nlohmann::json::object();
+  Writer w(j);
+  (void)declare_keys(w, c);
   return j;
+}
+
+nlohmann::json rig_json(const StereoRig& rig) {
+  const Intrinsics& in = rig.intrinsics;
+  return {{"fx", in.fx}, {"fy", in.fy}, {"cx", in.cx}, {"cy", in.cy}, {"width", in.width},
+          {"height", in.height}, {"baseline_mm", rig.baseline_mm}};
+}
+
+FieldOfView field_of_view(const PipelineConfig& config, const StereoRig& rig, const Mount& mount) {
+  const Intrinsics& in = rig.intrinsics;
+  return {rad_to_deg(mount.yaw_rad), in.fx > 0 ? rad_to_deg(2 * std::atan(in.width / (2 * in.fx))) : 0.0,
+          config.projection.max_range_mm};
+}
+
+nlohmann::json to_json(const FieldOfView& fov) {
+  return {{"mount_yaw_deg", fov.mount_yaw_deg}, {"hfov_deg", fov.hfov_deg},
+          {"range_mm", fov.range_mm}};
 }
 
 }  // namespace stereomap::pipeline

@@ -111,7 +111,21 @@ Status derive_for_rig(PipelineConfig& config, const StereoRig& rig);
 /// The mount after applying the config's overrides to the input's mount.
 Mount effective_mount(const PipelineConfig& config, const Mount& from_input);
 
-/// The settings as JSON for summary.json (mm and degrees).
-nlohmann::json to_json(const PipelineConfig& config, const StereoRig& rig, const Mount& mount);
+/// The settings as JSON for summary.json's `settings`: every configuration key, with the mount
+/// the run used, so that it reads back (`run --config`) into the same run.
+nlohmann::json to_json(const PipelineConfig& config, const Mount& mount);
+/// The rectified camera a run used, for summary.json's `rig`: fx, fy, cx, cy, width, height (px),
+/// baseline_mm.
+nlohmann::json rig_json(const StereoRig& rig);
+
+/// The camera's field of view on the floor plan, as the viewer draws it: summary.json's `fov`,
+/// the live channel's `fov` event.
+struct FieldOfView {
+  double mount_yaw_deg = 0.0;  ///< camera yaw on the robot: 0 forward, 90 left, 270 right
+  double hfov_deg = 0.0;       ///< horizontal field of view, degrees
+  double range_mm = 0.0;       ///< how far the run maps: projection.max_range_mm
+};
+FieldOfView field_of_view(const PipelineConfig& config, const StereoRig& rig, const Mount& mount);
+nlohmann::json to_json(const FieldOfView& fov);
 
 }  // namespace stereomap::pipeline

@@ -152,8 +152,7 @@ TEST(Config, SemiGlobalKeysAreReadAndRecorded) {
   EXPECT_EQ(g.memory_mib, 32);
   EXPECT_EQ(g.band_overlap_rows, 16);
   // summary.json records them under the same names, and they read back.
-  StereoRig rig{{250, 250, 159.5, 119.5, 320, 240}, 90};
-  const auto j = to_json(*c, rig, Mount{});
+  const auto j = to_json(*c, Mount{});
   EXPECT_EQ(j["matcher"]["kind"], "sgm");
   EXPECT_EQ(j["matcher"]["sgm"]["census"], "5x5");
   EXPECT_EQ(j["matcher"]["sgm"]["p2_adaptation"], "constant");
@@ -167,12 +166,54 @@ TEST(Config, SemiGlobalKeysAreReadAndRecorded) {
 TEST(Config, SettingsJsonCarriesWhatTheViewerReads) {
   auto c = preset("default");
   StereoRig rig{{250, 250, 159.5, 119.5, 320, 240}, 90};
-  auto j = to_json(*c, rig, Mount{deg_to_rad(90), 216, 0, 470, 0});
+  const Mount mount{deg_to_rad(90), 216, 0, 470, 0};
+  auto j = to_json(*c, mount);
   EXPECT_NEAR(j["mount"]["yaw_deg"].get<double>(), 90, 1e-9);
-  EXPECT_EQ(j["camera"]["width"].get<int>(), 320);
-  EXPECT_NEAR(j["camera"]["hfov_deg"].get<double>(), 65.24, 0.01);
-  EXPECT_GT(j["distance"]["max_range_mm"].get<double>(), 0);
   EXPECT_EQ(j["preset"], "default");
+  EXPECT_FALSE(j.contains("camera"));  // the calibration's: in summary.json's `rig`
+  EXPECT_EQ(rig_json(rig)["width"].get<int>(), 320);
+  const FieldOfView fov = field_of_view(*c, rig, mount);
+  EXPECT_NEAR(fov.hfov_deg, 65.24, 0.01);
+  EXPECT_NEAR(fov.mount_yaw_deg, 90, 1e-9);
+  EXPECT_EQ(fov.range_mm, 5000);
+  EXPECT_NEAR(to_json(fov)["hfov_deg"].get<double>(), 65.24, 0.01);
+}
+
+// summary.json's `settings` is a configuration file: every key it writes is one the reader
+// takes, and reading it gives the same settings (written again, the same JSON), for every
+// preset, after the rig's values were derived, and with every optional part given (a camera,
+// a distance table, mount overrides).
+TEST(Config, RecordedSettingsReadBackForEveryPreset) {
+  const StereoRig kitti{{718.856, 718.856, 607.19, 185.22, 1226, 370}, 537.2};
+  for (const std::string& name : preset_names()) {
+    SCOPED_TRACE(name);
+    auto c = preset(name);
+    ASSERT_TRUE(c.has_value());
+    ASSERT_TRUE(derive_for_rig(*c, kitti));
+    const Mount mount{deg_to_rad(270), 216, -5, 470, -2};
+    const nlohmann::json j = to_json(*c, mount);
+    EXPECT_FALSE(j["window"].contains("derived"));
+    auto again = parse_config(j.dump(), "settings.json");
+    ASSERT_TRUE(again.has_value()) << again.status().message();
+    EXPECT_EQ(to_json(*again, effective_mount(*again, Mount{})), j);
+    EXPECT_EQ(again->matcher.max_disparity, c->matcher.max_disparity);
+    EXPECT_EQ(again->projection.max_range_mm, c->projection.max_range_mm);
+    EXPECT_EQ(again->vision.labels.min_level, c->vision.labels.min_level);
+  }
+  auto odd = parse_config("distance: {model: table, table_mm: [2700, 1800.5, 900]}\n"
+                          "camera: {fx: 400, fy: 401, cx: 300, cy: 200, baseline_mm: 120}\n"
+                          "matcher: {kind: bt, dissimilarity: symmetric, sgbm: {mode: hh}}\n"
+                          "floor: {mode: floor}\nprojection: {scaling: thesis}\n",
+                          "odd.yaml");
+  ASSERT_TRUE(odd.has_value()) << odd.status().message();
+  const nlohmann::json j = to_json(*odd, Mount{});
+  EXPECT_EQ(j["camera"]["fy"], 401.0);
+  EXPECT_EQ(j["distance"]["table_mm"].size(), 3u);
+  EXPECT_EQ(j["matcher"]["dissimilarity"], "symmetric");
+  EXPECT_EQ(j["matcher"]["sgbm"]["mode"], "hh");
+  auto again = parse_config(j.dump(), "settings.json");
+  ASSERT_TRUE(again.has_value()) << again.status().message();
+  EXPECT_EQ(to_json(*again, Mount{}), j);
 }
 
 }  // namespace
@@ -269,9 +310,11 @@ TEST(RigWindow, HugeFocalBaselineWantsTheCapNotAnIntOverflow) {
 TEST(Config, ScalarSectionIsAnErrorNotAnException) {
   auto c = parse_config("planes: planes\n", "s.yaml");
   ASSERT_FALSE(c.has_value());
-  EXPECT_EQ(c.status().message().rfind("s.yaml: not a configuration: a section is not a mapping", 0),
-            0u)
-      << c.status().message();
+  EXPECT_EQ(c.status().message(), "s.yaml: planes: must be a mapping");
+  // A mapping where a value belongs is named too.
+  auto v = parse_config("hss: {a: 1}\n", "v.yaml");
+  ASSERT_FALSE(v.has_value());
+  EXPECT_EQ(v.status().message(), "v.yaml: hss: has the wrong type (an integer expected)");
 }
 
 // fuzz/config_fuzzer: an unknown key with a carriage return in it broke the one-line message.

@@ -272,7 +272,12 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
     stages[name] = {{"mean_ms", t.mean_ms}, {"p50_ms", t.p50_ms}, {"p99_ms", t.p99_ms}};
   }
   j["stages"] = stages;
-  j["settings"] = to_json(config, pipeline.rig(), pipeline.mount());
+  j["settings"] = to_json(config, pipeline.mount());
+  j["rig"] = rig_json(pipeline.rig());
+  // What the default preset derived from the rig (RangeWindow), with why: the values themselves
+  // are in settings, from which they read back as set explicitly.
+  j["derived"] = config.window.derived;
+  j["fov"] = to_json(field_of_view(config, pipeline.rig(), pipeline.mount()));
   if (options.on_summary) options.on_summary(j);
   summary.json = j;
   STEREOMAP_RETURN_IF_ERROR(

@@ -95,6 +95,30 @@ TEST_F(RunE2E, SameInputSameBytes) {
             read_file(d2 / "left" / "000017.png").value());
 }
 
+// summary.json's `settings` is a configuration: `run --config` on it reproduces the run byte for
+// byte, for every preset (and on a rig whose D and ranges the default preset derives: KITTI's,
+// in RealKitti below).
+TEST_F(RunE2E, RecordedSettingsReproduceTheRunForEveryPreset) {
+  for (const char* preset : {"default", "thesis-corridor", "thesis-lowlight", "thesis-open-area"}) {
+    SCOPED_TRACE(preset);
+    const fs::path a = root_ / (std::string("settings_") + preset);
+    const fs::path b = root_ / (std::string("settings_again_") + preset);
+    ASSERT_EQ(run_cli("run " + data_.string() + " -q --max-frames 15 --preset " + preset + " -o " +
+                      a.string()).exit_code, 0);
+    const auto summary = nlohmann::json::parse(read_file(a / "summary.json").value());
+    const fs::path config = root_ / (std::string("settings_") + preset + ".json");
+    std::ofstream(config) << summary["settings"].dump(2);
+    const Result again = run_cli("run " + data_.string() + " -q --max-frames 15 --config " +
+                                 config.string() + " -o " + b.string());
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    for (const char* f : {"map.cd", "map.pgm", "map.yaml", "detections.pgm", "sonar.sd", "map.png"}) {
+      EXPECT_EQ(read_file(a / f).value(), read_file(b / f).value()) << f;
+    }
+    const auto summary_again = nlohmann::json::parse(read_file(b / "summary.json").value());
+    EXPECT_EQ(summary_again["settings"], summary["settings"]);
+  }
+}
+
 TEST_F(RunE2E, InterruptedRunKeepsEveryFinishedFrame) {
   const fs::path out = root_ / "interrupted";
   const std::string cmd = std::string(STEREOMAP_CLI) + " run " + data_.string() + " -o " +
@@ -354,7 +378,8 @@ TEST_F(RunE2E, KittiLayoutWrittenByTheTest) {
   // The robot moved 0.12 m forward along world x (KITTI's camera z).
   EXPECT_EQ(cd->frames.back().robot_x, 1);
   auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
-  EXPECT_DOUBLE_EQ(summary["settings"]["camera"]["baseline_mm"].get<double>(), 90.0);
+  EXPECT_DOUBLE_EQ(summary["rig"]["baseline_mm"].get<double>(), 90.0);
+  EXPECT_FALSE(summary["settings"].contains("camera"));  // the input's own, not a config's
 }
 
 }  // namespace
@@ -375,7 +400,20 @@ TEST(RealKitti, DefaultMapsTheStreetOnBothSidesAndNothingOnTheRoad) {
   const auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
   EXPECT_EQ(summary["frames"], 5);
   EXPECT_EQ(summary["settings"]["matcher"]["max_disparity"], 128);
-  EXPECT_EQ(summary["settings"]["window"]["derived"].size(), 3u);
+  EXPECT_EQ(summary["derived"].size(), 3u);
+  // Read back, the settings map the same street: D and the ranges now given explicitly.
+  const fs::path config = out.string() + "-settings.json";
+  std::ofstream(config) << summary["settings"].dump();
+  const fs::path again = out.string() + "-again";
+  fs::remove_all(again);
+  const Result r2 = run_cli("run " + std::string(STEREOMAP_TEST_KITTI) + " -o " + again.string() +
+                            " -q --config " + config.string());
+  ASSERT_EQ(r2.exit_code, 0) << r2.err;
+  for (const char* f : {"map.cd", "map.pgm", "detections.pgm"}) {
+    EXPECT_EQ(read_file(out / f).value(), read_file(again / f).value()) << f;
+  }
+  fs::remove_all(again);
+  fs::remove(config);
   auto map = io::read_ros_map(out / "map.yaml");
   ASSERT_TRUE(map.has_value()) << map.status().message();
   auto cd = io::read_plane_data(out / "map.cd");

@@ -9,6 +9,7 @@ import { parseMapYaml, parsePgm, PlacedMap, MapFormatError } from './rosmap.mjs'
 import {
   ViewTransform, DetectionRaster, gridLines, axisLabel, cellOf, scaleBar, legendEntries, occupancyGreyRgba,
   parseViewHash, formatViewHash,
+  fieldOfViewOf,
 } from './view.mjs';
 import { LiveClient } from './live.mjs';
 
@@ -197,31 +198,8 @@ async function loadSummary() {
     message(state.summaryError, 'error');
     state.summary = null;
   }
-  state.fovFromSummary = state.summary ? fovFromSettings(state.summary.settings) : null;
+  state.fovFromSummary = state.summary ? fieldOfViewOf(state.summary) : null;
   renderSummary();
-}
-
-// The camera's field of view from summary.json's settings (docs/viewer.md lists the keys read).
-export function fovFromSettings(settings) {
-  if (!settings || typeof settings !== 'object') return null;
-  const at = (path) => path.split('.').reduce((o, k) => (o && typeof o === 'object' ? o[k] : undefined), settings);
-  const num = (...paths) => {
-    for (const p of paths) {
-      const v = at(p);
-      if (typeof v === 'number' && Number.isFinite(v)) return v;
-    }
-    return undefined;
-  };
-  const yaw = num('mount.yaw_deg', 'camera.mount.yaw_deg', 'mount.yaw');
-  let hfov = num('camera.hfov_deg', 'camera.fov_deg');
-  if (hfov === undefined) {
-    const fx = num('camera.fx', 'camera.fx_px');
-    const width = num('camera.width', 'camera.image_width', 'camera.width_px');
-    if (fx > 0 && width > 0) hfov = (2 * Math.atan(width / (2 * fx)) * 180) / Math.PI;
-  }
-  if (yaw === undefined || !(hfov > 0 && hfov < 180)) return null;
-  const range = num('distance.max_range_mm', 'mapping.max_range_mm', 'grid.max_range_mm');
-  return { mount_yaw_deg: yaw, hfov_deg: hfov, range_mm: range > 0 ? range : null };
 }
 
 // Streams a .cd file through the Worker into `store`; resolves with the Worker's last message

@@ -322,3 +322,36 @@ export function formatViewHash({ frame = null, x, y, zoom, layers = [], compare 
   if (live === false) parts.push('live=0');
   return `#${parts.join('&')}`;
 }
+
+// The camera's field of view from summary.json: its `fov` (docs/formats.md#summaryjson), or for
+// runs written before it, the keys of its settings (docs/viewer.md lists them).
+export function fieldOfViewOf(summary) {
+  const f = summary && summary.fov;
+  if (f && f.hfov_deg > 0 && f.hfov_deg < 180 && Number.isFinite(f.mount_yaw_deg)) {
+    return { mount_yaw_deg: f.mount_yaw_deg, hfov_deg: f.hfov_deg, range_mm: f.range_mm > 0 ? f.range_mm : null };
+  }
+  return fovFromSettings(summary && summary.settings);
+}
+
+// The field of view from the settings of a run written before summary.json had `fov`.
+export function fovFromSettings(settings) {
+  if (!settings || typeof settings !== 'object') return null;
+  const at = (path) => path.split('.').reduce((o, k) => (o && typeof o === 'object' ? o[k] : undefined), settings);
+  const num = (...paths) => {
+    for (const p of paths) {
+      const v = at(p);
+      if (typeof v === 'number' && Number.isFinite(v)) return v;
+    }
+    return undefined;
+  };
+  const yaw = num('mount.yaw_deg', 'camera.mount.yaw_deg', 'mount.yaw');
+  let hfov = num('camera.hfov_deg', 'camera.fov_deg');
+  if (hfov === undefined) {
+    const fx = num('camera.fx', 'camera.fx_px');
+    const width = num('camera.width', 'camera.image_width', 'camera.width_px');
+    if (fx > 0 && width > 0) hfov = (2 * Math.atan(width / (2 * fx)) * 180) / Math.PI;
+  }
+  if (yaw === undefined || !(hfov > 0 && hfov < 180)) return null;
+  const range = num('distance.max_range_mm', 'mapping.max_range_mm', 'grid.max_range_mm');
+  return { mount_yaw_deg: yaw, hfov_deg: hfov, range_mm: range > 0 ? range : null };
+}

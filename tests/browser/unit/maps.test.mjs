@@ -5,7 +5,7 @@ import assert from 'node:assert/strict';
 import { parseMapYaml, parsePgm, PlacedMap, MapFormatError } from '../../../stereomap/viewer/assets/rosmap.mjs';
 import {
   ViewTransform, gridLines, axisLabel, cellOf, DetectionRaster, scaleBar, occupancyGreyRgba,
-  legendEntries, LAYER_RGB, parseViewHash, formatViewHash,
+  legendEntries, LAYER_RGB, parseViewHash, formatViewHash, fieldOfViewOf,
 } from '../../../stereomap/viewer/assets/view.mjs';
 import { CdParser, FrameStore } from '../../../stereomap/viewer/assets/cd.mjs';
 import { cdText } from '../helpers.mjs';
@@ -198,4 +198,19 @@ test('view hash: written and read back; bad values ignored', () => {
   assert.deepEqual(parseViewHash('#live=0'), { live: false });
   assert.deepEqual(parseViewHash('#live=1'), {});
   assert.equal(formatViewHash({ x: 0, y: 0, zoom: 40, live: false }), '#x=0&y=0&zoom=40&layers=&live=0');
+});
+
+test('field of view: summary.json\'s fov first, else the settings of an older run', () => {
+  // What `run` writes now (pipeline::field_of_view): fov beside settings, which has no camera.
+  const now = { fov: { mount_yaw_deg: 90, hfov_deg: 65.24, range_mm: 5000 }, settings: { mount: { yaw_deg: 90 } } };
+  assert.deepEqual(fieldOfViewOf(now), { mount_yaw_deg: 90, hfov_deg: 65.24, range_mm: 5000 });
+  // An older run: settings.camera held the width and fx, distance.max_range_mm the range.
+  const old = { settings: { mount: { yaw_deg: 270 }, camera: { fx: 250, width: 320 }, distance: { max_range_mm: 1500 } } };
+  const f = fieldOfViewOf(old);
+  assert.equal(f.mount_yaw_deg, 270);
+  assert.ok(Math.abs(f.hfov_deg - 65.24) < 0.01, String(f.hfov_deg));
+  assert.equal(f.range_mm, 1500);
+  // A broken fov falls back too; nothing usable gives null.
+  assert.equal(fieldOfViewOf({ fov: { mount_yaw_deg: 0, hfov_deg: 400 }, settings: {} }), null);
+  assert.equal(fieldOfViewOf(null), null);
 });
