@@ -62,6 +62,10 @@ stereomap_cli_error(run_matcher_is_checked_while_parsing
 add_test(NAME cli.man_page_and_completions
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_docs.sh $<TARGET_FILE:stereomap>)
 set_tests_properties(cli.man_page_and_completions PROPERTIES LABELS cli)
+# Every docs/... path the repository names exists (issue 19).
+add_test(NAME docs.named_paths_exist
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs_paths.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.named_paths_exist PROPERTIES LABELS unit)
 add_test(NAME cli.help_command_is_the_command_help COMMAND stereomap help run)
 set_tests_properties(cli.help_command_is_the_command_help PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "Usage: stereomap run \\[OPTIONS\\] input.*-o,--output DIR")
