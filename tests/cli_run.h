@@ -1,6 +1,6 @@
 #pragma once
 // Runs the built `stereomap` binary (STEREOMAP_CLI) for the end-to-end tests: exit code and
-// stderr, stdout discarded.
+// stderr, stdout discarded; and the simulated data set a suite of them shares.
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+
+#include <gtest/gtest.h>
 
 #include "stereomap/core/files.h"
 
@@ -34,5 +36,37 @@ inline Result run_cli(const std::string& args, int timeout_s = 0) {
   std::filesystem::remove(err);
   return r;
 }
+
+// A suite's simulated corridor (`simulate --scene corridor --seed 7`), made once per process in
+// a temporary folder of the suite's own, and `run`'s output on it, made by the first test that
+// asks (ctest runs each test in a process of its own: the others do not pay for it). Suite names
+// the folder (Suite::kFolder) and the frames (Suite::kFrames): CRTP, so that every suite has its
+// own statics.
+template <typename Suite>
+class SimulatedCorridorSuite : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = std::filesystem::temp_directory_path() /
+            (std::string(Suite::kFolder) + "_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(root_);
+    data_ = root_ / "data";
+    const Result r = run_cli("simulate --scene corridor --frames " +
+                             std::to_string(Suite::kFrames) + " --seed 7 -o " + data_.string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() { std::filesystem::remove_all(root_); }
+
+  // `run DATA -q` with the default settings, in ROOT/folder.
+  static std::filesystem::path folder() {
+    const std::filesystem::path out = root_ / "folder";
+    if (!std::filesystem::exists(out / "summary.json")) {
+      const Result r = run_cli("run " + data_.string() + " -q -o " + out.string());
+      EXPECT_EQ(r.exit_code, 0) << r.err;
+    }
+    return out;
+  }
+
+  static inline std::filesystem::path root_, data_;
+};
 
 }  // namespace stereomap

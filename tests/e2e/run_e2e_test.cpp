@@ -39,19 +39,11 @@ void wait_for_frames(const fs::path& cd, std::size_t frames) {
 }
 
 // One simulated corridor data set shared by the tests (simulated once per process).
-class RunE2E : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    root_ = fs::temp_directory_path() / ("stereomap_e2e_" + std::to_string(::getpid()));
-    fs::create_directories(root_);
-    data_ = root_ / "data";
-    Result r = run_cli("simulate --scene corridor --frames 40 --seed 7 -o " + data_.string());
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-  }
-  static void TearDownTestSuite() { fs::remove_all(root_); }
-  static fs::path root_, data_;
+class RunE2E : public SimulatedCorridorSuite<RunE2E> {
+ public:
+  static constexpr const char* kFolder = "stereomap_e2e";
+  static constexpr int kFrames = 40;
 };
-fs::path RunE2E::root_, RunE2E::data_;
 
 TEST_F(RunE2E, WritesEveryOutputAndTheSummary) {
   const fs::path out = root_ / "run1";

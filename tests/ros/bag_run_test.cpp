@@ -28,29 +28,11 @@ namespace {
 namespace fs = std::filesystem;
 using ros::BagTopicOptions;
 
-class BagRun : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    root_ = fs::temp_directory_path() / ("stereomap_bag_run_" + std::to_string(::getpid()));
-    fs::create_directories(root_);
-    data_ = root_ / "data";
-    Result r = run_cli("simulate --scene corridor --frames 20 --seed 7 -o " + data_.string());
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-  }
-  static void TearDownTestSuite() { fs::remove_all(root_); }
-  // `run` on the folder, made by the first test that compares with it (ctest runs each test in a
-  // process of its own: the others do not pay for it).
-  static fs::path folder() {
-    const fs::path out = root_ / "folder";
-    if (!fs::exists(out / "summary.json")) {
-      Result r = run_cli("run " + data_.string() + " -q -o " + out.string());
-      EXPECT_EQ(r.exit_code, 0) << r.err;
-    }
-    return out;
-  }
-  static fs::path root_, data_;
+class BagRun : public SimulatedCorridorSuite<BagRun> {
+ public:
+  static constexpr const char* kFolder = "stereomap_bag_run";
+  static constexpr int kFrames = 20;
 };
-fs::path BagRun::root_, BagRun::data_;
 
 void expect_same_map(const fs::path& a, const fs::path& b) {
   for (const char* f : {"map.pgm", "map.yaml", "detections.pgm", "map.cd"}) {

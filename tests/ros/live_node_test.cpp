@@ -52,16 +52,12 @@ std::vector<std::string> lines_of(const std::string& text) {
   return out;
 }
 
-class LiveNode : public ::testing::Test {
+class LiveNode : public SimulatedCorridorSuite<LiveNode> {
+ public:
+  static constexpr const char* kFolder = "stereomap_live_node";
+  static constexpr int kFrames = 20;
+
  protected:
-  static void SetUpTestSuite() {
-    root_ = fs::temp_directory_path() / ("stereomap_live_node_" + std::to_string(::getpid()));
-    fs::create_directories(root_);
-    data_ = root_ / "data";
-    Result r = run_cli("simulate --scene corridor --frames 20 --seed 7 -o " + data_.string());
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-  }
-  static void TearDownTestSuite() { fs::remove_all(root_); }
 
   // The test's own master: loopback only (ROS_IP), on a free port, its logs in ROS_HOME.
   void SetUp() override {
@@ -84,16 +80,6 @@ class LiveNode : public ::testing::Test {
     node_.stop(SIGINT);
     recorder_.stop(SIGINT);
     master_.stop(SIGTERM);
-  }
-
-  // `run` on the folder, made by the first test that needs it.
-  static fs::path folder() {
-    const fs::path out = root_ / "folder";
-    if (!fs::exists(out / "summary.json")) {
-      Result r = run_cli("run " + data_.string() + " -q -o " + out.string());
-      EXPECT_EQ(r.exit_code, 0) << r.err;
-    }
-    return out;
   }
 
   void start_recorder() {
@@ -140,13 +126,11 @@ class LiveNode : public ::testing::Test {
     return nlohmann::json::parse(text_of(dir_ / "out" / "summary.json"), nullptr, false);
   }
 
-  static fs::path root_, data_;
   fs::path dir_;
   int port_ = 0;
   std::string uri_;
   Child master_, node_, recorder_;
 };
-fs::path LiveNode::root_, LiveNode::data_;
 
 // The cell of an OccupancyGrid that map.pgm's value `pgm` gives.
 std::int8_t grid_value(std::uint8_t pgm) {
