@@ -12,7 +12,7 @@
 
 namespace {
 
-using stereomap::io::Calibration;
+using stereomap::stereo::Calibration;
 
 // A webcam-like raw rig at the given size (barrel distortion, small rotation, 80 mm baseline).
 Calibration make_calibration(int width, int height) {
@@ -29,7 +29,7 @@ Calibration make_calibration(int width, int height) {
   const cv::Size size(width, height);
   cv::stereoRectify(c.K1, c.D1, c.K2, c.D2, size, c.R, c.T, c.R1, c.R2, c.P1, c.P2, c.Q,
                     cv::CALIB_ZERO_DISPARITY, 0.0, size);
-  (void)stereomap::io::derive_rectified_geometry(c);
+  (void)stereomap::stereo::derive_rectified_geometry(c);
   return c;
 }
 

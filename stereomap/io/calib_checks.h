@@ -1,6 +1,6 @@
 #pragma once
-// Checks shared by the calibration readers (calib.yaml, ROS camera_info, OpenCV FileStorage):
-// each names the field it was given, so every reader reports its own key names.
+// What the calibration readers (calib.yaml, ROS camera_info, OpenCV FileStorage) share: YAML
+// parsing, and the calibration's matrix checks from the stereo module.
 
 #include <filesystem>
 #include <string>
@@ -9,25 +9,19 @@
 #include <yaml-cpp/yaml.h>
 
 #include "stereomap/core/status.h"
+#include "stereomap/stereo/camera_calibration.h"
 
 namespace stereomap::io::detail {
-
-[[nodiscard]] bool finite_positive(double v);
 
 /// `text` (the contents of `path`) parsed as YAML; a syntax error names the file and line.
 [[nodiscard]] Expected<YAML::Node> parse_yaml(const std::filesystem::path& path,
                                               const std::string& text);
 
-/// A rows×cols matrix of finite doubles.
-[[nodiscard]] Status check_mat(const cv::Mat& m, int rows, int cols, const char* name);
-
-/// K = [fx 0 cx; 0 fy cy; 0 0 1] with positive focal lengths (K already checked as 3×3).
-[[nodiscard]] Status check_camera_matrix(const cv::Mat& k, const char* name);
-
-/// One row of 4, 5, 8, 12 or 14 finite coefficients; empty means no distortion.
-[[nodiscard]] Status check_distortion(const cv::Mat& d, const char* name);
-
-/// Orthonormal with determinant +1 (r already checked as 3×3).
-[[nodiscard]] Status check_rotation(const cv::Mat& r, const char* name);
+// The matrix checks are the calibration's own (stereo/camera_calibration.h).
+using stereo::detail::check_camera_matrix;
+using stereo::detail::check_distortion;
+using stereo::detail::check_mat;
+using stereo::detail::check_rotation;
+using stereo::detail::finite_positive;
 
 }  // namespace stereomap::io::detail

@@ -75,7 +75,7 @@ bool find_corners(const cv::Mat& gray, const StereoCalibrationOptions& o,
 // then returns an absurd camera (seen with rational8 on the opencv-doc pairs: f = 5954 px for
 // raw f = 533 px, principal point far outside the image). Such a calibration would be written
 // and then silently produce useless images, so it is an error here.
-Status check_rectified_camera(const io::Calibration& c) {
+Status check_rectified_camera(const Calibration& c) {
   const Intrinsics& in = c.rectified_intrinsics;
   const double raw_f = 0.25 * (c.K1.at<double>(0, 0) + c.K1.at<double>(1, 1) +
                                c.K2.at<double>(0, 0) + c.K2.at<double>(1, 1));
@@ -299,7 +299,7 @@ Expected<StereoCalibrationResult> calibrate_stereo(std::span<const ViewCorners> 
 
   const int flags = model_flags(options.distortion);
   const cv::TermCriteria stop(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-9);
-  io::Calibration& c = result.calibration;
+  Calibration& c = result.calibration;
   c.image_width = size.width;
   c.image_height = size.height;
   c.rectified = false;
@@ -351,9 +351,9 @@ Expected<StereoCalibrationResult> calibrate_stereo(std::span<const ViewCorners> 
   } catch (const cv::Exception& e) {
     return Status::error(std::string("rectification failed: ") + e.what());
   }
-  STEREOMAP_RETURN_IF_ERROR(io::derive_rectified_geometry(c));
+  STEREOMAP_RETURN_IF_ERROR(derive_rectified_geometry(c));
   STEREOMAP_RETURN_IF_ERROR(check_rectified_camera(c));
-  STEREOMAP_RETURN_IF_ERROR(io::validate(c).with_context("calibration result"));
+  STEREOMAP_RETURN_IF_ERROR(validate(c).with_context("calibration result"));
 
   // The rectification's own check: matching corners must land on the same row.
   const cv::TermCriteria undistort_stop(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100,

@@ -5,7 +5,7 @@
 //   1. detect_view(): chessboard corners with sub-pixel refinement in both images of one view;
 //   2. calibrate_stereo(): per-camera then joint stereo calibration (cv::calibrateCamera,
 //      cv::stereoCalibrate), rectification (cv::stereoRectify) and a quality report.
-// The result is an io::Calibration ready for write_calibration() and for stereo::Rectifier.
+// The result is an Calibration ready for write_calibration() and for stereo::Rectifier.
 
 #include <span>
 #include <string>
@@ -15,7 +15,7 @@
 #include <opencv2/core.hpp>
 
 #include "stereomap/core/status.h"
-#include "stereomap/io/calib.h"
+#include "stereomap/stereo/camera_calibration.h"
 
 namespace stereomap::stereo {
 
@@ -114,7 +114,7 @@ struct CalibrationReport {
 };
 
 struct StereoCalibrationResult {
-  io::Calibration calibration;  ///< raw models, R, T, R1, R2, P1, P2, Q, rms_px, rig geometry
+  Calibration calibration;  ///< raw models, R, T, R1, R2, P1, P2, Q, rms_px, rig geometry
   CalibrationReport report;
 };
 

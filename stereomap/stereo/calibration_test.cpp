@@ -80,8 +80,8 @@ TEST(CalibrateDocPairs, RmsAndEpipolarErrorUnderMeasuredThresholds) {
     EXPECT_LT(v.right_rms_px, 0.35) << v.name;
   }
   // The result is a complete raw calibration whose rig comes from P1/P2.
-  const io::Calibration& c = r->calibration;
-  EXPECT_TRUE(io::validate(c).is_ok());
+  const Calibration& c = r->calibration;
+  EXPECT_TRUE(validate(c).is_ok());
   EXPECT_FALSE(c.rectified);
   EXPECT_DOUBLE_EQ(c.rms_px, rep.rms_px);
   EXPECT_EQ(c.D1.cols, 5);
@@ -209,7 +209,7 @@ TEST(CalibrateSynthetic, RecoversAKnownRigFromExactCorners) {
   StereoCalibrationOptions o = doc_options();
   auto r = calibrate_stereo(synthetic_views(rig, o.board, 15, 0.0, 1), o);
   ASSERT_TRUE(r.has_value()) << r.status().message();
-  const io::Calibration& c = r->calibration;
+  const Calibration& c = r->calibration;
   const double k_err =
       std::max(cv::norm(c.K1, rig.K1, cv::NORM_INF), cv::norm(c.K2, rig.K2, cv::NORM_INF));
   const double d_err =
@@ -238,7 +238,7 @@ TEST(CalibrateSynthetic, RecoversAKnownRigFromNoisyCorners) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     auto r = calibrate_stereo(synthetic_views(rig, o.board, 20, 0.1, seed), o);
     ASSERT_TRUE(r.has_value()) << r.status().message();
-    const io::Calibration& c = r->calibration;
+    const Calibration& c = r->calibration;
     const double f_err = std::max(std::abs(c.K1.at<double>(0, 0) - 520) / 520,
                                   std::abs(c.K2.at<double>(0, 0) - 530) / 530);
     const double pp_err = std::max(cv::norm(c.K1.col(2) - rig.K1.col(2)),

@@ -20,8 +20,8 @@ bool share_memory(const cv::Mat& a, const cv::Mat& b) {
 
 }  // namespace
 
-Expected<Rectifier> Rectifier::create(const io::Calibration& calib) {
-  STEREOMAP_RETURN_IF_ERROR(io::validate(calib).with_context("calibration"));
+Expected<Rectifier> Rectifier::create(const Calibration& calib) {
+  STEREOMAP_RETURN_IF_ERROR(validate(calib).with_context("calibration"));
   Rectifier r;
   r.size_ = cv::Size(calib.image_width, calib.image_height);
   r.rig_ = calib.rig();

@@ -8,7 +8,7 @@
 
 #include "stereomap/core/geometry.h"
 #include "stereomap/core/status.h"
-#include "stereomap/io/calib.h"
+#include "stereomap/stereo/camera_calibration.h"
 
 namespace stereomap::stereo {
 
@@ -27,9 +27,9 @@ enum class Side { kLeft, kRight };
 /// several threads with separate outputs.
 class Rectifier {
  public:
-  /// Validates `calib` (io::validate: fields present and consistent) and, for a raw camera,
+  /// Validates `calib` (validate(): fields present and consistent) and, for a raw camera,
   /// computes the maps. A `rectified: true` calibration makes a pass-through rectifier.
-  [[nodiscard]] static Expected<Rectifier> create(const io::Calibration& calib);
+  [[nodiscard]] static Expected<Rectifier> create(const Calibration& calib);
 
   /// Rectifies one pair (8- or 16-bit, 1 to 4 channels; the output has the input's type).
   /// Fails, naming the image and both sizes, when an image's size differs from the

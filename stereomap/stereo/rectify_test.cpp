@@ -39,8 +39,8 @@ RawRig make_rig(cv::Size size = {640, 480}) {
 }
 
 // The calibration stereomap calibrate would write for `rig` (rectification by stereoRectify).
-io::Calibration calibration_of(const RawRig& rig) {
-  io::Calibration c;
+Calibration calibration_of(const RawRig& rig) {
+  Calibration c;
   c.image_width = rig.size.width;
   c.image_height = rig.size.height;
   c.K1 = rig.K1.clone();
@@ -51,7 +51,7 @@ io::Calibration calibration_of(const RawRig& rig) {
   c.T = rig.T.clone();
   cv::stereoRectify(c.K1, c.D1, c.K2, c.D2, rig.size, c.R, c.T, c.R1, c.R2, c.P1, c.P2, c.Q,
                     cv::CALIB_ZERO_DISPARITY, 0.0, rig.size);
-  EXPECT_TRUE(io::derive_rectified_geometry(c).is_ok());
+  EXPECT_TRUE(derive_rectified_geometry(c).is_ok());
   return c;
 }
 
@@ -142,7 +142,7 @@ struct SyntheticPair {
   double max_inverse_error_px = 0;
 };
 
-SyntheticPair render_pair(const RawRig& rig, const io::Calibration& c) {
+SyntheticPair render_pair(const RawRig& rig, const Calibration& c) {
   const cv::Mat texture = make_texture();
   // X_right = R X_left + T: the right camera's centre is -R^T T in the left camera's frame.
   const cv::Mat centre_right = -rig.R.t() * rig.T;
@@ -196,7 +196,7 @@ double mean_abs_difference(const cv::Mat& a, const cv::Mat& b, int margin) {
 // Thresholds: about twice what was measured (the printed lines; docs/calibration.md).
 TEST(Rectifier, SyntheticDistortedPairComesBackUndistorted) {
   const RawRig rig = make_rig();
-  const io::Calibration calib = calibration_of(rig);
+  const Calibration calib = calibration_of(rig);
   const SyntheticPair pair = render_pair(rig, calib);
   // The renderer's own inverse lens model is accurate, so it is a fair reference.
   ASSERT_LT(pair.max_inverse_error_px, 1e-3);
@@ -246,7 +246,7 @@ TEST(Rectifier, SyntheticDistortedPairComesBackUndistorted) {
 }
 
 TEST(Rectifier, RigComesFromP1AndP2) {
-  const io::Calibration calib = calibration_of(make_rig());
+  const Calibration calib = calibration_of(make_rig());
   auto rectifier = Rectifier::create(calib);
   ASSERT_TRUE(rectifier.has_value());
   const StereoRig& rig = rectifier->rig();
@@ -276,7 +276,7 @@ TEST(Rectifier, WrongImageSizeNamesTheImageAndBothSizes) {
 }
 
 TEST(Rectifier, RectifiedCalibrationPassesImagesThroughAfterTheSizeCheck) {
-  io::Calibration c;
+  Calibration c;
   c.image_width = 320;
   c.image_height = 240;
   c.rectified = true;
@@ -298,7 +298,7 @@ TEST(Rectifier, RectifiedCalibrationPassesImagesThroughAfterTheSizeCheck) {
 }
 
 TEST(Rectifier, InvalidCalibrationIsAnError) {
-  io::Calibration c = calibration_of(make_rig());
+  Calibration c = calibration_of(make_rig());
   c.P1 = cv::Mat();
   auto missing = Rectifier::create(c);
   ASSERT_FALSE(missing.has_value());
@@ -318,7 +318,7 @@ TEST(Rectifier, InvalidCalibrationIsAnError) {
 TEST(Rectifier, FixedPointMapsMatchFloatMapsOnRandomOddSizes) {
   for (cv::Size size : {cv::Size(321, 239), cv::Size(97, 61), cv::Size(641, 479)}) {
     const RawRig rig = make_rig(size);
-    const io::Calibration c = calibration_of(rig);
+    const Calibration c = calibration_of(rig);
     auto rectifier = Rectifier::create(c);
     ASSERT_TRUE(rectifier.has_value()) << rectifier.status().message();
     cv::Mat left(size, CV_8UC1), right(size, CV_8UC1);
