@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -18,6 +19,10 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr std::string_view kMagic = "# stereomap-cd ";
+constexpr std::string_view kFreeTag = "#free";
+// A reader's bound on one #free line's cells: a frame's rays within the raster window
+// (mapping::RasterOptions, at most 20 m of 10 mm cells around the camera) hold far fewer.
+constexpr std::size_t kMaxFreeCells = std::size_t{1} << 24;
 
 void append_int(std::string& out, long v) {
   char buf[24];
@@ -175,6 +180,84 @@ std::string format_cd_frame(const CdFrame& f) {
   return out;
 }
 
+std::string format_cd_free_line(std::span<const mapping::CellIndex> misses) {
+  std::vector<mapping::CellIndex> cells(misses.begin(), misses.end());
+  std::sort(cells.begin(), cells.end(), [](mapping::CellIndex a, mapping::CellIndex b) {
+    return a.y != b.y ? a.y < b.y : a.x < b.x;
+  });
+  std::string out(kFreeTag);
+  std::size_t i = 0;
+  for (bool first_row = true; i < cells.size(); first_row = false) {
+    const int y = cells[i].y;
+    out += first_row ? ' ' : ';';
+    append_int(out, y);
+    while (i < cells.size() && cells[i].y == y) {
+      const int x0 = cells[i].x;
+      int last = x0;
+      // A repeated cell joins its run: the line holds each cell once.
+      for (++i; i < cells.size() && cells[i].y == y && cells[i].x <= last + 1; ++i) {
+        last = cells[i].x;
+      }
+      out += ' ';
+      append_int(out, x0);
+      out += ' ';
+      append_int(out, static_cast<long>(last) - x0 + 1);
+    }
+  }
+  out += '\n';
+  return out;
+}
+
+Expected<std::vector<mapping::CellIndex>> parse_cd_free_line(std::string_view line) {
+  auto error = [](const std::string& what) { return Status::error("#free line: " + what); };
+  if (!line.starts_with(kFreeTag)) return error("does not start with '#free'");
+  std::string_view rest = line.substr(kFreeTag.size());
+  if (!rest.empty() && rest[0] != ' ' && rest[0] != '\t' && rest[0] != '\r') {
+    return error("'#free' must be followed by a blank");
+  }
+  std::vector<mapping::CellIndex> cells;
+  long last_y = std::numeric_limits<long>::min();
+  for (int row = 1; !rest.empty(); ++row) {
+    const std::size_t semi = rest.find(';');
+    const std::string_view entry = rest.substr(0, semi);
+    rest = semi == std::string_view::npos ? std::string_view{} : rest.substr(semi + 1);
+    if (is_blank(entry)) continue;
+    const std::string where = "row " + std::to_string(row) + ": ";
+    Fields f(entry);
+    long y = 0;
+    if (!f.next_int(y)) return error(where + "expected 'y x0 n ...' (integers)");
+    if (std::abs(y) > mapping::kMaxCellIndex) return error(where + "cell y is out of range");
+    if (y <= last_y) return error(where + "rows must be in ascending y, each once");
+    last_y = y;
+    long end = std::numeric_limits<long>::min();  // one past the last run's last cell
+    int runs = 0;
+    while (!f.at_end()) {
+      long x0 = 0, n = 0;
+      if (!f.next_int(x0) || !f.next_int(n)) return error(where + "expected 'x0 n' pairs (integers)");
+      if (n < 1 || n > 2L * mapping::kMaxCellIndex + 1) {
+        return error(where + "a run's length must be in [1, " +
+                     std::to_string(2L * mapping::kMaxCellIndex + 1) + "]");
+      }
+      if (std::abs(x0) > mapping::kMaxCellIndex || x0 + n - 1 > mapping::kMaxCellIndex) {
+        return error(where + "cell x is out of range");
+      }
+      if (end != std::numeric_limits<long>::min() && x0 <= end) {
+        return error(where + "runs must ascend without touching");
+      }
+      if (cells.size() + static_cast<std::size_t>(n) > kMaxFreeCells) {
+        return error("more than " + std::to_string(kMaxFreeCells) + " cells");
+      }
+      for (long x = x0; x < x0 + n; ++x) {
+        cells.push_back({static_cast<int>(x), static_cast<int>(y)});
+      }
+      end = x0 + n;
+      ++runs;
+    }
+    if (runs == 0) return error(where + "a row needs at least one 'x0 n' run");
+  }
+  return cells;
+}
+
 std::string cd_header_line(double resolution_mm) {
   std::string header(kMagic);
   header += "1 resolution_mm=";
@@ -216,10 +299,13 @@ Expected<PlaneDataWriter> PlaneDataWriter::create(const fs::path& path, double r
   return w;
 }
 
-Status PlaneDataWriter::write(const CdFrame& frame) {
+Status PlaneDataWriter::write(const CdFrame& frame,
+                              const std::vector<mapping::CellIndex>* misses) {
   if (!file_) return Status::error(path_.string() + ": writer is closed");
   if (failed_) return Status::error(path_.string() + ": an earlier write failed");
-  const std::string text = format_cd_frame(frame);
+  std::string text = format_cd_frame(frame);
+  const std::size_t records = text.size();
+  if (misses != nullptr) text += format_cd_free_line(*misses);
   // One fwrite and a flush per frame: a kill between frames loses nothing, a kill inside one
   // leaves at most one incomplete record, which the reader drops and reports.
   if (std::fwrite(text.data(), 1, text.size(), file_.get()) != text.size() ||
@@ -228,7 +314,8 @@ Status PlaneDataWriter::write(const CdFrame& frame) {
     return Status::error(path_.string() + ": write failed: " + std::strerror(errno));
   }
   ++frames_;
-  record_bytes_ += text.size();
+  record_bytes_ += records;
+  free_line_bytes_ += text.size() - records;
   return Status::ok();
 }
 

@@ -67,6 +67,18 @@ CdFrame make_cd_frame(const Pose2D& robot, std::span<const mapping::WorldSegment
                       const mapping::FrameCells& cells, const mapping::OccupancyGrid* overlay,
                       const mapping::GridGeometry& geometry);
 
+/// The `#free` line of a frame (with its line end): the frame's misses (mapping::FrameCells,
+/// free space seen through; never one of its hits), which the records do not hold, so that a
+/// reader can replay the overlay frame by frame. Rows in ascending y, each `y x0 n x1 n ...`:
+/// the row's cells as runs of n >= 1 cells from x0 along +x, ascending, neither overlapping nor
+/// touching; rows separated by ';'. No misses: `#free` alone. Readers of the records skip it as
+/// a comment. Format: docs/formats.md#cd-plane-data.
+std::string format_cd_free_line(std::span<const mapping::CellIndex> misses);
+
+/// The cells of a `#free` line (without its line end), in ascending y, then x. Messages say what
+/// is wrong: `#free line: row 3: runs must ascend without touching`.
+[[nodiscard]] Expected<std::vector<mapping::CellIndex>> parse_cd_free_line(std::string_view line);
+
 /// The header line (with its line end) that create() writes.
 std::string cd_header_line(double resolution_mm);
 
@@ -83,8 +95,9 @@ class PlaneDataWriter {
   /// read_plane_data, nothing truncated) to append more, as a writer that stopped would have.
   [[nodiscard]] static Expected<PlaneDataWriter> append_to(const std::filesystem::path& path,
                                                            std::size_t frames);
-  /// Appends and flushes one frame; after a failure every later write fails too.
-  Status write(const CdFrame& frame);
+  /// Appends and flushes one frame; after a failure every later write fails too. With `misses`
+  /// (the overlay's runs) the frame's `#free` line follows its records in the same write.
+  Status write(const CdFrame& frame, const std::vector<mapping::CellIndex>* misses = nullptr);
   /// Flushes and fsync()s what was written (a power cut then loses no frame written before);
   /// after a failure every later write fails too.
   Status sync();
@@ -95,12 +108,14 @@ class PlaneDataWriter {
   [[nodiscard]] bool closed() const { return !file_; }
   /// Frames written so far.
   [[nodiscard]] std::size_t frames() const { return frames_; }
-  /// Bytes of frame records written (the header line excluded).
+  /// Bytes of frame records written (the header line and the `#free` lines excluded).
   [[nodiscard]] std::size_t record_bytes() const { return record_bytes_; }
   /// record_bytes() / frames(): the thesis's figure of merit (about 800 bytes per frame).
   [[nodiscard]] double bytes_per_frame() const {
     return frames_ ? static_cast<double>(record_bytes_) / static_cast<double>(frames_) : 0.0;
   }
+  /// Bytes of `#free` lines written.
+  [[nodiscard]] std::size_t free_line_bytes() const { return free_line_bytes_; }
   /// The file being written.
   [[nodiscard]] const std::filesystem::path& path() const { return path_; }
 
@@ -112,6 +127,7 @@ class PlaneDataWriter {
   std::unique_ptr<std::FILE, Closer> file_;
   std::size_t frames_ = 0;
   std::size_t record_bytes_ = 0;
+  std::size_t free_line_bytes_ = 0;
   bool failed_ = false;
 };
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -209,6 +210,111 @@ TEST(CdFrames, PoseCellsHeadingsAndOverlayProbabilities) {
   raster->rasterize({50, 50}, std::span(segs).subspan(1), {}, none);
   EXPECT_TRUE(make_cd_frame({50, 50, 0}, std::span(segs).subspan(1), none, nullptr, g)
                   .objects.empty());
+}
+
+// Cells sorted as parse_cd_free_line returns them: by y, then x.
+std::vector<mapping::CellIndex> by_rows(std::vector<mapping::CellIndex> cells) {
+  std::sort(cells.begin(), cells.end(), [](mapping::CellIndex a, mapping::CellIndex b) {
+    return a.y != b.y ? a.y < b.y : a.x < b.x;
+  });
+  return cells;
+}
+
+TEST(CdFreeLine, RunsAlongXPerRowInAscendingY) {
+  // y
+  //  2   . . . . .
+  //  1   m m . m .      runs (-1, 2) and (2, 1)
+  //  0   . . . . .
+  // -3   . m m m m      run (0, 4)
+  //     -1 0 1 2 3  x
+  const std::vector<mapping::CellIndex> misses{{2, 1}, {0, -3}, {-1, 1}, {3, -3},
+                                               {1, -3}, {0, 1}, {2, -3}};
+  EXPECT_EQ(format_cd_free_line(misses), "#free -3 0 4;1 -1 2 2 1\n");
+  EXPECT_EQ(format_cd_free_line({}), "#free\n");
+  // A cell given twice is written once.
+  EXPECT_EQ(format_cd_free_line(std::vector<mapping::CellIndex>{{5, 5}, {5, 5}, {6, 5}}),
+            "#free 5 5 2\n");
+}
+
+TEST(CdFreeLine, RoundTripsThroughTheParser) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::uniform_int_distribution<int> coord(-20, 20);
+    std::vector<mapping::CellIndex> misses;
+    for (int k = std::uniform_int_distribution<int>(0, 300)(rng); k > 0; --k) {
+      misses.push_back({coord(rng), coord(rng)});
+    }
+    std::sort(misses.begin(), misses.end());
+    misses.erase(std::unique(misses.begin(), misses.end()), misses.end());
+    std::string line = format_cd_free_line(misses);
+    ASSERT_EQ(line.back(), '\n');
+    line.pop_back();
+    auto back = parse_cd_free_line(line);
+    ASSERT_TRUE(back.has_value()) << back.status().message() << " in " << line;
+    EXPECT_EQ(*back, by_rows(misses)) << line;
+  }
+}
+
+TEST(CdFreeLine, MalformedLinesSayWhatIsWrong) {
+  auto message = [](std::string_view line) {
+    auto r = parse_cd_free_line(line);
+    return r.has_value() ? std::string("ok") : r.status().message();
+  };
+  EXPECT_EQ(message("#free 1 0 2;"), "ok");  // a trailing ';' is tolerated
+  EXPECT_EQ(message("#freely"), "#free line: '#free' must be followed by a blank");
+  EXPECT_EQ(message("#free 1 0"), "#free line: row 1: expected 'x0 n' pairs (integers)");
+  EXPECT_EQ(message("#free 1"), "#free line: row 1: a row needs at least one 'x0 n' run");
+  EXPECT_EQ(message("#free 1 0 0"), "#free line: row 1: a run's length must be in [1, 1073741825]");
+  EXPECT_EQ(message("#free 1 0 2 2 1"), "#free line: row 1: runs must ascend without touching");
+  EXPECT_EQ(message("#free 1 0 2;1 5 1"), "#free line: row 2: rows must be in ascending y, each once");
+  EXPECT_EQ(message("#free 1 0 x"), "#free line: row 1: expected 'x0 n' pairs (integers)");
+  EXPECT_EQ(message("#free 1 536870912 2"), "#free line: row 1: cell x is out of range");
+  EXPECT_EQ(message("#free 1 0 20000000"), "#free line: more than 16777216 cells");
+}
+
+TEST_F(PlaneData, FreeLinesFollowTheRecordsAndReadersSkipThem) {
+  const auto frames = sample_frames();
+  const std::vector<std::vector<mapping::CellIndex>> misses{{{4, 3}, {4, 4}, {3, 4}}, {}, {{-9, 2}}};
+  auto w = PlaneDataWriter::create(dir_ / "map.cd", 100);
+  ASSERT_TRUE(w.has_value());
+  for (std::size_t k = 0; k < frames.size(); ++k) ASSERT_TRUE(w->write(frames[k], &misses[k]).is_ok());
+  ASSERT_TRUE(w->close().is_ok());
+  const std::string text = slurp(dir_ / "map.cd");
+  const std::string records =
+      "3 -2 270 1 1133\n4 5 0.7000;4 6 1.0000;\n\n"
+      "3 -2 270 2 1194\n-1 9 0.8123;\n\n"
+      "#free 3 4 1;4 3 2\n"
+      "3 -1 271 -1 -1\n\n"
+      "#free\n"
+      "-7 0 0 1 2500\n-12 3 0.1200;-12 4 0.5000;-13 5 0.9700;\n\n"
+      "#free 2 -9 1\n";
+  EXPECT_EQ(text, cd_header_line(100) + records);
+  // bytes_per_frame counts the records only, as the thesis's figure does.
+  const std::size_t free_bytes = std::string("#free 3 4 1;4 3 2\n#free\n#free 2 -9 1\n").size();
+  EXPECT_EQ(w->record_bytes(), records.size() - free_bytes);
+  EXPECT_EQ(w->free_line_bytes(), free_bytes);
+  // The records read back as without the lines (the thesis's reader skips '#' lines too).
+  auto r = read_plane_data(dir_ / "map.cd");
+  ASSERT_TRUE(r.has_value()) << r.status().message();
+  EXPECT_FALSE(r->truncated);
+  EXPECT_EQ(r->frames, frames);
+  // Each frame's line gives back its misses.
+  std::size_t frame = 0;
+  for (std::size_t at = text.find("\n#free"); at != std::string::npos;
+       at = text.find("\n#free", at + 1), ++frame) {
+    const std::size_t eol = text.find('\n', at + 1);
+    auto cells = parse_cd_free_line(std::string_view(text).substr(at + 1, eol - at - 1));
+    ASSERT_TRUE(cells.has_value()) << cells.status().message();
+    ASSERT_LT(frame, misses.size());
+    EXPECT_EQ(*cells, by_rows(misses[frame]));
+  }
+  EXPECT_EQ(frame, misses.size());
+  // Without misses nothing is added: the bytes are those of BytesAreExactlyTheContractsFormat.
+  auto plain = PlaneDataWriter::create(dir_ / "plain.cd", 100);
+  for (const CdFrame& f : frames) ASSERT_TRUE(plain->write(f, nullptr).is_ok());
+  ASSERT_TRUE(plain->close().is_ok());
+  EXPECT_EQ(slurp(dir_ / "plain.cd").find('#', 1), std::string::npos);
+  EXPECT_EQ(plain->free_line_bytes(), 0u);
 }
 
 }  // namespace
