@@ -2,7 +2,8 @@
 # The fleet's load figures (docs/performance.md, "Fleet"): a Mosquitto broker of its own on a
 # free loopback port, `stereomap master`, and `stereomap fleet-sim N RUN` replaying RUN's map.cd
 # as N robots at RATE Hz. Prints fleet-sim's counts, the master's latency (master.json), its CPU
-# time and peak memory (GNU time), and checks that every robot's robots/ID/map.cd is RUN/map.cd.
+# time and peak memory (GNU time), and checks that every robot's robots/ID/map.cd is RUN/map.cd
+# without its #free lines.
 #   bench/fleet-load.sh STEREOMAP RUN N RATE_HZ [WORKDIR]
 set -euo pipefail
 stereomap=$1 run=$2 robots=$3 rate=$4
@@ -45,7 +46,9 @@ done
 kill -TERM "$(pgrep -P $master)"
 wait $master || true
 same=0
-for d in "$work"/master/robots/*/; do cmp -s "$d/map.cd" "$run/map.cd" && same=$((same + 1)); done
+# fleet-sim sends the records only: RUN/map.cd without its #free lines (docs/formats.md).
+grep -v '^#free' "$run/map.cd" >"$work/records.cd" || true
+for d in "$work"/master/robots/*/; do cmp -s "$d/map.cd" "$work/records.cd" && same=$((same + 1)); done
 echo "fleet-sim: $(cat "$work/sim.json")"
 python3 - "$work/master/master.json" <<'PY'
 import json, sys
@@ -58,4 +61,4 @@ read -r user sys rss wall <"$work/master.time"
 echo "master: CPU ${user}+${sys} s over ${wall} s wall, peak RSS $((rss / 1024)) MiB"
 read -r user sys rss wall <"$work/sim.time"
 echo "fleet-sim: CPU ${user}+${sys} s over ${wall} s wall, peak RSS $((rss / 1024)) MiB"
-echo "robots whose robots/ID/map.cd is RUN/map.cd byte for byte: $same of $robots"
+echo "robots whose robots/ID/map.cd is RUN/map.cd's records byte for byte: $same of $robots"

@@ -190,8 +190,9 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
         const io::CdFrame cd_frame =
             io::make_cd_frame(result.robot, result.projected.segments, result.cells,
                               config.overlay ? &pipeline.occupancy() : nullptr, config.grid);
-        // map.cd first: what is flushed there is what a crash keeps.
-        Status st = cd->write(cd_frame);
+        // map.cd first: what is flushed there is what a crash keeps. With the overlay, the
+        // frame's misses follow as its #free line, so that the viewer can replay the overlay.
+        Status st = cd->write(cd_frame, config.overlay ? &result.cells.misses : nullptr);
         if (!st) return st;
         if (!frame.sonar_mm.empty()) {
           if (!sonar) {
@@ -264,6 +265,10 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
   j["seconds"] = summary.seconds;
   j["fps"] = summary.fps;
   j["bytes_per_frame"] = summary.bytes_per_frame;
+  if (config.overlay && summary.frames > 0) {
+    j["free_line_bytes_per_frame"] =
+        static_cast<double>(cd->free_line_bytes()) / static_cast<double>(summary.frames);
+  }
   j["objects_per_frame"] = summary.objects_per_frame;
   j["input"] = options.input_name;
   j["sonar"] = summary.sonar;

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -19,7 +20,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "stereomap/core/files.h"
+#include "stereomap/io/map_export.h"
 #include "stereomap/io/plane_data.h"
+#include "stereomap/mapping/occupancy.h"
 #include "stereomap/io/ros_map.h"
 #include "tests/cli_run.h"
 
@@ -93,6 +96,86 @@ TEST_F(RunE2E, SameInputSameBytes) {
   ASSERT_EQ(run_cli("simulate --scene corridor --frames 40 --seed 7 -o " + d2.string()).exit_code, 0);
   EXPECT_EQ(read_file(data_ / "left" / "000017.png").value(),
             read_file(d2 / "left" / "000017.png").value());
+}
+
+// The overlay replayed from map.cd alone (each frame's record cells as hits, its #free line as
+// misses, by OccupancyGrid's rules and the recorded settings) is map.pgm, cell for cell: what
+// the viewer's slider relies on (docs/viewer.md).
+TEST_F(RunE2E, MapCdReplaysToMapPgm) {
+  const fs::path out = root_ / "replay";
+  ASSERT_EQ(run_cli("run " + data_.string() + " -o " + out.string() + " -q").exit_code, 0);
+  const std::string text = read_file(out / "map.cd").value();
+  auto cd = io::parse_plane_data(text, "map.cd");
+  ASSERT_TRUE(cd.has_value()) << cd.status().message();
+  std::vector<std::vector<mapping::CellIndex>> misses;
+  for (std::size_t at = text.find("\n#free"); at != std::string::npos; at = text.find("\n#free", at + 1)) {
+    const std::size_t eol = text.find('\n', at + 1);
+    auto cells = io::parse_cd_free_line(std::string_view(text).substr(at + 1, eol - at - 1));
+    ASSERT_TRUE(cells.has_value()) << cells.status().message();
+    misses.push_back(std::move(*cells));
+  }
+  ASSERT_EQ(misses.size(), cd->frames.size());  // one line per frame
+  const auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
+  const auto& o = summary["settings"]["overlay"];
+  EXPECT_GT(summary["free_line_bytes_per_frame"].get<double>(), 0);
+  const mapping::GridGeometry g{cd->resolution_mm};
+  auto grid = mapping::OccupancyGrid::create(
+      g, {o["hit_probability"].get<double>(), o["miss_probability"].get<double>(),
+          o["min_probability"].get<double>(), o["max_probability"].get<double>()});
+  ASSERT_TRUE(grid.has_value());
+  std::size_t miss_cells = 0;
+  for (std::size_t k = 0; k < cd->frames.size(); ++k) {
+    mapping::FrameCells cells;
+    for (const io::CdObject& ob : cd->frames[k].objects) {
+      for (const io::CdCell& c : ob.cells) {
+        const mapping::CellIndex ci{c.x, c.y};
+        if (std::find(cells.hits.begin(), cells.hits.end(), ci) == cells.hits.end()) {
+          cells.hits.push_back(ci);
+        }
+      }
+    }
+    cells.misses = misses[k];
+    miss_cells += cells.misses.size();
+    grid->update(cells);
+  }
+  EXPECT_GT(miss_cells, 1000u);
+  auto map = io::read_ros_map(out / "map.yaml");
+  ASSERT_TRUE(map.has_value()) << map.status().message();
+  const int x0 = static_cast<int>(std::lround(map->origin_x_m * 1000 / g.resolution_mm));
+  const int y0 = static_cast<int>(std::lround(map->origin_y_m * 1000 / g.resolution_mm));
+  const mapping::CellBox box{x0, y0, x0 + map->cells.width() - 1, y0 + map->cells.height() - 1};
+  const io::RosMap replayed = io::occupancy_to_ros_map(*grid, box);
+  int free = 0, occupied = 0;
+  for (int y = 0; y < map->cells.height(); ++y) {
+    for (int x = 0; x < map->cells.width(); ++x) {
+      ASSERT_EQ(replayed.cells(x, y), map->cells(x, y)) << "cell " << x0 + x << ", " << y0 + y;
+      free += map->cells(x, y) == io::kPgmFree;
+      occupied += map->cells(x, y) == io::kPgmOccupied;
+    }
+  }
+  EXPECT_GT(free, 100);
+  EXPECT_GT(occupied, 10);
+}
+
+// The thesis's presets have no overlay: their map.cd is the records and nothing else, as before
+// the #free lines existed.
+TEST_F(RunE2E, ThesisPresetMapCdHasOnlyTheRecords) {
+  const fs::path out = root_ / "thesis";
+  ASSERT_EQ(run_cli("run " + data_.string() + " --preset thesis-corridor -o " + out.string() + " -q")
+                .exit_code,
+            0);
+  const std::string text = read_file(out / "map.cd").value();
+  auto cd = io::parse_plane_data(text, "map.cd");
+  ASSERT_TRUE(cd.has_value()) << cd.status().message();
+  ASSERT_EQ(cd->frames.size(), 40u);
+  std::string expected = io::cd_header_line(cd->resolution_mm);
+  for (const io::CdFrame& f : cd->frames) expected += io::format_cd_frame(f);
+  EXPECT_EQ(text, expected);
+  const auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
+  EXPECT_FALSE(summary.contains("free_line_bytes_per_frame"));
+  EXPECT_DOUBLE_EQ(summary["bytes_per_frame"].get<double>(),
+                   static_cast<double>(text.size() - io::cd_header_line(cd->resolution_mm).size()) /
+                       40.0);
 }
 
 TEST_F(RunE2E, InterruptedRunKeepsEveryFinishedFrame) {

@@ -1,6 +1,7 @@
 // The fleet end to end (docs/fleet.md): robots' `run --publish`, a real Mosquitto broker that the
 // test starts on a free loopback port with its own configuration, and `stereomap master`.
-// Every robot's robots/ID/map.cd must be byte-equal to the robot's own map.cd, the master map
+// Every robot's robots/ID/map.cd must be byte-equal to the robot's own map.cd without its #free
+// lines, the master map
 // must hold what `merge` makes of the same runs, and that must survive a master killed with
 // SIGKILL, a broker restarted mid-run, and a robot writing under another robot's id. With
 // --serve, the master's viewer must list the robots and stream each one's frames as written.
@@ -22,6 +23,7 @@
 #include <fstream>
 #include <functional>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -168,9 +170,15 @@ class FleetE2E : public ::testing::Test {
   bool master_has(const std::string& id, std::size_t frames) {
     return cd_frames(dir_ / "master" / "robots" / id / "map.cd") >= frames;
   }
+  // robots/ID/map.cd is the robot's map.cd without its #free lines: the frames on MQTT carry
+  // the records only (docs/fleet.md).
   void expect_same_cd(const std::string& id) {
-    EXPECT_EQ(text_of(dir_ / "master" / "robots" / id / "map.cd", "missing"),
-              text_of(dir_ / id / "map.cd", "robot's missing"))
+    std::string records;
+    std::istringstream own(text_of(dir_ / id / "map.cd", "robot's missing"));
+    for (std::string line; std::getline(own, line);) {
+      if (!line.starts_with("#free")) records += line + "\n";
+    }
+    EXPECT_EQ(text_of(dir_ / "master" / "robots" / id / "map.cd", "missing"), records)
         << "robots/" << id << "/map.cd";
   }
 
