@@ -26,21 +26,62 @@ export function tempDir(prefix) {
   return fs.mkdtempSync(path.join(os.tmpdir(), prefix));
 }
 
-// The .cd text of frames given as {pose: [x, y, theta], objects: [{d, cells: [[x, y, p], ...]}]}.
+// The .cd text of frames given as {pose: [x, y, theta], objects: [{d, cells: [[x, y, p], ...]}],
+// free: [[x, y], ...] (optional: the frame's #free line)}.
 export function cdText(frames) {
   let out = CD_HEADER;
   for (const f of frames) {
     const pose = f.pose.join(' ');
     if (!f.objects.length) {
       out += `${pose} -1 -1\n\n`;
-      continue;
     }
     f.objects.forEach((o, k) => {
       out += `${pose} ${k + 1} ${o.d}\n`;
       out += o.cells.map(([x, y, p]) => `${x} ${y} ${p.toFixed(4)};`).join('') + '\n\n';
     });
+    if (f.free) out += freeLine(f.free);
   }
   return out;
+}
+
+// A deterministic random number generator in [0, 1) (a linear congruential generator).
+export function seededRandom(seed) {
+  let s = seed;
+  return () => {
+    s = (s * 1103515245 + 12345) % 2147483648;
+    return s / 2147483648;
+  };
+}
+
+// The poses [x, y, theta] of a lap round the room of cells (x0, y0) to (x1, y1), one a cell,
+// counter-clockwise from (x0, y0).
+export function roomLap(x0, y0, x1, y1) {
+  const lap = [];
+  for (let x = x0; x < x1; x++) lap.push([x, y0, 0]);
+  for (let y = y0; y < y1; y++) lap.push([x1, y, 90]);
+  for (let x = x1; x > x0; x--) lap.push([x, y1, 180]);
+  for (let y = y1; y > y0; y--) lap.push([x0, y, 270]);
+  return lap;
+}
+
+// A #free line (docs/formats.md): per row in ascending y, `y x0 n ...` with maximal runs.
+export function freeLine(cells) {
+  const rows = new Map();
+  for (const [x, y] of cells) {
+    if (!rows.has(y)) rows.set(y, new Set());
+    rows.get(y).add(x);
+  }
+  const parts = [...rows.keys()].sort((a, b) => a - b).map((y) => {
+    const xs = [...rows.get(y)].sort((a, b) => a - b);
+    const runs = [];
+    for (const x of xs) {
+      const last = runs[runs.length - 1];
+      if (last && last[0] + last[1] === x) last[1]++;
+      else runs.push([x, 1]);
+    }
+    return [y, ...runs.flat()].join(' ');
+  });
+  return parts.length ? `#free ${parts.join(';')}\n` : '#free\n';
 }
 
 // A map_server pair: `cells(x, y)` gives the PGM value of map cell (x, y), y up from the origin

@@ -7,7 +7,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
 import {
-  ARTIFACTS, launchBrowser, startView, stopServer, screenshot, tempDir, cdText,
+  ARTIFACTS, launchBrowser, startView, stopServer, screenshot, tempDir, cdText, seededRandom, roomLap,
   cellCentreOnCanvas, pixel, canvasSize,
 } from './helpers.mjs';
 
@@ -16,16 +16,8 @@ const FRAMES = 10000;
 // A robot driving laps of a 10 m × 6 m room (cells of 100 mm) and seeing its walls: 3 to 5
 // objects per frame, 12 to 30 cells each. Deterministic (a fixed linear congruential generator).
 function makeRun() {
-  let seed = 42;
-  const rand = () => {
-    seed = (seed * 1103515245 + 12345) % 2147483648;
-    return seed / 2147483648;
-  };
-  const lap = [];
-  for (let x = 0; x < 100; x++) lap.push([x, 0, 0]);
-  for (let y = 0; y < 60; y++) lap.push([100, y, 90]);
-  for (let x = 100; x > 0; x--) lap.push([x, 60, 180]);
-  for (let y = 60; y > 0; y--) lap.push([0, y, 270]);
+  const rand = seededRandom(42);
+  const lap = roomLap(0, 0, 100, 60);
   const frames = [];
   for (let k = 0; k < FRAMES; k++) {
     const pose = lap[k % lap.length];

@@ -11,6 +11,7 @@ import {
   parseViewHash, formatViewHash,
 } from './view.mjs';
 import { LiveClient } from './live.mjs';
+import { OverlayReplay, overlaySettings } from './overlay.mjs';
 
 const $ = (id) => document.getElementById(id);
 
@@ -32,6 +33,7 @@ const state = {
   frame: -1,          // local frame shown (slider), -1 = none
   follow: true,       // the slider stays on the newest frame as frames arrive
   maps: {},           // overlay / sonar / gt: {placed, canvas}
+  replay: null,       // the overlay replayed from map.cd (overlayLayer)
   fovFromSummary: null,
   fovFromLive: null,
   summary: null,
@@ -312,6 +314,7 @@ async function loadCd() {
   const generation = ++state.loadGeneration;
   state.store.clear();
   state.raster.reset();
+  state.replay = null;
   state.main.version = -1;  // the raster's versions start again
   state.frame = -1;
   state.follow = true;
@@ -744,7 +747,8 @@ function updateLayerRows() {
   const rows = {
     'row-detections': hasCd,
     'row-path': hasCd,
-    'row-overlay': !!state.maps.overlay,
+    // Without replaying: this runs for every batch while map.cd loads.
+    'row-overlay': !!state.maps.overlay || !!replayModel(),
     'row-sonar': !!state.maps.sonar,
     'row-gt': !!state.maps.gt,
     'row-fov': hasCd && !!currentFov(),
@@ -755,6 +759,10 @@ function updateLayerRows() {
     any ||= present;
   }
   $('no-layers').hidden = any;
+  if (!state.info.master) {
+    $('label-overlay').textContent = state.maps.overlay && !replayModel() ?
+      'probabilistic overlay (map.pgm: the final map)' : 'probabilistic overlay (at the frame shown)';
+  }
   $('compare-section').hidden = !state.maps.sonar;
   if (!state.maps.sonar && state.compare === 'side') setCompare('overlay');
 }
@@ -1003,7 +1011,8 @@ function drawPane(canvas, layers) {
   ctx.fillStyle = COLORS.background;
   ctx.fillRect(0, 0, w, h);
   ctx.imageSmoothingEnabled = false;
-  if (layers.overlay && state.maps.overlay) drawPlaced(ctx, state.maps.overlay.placed, state.maps.overlay.canvas);
+  const overlay = layers.overlay ? overlayLayer() : null;
+  if (overlay) drawPlaced(ctx, overlay.placed, overlay.canvas);
   if (layers.sonar && state.maps.sonar) drawPlaced(ctx, state.maps.sonar.placed, state.maps.sonar.canvas);
   if (layers.sonarTinted && state.maps.sonar) drawPlaced(ctx, state.maps.sonar.placed, state.maps.sonar.tinted);
   if (layers.gt && state.maps.gt) drawPlaced(ctx, state.maps.gt.placed, state.maps.gt.canvas);
@@ -1023,7 +1032,7 @@ function drawPane(canvas, layers) {
   drawScaleBar(ctx, w, h);
   const hasOwnFrames = state.store.frameCount > 0;
   state.lastLegend[canvas.id] = drawLegend(ctx, w, legendEntries({
-    overlay: layers.overlay && !!state.maps.overlay,
+    overlay: !!overlay,
     master: !!state.info.master,
     sonar: layers.sonar && !!state.maps.sonar,
     sonarTinted: layers.sonarTinted && !!state.maps.sonar,
@@ -1100,6 +1109,61 @@ function drawScaleBar(ctx, w, h) {
   ctx.textBaseline = 'bottom';
   ctx.fillText(bar.label, (x0 + x1) / 2, y - 2);
   state.lastScaleBar = { ...bar, x0, x1, y };
+}
+
+// The overlay replayed to the slider's frame (overlay.mjs) needs map.cd's #free lines and the
+// run's settings; a run folder without them (older runs, a live page, a master) shows map.pgm,
+// the final map, and its layer's label says so.
+function replayModel() {
+  if (state.info.live || state.info.master || state.store.freeFrames === 0) return null;
+  return overlaySettings(state.summary && state.summary.settings);
+}
+
+// The overlay layer to draw, {placed, canvas}: replayed to state.frame, or map.pgm's; null for
+// none.
+function overlayLayer() {
+  const model = replayModel();
+  if (!model) return state.maps.overlay || null;
+  const yaml = state.maps.overlay ? state.maps.overlay.placed.yaml : { negate: 0, occupied_thresh: 0.65, free_thresh: 0.196 };
+  const key = JSON.stringify([model, yaml.occupied_thresh, yaml.free_thresh, yaml.negate]);
+  if (!state.replay || state.replay.key !== key) {
+    const grey = greysOf(yaml);
+    const lut = new Uint8ClampedArray(256 * 4);
+    for (let v = 0; v < 256; v++) lut.set(grey(v), 4 * v);
+    state.replay = { key, grid: new OverlayReplay(state.store, model, yaml), lut, canvas: null, image: null, version: -1, placed: null };
+  }
+  const r = state.replay;
+  const grid = r.grid;
+  grid.showUpTo(state.frame);
+  if (grid.width === 0) return null;
+  if (r.version !== grid.version) {
+    if (!r.canvas || r.canvas.width !== grid.width || r.canvas.height !== grid.height) {
+      r.canvas = document.createElement('canvas');
+      r.canvas.width = grid.width;
+      r.canvas.height = grid.height;
+      r.image = r.canvas.getContext('2d').createImageData(grid.width, grid.height);
+    }
+    const px = r.image.data;
+    const { values } = grid;
+    for (let i = 0; i < values.length; i++) {
+      const o = 4 * values[i];
+      px[4 * i] = r.lut[o];
+      px[4 * i + 1] = r.lut[o + 1];
+      px[4 * i + 2] = r.lut[o + 2];
+      px[4 * i + 3] = r.lut[o + 3];
+    }
+    r.canvas.getContext('2d').putImageData(r.image, 0, 0);
+    const res = state.resolutionMm;
+    r.placed = {
+      yaml, x0Mm: grid.minX * res, y0Mm: grid.minY * res, widthMm: grid.width * res, heightMm: grid.height * res,
+      valueAt: (xMm, yMm) => {
+        const [i, j] = cellOf(xMm, yMm, res);
+        return grid.index(i, j) < 0 ? undefined : grid.valueAt(i, j);
+      },
+    };
+    r.version = grid.version;
+  }
+  return r;
 }
 
 function drawPlaced(ctx, placed, image) {
@@ -1458,8 +1522,9 @@ export function tooltipText(wx, wy) {
     if (info.hits) lines.push(`robot ${r.id}: its cell (${ri}, ${rj}), hits ${info.hits} · p ${info.probability.toFixed(4)}`);
   }
   for (const [name, label] of [['overlay', state.info.master ? 'master map' : 'overlay'], ['sonar', 'sonar'], ['gt', 'ground truth']]) {
-    if (!state.maps[name]) continue;
-    const text = describeMap(label, state.maps[name].placed, cx, cy);
+    const map = name === 'overlay' ? overlayLayer() : state.maps[name];
+    if (!map) continue;
+    const text = describeMap(label, map.placed, cx, cy);
     if (text) lines.push(text);
   }
   return lines.join('\n');
@@ -1537,6 +1602,19 @@ window.stereomapViewer = {
     render();
   },
   tooltipText,
+  // The overlay as drawn: {replayed, minX, minY, width, height, values} (PGM values, row 0 at
+  // the top), for the tests.
+  overlayGrid: () => {
+    const layer = overlayLayer();
+    if (!layer) return null;
+    if (!state.replay || layer !== state.replay) {
+      const { pgm, x0Mm, y0Mm } = layer.placed;
+      const res = state.resolutionMm;
+      return { replayed: false, minX: Math.round(x0Mm / res), minY: Math.round(y0Mm / res), width: pgm.width, height: pgm.height, values: [...pgm.data] };
+    }
+    const g = state.replay.grid;
+    return { replayed: true, minX: g.minX, minY: g.minY, width: g.width, height: g.height, values: [...g.values] };
+  },
 };
 
 async function main() {

@@ -7,6 +7,9 @@
 //   cell.x cell.y probability;cell.x cell.y probability;...
 //   <blank>
 // A frame with no object is its pose line with object# and distance -1, then the blank line.
+// With the overlay, each frame's records are followed by its `#free` line: the frame's misses
+// (free cells seen through) as runs along x per row, `#free y x0 n x1 n;y x0 n` (overlay.mjs
+// replays them); other `#` lines are comments.
 // Text arrives in chunks of any size; only complete records are handed on, and a record cut short
 // at the end of the file is reported as truncated, not as an error.
 
@@ -57,7 +60,8 @@ export class GrowableArray {
 // A batch of complete records, the unit that travels from the Worker (or the live stream) to the
 // store. Per record: its frame index (global, 0-based), object# (-1 for an empty frame), distance
 // in mm, the robot pose (cell x, cell y, theta degrees) and its number of cells; the cells follow
-// in record order as (x, y) pairs and probabilities.
+// in record order as (x, y) pairs and probabilities. Per `#free` line: its frame index and its
+// number of runs; the runs follow as (y, x0, n) triples.
 export class BatchBuilder {
   constructor() {
     this.recFrame = new GrowableArray(Int32Array, 256);
@@ -67,6 +71,9 @@ export class BatchBuilder {
     this.recCells = new GrowableArray(Int32Array, 256);
     this.cellXY = new GrowableArray(Int32Array, 4096);
     this.cellP = new GrowableArray(Float32Array, 2048);
+    this.freeFrame = new GrowableArray(Int32Array, 64);
+    this.freeRunCount = new GrowableArray(Int32Array, 64);
+    this.freeRuns = new GrowableArray(Int32Array, 3 * 1024);
   }
   get recordCount() {
     return this.recFrame.length;
@@ -86,6 +93,17 @@ export class BatchBuilder {
     this.cellP.push(p);
     this.recCells.data[this.recCells.length - 1]++;
   }
+  // Starts frame `frame`'s `#free` line; its runs follow with addFreeRun.
+  addFreeLine(frame) {
+    this.freeFrame.push(frame);
+    this.freeRunCount.push(0);
+  }
+  addFreeRun(y, x0, n) {
+    this.freeRuns.push(y);
+    this.freeRuns.push(x0);
+    this.freeRuns.push(n);
+    this.freeRunCount.data[this.freeRunCount.length - 1]++;
+  }
   // Drops the last record and its cells (a record that turned out to be truncated).
   dropLastRecord() {
     const n = this.recCells.data[this.recCells.length - 1];
@@ -98,7 +116,8 @@ export class BatchBuilder {
     this.recCells.length--;
   }
   // Takes the records collected so far, up to but excluding `keepLast` trailing records, as plain
-  // typed arrays (transferable to another thread).
+  // typed arrays (transferable to another thread), and every `#free` line (a line is only
+  // added after its frame's records are complete).
   take(keepLast = 0) {
     const n = this.recordCount - keepLast;
     let cellCount = 0;
@@ -111,7 +130,13 @@ export class BatchBuilder {
       recCells: this.recCells.data.slice(0, n),
       cellXY: this.cellXY.data.slice(0, 2 * cellCount),
       cellP: this.cellP.data.slice(0, cellCount),
+      freeFrame: this.freeFrame.data.slice(0, this.freeFrame.length),
+      freeRunCount: this.freeRunCount.data.slice(0, this.freeRunCount.length),
+      freeRuns: this.freeRuns.data.slice(0, this.freeRuns.length),
     };
+    this.freeFrame.clear();
+    this.freeRunCount.clear();
+    this.freeRuns.clear();
     // Move what is kept to the front.
     const move = (g, from, count) => {
       g.data.copyWithin(0, from, from + count);
@@ -130,7 +155,8 @@ export class BatchBuilder {
 
 export function batchTransferables(batch) {
   return [batch.recFrame.buffer, batch.recObject.buffer, batch.recDistance.buffer,
-    batch.recPose.buffer, batch.recCells.buffer, batch.cellXY.buffer, batch.cellP.buffer];
+    batch.recPose.buffer, batch.recCells.buffer, batch.cellXY.buffer, batch.cellP.buffer,
+    batch.freeFrame.buffer, batch.freeRunCount.buffer, batch.freeRuns.buffer];
 }
 
 export class CdFormatError extends Error {}
@@ -234,7 +260,14 @@ export class CdParser {
       this.state = STATE_POSE;
       return;
     }
-    if (first === 35 /* # */) return;  // comment lines may appear anywhere
+    if (first === 35 /* # */) {
+      // Comment lines may appear anywhere; a `#free` line between records belongs to the frame
+      // before it.
+      if (this.state === STATE_POSE && this.frameCount > 0 && isFreeLine(data, start, end)) {
+        this.freeLine(data, start + 5, end);
+      }
+      return;
+    }
     const blank = isBlank(data, start, end);
     switch (this.state) {
       case STATE_POSE:
@@ -355,6 +388,44 @@ export class CdParser {
     }
   }
 
+  // The runs of a `#free` line after its tag: rows `y x0 n x1 n ...` separated by ';', runs of
+  // n >= 1 cells along +x (docs/formats.md). Checked as io::parse_cd_free_line checks it.
+  freeLine(data, start, end) {
+    const batch = this.batch;
+    batch.addFreeLine(this.frameCount - 1);
+    const ints = this.freeInts || (this.freeInts = new Int32Array(1024));
+    let lastY = -Infinity;
+    let row = 0;
+    while (start <= end) {
+      let semi = start;
+      while (semi < end && data.charCodeAt(semi) !== CH_SEMI) semi++;
+      row++;
+      const text = data.slice(start, semi);
+      start = semi + 1;
+      if (isBlank(text, 0, text.length)) continue;
+      let n = parseInts(text, ints);
+      if (n > ints.length) {
+        this.freeInts = new Int32Array(2 * n);
+        n = parseInts(text, this.freeInts);
+      }
+      const v = this.freeInts;
+      if (n < 0) this.fail(`#free row ${row}: expected integers "y x0 n ..."`);
+      if (n < 3 || n % 2 !== 1) this.fail(`#free row ${row}: expected "y" then "x0 n" pairs`);
+      const y = v[0];
+      if (y <= lastY) this.fail(`#free row ${row}: rows must be in ascending y, each once`);
+      lastY = y;
+      let next = -Infinity;  // one past the previous run
+      for (let k = 1; k < n; k += 2) {
+        const x0 = v[k];
+        const len = v[k + 1];
+        if (len < 1) this.fail(`#free row ${row}: a run's length must be >= 1`);
+        if (x0 <= next) this.fail(`#free row ${row}: runs must ascend without touching`);
+        next = x0 + len;
+        batch.addFreeRun(y, x0, len);
+      }
+    }
+  }
+
   // Records complete so far, as a batch (see BatchBuilder); an incomplete last record stays.
   takeBatch() {
     return this.batch.take(this.openRecords);
@@ -384,6 +455,14 @@ export class CdParser {
   }
 }
 
+// Whether the line [start, end) is a `#free` line: the tag, then a blank or the line's end.
+function isFreeLine(data, start, end) {
+  if (end - start < 5 || data.slice(start, start + 5) !== '#free') return false;
+  if (end - start === 5) return true;
+  const c = data.charCodeAt(start + 5);
+  return c === CH_SPACE || c === CH_TAB;
+}
+
 function isBlank(data, start, end) {
   for (let i = start; i < end; i++) {
     const c = data.charCodeAt(i);
@@ -393,7 +472,8 @@ function isBlank(data, start, end) {
 }
 
 // All frames of a run, in flat typed arrays: per frame its pose and its first record; per record
-// its object#, distance and first cell; per cell x, y and probability. Frames are numbered from
+// its object#, distance and first cell; per cell x, y and probability; per frame with a `#free`
+// line its first run and run count (-1 and 0 without), per run y, x0 and n. Frames are numbered from
 // `baseFrame` (0 for a run read from map.cd; a live page that joined late starts higher).
 export class FrameStore {
   constructor() {
@@ -410,6 +490,11 @@ export class FrameStore {
     this.cellP = new GrowableArray(Float32Array, 4096);
     this.bounds = null;  // {minX, minY, maxX, maxY} in cells over poses and cells
     this.maxDistanceMm = 0;
+    this.frameFreeStart = new GrowableArray(Int32Array, 1024);
+    this.frameFreeCount = new GrowableArray(Int32Array, 1024);
+    this.freeRuns = new GrowableArray(Int32Array, 3 * 4096);
+    this.freeFrames = 0;     // frames that have a #free line
+    this.freeBounds = null;  // {minX, minY, maxX, maxY} in cells over the #free lines' cells
   }
   get frameCount() {
     return this.frameRecStart.length;
@@ -436,10 +521,10 @@ export class FrameStore {
   get endFrame() {
     return this.baseFrame + this.frameCount;
   }
-  growBounds(x, y) {
-    const b = this.bounds;
+  growBounds(x, y, key = 'bounds') {
+    const b = this[key];
     if (!b) {
-      this.bounds = { minX: x, minY: y, maxX: x, maxY: y };
+      this[key] = { minX: x, minY: y, maxX: x, maxY: y };
       return;
     }
     if (x < b.minX) b.minX = x;
@@ -452,7 +537,10 @@ export class FrameStore {
   // false, appending nothing more, at a gap in the frame numbers (the caller resynchronises).
   appendBatch(batch) {
     const n = batch.recFrame.length;
-    if (n === 0) return true;
+    if (n === 0) {
+      this.appendFree(batch);  // the #free line of a frame whose records came before
+      return true;
+    }
     if (this.frameCount === 0 && this.recObject.length === 0) {
       this.baseFrame = batch.recFrame[0];  // an empty store starts wherever its input starts
     }
@@ -491,6 +579,8 @@ export class FrameStore {
         this.framePose.push(y);
         this.framePose.push(batch.recPose[3 * k + 2]);
         this.frameRecStart.push(recStart + k - r);
+        this.frameFreeStart.push(-1);
+        this.frameFreeCount.push(0);
         this.growBounds(x, y);
         lastFrame = f;
       }
@@ -503,7 +593,36 @@ export class FrameStore {
     this.cellXY.appendArray(xy);
     this.cellP.appendArray(batch.cellP.subarray(firstCell, firstCell + cellCount));
     for (let i = 0; i < xy.length; i += 2) this.growBounds(xy[i], xy[i + 1]);
+    this.appendFree(batch);
     return end === n;
+  }
+  // The batch's #free lines, each to its frame if that is held and has none yet.
+  appendFree(batch) {
+    if (!batch.freeFrame) return;
+    let run = 0;
+    for (let k = 0; k < batch.freeFrame.length; k++) {
+      const count = batch.freeRunCount[k];
+      const f = batch.freeFrame[k] - this.baseFrame;
+      if (f >= 0 && f < this.frameCount && this.frameFreeStart.data[f] < 0) {
+        this.frameFreeStart.data[f] = this.freeRuns.length / 3;
+        this.frameFreeCount.data[f] = count;
+        const runs = batch.freeRuns.subarray(3 * run, 3 * (run + count));
+        this.freeRuns.appendArray(runs);
+        for (let i = 0; i < runs.length; i += 3) {
+          this.growBounds(runs[i + 1], runs[i], 'freeBounds');
+          this.growBounds(runs[i + 1] + runs[i + 2] - 1, runs[i], 'freeBounds');
+        }
+        this.freeFrames++;
+      }
+      run += count;
+    }
+  }
+  // Runs [begin, end) (in freeRuns, 3 numbers each) of local frame f's #free line; null when the
+  // frame has none.
+  frameFree(f) {
+    const start = this.frameFreeStart.data[f];
+    if (start < 0) return null;
+    return [start, start + this.frameFreeCount.data[f]];
   }
   lastObjectOfLastFrame() {
     if (this.recObject.length === 0) return 0;

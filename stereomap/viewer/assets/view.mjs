@@ -159,6 +159,15 @@ export function cellOf(xMm, yMm, resolutionMm) {
   return [Math.floor(xMm / resolutionMm), Math.floor(yMm / resolutionMm)];
 }
 
+// The index of cell (x, y) in a row-major raster of `box` ({minX, minY, width, height}, row 0 at
+// minY), -1 outside it.
+export function boxIndex(box, x, y) {
+  const cx = x - box.minX;
+  const cy = y - box.minY;
+  if (cx < 0 || cy < 0 || cx >= box.width || cy >= box.height) return -1;
+  return cy * box.width + cx;
+}
+
 // Detections replayed up to a frame: per cell the number of frames that hit it and its latest
 // probability, plus an RGBA image (one pixel per cell, row 0 at the top) to draw scaled. Going
 // forward only applies the new frames; going back replays from the start (half a million cells
@@ -216,10 +225,7 @@ export class DetectionRaster {
     this.version++;
   }
   index(x, y) {
-    const cx = x - this.minX;
-    const cy = y - this.minY;
-    if (cx < 0 || cy < 0 || cx >= this.width || cy >= this.height) return -1;
-    return cy * this.width + cx;
+    return boxIndex(this, x, y);
   }
   // Shows local frames [0, frame] (inclusive); frame = -1 shows nothing.
   showUpTo(frame) {
