@@ -20,9 +20,10 @@ namespace {
 
 constexpr std::string_view kMagic = "# stereomap-cd ";
 constexpr std::string_view kFreeTag = "#free";
-// A reader's bound on one #free line's cells: a frame's rays within the raster window
-// (mapping::RasterOptions, at most 20 m of 10 mm cells around the camera) hold far fewer.
-constexpr std::size_t kMaxFreeCells = std::size_t{1} << 24;
+// A reader's bound on one #free line's cells. A frame's misses lie on its rays within the
+// raster window (mapping::RasterOptions, 20 m): at 100 mm cells at most 400² = 160,000, and a
+// 60° view 20 m deep in 10 mm cells, the finest grid, holds about 2.1 million.
+constexpr std::size_t kMaxFreeCells = std::size_t{1} << 22;
 
 void append_int(std::string& out, long v) {
   char buf[24];

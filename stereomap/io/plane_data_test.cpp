@@ -269,7 +269,7 @@ TEST(CdFreeLine, MalformedLinesSayWhatIsWrong) {
   EXPECT_EQ(message("#free 1 0 2;1 5 1"), "#free line: row 2: rows must be in ascending y, each once");
   EXPECT_EQ(message("#free 1 0 x"), "#free line: row 1: expected 'x0 n' pairs (integers)");
   EXPECT_EQ(message("#free 1 536870912 2"), "#free line: row 1: cell x is out of range");
-  EXPECT_EQ(message("#free 1 0 20000000"), "#free line: more than 16777216 cells");
+  EXPECT_EQ(message("#free 1 0 5000000"), "#free line: more than 4194304 cells");
 }
 
 TEST_F(PlaneData, FreeLinesFollowTheRecordsAndReadersSkipThem) {
