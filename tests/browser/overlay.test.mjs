@@ -112,7 +112,12 @@ test('at the last frame the overlay replayed from map.cd is map.pgm, cell for ce
   assert.equal(differ, 0, `${differ} of ${got.values.length} cells differ from map.pgm`);
   // A map worth comparing, walls and free floor both: 33 occupied and 197 free cells measured.
   assert.ok(counts[0] > 15 && counts[254] > 100, JSON.stringify(counts));
+  await page.locator('#layer-overlay').check();
+  await page.locator('#fit').click();
+  await page.evaluate(() => window.stereomapViewer.renderNow());
   await screenshot(page, 'overlay-last-frame');
+  await overlayAt(page, 20);
+  await screenshot(page, 'overlay-frame-20');
   await page.close();
 });
 
