@@ -112,6 +112,8 @@ TEST_F(RunE2E, RecordedSettingsReproduceTheRunForEveryPreset) {
     const auto summary_again = nlohmann::json::parse(read_file(b / "summary.json").value());
     EXPECT_EQ(summary_again["settings"], summary["settings"]);
   }
+}
+
 // The overlay replayed from map.cd alone (each frame's record cells as hits, its #free line as
 // misses, by OccupancyGrid's rules and the recorded settings) is map.pgm, cell for cell: what
 // the viewer's slider relies on (docs/viewer.md).
