@@ -18,6 +18,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// |v| <= kMaxCellIndex, without std::abs: a field of -2^63 parses, and its absolute value is
+// undefined (UBSan, the plane_data replay's 10^6 mutants: finding 19).
+bool in_cell_range(long v) { return v >= -mapping::kMaxCellIndex && v <= mapping::kMaxCellIndex; }
+
 constexpr std::string_view kMagic = "# stereomap-cd ";
 constexpr std::string_view kFreeTag = "#free";
 // A reader's bound on one #free line's cells. A frame's misses lie on its rays within the
@@ -227,7 +231,7 @@ Expected<std::vector<mapping::CellIndex>> parse_cd_free_line(std::string_view li
     Fields f(entry);
     long y = 0;
     if (!f.next_int(y)) return error(where + "expected 'y x0 n ...' (integers)");
-    if (std::abs(y) > mapping::kMaxCellIndex) return error(where + "cell y is out of range");
+    if (!in_cell_range(y)) return error(where + "cell y is out of range");
     if (y <= last_y) return error(where + "rows must be in ascending y, each once");
     last_y = y;
     long end = std::numeric_limits<long>::min();  // one past the last run's last cell
@@ -239,7 +243,7 @@ Expected<std::vector<mapping::CellIndex>> parse_cd_free_line(std::string_view li
         return error(where + "a run's length must be in [1, " +
                      std::to_string(2L * mapping::kMaxCellIndex + 1) + "]");
       }
-      if (std::abs(x0) > mapping::kMaxCellIndex || x0 + n - 1 > mapping::kMaxCellIndex) {
+      if (!in_cell_range(x0) || x0 + n - 1 > mapping::kMaxCellIndex) {
         return error(where + "cell x is out of range");
       }
       if (end != std::numeric_limits<long>::min() && x0 <= end) {
@@ -402,7 +406,7 @@ Expected<CdFile> parse_plane_data(std::string_view bytes, const std::string& nam
     }
     if (th < 0 || th > 359) return at(pose_line, "robot.theta must be in 0..359");
     if (obj == 0 || obj < -1) return at(pose_line, "object# must be -1 or 1, 2, ...");
-    if (std::abs(rx) > mapping::kMaxCellIndex || std::abs(ry) > mapping::kMaxCellIndex) {
+    if (!in_cell_range(rx) || !in_cell_range(ry)) {
       return at(pose_line, "robot cell is out of range");
     }
     // The record's remaining lines: a blank line for -1, else a cells line and a blank line.
@@ -432,7 +436,7 @@ Expected<CdFile> parse_plane_data(std::string_view bytes, const std::string& nam
           return at(cl, "expected 'cell.x cell.y probability;' entries");
         }
         if (!(p >= 0 && p <= 1)) return at(cl, "probability must be in [0, 1]");
-        if (std::abs(cx) > mapping::kMaxCellIndex || std::abs(cy) > mapping::kMaxCellIndex) {
+        if (!in_cell_range(cx) || !in_cell_range(cy)) {
           return at(cl, "cell index is out of range");
         }
         cells.push_back({static_cast<int>(cx), static_cast<int>(cy), p});

@@ -270,6 +270,21 @@ TEST(CdFreeLine, MalformedLinesSayWhatIsWrong) {
   EXPECT_EQ(message("#free 1 0 x"), "#free line: row 1: expected 'x0 n' pairs (integers)");
   EXPECT_EQ(message("#free 1 536870912 2"), "#free line: row 1: cell x is out of range");
   EXPECT_EQ(message("#free 1 0 5000000"), "#free line: more than 4194304 cells");
+  // -2^63 parses as a long, and std::abs of it is undefined (finding 19): refused as out of range.
+  EXPECT_EQ(message("#free -9223372036854775808 0 1"), "#free line: row 1: cell y is out of range");
+  EXPECT_EQ(message("#free 1 -9223372036854775808 1"), "#free line: row 1: cell x is out of range");
+}
+
+// The same for the records' robot and object cells (finding 19).
+TEST(CdRecords, TheSmallestLongIsARangeErrorNotUndefined) {
+  for (const char* text : {"-9223372036854775808 0 0 1 100\n0 0 1.0000;\n\n",
+                           "0 -9223372036854775808 0 1 100\n0 0 1.0000;\n\n",
+                           "0 0 0 1 100\n-9223372036854775808 0 1.0000;\n\n",
+                           "0 0 0 1 100\n0 -9223372036854775808 1.0000;\n\n"}) {
+    auto r = parse_plane_data(std::string("# stereomap-cd 1 resolution_mm=100\n") + text, "m.cd");
+    ASSERT_FALSE(r.has_value()) << text;
+    EXPECT_NE(r.status().message().find("out of range"), std::string::npos) << r.status().message();
+  }
 }
 
 TEST_F(PlaneData, FreeLinesFollowTheRecordsAndReadersSkipThem) {
