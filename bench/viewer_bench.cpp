@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "stereomap/viewer/live_channel.h"
-#include "stereomap/viewer/thumbnail.h"
+#include "stereomap/io/thumbnail.h"
 
 namespace {
 
@@ -101,7 +101,7 @@ void BM_EncodePngThumbnail(benchmark::State& state) {
     for (int x = 0; x < width; ++x) image(x, y) = static_cast<std::uint8_t>((x * 7 + y * 13) & 0xff);
   }
   for (auto _ : state) {
-    auto png = encode_png_thumbnail(image.view(), {});
+    auto png = io::encode_thumbnail(image.view(), {});
     benchmark::DoNotOptimize(png);
   }
   state.SetItemsProcessed(state.iterations());

@@ -20,7 +20,7 @@
 #include "stereomap/pipeline/runner.h"
 #include "stereomap/viewer/live_channel.h"
 #include "stereomap/viewer/server.h"
-#include "stereomap/viewer/thumbnail.h"
+#include "stereomap/io/thumbnail.h"
 #include "stereomap/viewer/url_paths.h"
 #include "stereomap/ros/bag_topics.h"
 #if STEREOMAP_HAVE_ROS
@@ -238,10 +238,10 @@ Status run_command(const RunArgs& a) {
       live->push_frame(viewer::live_frame_of(cd));
       // Thumbnails a few times a second are all a page needs.
       if (frame.index % 3 == 0) {
-        if (auto png = viewer::encode_png_thumbnail(as_view<std::uint8_t>(frame.left), {}); png) {
+        if (auto png = io::encode_thumbnail(as_view<std::uint8_t>(frame.left), {}); png) {
           live->set_left_image_png(std::move(*png));
         }
-        if (auto png = viewer::encode_png_thumbnail(r.disparity.view(), {320, 255.0 / max_d}); png) {
+        if (auto png = io::encode_thumbnail(r.disparity.view(), {320, 255.0 / max_d}); png) {
           live->set_disparity_png(std::move(*png));
         }
       }

@@ -25,9 +25,8 @@ add_custom_command(
   VERBATIM)
 
 stereomap_add_module(viewer
-  SOURCES server.cpp live_channel.cpp robot_layers.cpp url_paths.cpp thumbnail.cpp ${viewer_assets_cpp}
-  DEPS stereomap::core stereomap::io httplib::httplib Threads::Threads opencv_core opencv_imgproc
-       opencv_imgcodecs
+  SOURCES server.cpp live_channel.cpp robot_layers.cpp url_paths.cpp ${viewer_assets_cpp}
+  DEPS stereomap::core stereomap::io httplib::httplib Threads::Threads
   TESTS url_paths_test.cpp live_channel_test.cpp server_test.cpp)
 
 if(STEREOMAP_BUILD_TESTS)

@@ -10,7 +10,7 @@
 //   for (each frame) {
 //     ... append the frame to map.cd and flush it ...
 //     live->push_frame(frame);                          // after map.cd has it (see push_frame)
-//     live->set_left_image_png(viewer::encode_png_thumbnail(left, {}).value());
+//     live->set_left_image_png(io::encode_thumbnail(left, {}).value());
 //   }
 //   live->close();                                      // pages show "run finished"
 //

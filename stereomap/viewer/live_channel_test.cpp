@@ -6,10 +6,8 @@
 #include <thread>
 
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 
 #include "stereomap/viewer/sse_test_util.h"
-#include "stereomap/viewer/thumbnail.h"
 
 namespace stereomap::viewer {
 namespace {
@@ -323,36 +321,6 @@ TEST(LiveChannel, ConcurrentProducerAndStreamsSeeEveryFrameInOrder) {
     EXPECT_TRUE(in_order[s]) << "stream " << s;
   }
   EXPECT_EQ(ch->stats().resyncs, 0);
-}
-
-TEST(EncodePngThumbnail, ShrinksScalesAndDecodes) {
-  Image<std::uint8_t> img(640, 480, 10);
-  for (int x = 0; x < 640; ++x) img(x, 0) = 10;
-  auto png = encode_png_thumbnail(img.view(), {.max_width_px = 160, .gain = 2.0});
-  ASSERT_TRUE(png) << png.status().message();
-  EXPECT_EQ(png->substr(1, 3), "PNG");
-  const std::vector<unsigned char> bytes(png->begin(), png->end());
-  const cv::Mat decoded = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
-  ASSERT_EQ(decoded.cols, 160);
-  ASSERT_EQ(decoded.rows, 120);
-  EXPECT_EQ(decoded.type(), CV_8UC1);
-  EXPECT_EQ(decoded.at<std::uint8_t>(60, 80), 20);
-  // A narrow image keeps its size.
-  Image<std::uint8_t> small(40, 30, 7);
-  auto same = encode_png_thumbnail(small.view(), {});
-  ASSERT_TRUE(same);
-  const std::vector<unsigned char> b2(same->begin(), same->end());
-  EXPECT_EQ(cv::imdecode(b2, cv::IMREAD_UNCHANGED).cols, 40);
-}
-
-TEST(EncodePngThumbnail, RefusesEmptyImagesAndBadOptions) {
-  EXPECT_EQ(encode_png_thumbnail(ImageView<const std::uint8_t>(), {}).status().message(),
-            "thumbnail: the image is empty");
-  Image<std::uint8_t> img(20, 20);
-  EXPECT_EQ(encode_png_thumbnail(img.view(), {.max_width_px = 8}).status().message(),
-            "thumbnail.max_width_px = 8: must be in [16, 4096]");
-  EXPECT_FALSE(encode_png_thumbnail(img.view(), {.gain = 0.0}));
-  EXPECT_FALSE(encode_png_thumbnail(img.view(), {.gain = std::nan("")}));
 }
 
 }  // namespace

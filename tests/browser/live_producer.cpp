@@ -20,7 +20,7 @@
 #include "stereomap/core/image.h"
 #include "stereomap/viewer/live_channel.h"
 #include "stereomap/viewer/server.h"
-#include "stereomap/viewer/thumbnail.h"
+#include "stereomap/io/thumbnail.h"
 
 namespace {
 
@@ -94,10 +94,10 @@ int main(int argc, char** argv) {
         (*live)->push_frame(f);
         // A left image whose width tells the test which frame it shows.
         stereomap::Image<std::uint8_t> left(64 + pushed, 48, static_cast<std::uint8_t>(pushed * 20));
-        (*live)->set_left_image_png(stereomap::viewer::encode_png_thumbnail(left, {}).value());
+        (*live)->set_left_image_png(stereomap::io::encode_thumbnail(left, {}).value());
         stereomap::Image<std::uint8_t> disparity(32, 24, 5);
         (*live)->set_disparity_png(
-            stereomap::viewer::encode_png_thumbnail(disparity, {.gain = 255.0 / 20}).value());
+            stereomap::io::encode_thumbnail(disparity, {.gain = 255.0 / 20}).value());
       }
       std::cout << "PUSHED " << pushed << std::endl;
     } else if (command == "fov") {

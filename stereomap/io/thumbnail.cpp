@@ -1,4 +1,4 @@
-#include "stereomap/viewer/thumbnail.h"
+#include "stereomap/io/thumbnail.h"
 
 #include <vector>
 
@@ -7,7 +7,7 @@
 
 #include "stereomap/core/cv_interop.h"
 
-namespace stereomap::viewer {
+namespace stereomap::io {
 
 Status validate(const ThumbnailOptions& o) {
   if (o.max_width_px < 16 || o.max_width_px > 4096) {
@@ -17,11 +17,15 @@ Status validate(const ThumbnailOptions& o) {
   if (!(o.gain > 0.0 && o.gain <= 255.0)) {
     return Status::error("thumbnail.gain = " + std::to_string(o.gain) + ": must be in (0, 255]");
   }
+  if (o.jpeg_quality < 1 || o.jpeg_quality > 100) {
+    return Status::error("thumbnail.jpeg_quality = " + std::to_string(o.jpeg_quality) +
+                         ": must be in [1, 100]");
+  }
   return Status::ok();
 }
 
-Expected<std::string> encode_png_thumbnail(ImageView<const std::uint8_t> image,
-                                           const ThumbnailOptions& options) {
+Expected<std::string> encode_thumbnail(ImageView<const std::uint8_t> image,
+                                       const ThumbnailOptions& options) {
   STEREOMAP_RETURN_IF_ERROR(validate(options));
   if (image.empty()) return Status::error("thumbnail: the image is empty");
   cv::Mat source = as_mat(image);
@@ -41,8 +45,13 @@ Expected<std::string> encode_png_thumbnail(ImageView<const std::uint8_t> image,
     small = scaled;
   }
   std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", small, bytes)) return Status::error("thumbnail: PNG encoding failed");
+  const bool jpeg = options.format == ThumbnailFormat::kJpeg;
+  const std::vector<int> params =
+      jpeg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality} : std::vector<int>{};
+  if (!cv::imencode(jpeg ? ".jpg" : ".png", small, bytes, params)) {
+    return Status::error(std::string("thumbnail: ") + (jpeg ? "JPEG" : "PNG") + " encoding failed");
+  }
   return std::string(bytes.begin(), bytes.end());
 }
 
-}  // namespace stereomap::viewer
+}  // namespace stereomap::io
