@@ -131,6 +131,23 @@ TEST(Files, AtomicWriteReplacesWholeFileAndLeavesNoTemp) {
   fs::remove_all(dir);
 }
 
+TEST(Files, AtomicWriteWithoutSyncStillReplacesWholeFileAndLeavesNoTemp) {
+  fs::path dir = fs::temp_directory_path() / "stereomap_core_test_crash";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  fs::path f = dir / "t.jpg";
+  ASSERT_TRUE(write_file_atomically(f, "first", Durability::kCrash));
+  ASSERT_TRUE(write_file_atomically(f, "second", Durability::kCrash));
+  EXPECT_EQ(*read_file(f), "second");
+  int files = 0;
+  for (auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1);
+  EXPECT_EQ(write_file_atomically(dir / "no" / "t.jpg", "x", Durability::kCrash).message().rfind(
+                (dir / "no" / "t.jpg").string() + ": cannot open for writing", 0),
+            0u);
+  fs::remove_all(dir);
+}
+
 // Issue 16: settings files (configuration, scene, calibration) are refused past a size, before
 // they are read whole into a parser.
 TEST(Files, ReadFileWithALimitRefusesLargerFilesBeforeReading) {

@@ -13,7 +13,8 @@ namespace stereomap {
 namespace fs = std::filesystem;
 
 Status write_file_atomically(const fs::path& path,
-                             const std::function<Status(std::ostream&)>& write) {
+                             const std::function<Status(std::ostream&)>& write,
+                             Durability durability) {
   fs::path tmp = path;
   tmp += ".tmp-" + std::to_string(::getpid());
   {
@@ -34,10 +35,12 @@ Status write_file_atomically(const fs::path& path,
   // On disk before the rename, so that after a power cut the name holds either the old file or
   // the whole new one (a delayed-allocation file system may otherwise keep the name and lose
   // the data); then the folder, so that the rename itself is on disk.
-  if (Status st = sync_path(tmp, path); !st) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    return st;
+  if (durability == Durability::kPowerCut) {
+    if (Status st = sync_path(tmp, path); !st) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      return st;
+    }
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
@@ -45,6 +48,7 @@ Status write_file_atomically(const fs::path& path,
     fs::remove(tmp, ec);
     return Status::error(path.string() + ": cannot rename temporary file: " + ec.message());
   }
+  if (durability == Durability::kCrash) return Status::ok();
   const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
   return sync_path(folder, folder);
 }
@@ -62,11 +66,14 @@ Status sync_path(const fs::path& path, const fs::path& name) {
   return Status::ok();
 }
 
-Status write_file_atomically(const fs::path& path, std::string_view bytes) {
-  return write_file_atomically(path, [&](std::ostream& out) {
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    return Status::ok();
-  });
+Status write_file_atomically(const fs::path& path, std::string_view bytes, Durability durability) {
+  return write_file_atomically(
+      path,
+      [&](std::ostream& out) {
+        out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+        return Status::ok();
+      },
+      durability);
 }
 
 Status check_regular_file(const fs::path& path) {

@@ -12,17 +12,30 @@
 
 namespace stereomap {
 
-/// Writes `path` by calling `write` on a stream to `path.tmp-<pid>`, fsync()s it, renames it
-/// over `path` and fsync()s the folder: after a crash or a power cut `path` is the old file or
-/// the whole new one. On any failure the temporary file is removed and `path` is left untouched.
+/// What a whole-file write survives.
+enum class Durability {
+  /// The file is fsync()ed before the rename and its folder after: after a power cut `path` is
+  /// the old file or the whole new one.
+  kPowerCut,
+  /// Rename only: a reader or a killed process never sees half a file, but a power cut may leave
+  /// `path` empty. For files cheap to lose and written often (a run's thumbnails: two fsync()s
+  /// cost 3–6 ms per file on the disk of docs/formats.md, "Thumbnails").
+  kCrash,
+};
+
+/// Writes `path` by calling `write` on a stream to `path.tmp-<pid>` and renaming it over `path`
+/// (with kPowerCut, the default, fsync()ing the file first and the folder after). On any failure
+/// the temporary file is removed and `path` is left untouched.
 Status write_file_atomically(const std::filesystem::path& path,
-                             const std::function<Status(std::ostream&)>& write);
+                             const std::function<Status(std::ostream&)>& write,
+                             Durability durability = Durability::kPowerCut);
 
 /// fsync()s the file or folder `path`; errors name `name` (the file the user knows).
 Status sync_path(const std::filesystem::path& path, const std::filesystem::path& name);
 
 /// Convenience: atomically writes `bytes` to `path`.
-Status write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
+Status write_file_atomically(const std::filesystem::path& path, std::string_view bytes,
+                             Durability durability = Durability::kPowerCut);
 
 /// OK when `path` names a regular file (symlinks followed). Otherwise "PATH: no such file" or
 /// "PATH: not a regular file (a FIFO)" (a directory, a device, a socket): readers check this
