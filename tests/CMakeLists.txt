@@ -59,6 +59,9 @@ stereomap_cli_error(no_command_lists_the_commands
 stereomap_cli_error(run_matcher_is_checked_while_parsing
   "^stereomap run: --matcher: foo not in [{]sgm,bt,opencv-bm,opencv-sgbm,ground-truth[}]"
   run unused-input -o unused-run --matcher foo)
+stereomap_cli_error(run_save_thumbnails_needs_a_positive_n
+  "^stereomap run: --save-thumbnails=N: N must be in \\[1, 100000\\] \\(without =N: every frame\\)$"
+  run unused-input -o unused-run --save-thumbnails=0)
 add_test(NAME cli.man_page_and_completions
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_docs.sh $<TARGET_FILE:stereomap>)
 set_tests_properties(cli.man_page_and_completions PROPERTIES LABELS cli)

@@ -54,6 +54,7 @@ struct RunArgs {
   bool realtime = false;
   std::string debug_dir;
   std::vector<long> debug_frames;
+  int save_thumbnails = 0;  ///< --save-thumbnails[=N]: thumbnails_every_frames; 0 = not given
   bool serve = false;
   int port = 8080;
   std::string bind = "127.0.0.1";
@@ -110,6 +111,12 @@ Expected<pipeline::PipelineConfig> build_config(const RunArgs& a) {
     config.window.derive_max_disparity = false;
   }
   if (a.mount_yaw_deg) config.mount_yaw_deg = a.mount_yaw_deg;
+  if (a.save_thumbnails != 0) {
+    if (a.save_thumbnails < 1 || a.save_thumbnails > 100000) {
+      return Status::error("--save-thumbnails=N: N must be in [1, 100000] (without =N: every frame)");
+    }
+    config.thumbnails_every_frames = a.save_thumbnails;
+  }
   STEREOMAP_RETURN_IF_ERROR(pipeline::validate(config));
   return config;
 }
@@ -346,6 +353,14 @@ const CommandSpec kRun{
       sub.add_option("--debug-dir", a->debug_dir, "Write the stage pictures of --debug-frames here")->type_name("DIR");
       sub.add_option("--debug-frames", a->debug_frames, "Frame indexes for --debug-dir (default 0)")
           ->delimiter(',');
+      // A flag with an optional value: `--save-thumbnails` is every frame (1), `--save-thumbnails=5`
+      // every fifth; it never takes the next argument (an input path) as its value. The range is
+      // checked in build_config: CLI11 reads "=0" as a negated flag (-1) before any check.
+      sub.add_flag("--save-thumbnails", a->save_thumbnails,
+                   "Save each frame's left image and disparity (with =N, every Nth frame's) as "
+                   "thumbnails in OUTDIR/thumbs for the viewer (config: thumbnails_every_frames)")
+          ->type_name("[=N]")
+          ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
       sub.add_flag("--serve", a->serve, "Serve the live map viewer while mapping");
       sub.add_option("--port", a->port, "Port for --serve (default 8080; 0 = any free)")
           ->check(CLI::Range(0, 65535));

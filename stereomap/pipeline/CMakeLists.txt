@@ -1,5 +1,5 @@
 stereomap_add_module(pipeline
-  SOURCES read_ahead.cpp timing.cpp config.cpp pipeline.cpp inputs.cpp runner.cpp
+  SOURCES read_ahead.cpp timing.cpp config.cpp pipeline.cpp inputs.cpp runner.cpp thumbnails.cpp
   DEPS stereomap::core stereomap::io stereomap::stereo stereomap::vision stereomap::mapping
        yaml-cpp nlohmann_json::nlohmann_json Threads::Threads
-  TESTS read_ahead_test.cpp config_test.cpp inputs_test.cpp)
+  TESTS read_ahead_test.cpp config_test.cpp inputs_test.cpp thumbnails_test.cpp)

@@ -195,7 +195,8 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
   STEREOMAP_RETURN_IF_ERROR(r.only(root, "", {"preset", "matcher", "bins", "floor", "hss", "meld",
                                               "planes", "distance", "projection", "window", "grid",
                                               "overlay", "sonar", "mount", "camera",
-                                              "checkpoint_every_frames", "cd_sync_every_frames"}));
+                                              "checkpoint_every_frames", "cd_sync_every_frames",
+                                              "thumbnails_every_frames"}));
   if (const YAML::Node m = root["matcher"]) {
     STEREOMAP_RETURN_IF_ERROR(r.only(m, "matcher", {"kind", "preset", "max_disparity",
                                                     "occlusion_penalty", "match_reward",
@@ -361,6 +362,7 @@ Status apply_yaml(const YAML::Node& root, const Reader& r, PipelineConfig& c) {
   }
   STEREOMAP_RETURN_IF_ERROR(r.get(root, "checkpoint_every_frames", "", c.checkpoint_every_frames));
   STEREOMAP_RETURN_IF_ERROR(r.get(root, "cd_sync_every_frames", "", c.cd_sync_every_frames));
+  STEREOMAP_RETURN_IF_ERROR(r.get(root, "thumbnails_every_frames", "", c.thumbnails_every_frames));
   return Status::ok();
 }
 
@@ -499,6 +501,10 @@ Status validate(const PipelineConfig& c) {
     return Status::error("cd_sync_every_frames = " + std::to_string(c.cd_sync_every_frames) +
                          ": must be in [-1, 100000] (0: at checkpoints, -1: never)");
   }
+  if (c.thumbnails_every_frames < 0 || c.thumbnails_every_frames > 100000) {
+    return Status::error("thumbnails_every_frames = " + std::to_string(c.thumbnails_every_frames) +
+                         ": must be in [0, 100000] (0: none)");
+  }
   if (c.camera.use && (!(c.camera.fx > 0) || !(c.camera.fy > 0) || !(c.camera.baseline_mm > 0))) {
     return Status::error("camera: fx, fy and baseline_mm must be > 0");
   }
@@ -578,6 +584,7 @@ nlohmann::json to_json(const PipelineConfig& c, const StereoRig& rig, const Moun
   j["preset"] = c.preset;
   j["checkpoint_every_frames"] = c.checkpoint_every_frames;
   j["cd_sync_every_frames"] = c.cd_sync_every_frames;
+  j["thumbnails_every_frames"] = c.thumbnails_every_frames;
   j["matcher"] = {{"kind", std::string(stereo::to_string(c.matcher.kind))},
                   {"max_disparity", c.matcher.max_disparity},
                   {"occlusion_penalty", bt.occlusion_penalty},

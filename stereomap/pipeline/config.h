@@ -86,6 +86,11 @@ struct PipelineConfig {
   /// reported written): 0 = at every checkpoint and at the end; N > 0 = every N frames as well;
   /// -1 = only when it is closed. Checkpoint files are always fsync()ed. [-1, 100000].
   int cd_sync_every_frames = 0;
+  /// Save the left image and the disparity of every this many frames as small files in
+  /// OUTDIR/thumbs, for the viewer (pipeline/thumbnails.h); 0 = none. Off by default: 14 KB a
+  /// frame on the simulated corridor (85 times map.cd's bytes), 22 KB on KITTI's frames (31
+  /// times), and 9 % more CPU (docs/formats.md, "Thumbnails"). [0, 100000].
+  int thumbnails_every_frames = 0;
 };
 
 /// "default" (our improvements: floor removal, pinhole distances, overlay), "thesis-corridor",

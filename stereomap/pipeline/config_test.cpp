@@ -104,6 +104,7 @@ TEST(Config, ErrorsNameTheFieldAndTheRule) {
   expect_error("camera: {fx: 250}\n", "camera.cx: missing");
   expect_error("checkpoint_every_frames: 0\n", "checkpoint_every_frames = 0");
   expect_error("cd_sync_every_frames: -2\n", "cd_sync_every_frames = -2: must be in [-1, 100000]");
+  expect_error("thumbnails_every_frames: -1\n", "thumbnails_every_frames = -1: must be in [0, 100000]");
   expect_error("matcher: [1, 2]\n", "matcher: must be a mapping");
   expect_error("matcher: {max_disparity: 20\n", "not valid YAML");
   EXPECT_FALSE(load_config("/nonexistent/config.yaml").has_value());

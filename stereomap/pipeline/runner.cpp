@@ -7,6 +7,7 @@
 #include <numeric>
 #include <thread>
 
+#include "stereomap/core/cv_interop.h"
 #include "stereomap/core/files.h"
 #include "stereomap/core/progress.h"
 #include "stereomap/io/images.h"
@@ -15,6 +16,7 @@
 #include "stereomap/io/sonar_data.h"
 #include "stereomap/mapping/sonar.h"
 #include "stereomap/pipeline/read_ahead.h"
+#include "stereomap/pipeline/thumbnails.h"
 #include "stereomap/vision/debug_images.h"
 
 namespace stereomap::pipeline {
@@ -130,6 +132,13 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
   std::optional<io::SonarDataWriter> sd;
   std::optional<mapping::SonarGrid> sonar;
   const MapWriter maps(pipeline, options.outdir);
+  std::optional<ThumbnailWriter> thumbnails;
+  if (config.thumbnails_every_frames > 0) {
+    auto t = ThumbnailWriter::create(options.outdir, config.thumbnails_every_frames,
+                                     config.matcher.max_disparity);
+    if (!t) return t.status();
+    thumbnails.emplace(std::move(*t));
+  }
 
   ReadAheadSource source(std::make_unique<BorrowedSource>(input), options.read_ahead);
   long total = source.size();
@@ -223,6 +232,13 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
           STEREOMAP_RETURN_IF_ERROR(write_debug_images(*options.debug_dir, frame.index, result,
                                                        config.matcher.max_disparity, frame));
         }
+        if (thumbnails) {
+          // Named by the frame's number in map.cd, which the viewer's slider counts.
+          failure = thumbnails->write(summary.frames - 1, as_view<std::uint8_t>(frame.left),
+                                      result.disparity.view());
+          // Stop, but as a stop does: map.cd, the maps and summary.json keep every frame so far.
+          if (!failure) break;
+        }
         if (options.on_frame) options.on_frame(frame, result, cd_frame);
         if (config.cd_sync_every_frames > 0 && summary.frames % config.cd_sync_every_frames == 0) {
           STEREOMAP_RETURN_IF_ERROR(cd->sync());
@@ -273,6 +289,7 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
   }
   j["stages"] = stages;
   j["settings"] = to_json(config, pipeline.rig(), pipeline.mount());
+  if (thumbnails) j["thumbnails"] = thumbnails->json();
   if (options.on_summary) options.on_summary(j);
   summary.json = j;
   STEREOMAP_RETURN_IF_ERROR(

@@ -73,6 +73,9 @@ TEST_F(RunE2E, WritesEveryOutputAndTheSummary) {
   EXPECT_TRUE(summary["stages"].contains("match"));
   EXPECT_TRUE(summary["stages"]["frame"].contains("p99_ms"));
   EXPECT_EQ(summary["settings"]["preset"], "default");
+  // Thumbnails are off by default.
+  EXPECT_FALSE(summary.contains("thumbnails"));
+  EXPECT_FALSE(fs::exists(out / "thumbs"));
   auto map = io::read_ros_map(out / "map.yaml");
   ASSERT_TRUE(map.has_value()) << map.status().message();
   int occupied = 0;
@@ -316,6 +319,77 @@ TEST_F(RunE2E, InputErrorsAreOneLineAndExitTwo) {
                         "bad.avi: cannot open as video");
   // No output was written for any of these.
   EXPECT_FALSE(fs::exists(root_ / "unused" / "map.cd"));
+}
+
+// `--save-thumbnails` (issue 20): the left image and the disparity of each frame, named by its
+// number in map.cd, and summary.json saying so; `=N` keeps every Nth.
+TEST_F(RunE2E, SaveThumbnailsWritesEachFramesPairAndSummaryNamesThem) {
+  const fs::path out = root_ / "thumbs";
+  Result r = run_cli("run " + data_.string() + " -o " + out.string() + " --save-thumbnails -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  long long bytes = 0;
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(out / "thumbs")) {
+    bytes += static_cast<long long>(fs::file_size(e.path()));
+    ++files;
+  }
+  EXPECT_EQ(files, 80);
+  const cv::Mat input = cv::imread((data_ / "left" / "000039.png").string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat left = cv::imread((out / "thumbs" / "000039-left.jpg").string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat disparity =
+      cv::imread((out / "thumbs" / "000039-disparity.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(left.empty());
+  EXPECT_EQ(left.cols, std::min(input.cols, 320));
+  EXPECT_EQ(left.type(), CV_8UC1);
+  EXPECT_EQ(disparity.size(), left.size());
+  auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
+  EXPECT_EQ(summary["settings"]["thumbnails_every_frames"], 1);
+  const auto& t = summary["thumbnails"];
+  EXPECT_EQ(t["every_frames"], 1);
+  EXPECT_EQ(t["frames"], 40);
+  EXPECT_EQ(t["bytes"], bytes);
+  EXPECT_EQ(t["left"], "thumbs/%06ld-left.jpg");
+  EXPECT_EQ(t["disparity"], "thumbs/%06ld-disparity.png");
+
+  const fs::path sparse = root_ / "thumbs_every_10";
+  ASSERT_EQ(run_cli("run " + data_.string() + " -o " + sparse.string() + " --save-thumbnails=10 -q")
+                .exit_code,
+            0);
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(sparse / "thumbs")) names.push_back(e.path().filename());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{
+                       "000000-disparity.png", "000000-left.jpg", "000010-disparity.png",
+                       "000010-left.jpg", "000020-disparity.png", "000020-left.jpg",
+                       "000030-disparity.png", "000030-left.jpg"}));
+  EXPECT_EQ(nlohmann::json::parse(read_file(sparse / "summary.json").value())["thumbnails"]["frames"], 4);
+}
+
+TEST_F(RunE2E, AThumbnailThatCannotBeWrittenStopsTheRunKeepingEverythingBefore) {
+  // OUTDIR/thumbs cannot be made: one line naming it, before any frame.
+  const fs::path blocked = root_ / "thumbs_blocked";
+  fs::create_directories(blocked);
+  std::ofstream(blocked / "thumbs") << "a file where the folder goes";
+  expect_one_line_error("run " + data_.string() + " -o " + blocked.string() + " --save-thumbnails -q",
+                        (blocked / "thumbs").string() + ": cannot create the thumbnails' folder");
+  // Frame 5's file cannot be written (a folder has its name): the run stops there, with frames
+  // 0..5 in map.cd, the maps and summary.json written, and frames 0..4's thumbnails kept.
+  const fs::path out = root_ / "thumbs_fail";
+  fs::create_directories(out / "thumbs" / "000005-left.jpg" / "x");
+  expect_one_line_error("run " + data_.string() + " -o " + out.string() + " --save-thumbnails -q",
+                        (out / "thumbs" / "000005-left.jpg").string() + ": ");
+  auto cd = io::read_plane_data(out / "map.cd");
+  ASSERT_TRUE(cd.has_value()) << cd.status().message();
+  EXPECT_EQ(cd->frames.size(), 6u);
+  auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
+  EXPECT_EQ(summary["frames"], 6);
+  EXPECT_EQ(summary["thumbnails"]["frames"], 5);
+  EXPECT_TRUE(io::read_ros_map(out / "map.yaml").has_value());
+  for (int f = 0; f < 5; ++f) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%06d-left.jpg", f);
+    EXPECT_FALSE(cv::imread((out / "thumbs" / name).string()).empty()) << name;
+  }
 }
 
 TEST_F(RunE2E, StereoPairWithCalibration) {
