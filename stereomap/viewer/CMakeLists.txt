@@ -11,6 +11,7 @@ set(viewer_assets
   rosmap.mjs
   view.mjs
   live.mjs
+  thumbs.mjs
 )
 list(TRANSFORM viewer_assets PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/assets/ OUTPUT_VARIABLE viewer_asset_paths)
 set(viewer_assets_cpp ${CMAKE_CURRENT_BINARY_DIR}/viewer_assets.cpp)

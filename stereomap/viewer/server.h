@@ -4,7 +4,8 @@
 //
 // URLs:
 //   /                       the page (index.html); other assets at /<name> (/app.mjs, ...)
-//   /run/<path>             a regular file inside OUTDIR (map.cd, map.pgm, gt/map.yaml, ...)
+//   /run/<path>             a regular file inside OUTDIR (map.cd, map.pgm, gt/map.yaml,
+//                           thumbs/000012-left.jpg, ...)
 //   /api/info               JSON: {"live": bool, "run": "<folder name>"}, "master": true with
 //                           robot layers
 //   /api/robots             a fleet master's robots (RobotLayers::json; 404 without them)

@@ -222,6 +222,29 @@ TEST_F(ViewerServer, EveryTraversalAttemptIs404) {
   }
 }
 
+// `run --save-thumbnails` writes OUTDIR/thumbs (pipeline/thumbnails.h): /run/ serves its files
+// as it serves any regular file inside OUTDIR, and nothing that leaves it from there.
+TEST_F(ViewerServer, ServesARunsThumbnailsAndNothingOutsideFromThere) {
+  fs::create_directories(run_ / "thumbs");
+  const std::string jpeg = "\xFF\xD8\xFF\xE0 not really a JPEG";
+  write(run_ / "thumbs" / "000000-left.jpg", jpeg);
+  write(run_ / "thumbs" / "000000-disparity.png", "\x89PNG not really");
+  fs::create_symlink(base_ / "secret.txt", run_ / "thumbs" / "000001-left.jpg");
+  const int port = start().port();
+  const Reply left = get(port, "/run/thumbs/000000-left.jpg?frame=0");
+  ASSERT_EQ(left.status, 200);
+  EXPECT_EQ(left.header("Content-Type"), "image/jpeg");
+  EXPECT_EQ(left.body, jpeg);
+  EXPECT_EQ(get(port, "/run/thumbs/000000-disparity.png").header("Content-Type"), "image/png");
+  for (const char* target : {"/run/thumbs/000001-left.jpg", "/run/thumbs/", "/run/thumbs",
+                             "/run/thumbs/../../secret.txt", "/run/thumbs/%2e%2e/%2e%2e/secret.txt",
+                             "/run/thumbs/..%2f..%2fsecret.txt", "/run/thumbs/000002-left.jpg"}) {
+    const Reply r = get(port, target);
+    EXPECT_EQ(r.status, 404) << target;
+    EXPECT_EQ(r.body.find("SECRET"), std::string::npos) << target;
+  }
+}
+
 TEST_F(ViewerServer, UnknownRoutesAre404AndLiveRoutesNeedAChannel) {
   const int port = start().port();
   for (const char* target : {"/nothing", "/index.htm", "/api/infox", "/api/robots", "/assets/app.mjs",

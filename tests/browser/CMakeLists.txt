@@ -37,7 +37,7 @@ add_test(NAME viewer_js_unit
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(viewer_js_unit PROPERTIES LABELS "js" TIMEOUT 120)
 
-set(browser_tests viewer live live_run large)
+set(browser_tests viewer live live_run large thumbnails)
 # `master --serve` with a broker of its own and fleet-sim: where the fleet is built.
 if(TARGET stereomap_fleet)
   list(APPEND browser_tests master)

@@ -11,6 +11,7 @@ import {
   parseViewHash, formatViewHash,
 } from './view.mjs';
 import { LiveClient } from './live.mjs';
+import { parseThumbnailIndex, ThumbnailIndexError, ThumbnailPanel } from './thumbs.mjs';
 
 const $ = (id) => document.getElementById(id);
 
@@ -52,6 +53,7 @@ const state = {
   lastScaleBar: null,
   wanted: {},         // the view asked for by the URL's hash (parseViewHash), applied as it loads
   hashLive: false,    // the hash follows the view (once the asked-for view was applied)
+  thumbs: null,       // a finished run's saved thumbnails (ThumbnailPanel), null without them
 };
 state.raster = new DetectionRaster(state.store);
 state.main = { store: state.store, raster: state.raster, pose: null, colour: null, canvas: null, version: -1 };
@@ -684,7 +686,27 @@ function setFrame(frame) {
   state.follow = state.frame === n - 1;
   $('frame').value = String(Math.max(0, state.frame));
   updateFrameLabel();
+  if (state.thumbs) state.thumbs.show(state.store.baseFrame + state.frame);
   requestRender();
+}
+
+// A finished run's saved thumbnails follow the slider; a live page shows the live images instead
+// (a summary.json there may be an earlier run's).
+function setUpThumbnails() {
+  let index = null;
+  try {
+    index = parseThumbnailIndex(state.summary ? state.summary.thumbnails : undefined);
+  } catch (e) {
+    if (!(e instanceof ThumbnailIndexError)) throw e;
+    message(e.message, 'warning');
+  }
+  if (!index || index.frames === 0 || state.info.live) return;
+  const every = index.every > 1 ? ` (saved every ${index.every} frames)` : '';
+  state.thumbs = new ThumbnailPanel(index, { left: 'thumb-left', disparity: 'thumb-disparity' }, {
+    onShown: (frame) => { $('thumbs-frame').textContent = `frame ${frame}${every}`; },
+    onError: (url) => message(`${url}: the thumbnail did not load`, 'warning'),
+  });
+  $('thumbs-section').hidden = false;
 }
 
 function updateFrameLabel() {
@@ -1559,6 +1581,7 @@ async function main() {
     return;
   }
   await Promise.all([loadLayers(), loadSummary(), loadCd()]);
+  setUpThumbnails();
   updateLayerRows();
   updateFrameLabel();
   // The first fit happened with the first frames; now that everything is in, fit again unless
