@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -145,6 +147,23 @@ TEST(Files, AtomicWriteWithoutSyncStillReplacesWholeFileAndLeavesNoTemp) {
   EXPECT_EQ(write_file_atomically(dir / "no" / "t.jpg", "x", Durability::kCrash).message().rfind(
                 (dir / "no" / "t.jpg").string() + ": cannot open for writing", 0),
             0u);
+  fs::remove_all(dir);
+}
+
+// A rename that failed said "cannot rename temporary file: Success": the removal of the
+// temporary file had overwritten the rename's error.
+TEST(Files, AFailedRenameSaysWhyAndLeavesNoTemp) {
+  fs::path dir = fs::temp_directory_path() / "stereomap_core_test_rename";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "taken" / "x");  // a non-empty folder where the file goes
+  for (const Durability d : {Durability::kPowerCut, Durability::kCrash}) {
+    const Status st = write_file_atomically(dir / "taken", "bytes", d);
+    EXPECT_EQ(st.message(), (dir / "taken").string() +
+                                ": cannot rename temporary file: " + std::strerror(EISDIR));
+  }
+  int files = 0;
+  for (auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 0);
   fs::remove_all(dir);
 }
 

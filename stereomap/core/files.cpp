@@ -45,8 +45,10 @@ Status write_file_atomically(const fs::path& path,
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) {
+    // The rename's reason, not the removal's (which succeeds and would say "Success").
+    const std::string reason = ec.message();
     fs::remove(tmp, ec);
-    return Status::error(path.string() + ": cannot rename temporary file: " + ec.message());
+    return Status::error(path.string() + ": cannot rename temporary file: " + reason);
   }
   if (durability == Durability::kCrash) return Status::ok();
   const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");

@@ -377,7 +377,8 @@ TEST_F(RunE2E, AThumbnailThatCannotBeWrittenStopsTheRunKeepingEverythingBefore) 
   const fs::path out = root_ / "thumbs_fail";
   fs::create_directories(out / "thumbs" / "000005-left.jpg" / "x");
   expect_one_line_error("run " + data_.string() + " -o " + out.string() + " --save-thumbnails -q",
-                        (out / "thumbs" / "000005-left.jpg").string() + ": ");
+                        (out / "thumbs" / "000005-left.jpg").string() +
+                            ": cannot rename temporary file: Is a directory");
   auto cd = io::read_plane_data(out / "map.cd");
   ASSERT_TRUE(cd.has_value()) << cd.status().message();
   EXPECT_EQ(cd->frames.size(), 6u);
