@@ -199,8 +199,9 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
         const io::CdFrame cd_frame =
             io::make_cd_frame(result.robot, result.projected.segments, result.cells,
                               config.overlay ? &pipeline.occupancy() : nullptr, config.grid);
-        // map.cd first: what is flushed there is what a crash keeps.
-        Status st = cd->write(cd_frame);
+        // map.cd first: what is flushed there is what a crash keeps. With the overlay, the
+        // frame's misses follow as its #free line, so that the viewer can replay the overlay.
+        Status st = cd->write(cd_frame, config.overlay ? &result.cells.misses : nullptr);
         if (!st) return st;
         if (!frame.sonar_mm.empty()) {
           if (!sonar) {
@@ -280,6 +281,10 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
   j["seconds"] = summary.seconds;
   j["fps"] = summary.fps;
   j["bytes_per_frame"] = summary.bytes_per_frame;
+  if (config.overlay && summary.frames > 0) {
+    j["free_line_bytes_per_frame"] =
+        static_cast<double>(cd->free_line_bytes()) / static_cast<double>(summary.frames);
+  }
   j["objects_per_frame"] = summary.objects_per_frame;
   j["input"] = options.input_name;
   j["sonar"] = summary.sonar;
@@ -288,7 +293,12 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
     stages[name] = {{"mean_ms", t.mean_ms}, {"p50_ms", t.p50_ms}, {"p99_ms", t.p99_ms}};
   }
   j["stages"] = stages;
-  j["settings"] = to_json(config, pipeline.rig(), pipeline.mount());
+  j["settings"] = to_json(config, pipeline.mount());
+  j["rig"] = rig_json(pipeline.rig());
+  // What the default preset derived from the rig (RangeWindow), with why: the values themselves
+  // are in settings, from which they read back as set explicitly.
+  j["derived"] = config.window.derived;
+  j["fov"] = to_json(field_of_view(config, pipeline.rig(), pipeline.mount()));
   if (thumbnails) j["thumbnails"] = thumbnails->json();
   if (options.on_summary) options.on_summary(j);
   summary.json = j;
