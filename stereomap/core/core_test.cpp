@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -128,6 +130,40 @@ TEST(Files, AtomicWriteReplacesWholeFileAndLeavesNoTemp) {
   EXPECT_NE(read_file(dir / "missing.txt").status().message().find("missing.txt"),
             std::string::npos);
   EXPECT_FALSE(write_file_atomically(dir / "no" / "such" / "dir.txt", "x"));
+  fs::remove_all(dir);
+}
+
+TEST(Files, AtomicWriteWithoutSyncStillReplacesWholeFileAndLeavesNoTemp) {
+  fs::path dir = fs::temp_directory_path() / "stereomap_core_test_crash";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  fs::path f = dir / "t.jpg";
+  ASSERT_TRUE(write_file_atomically(f, "first", Durability::kCrash));
+  ASSERT_TRUE(write_file_atomically(f, "second", Durability::kCrash));
+  EXPECT_EQ(*read_file(f), "second");
+  int files = 0;
+  for (auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1);
+  EXPECT_EQ(write_file_atomically(dir / "no" / "t.jpg", "x", Durability::kCrash).message().rfind(
+                (dir / "no" / "t.jpg").string() + ": cannot open for writing", 0),
+            0u);
+  fs::remove_all(dir);
+}
+
+// A rename that failed said "cannot rename temporary file: Success": the removal of the
+// temporary file had overwritten the rename's error.
+TEST(Files, AFailedRenameSaysWhyAndLeavesNoTemp) {
+  fs::path dir = fs::temp_directory_path() / "stereomap_core_test_rename";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "taken" / "x");  // a non-empty folder where the file goes
+  for (const Durability d : {Durability::kPowerCut, Durability::kCrash}) {
+    const Status st = write_file_atomically(dir / "taken", "bytes", d);
+    EXPECT_EQ(st.message(), (dir / "taken").string() +
+                                ": cannot rename temporary file: " + std::strerror(EISDIR));
+  }
+  int files = 0;
+  for (auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 0);
   fs::remove_all(dir);
 }
 

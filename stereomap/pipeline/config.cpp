@@ -181,6 +181,7 @@ Status declare_keys(V& v, PipelineConfig& c) {
   }
   SM_KEY("checkpoint_every_frames", c.checkpoint_every_frames);
   SM_KEY("cd_sync_every_frames", c.cd_sync_every_frames);
+  SM_KEY("thumbnails_every_frames", c.thumbnails_every_frames);
 #undef SM_KEY
 #undef SM_CHOICE
   return Status::ok();
@@ -559,6 +560,10 @@ Status validate(const PipelineConfig& c) {
   if (c.cd_sync_every_frames < -1 || c.cd_sync_every_frames > 100000) {
     return Status::error("cd_sync_every_frames = " + std::to_string(c.cd_sync_every_frames) +
                          ": must be in [-1, 100000] (0: at checkpoints, -1: never)");
+  }
+  if (c.thumbnails_every_frames < 0 || c.thumbnails_every_frames > 100000) {
+    return Status::error("thumbnails_every_frames = " + std::to_string(c.thumbnails_every_frames) +
+                         ": must be in [0, 100000] (0: none)");
   }
   if (c.camera.use && (!(c.camera.fx > 0) || !(c.camera.fy > 0) || !(c.camera.baseline_mm > 0))) {
     return Status::error("camera: fx, fy and baseline_mm must be > 0");

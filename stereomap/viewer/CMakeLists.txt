@@ -12,6 +12,7 @@ set(viewer_assets
   view.mjs
   live.mjs
   overlay.mjs
+  thumbs.mjs
 )
 list(TRANSFORM viewer_assets PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/assets/ OUTPUT_VARIABLE viewer_asset_paths)
 set(viewer_assets_cpp ${CMAKE_CURRENT_BINARY_DIR}/viewer_assets.cpp)
@@ -26,9 +27,8 @@ add_custom_command(
   VERBATIM)
 
 stereomap_add_module(viewer
-  SOURCES server.cpp live_channel.cpp robot_layers.cpp url_paths.cpp thumbnail.cpp ${viewer_assets_cpp}
-  DEPS stereomap::core stereomap::io httplib::httplib Threads::Threads opencv_core opencv_imgproc
-       opencv_imgcodecs
+  SOURCES server.cpp live_channel.cpp robot_layers.cpp url_paths.cpp ${viewer_assets_cpp}
+  DEPS stereomap::core stereomap::io httplib::httplib Threads::Threads
   TESTS url_paths_test.cpp live_channel_test.cpp server_test.cpp)
 
 if(STEREOMAP_BUILD_TESTS)
