@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "stereomap/pipeline/config.h"
 
@@ -222,6 +225,54 @@ TEST(Config, RecordedSettingsReadBackForEveryPreset) {
 
 namespace stereomap::pipeline {
 namespace {
+
+// docs/configuration.md documents every key the reader takes: each declared key (as the
+// settings write them, with every optional part given) is in a row of its tables, by its full
+// path (`overlay.hit_probability`) or in a row of its section (`sonar.cone_deg`, `min_range_mm`;
+// `matcher.sgbm.*` ... `block_size`).
+TEST(Config, EveryKeyIsInTheConfigurationDocs) {
+  auto c = parse_config("camera: {fx: 400, cx: 300, cy: 200, baseline_mm: 120}\n"
+                        "distance: {model: table, table_mm: [2000, 1000]}\n",
+                        "all.yaml");
+  ASSERT_TRUE(c.has_value()) << c.status().message();
+  const nlohmann::json j = to_json(*c, Mount{});
+  std::vector<std::string> keys;
+  std::function<void(const nlohmann::json&, const std::string&)> walk =
+      [&](const nlohmann::json& o, const std::string& path) {
+        for (const auto& [k, v] : o.items()) {
+          const std::string p = path.empty() ? k : path + "." + k;
+          if (v.is_object()) {
+            walk(v, p);
+          } else {
+            keys.push_back(p);
+          }
+        }
+      };
+  walk(j, "");
+  ASSERT_GT(keys.size(), 80u);
+  std::ifstream in(std::string(STEREOMAP_SOURCE_DIR) + "/docs/configuration.md");
+  ASSERT_TRUE(in.good());
+  std::vector<std::string> rows;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("| `", 0) == 0) rows.push_back(line);
+  }
+  for (const std::string& key : keys) {
+    const std::size_t dot = key.rfind('.');
+    const std::string quote = "`";
+    std::string whole = quote;
+    whole.append(key).append(quote);
+    std::string leaf = quote;
+    leaf.append(key.substr(dot == std::string::npos ? 0 : dot + 1)).append(quote);
+    std::string row_start = "| `";
+    if (dot != std::string::npos) row_start.append(key.substr(0, dot + 1));
+    const bool documented = std::any_of(rows.begin(), rows.end(), [&](const std::string& row) {
+      return row.find(whole) != std::string::npos ||
+             (dot != std::string::npos && row.rfind(row_start, 0) == 0 &&
+              row.find(leaf) != std::string::npos);
+    });
+    EXPECT_TRUE(documented) << key << " is not in docs/configuration.md's tables";
+  }
+}
 
 TEST(Config, DefaultRunsOnDepthBinsWithARangeMaskAndThesisPresetsOnLevels) {
   auto d = preset("default");
