@@ -56,6 +56,9 @@ stereomap_cli_error(unknown_command_option_suggests_the_nearest
   view --prot 0)
 stereomap_cli_error(no_command_lists_the_commands
   "^stereomap: a command is required: calibrate, demo, .*, run, simulate, view \\(see --help\\)$")
+# --port and --bind without --serve: nothing would listen, so they are refused while parsing.
+stereomap_cli_error(run_port_needs_serve
+  "^stereomap run: --port requires --serve \\(see --help\\)$" run unused-input -o unused-run --port 5)
 stereomap_cli_error(run_matcher_is_checked_while_parsing
   "^stereomap run: --matcher: foo not in [{]sgm,bt,opencv-bm,opencv-sgbm,ground-truth[}]"
   run unused-input -o unused-run --matcher foo)
@@ -207,6 +210,9 @@ if(TARGET stereomap_fleet)
   add_test(NAME cli.help_master_names_its_values COMMAND stereomap help master)
   set_tests_properties(cli.help_master_names_its_values PROPERTIES LABELS cli FAIL_REGULAR_EXPRESSION "TEXT"
     PASS_REGULAR_EXPRESSION "--broker URL.*-o,--output DIR.*--client-id ID.*--serve.*--bind ADDRESS.*--user NAME.*--password-file FILE.*--cafile FILE")
+  stereomap_cli_error(master_bind_needs_serve
+    "^stereomap master: --bind requires --serve \\(see --help\\)$"
+    master --broker mqtt://127.0.0.1:1 -o unused-master --bind 0.0.0.0)
   add_test(NAME cli.help_fleet_sim_names_its_values COMMAND stereomap help fleet-sim)
   set_tests_properties(cli.help_fleet_sim_names_its_values PROPERTIES LABELS cli FAIL_REGULAR_EXPRESSION "TEXT"
     PASS_REGULAR_EXPRESSION "run PATH.*--broker URL.*--id-prefix PREFIX.*--user NAME")

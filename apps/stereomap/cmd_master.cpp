@@ -140,12 +140,15 @@ const CommandSpec kMaster{
                      "Rewrite the maps at most this often while frames come (default 2000)")
           ->check(CLI::Range(100, 3600000));
       sub.add_flag("-q,--quiet", a->quiet, "No notes on stderr");
-      sub.add_flag("--serve", a->serve,
-                   "Serve the live viewer: the master map and a layer per robot");
+      CLI::Option* serve = sub.add_flag("--serve", a->serve,
+                                        "Serve the live viewer: the master map and a layer per robot");
+      // Without --serve nothing listens: a port or an address given alone is a mistake to say.
       sub.add_option("--port", a->port, "Port for --serve (default 8080; 0 = any free)")
-          ->check(CLI::Range(0, 65535));
+          ->check(CLI::Range(0, 65535))
+          ->needs(serve);
       sub.add_option("--bind", a->bind, "Address for --serve (default 127.0.0.1)")
-          ->type_name("ADDRESS");
+          ->type_name("ADDRESS")
+          ->needs(serve);
       add_broker_credentials(sub, a->broker);
       return [a] { return run_master_command(*a); };
     }};

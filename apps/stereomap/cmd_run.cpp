@@ -359,10 +359,14 @@ const CommandSpec kRun{
                    "thumbnails in OUTDIR/thumbs for the viewer (config: thumbnails_every_frames)")
           ->type_name("[=N]")
           ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-      sub.add_flag("--serve", a->serve, "Serve the live map viewer while mapping");
+      CLI::Option* serve = sub.add_flag("--serve", a->serve, "Serve the live map viewer while mapping");
+      // Without --serve nothing listens: a port or an address given alone is a mistake to say.
       sub.add_option("--port", a->port, "Port for --serve (default 8080; 0 = any free)")
-          ->check(CLI::Range(0, 65535));
-      sub.add_option("--bind", a->bind, "Address for --serve (default 127.0.0.1)")->type_name("ADDRESS");
+          ->check(CLI::Range(0, 65535))
+          ->needs(serve);
+      sub.add_option("--bind", a->bind, "Address for --serve (default 127.0.0.1)")
+          ->type_name("ADDRESS")
+          ->needs(serve);
       sub.add_flag("-q,--quiet", a->quiet, "No progress line and no summary");
       sub.add_option("--bag-out", a->bag_out,
                      "Also write the run as a ROS bag: /map, /path, /planes (docs/ros.md)")
