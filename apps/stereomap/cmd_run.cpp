@@ -223,8 +223,7 @@ Status run_command(const RunArgs& a) {
     auto ch = viewer::LiveChannel::create(lo);
     if (!ch) return ch.status();
     live = *ch;
-    const pipeline::FieldOfView fov = pipeline::field_of_view(pipe->config(), pipe->rig(), pipe->mount());
-    live->set_camera_fov({fov.mount_yaw_deg, fov.hfov_deg, fov.range_mm});
+    live->set_camera_fov(pipeline::field_of_view(pipe->config(), pipe->rig(), pipe->mount()));
     viewer::ServerOptions so;
     so.outdir = a.outdir;
     so.port = a.port;

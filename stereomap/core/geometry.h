@@ -74,6 +74,14 @@ struct StereoRig {
   }
 };
 
+/// The camera's field of view on the floor plan, as the viewer draws it (a wedge at the current
+/// pose): summary.json's `fov` and the live channel's `fov` event (pipeline::field_of_view).
+struct CameraFov {
+  double mount_yaw_deg = 0.0;  ///< camera yaw on the robot: 0 forward, 90 left, 270 right
+  double hfov_deg = 60.0;      ///< horizontal field of view, degrees, (0, 180)
+  double range_mm = 3000.0;    ///< how far the wedge is drawn, mm, > 0
+};
+
 /// Where the stereo head sits on the robot. Yaw as the thesis's camera "pose": 0 forward,
 /// 90 left, 270 right; offset from the robot's centre in the robot frame (x forward, y left);
 /// height of the optical centre above the floor; tilt up positive.

@@ -659,13 +659,13 @@ nlohmann::json rig_json(const StereoRig& rig) {
           {"height", in.height}, {"baseline_mm", rig.baseline_mm}};
 }
 
-FieldOfView field_of_view(const PipelineConfig& config, const StereoRig& rig, const Mount& mount) {
+CameraFov field_of_view(const PipelineConfig& config, const StereoRig& rig, const Mount& mount) {
   const Intrinsics& in = rig.intrinsics;
   return {rad_to_deg(mount.yaw_rad), in.fx > 0 ? rad_to_deg(2 * std::atan(in.width / (2 * in.fx))) : 0.0,
           config.projection.max_range_mm};
 }
 
-nlohmann::json to_json(const FieldOfView& fov) {
+nlohmann::json to_json(const CameraFov& fov) {
   return {{"mount_yaw_deg", fov.mount_yaw_deg}, {"hfov_deg", fov.hfov_deg},
           {"range_mm", fov.range_mm}};
 }

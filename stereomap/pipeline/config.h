@@ -123,14 +123,9 @@ nlohmann::json to_json(const PipelineConfig& config, const Mount& mount);
 /// baseline_mm.
 nlohmann::json rig_json(const StereoRig& rig);
 
-/// The camera's field of view on the floor plan, as the viewer draws it: summary.json's `fov`,
-/// the live channel's `fov` event.
-struct FieldOfView {
-  double mount_yaw_deg = 0.0;  ///< camera yaw on the robot: 0 forward, 90 left, 270 right
-  double hfov_deg = 0.0;       ///< horizontal field of view, degrees
-  double range_mm = 0.0;       ///< how far the run maps: projection.max_range_mm
-};
-FieldOfView field_of_view(const PipelineConfig& config, const StereoRig& rig, const Mount& mount);
-nlohmann::json to_json(const FieldOfView& fov);
+/// The camera's field of view (core/geometry.h): the mount's yaw, 2·atan(width / 2·fx), and
+/// projection.max_range_mm as the range.
+CameraFov field_of_view(const PipelineConfig& config, const StereoRig& rig, const Mount& mount);
+nlohmann::json to_json(const CameraFov& fov);
 
 }  // namespace stereomap::pipeline

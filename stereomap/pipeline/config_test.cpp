@@ -176,7 +176,7 @@ TEST(Config, SettingsJsonCarriesWhatTheViewerReads) {
   EXPECT_EQ(j["preset"], "default");
   EXPECT_FALSE(j.contains("camera"));  // the calibration's: in summary.json's `rig`
   EXPECT_EQ(rig_json(rig)["width"].get<int>(), 320);
-  const FieldOfView fov = field_of_view(*c, rig, mount);
+  const CameraFov fov = field_of_view(*c, rig, mount);
   EXPECT_NEAR(fov.hfov_deg, 65.24, 0.01);
   EXPECT_NEAR(fov.mount_yaw_deg, 90, 1e-9);
   EXPECT_EQ(fov.range_mm, 5000);

@@ -64,13 +64,6 @@ struct LiveFrame {
 /// A .cd frame as the channel takes it (cells, poses and ranges as in the file).
 LiveFrame live_frame_of(const io::CdFrame& frame);
 
-/// The camera's field of view, drawn by the page as a wedge at the current pose.
-struct CameraFov {
-  double mount_yaw_deg = 0.0;  ///< camera yaw on the robot: 0 forward, 90 left, 270 right
-  double hfov_deg = 60.0;      ///< horizontal field of view, degrees, (0, 180)
-  double range_mm = 3000.0;    ///< how far the wedge is drawn, mm, > 0
-};
-
 struct LiveChannelOptions {
   int resolution_mm = 100;                   ///< cell side sent to pages, mm; [1, 10000]
   std::size_t max_buffered_bytes = 8u << 20;  ///< ring size in bytes of event text; [64 KiB, 1 GiB]
