@@ -1,8 +1,9 @@
 #pragma once
 // `stereomap run`'s loop: streams frames from a source (read ahead on a second thread), maps
-// them with a Pipeline, and writes the run folder: map.cd appended and flushed frame by frame,
-// the whole-run maps rewritten atomically every few frames and at the end, summary.json last.
-// An interrupted or failing run keeps every finished frame and a valid map of them.
+// them with a Pipeline, and hands each to the run's sinks (sinks.h), which write the run
+// folder: map.cd appended and flushed frame by frame, the whole-run maps rewritten atomically
+// every few frames and at the end, summary.json last. An interrupted or failing run keeps every
+// finished frame and a valid map of them.
 
 #include <atomic>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include "stereomap/io/ros_map.h"
 #include "stereomap/mapping/sonar.h"
 #include "stereomap/pipeline/pipeline.h"
+#include "stereomap/pipeline/sinks.h"
 #include "stereomap/pipeline/timing.h"
 
 namespace stereomap::pipeline {
@@ -43,6 +45,9 @@ struct RunOptions {
   /// Set from another thread (a signal handler) to stop after the current frame; a wait for
   /// the next frame (or for --realtime pacing) notices it within 50 ms.
   const std::atomic<bool>* stop = nullptr;
+  /// More outputs (not owned), each handed every frame after the run's own sinks (map.cd, sonar,
+  /// maps, debug images, thumbnails) and before the hooks below.
+  std::vector<FrameSink*> sinks;
   /// Called after each frame is written to map.cd (the live viewer hooks in here).
   std::function<void(const io::StereoFrame&, const FrameResult&, const io::CdFrame&)> on_frame;
   /// Called at every checkpoint and at the end, after the map files are written, with the
@@ -74,10 +79,6 @@ struct RunSummary {
   std::map<std::string, TimingSummary> stages;
   nlohmann::json json;      ///< what summary.json holds
 };
-
-/// The map that map.pgm holds after the frames `pipeline` has mapped along `path`: the overlay
-/// (or, without it, the detections) over every cell seen and the path; empty before anything.
-io::RosMap map_of_run(const Pipeline& pipeline, const std::vector<Point2>& path);
 
 /// Runs `pipeline` over `source`, writing into options.outdir (created if missing). Fails
 /// before writing anything when the folder cannot be made; a bad frame with kStop fails the
