@@ -33,7 +33,7 @@ stereomap_cli_error(disparity_bad_max_disparity
   disparity ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused.png
   --max-disparity 300)
 stereomap_cli_error(disparity_unknown_preset
-  "^stereomap disparity: --preset: fast not in [{]birchfield,thesis[}] \\(see --help\\)$"
+  "^stereomap disparity: --preset: fast not in [{]default,thesis-corridor,thesis-lowlight,thesis-open-area,birchfield[}] \\(see --help\\)$"
   disparity ${STEREOMAP_TEST_DATA}/aloeL.jpg ${STEREOMAP_TEST_DATA}/aloeR.jpg -o unused.png
   --preset fast)
 stereomap_cli_error(disparity_missing_output
@@ -91,6 +91,11 @@ add_test(NAME cli.disparity_writes_16bit_png
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disparity_png.sh $<TARGET_FILE:stereomap>
     ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties(cli.disparity_writes_16bit_png PROPERTIES LABELS cli)
+
+add_test(NAME cli.preset_names_are_one_vocabulary
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/preset_names.sh $<TARGET_FILE:stereomap>
+    ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli/presets)
+set_tests_properties(cli.preset_names_are_one_vocabulary PROPERTIES LABELS cli)
 
 add_test(NAME cli.disparity_sgm_beats_sgbm_on_aloe
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disparity_sgm_aloe.sh $<TARGET_FILE:stereomap>

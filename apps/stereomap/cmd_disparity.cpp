@@ -10,6 +10,7 @@
 #include <string>
 
 #include "apps/stereomap/command.h"
+#include "apps/stereomap/preset_option.h"
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/io/calib.h"
 #include "stereomap/io/images.h"
@@ -111,10 +112,19 @@ Expected<stereo::MatcherOptions> build_options(const DisparityArgs& a, const CLI
     if (!c) return c.status();
     o = c->matcher;
   }
-  if (!a.preset.empty()) {
+  if (a.preset == "birchfield") {
     auto p = stereo::apply_matcher_preset(a.preset, o);
     if (!p) return p.status();
     o = *p;
+  } else if (!a.preset.empty()) {
+    // A run preset: the matcher settings `run --preset NAME` starts from.
+    if (!a.config.empty()) {
+      return Status::error("--preset " + a.preset + " and --config " + a.config +
+                           ": give one or the other (a config names its preset in `preset:`)");
+    }
+    auto p = pipeline::preset(a.preset);
+    if (!p) return p.status();
+    o = p->matcher;
   }
   if ((a.preset.empty() && a.config.empty()) || sub.count("--matcher") > 0) {
     auto kind = stereo::parse_matcher_kind(a.matcher);
@@ -296,11 +306,11 @@ const CommandSpec kSpec{
       sub.add_option("--max-disparity", a->max_disparity,
                      "D in pixels, [1, 255], below the image width (thesis preset: 20)")
           ->capture_default_str();
-      sub.add_option("--preset", a->preset,
-                     "birchfield | thesis: BT parameters (and D = 20 for thesis); explicit "
-                     "options override it")
-          ->type_name("NAME")
-          ->check(CLI::IsMember(stereo::matcher_preset_names()));
+      add_preset_option(sub, a->preset,
+                        "the matcher settings of `run --preset NAME` (thesis-*: the thesis's "
+                        "BT, D = 20; default: sgm, D = 48, no fill), or birchfield: OpenCV "
+                        "1.x's BT parameters on the current D; explicit options override it",
+                        {"birchfield"});
       sub.add_option("--display", a->display, "VIEW.png: 8-bit view, D shown as 255")->type_name("FILE");
       sub.add_option("--calib", a->calib,
                      "calib.yaml, a ROS camera_info pair (left.yaml) or an OpenCV stereo file: "

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/stereomap/command.h"
+#include "apps/stereomap/preset_option.h"
 #include "stereomap/io/calib.h"
 #include "stereomap/io/images.h"
 #include "stereomap/vision/debug_images.h"
@@ -76,9 +77,17 @@ Expected<Disparity> read_levels(const std::string& path, std::optional<int> max_
 // The preset with the command line's overrides; each override is checked on its own so that
 // the message names the option.
 Expected<VisionOptions> resolve_options(const PlanesArgs& a) {
-  auto preset = vision_preset(a.preset);
-  if (!preset) return preset.status();
-  VisionOptions o = *preset;
+  // The thesis presets' stages are those `run --preset` uses. `default` is the stages' own
+  // defaults on whole levels: the run's default preset works on sub-pixel depth bins with a
+  // range mask in metres, which need a camera this command may not have.
+  VisionOptions o;
+  if (a.preset == "default") {
+    o = *vision_preset("default");
+  } else {
+    auto run_preset = pipeline::preset(a.preset);
+    if (!run_preset) return run_preset.status();
+    o = run_preset->vision;
+  }
   auto check = [](Status st, const char* option, int value) {
     return std::move(st).with_context(std::string(option) + " " + std::to_string(value));
   };
@@ -343,15 +352,10 @@ Runner setup_planes(CLI::App& sub) {
   sub.add_option("--max-disparity", a->max_disparity,
                  "D: the largest level allowed in the image [1, 255]; also scales the debug "
                  "pictures (default: the largest level present)");
-  std::string presets;
-  for (std::string_view n : vision_preset_names()) {
-    if (!presets.empty()) presets += ", ";
-    presets += n;
-  }
-  sub.add_option("--preset", a->preset, "stage settings by name: " + presets)
-      ->type_name("NAME")
-      ->check(CLI::IsMember(std::vector<std::string>(vision_preset_names().begin(),
-                                                     vision_preset_names().end())))
+  add_preset_option(sub, a->preset,
+                    "stage settings by name: default (the thesis corridor's values with floor "
+                    "removal on), thesis-corridor, thesis-lowlight, thesis-open-area (the "
+                    "thesis's experiments, floor removal off)")
       ->capture_default_str();
   sub.add_option("--hss", a->hss, "s: erase vertical runs up to this many pixels [0, 254]");
   sub.add_option("--mask", a->mask, "m: keep levels >= m, label down to m [1, 255]");

@@ -107,7 +107,7 @@ void expect_near_box(const nlohmann::json& j) {
 
 TEST_F(PlanesCli, SixteenBitPngGivesTheNearBoxAsJson) {
   ASSERT_TRUE(io::write_disparity_png(dir_ / "d.png", scene().view()).is_ok());
-  const CliRun r = planes(path("d.png") + " --preset corridor --max-disparity 20 --json");
+  const CliRun r = planes(path("d.png") + " --preset thesis-corridor --max-disparity 20 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err, "");
   const auto j = nlohmann::json::parse(r.out);
@@ -119,10 +119,28 @@ TEST_F(PlanesCli, SixteenBitPngGivesTheNearBoxAsJson) {
   EXPECT_TRUE(j["stages"]["hss"]["ms"].is_number());
 }
 
+// One preset vocabulary (issue 19): `planes` takes the names `run` takes; its old names still
+// work, the same settings, with one line saying the new name.
+TEST_F(PlanesCli, AnOldPresetNameGivesTheSameStagesWithALineNamingTheNewOne) {
+  ASSERT_TRUE(io::write_disparity_png(dir_ / "d.png", scene().view()).is_ok());
+  const CliRun now = planes(path("d.png") + " --preset thesis-corridor --max-disparity 20 --json");
+  const CliRun old = planes(path("d.png") + " --preset corridor --max-disparity 20 --json");
+  ASSERT_EQ(old.exit_code, 0) << old.err;
+  EXPECT_EQ(old.err,
+            "stereomap: --preset corridor is an old name (still accepted): use thesis-corridor, "
+            "as every command does\n");
+  auto a = nlohmann::json::parse(now.out);
+  auto b = nlohmann::json::parse(old.out);
+  EXPECT_EQ(b["preset"], "thesis-corridor");
+  a.erase("stages");  // they hold the stages' times
+  b.erase("stages");
+  EXPECT_EQ(a, b);
+}
+
 TEST_F(PlanesCli, EightBitRawLevelsGiveTheSameAndSubPixelValuesRound) {
   Disparity img = scene();
   ASSERT_TRUE(cv::imwrite((dir_ / "d8.png").string(), as_mat(img.view())));
-  const CliRun r = planes(path("d8.png") + " --preset corridor --json");
+  const CliRun r = planes(path("d8.png") + " --preset thesis-corridor --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   expect_near_box(j);
@@ -134,7 +152,7 @@ TEST_F(PlanesCli, EightBitRawLevelsGiveTheSameAndSubPixelValuesRound) {
     for (int x = 4; x < 14; ++x) sub.at<float>(y, x) = (x % 2) ? 18.6f : 19.4f;
   }
   ASSERT_TRUE(io::write_disparity_png(dir_ / "sub.png", sub).is_ok());
-  const CliRun s = planes(path("sub.png") + " --preset corridor --max-disparity 20 --json");
+  const CliRun s = planes(path("sub.png") + " --preset thesis-corridor --max-disparity 20 --json");
   ASSERT_EQ(s.exit_code, 0) << s.err;
   const auto k = nlohmann::json::parse(s.out);
   ASSERT_EQ(k["planes"].size(), 1u);
@@ -145,17 +163,17 @@ TEST_F(PlanesCli, EightBitRawLevelsGiveTheSameAndSubPixelValuesRound) {
 TEST_F(PlanesCli, OverridesReachTheStagesAndTheTableShowsThem) {
   ASSERT_TRUE(io::write_disparity_png(dir_ / "d.png", scene().view()).is_ok());
   // --meld 1 cannot close the 2-row gap: the box stays in two pieces.
-  const CliRun j = planes(path("d.png") + " --preset corridor --meld 1 --json");
+  const CliRun j = planes(path("d.png") + " --preset thesis-corridor --meld 1 --json");
   ASSERT_EQ(j.exit_code, 0) << j.err;
   EXPECT_EQ(nlohmann::json::parse(j.out)["planes"].size(), 2u);
   // --mask 12 keeps the far box (230 px); --min-pixels 250 then drops it and keeps the near
   // box (320 px).
-  const CliRun k = planes(path("d.png") + " --preset corridor --mask 12 --min-pixels 250 --json");
+  const CliRun k = planes(path("d.png") + " --preset thesis-corridor --mask 12 --min-pixels 250 --json");
   ASSERT_EQ(k.exit_code, 0) << k.err;
   const auto kj = nlohmann::json::parse(k.out);
   ASSERT_EQ(kj["planes"].size(), 1u);
   EXPECT_EQ(kj["stages"]["planes"]["objects_dropped"], 1);  // the far box, 230 px
-  const CliRun t = planes(path("d.png") + " --preset corridor --hull");
+  const CliRun t = planes(path("d.png") + " --preset thesis-corridor --hull");
   ASSERT_EQ(t.exit_code, 0) << t.err;
   EXPECT_NE(t.out.find("planes: 1\n"), std::string::npos) << t.out;
   EXPECT_NE(t.out.find("13,35"), std::string::npos) << t.out;  // a hull corner
@@ -165,7 +183,7 @@ TEST_F(PlanesCli, OverridesReachTheStagesAndTheTableShowsThem) {
 
 TEST_F(PlanesCli, DebugDirGetsEveryStagesPicture) {
   ASSERT_TRUE(io::write_disparity_png(dir_ / "d.png", scene().view()).is_ok());
-  const CliRun r = planes(path("d.png") + " --preset corridor --hull --debug-dir " + path("dbg/a"));
+  const CliRun r = planes(path("d.png") + " --preset thesis-corridor --hull --debug-dir " + path("dbg/a"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* name : {"0_input", "1_floor", "1_floor_removed", "2_hss", "2_hss_removed",
                            "3_meld", "3_meld_changed", "4_objects", "5_hulls"}) {
@@ -246,10 +264,10 @@ TEST_F(PlanesCli, BadInputIsOneLineNamingFileOrOptionWithExitCode2) {
       {path("d.png") + " --meld 255", "--meld 255: meld.proximity_px = 255: must be in [0, 254]"},
       {path("d.png") + " --variance -1", "--variance -1: meld.variance_levels = -1"},
       {path("d.png") + " --min-pixels -5", "--min-pixels -5: planes.min_pixels = -5: must be >= 0"},
-      {path("d.png") + " --preset hallway", "--preset: hallway not in {corridor,default,lowlight,open-area}"},
+      {path("d.png") + " --preset hallway", "--preset: hallway not in {default,thesis-corridor,thesis-lowlight,thesis-open-area}"},
       {path("d.png") + " --max-disparity 0", "--max-disparity 0: must be in [1, 255]"},
       {path("d.png") + " --max-disparity 18", d + ": level 19 at (x 4, y 4) exceeds --max-disparity 18"},
-      {path("d.png") + " --max-disparity 10 --preset corridor", "--mask 17: above --max-disparity 10"},
+      {path("d.png") + " --max-disparity 10 --preset thesis-corridor", "--mask 17: above --max-disparity 10"},
       {path("d.png") + " --calib " + path("none.yaml"), "none.yaml"},
       {path("d.png") + " --calib " + path("nomount.yaml"), "nomount.yaml: has no mount"},
       {path("d.png") + " --calib " + path("other.yaml"), d + ": is 40x40, but "},

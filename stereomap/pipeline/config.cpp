@@ -481,6 +481,24 @@ Expected<PipelineConfig> preset(const std::string& name) {
   return Status::error("preset '" + field_text(name) + "': unknown; known presets are " + list);
 }
 
+std::optional<PresetName> resolve_preset_name(std::string_view given) {
+  for (const std::string& n : preset_names()) {
+    if (given == n) return PresetName{n, ""};
+  }
+  // The names `planes` (its vision presets) and `disparity` (its matcher preset) took before.
+  static const std::pair<std::string_view, std::string_view> kOld[] = {
+      {"corridor", "thesis-corridor"}, {"lowlight", "thesis-lowlight"},
+      {"open-area", "thesis-open-area"}, {"thesis", "thesis-corridor"}};
+  for (const auto& [old_name, name] : kOld) {
+    if (given == old_name) {
+      return PresetName{std::string(name), "--preset " + std::string(old_name) +
+                                               " is an old name (still accepted): use " +
+                                               std::string(name) + ", as every command does"};
+    }
+  }
+  return std::nullopt;
+}
+
 Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::string& name) {
   YAML::Node root;
   try {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -97,6 +98,16 @@ struct PipelineConfig {
 /// "thesis-lowlight", "thesis-open-area" (Tables 4.1–4.4).
 std::vector<std::string> preset_names();
 Expected<PipelineConfig> preset(const std::string& name);
+
+/// A preset name as the commands take it (`run`, `ros`, `planes`, `disparity`): one of
+/// preset_names(), or a name `planes` or `disparity` took before every command used those
+/// (`corridor`, `lowlight`, `open-area`; `thesis`, the thesis-corridor matcher), with the line
+/// to print for it; nullopt for an unknown name.
+struct PresetName {
+  std::string name;         ///< one of preset_names()
+  std::string deprecation;  ///< empty for a current name
+};
+std::optional<PresetName> resolve_preset_name(std::string_view given);
 
 /// Reads a YAML config: `preset:` (default "default") gives the starting values and every
 /// other key overrides one field. Unknown keys are errors (a typo must not be ignored).
