@@ -151,7 +151,7 @@ CdFrame make_cd_frame(const Pose2D& robot, std::span<const mapping::WorldSegment
   return f;
 }
 
-std::string format_cd_frame(const CdFrame& f) {
+std::string format_cd_frame(const CdFrame& f, const std::vector<mapping::CellIndex>* misses) {
   std::string out;
   auto pose = [&](long object, long distance) {
     append_int(out, f.robot_x);
@@ -168,7 +168,6 @@ std::string format_cd_frame(const CdFrame& f) {
   if (f.objects.empty()) {
     pose(-1, -1);
     out += '\n';
-    return out;
   }
   for (const CdObject& o : f.objects) {
     pose(o.object, o.distance_mm);
@@ -182,6 +181,7 @@ std::string format_cd_frame(const CdFrame& f) {
     }
     out += "\n\n";
   }
+  if (misses != nullptr) out += format_cd_free_line(*misses);
   return out;
 }
 
@@ -308,9 +308,9 @@ Status PlaneDataWriter::write(const CdFrame& frame,
                               const std::vector<mapping::CellIndex>* misses) {
   if (!file_) return Status::error(path_.string() + ": writer is closed");
   if (failed_) return Status::error(path_.string() + ": an earlier write failed");
-  std::string text = format_cd_frame(frame);
-  const std::size_t records = text.size();
-  if (misses != nullptr) text += format_cd_free_line(*misses);
+  const std::string text = format_cd_frame(frame, misses);
+  // Records hold no '#': the #free line, when there is one, starts at the first.
+  const std::size_t records = std::min(text.find('#'), text.size());
   // One fwrite and a flush per frame: a kill between frames loses nothing, a kill inside one
   // leaves at most one incomplete record, which the reader drops and reports.
   if (std::fwrite(text.data(), 1, text.size(), file_.get()) != text.size() ||

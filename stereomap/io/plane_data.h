@@ -82,8 +82,11 @@ std::string format_cd_free_line(std::span<const mapping::CellIndex> misses);
 /// The header line (with its line end) that create() writes.
 std::string cd_header_line(double resolution_mm);
 
-/// The text of one frame's records, exactly as the writer appends it.
-std::string format_cd_frame(const CdFrame& frame);
+/// The text of one frame, exactly as PlaneDataWriter::write appends it: its records and, with
+/// `misses` (the overlay's), its `#free` line after them. The live viewer sends this same text
+/// (viewer::LiveChannel), so that a page is sent the bytes map.cd holds.
+std::string format_cd_frame(const CdFrame& frame,
+                            const std::vector<mapping::CellIndex>* misses = nullptr);
 
 /// Appends frames to a .cd file; each write() is one buffered write and a flush.
 class PlaneDataWriter {

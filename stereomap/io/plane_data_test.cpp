@@ -304,6 +304,11 @@ TEST_F(PlaneData, FreeLinesFollowTheRecordsAndReadersSkipThem) {
       "-7 0 0 1 2500\n-12 3 0.1200;-12 4 0.5000;-13 5 0.9700;\n\n"
       "#free 2 -9 1\n";
   EXPECT_EQ(text, cd_header_line(100) + records);
+  // format_cd_frame gives each frame's bytes as the writer appends them (the live viewer sends
+  // those).
+  std::string formatted;
+  for (std::size_t k = 0; k < frames.size(); ++k) formatted += format_cd_frame(frames[k], &misses[k]);
+  EXPECT_EQ(formatted, records);
   // bytes_per_frame counts the records only, as the thesis's figure does.
   const std::size_t free_bytes = std::string("#free 3 4 1;4 3 2\n#free\n#free 2 -9 1\n").size();
   EXPECT_EQ(w->record_bytes(), records.size() - free_bytes);
