@@ -13,7 +13,7 @@ stereomap_add_benchmark(vision_bench vision_bench.cpp)
 target_link_libraries(vision_bench PRIVATE stereomap::vision stereomap::stereo opencv_imgcodecs
   opencv_imgproc)
 stereomap_add_benchmark(viewer_bench viewer_bench.cpp)
-target_link_libraries(viewer_bench PRIVATE stereomap::viewer nlohmann_json::nlohmann_json)
+target_link_libraries(viewer_bench PRIVATE stereomap::viewer)
 stereomap_add_benchmark(stereo_bench stereo_bench.cpp)
 target_link_libraries(stereo_bench PRIVATE stereomap::stereo opencv_imgcodecs)
 stereomap_add_benchmark(mapping_bench mapping_bench.cpp)

@@ -1,13 +1,12 @@
 // What live mode costs the mapping run per frame: LiveChannel::push_frame with and without
-// pages reading, its JSON formatting next to a general JSON library doing the same, and the PNG
-// thumbnail. Frames like the thesis's corridor: 3 objects of 20 cells (about 800 bytes of .cd).
+// pages reading, the formatting of its event text, and the PNG thumbnail. Frames like the
+// thesis's corridor: 3 objects of 20 cells (about 800 bytes of .cd).
 
 #include <atomic>
 #include <chrono>
 #include <thread>
 
 #include <benchmark/benchmark.h>
-#include <nlohmann/json.hpp>
 
 #include "stereomap/viewer/live_channel.h"
 #include "stereomap/io/thumbnail.h"
@@ -17,56 +16,33 @@ namespace {
 using namespace stereomap;
 using namespace stereomap::viewer;
 
-LiveFrame corridor_frame(int k) {
-  LiveFrame f;
+io::CdFrame corridor_frame(int k) {
+  io::CdFrame f;
   f.robot_x = k % 100;
   f.robot_y = 3;
-  f.theta_deg = 90;
+  f.robot_theta_deg = 90;
   for (int o = 0; o < 3; ++o) {
-    LiveObject object{1200 + 300 * o, {}};
-    for (int c = 0; c < 20; ++c) object.cells.push_back({c - 10, 20 + o, 0.5f + 0.01f * static_cast<float>(c)});
+    io::CdObject object{o + 1, 1200 + 300 * o, {}};
+    for (int c = 0; c < 20; ++c) object.cells.push_back({c - 10, 20 + o, 0.5 + 0.01 * c});
     f.objects.push_back(std::move(object));
   }
   return f;
 }
 
-void BM_FormatFrameJson(benchmark::State& state) {
-  const LiveFrame f = corridor_frame(7);
-  std::int64_t rejected = 0;
+// A frame event's text: the frame's .cd text (io::format_cd_frame, as map.cd's writer formats
+// it) in SSE `data:` lines.
+void BM_FrameEventText(benchmark::State& state) {
+  const io::CdFrame f = corridor_frame(7);
   std::size_t bytes = 0;
   for (auto _ : state) {
-    std::string s = format_frame_json(f, rejected);
+    std::string s = sse_data_lines(frame_event_data(f, nullptr));
     bytes = s.size();
     benchmark::DoNotOptimize(s);
   }
   state.SetItemsProcessed(state.iterations());
   state.counters["bytes"] = static_cast<double>(bytes);
 }
-BENCHMARK(BM_FormatFrameJson);
-
-// The peer: the same JSON built with nlohmann::json (already a dependency).
-void BM_FormatFrameNlohmann(benchmark::State& state) {
-  const LiveFrame f = corridor_frame(7);
-  for (auto _ : state) {
-    nlohmann::json j;
-    j["pose"] = {f.robot_x, f.robot_y, f.theta_deg};
-    nlohmann::json objects = nlohmann::json::array();
-    for (const auto& o : f.objects) {
-      nlohmann::json cells = nlohmann::json::array();
-      for (const auto& c : o.cells) {
-        cells.push_back(c.x);
-        cells.push_back(c.y);
-        cells.push_back(c.probability);
-      }
-      objects.push_back({{"d", o.distance_mm}, {"cells", std::move(cells)}});
-    }
-    j["objects"] = std::move(objects);
-    std::string s = j.dump();
-    benchmark::DoNotOptimize(s);
-  }
-  state.SetItemsProcessed(state.iterations());
-}
-BENCHMARK(BM_FormatFrameNlohmann);
+BENCHMARK(BM_FrameEventText);
 
 // push_frame with 0 or N streams waiting on the channel (each on its own thread, reading as a
 // page's connection would). The ring is the default 4096 frames, so eviction is included.
@@ -85,7 +61,7 @@ void BM_PushFrame(benchmark::State& state) {
       }
     });
   }
-  const LiveFrame f = corridor_frame(7);
+  const io::CdFrame f = corridor_frame(7);
   for (auto _ : state) benchmark::DoNotOptimize(channel->push_frame(f));
   stop = true;
   for (auto& t : readers) t.join();

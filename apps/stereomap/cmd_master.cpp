@@ -80,10 +80,8 @@ Status run_master_command(const MasterArgs& a) {
       robots->update(id, r.frames,
                      r.info ? std::optional<Pose2D>(r.info->fleet_pose) : std::nullopt);
       if (frame == nullptr) return;
-      viewer::LiveFrame lf = viewer::live_frame_of(*frame);
-      lf.robot_id = id;
-      lf.robot_frame = r.frames - 1;
-      live->push_frame(lf);
+      // The text robots/ID/map.cd was just appended: the records (robots publish no #free line).
+      live->push_robot_frame({id, r.frames - 1}, *frame);
     };
     o.on_checkpoint = [robots] { robots->map_written(); };
     viewer::ServerOptions so;

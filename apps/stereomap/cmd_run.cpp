@@ -237,9 +237,13 @@ Status run_command(const RunArgs& a) {
     server = std::move(*s);
     std::cerr << "stereomap run: live map at " << server->url() << "\n";
     const int max_d = pipe->config().matcher.max_disparity;
-    options.on_frame = [live, max_d](const io::StereoFrame& frame,
-                                     const pipeline::FrameResult& r, const io::CdFrame& cd) {
-      live->push_frame(viewer::live_frame_of(cd));
+    const bool overlay = pipe->config().overlay;
+    options.on_frame = [live, max_d, overlay](const io::StereoFrame& frame,
+                                              const pipeline::FrameResult& r,
+                                              const io::CdFrame& cd) {
+      // What the run gave map.cd's writer (pipeline/runner.cpp): the records, and the #free
+      // line with the overlay; live_run.test.mjs checks that the events equal map.cd's bytes.
+      live->push_frame(cd, overlay ? &r.cells.misses : nullptr);
       // Thumbnails a few times a second are all a page needs.
       if (frame.index % 3 == 0) {
         if (auto png = io::encode_thumbnail(as_view<std::uint8_t>(frame.left), {}); png) {

@@ -1,6 +1,7 @@
 #include "stereomap/viewer/live_channel.h"
 
 #include <algorithm>
+#include <cassert>
 #include <charconv>
 #include <cmath>
 #include <thread>
@@ -15,8 +16,7 @@ void append_int(std::string& out, std::int64_t value) {
   out.append(buf, end);
 }
 
-// Four decimals, as the .cd format writes probabilities, so that a live page and a page that
-// loaded map.cd show the same numbers.
+// Four decimals, as the .cd format writes its numbers.
 void append_fixed4(std::string& out, double value) {
   char buf[32];
   const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value, std::chars_format::fixed, 4);
@@ -36,12 +36,17 @@ std::string fov_json(const std::optional<CameraFov>& fov) {
   return out;
 }
 
-void append_event(std::string& out, std::string_view name, std::string_view data) {
+// An event whose data is already in `data: ` lines (sse_data_lines).
+void append_event_lines(std::string& out, std::string_view name, std::string_view lines) {
   out += "event: ";
   out += name;
-  out += "\ndata: ";
-  out += data;
-  out += "\n\n";
+  out += '\n';
+  out += lines;
+  out += '\n';
+}
+
+void append_event(std::string& out, std::string_view name, std::string_view data) {
+  append_event_lines(out, name, sse_data_lines(data));
 }
 
 }  // namespace
@@ -66,24 +71,6 @@ std::string json_quoted(std::string_view text) {
   return out;
 }
 
-LiveFrame live_frame_of(const io::CdFrame& frame) {
-  LiveFrame lf;
-  lf.robot_x = frame.robot_x;
-  lf.robot_y = frame.robot_y;
-  lf.theta_deg = frame.robot_theta_deg;
-  lf.objects.reserve(frame.objects.size());
-  for (const io::CdObject& o : frame.objects) {
-    LiveObject object;
-    object.distance_mm = o.distance_mm;
-    object.cells.reserve(o.cells.size());
-    for (const io::CdCell& c : o.cells) {
-      object.cells.push_back({c.x, c.y, static_cast<float>(c.probability)});
-    }
-    lf.objects.push_back(std::move(object));
-  }
-  return lf;
-}
-
 Status validate(const LiveChannelOptions& o) {
   if (o.resolution_mm < 1 || o.resolution_mm > 10000) {
     return Status::error("live.resolution_mm = " + std::to_string(o.resolution_mm) +
@@ -104,52 +91,32 @@ Status validate(const LiveChannelOptions& o) {
   return Status::ok();
 }
 
-std::string format_frame_json(const LiveFrame& frame, std::int64_t& rejected_cells) {
-  std::size_t cell_count = 0;
-  for (const auto& object : frame.objects) cell_count += object.cells.size();
-  std::string out;
-  out.reserve(64 + frame.objects.size() * 32 + cell_count * 20);
-  out += '{';
-  if (!frame.robot_id.empty()) {
-    out += "\"robot\":";
-    out += json_quoted(frame.robot_id);
-    out += ",\"frame\":";
-    append_int(out, frame.robot_frame);
-    out += ',';
-  }
-  out += "\"pose\":[";
-  append_int(out, frame.robot_x);
-  out += ',';
-  append_int(out, frame.robot_y);
-  out += ',';
-  append_int(out, ((frame.theta_deg % 360) + 360) % 360);
-  out += "],\"objects\":[";
-  for (std::size_t k = 0; k < frame.objects.size(); ++k) {
-    const LiveObject& object = frame.objects[k];
-    if (k) out += ',';
-    out += "{\"d\":";
-    append_int(out, object.distance_mm);
-    // Cells as a flat [x, y, p, x, y, p, ...] list: a third of the size of objects per cell, and
-    // the page stores them in flat typed arrays anyway.
-    out += ",\"cells\":[";
-    bool first = true;
-    for (const LiveCell& cell : object.cells) {
-      if (!std::isfinite(cell.probability)) {
-        ++rejected_cells;
-        continue;
-      }
-      if (!first) out += ',';
-      first = false;
-      append_int(out, cell.x);
-      out += ',';
-      append_int(out, cell.y);
-      out += ',';
-      append_fixed4(out, std::clamp(static_cast<double>(cell.probability), 0.0, 1.0));
-    }
-    out += "]}";
-  }
-  out += "]}";
+std::string frame_event_data(const io::CdFrame& frame,
+                             const std::vector<mapping::CellIndex>* misses,
+                             const LiveRobotFrame* robot) {
+  if (robot == nullptr) return io::format_cd_frame(frame, misses);
+  // The id's characters are the fleet's ([A-Za-z0-9_-]): nothing in it can end the line.
+  assert(!robot->robot_id.empty() &&
+         robot->robot_id.find_first_of(" \t\r\n") == std::string::npos && robot->index >= 0);
+  std::string out = "#robot " + robot->robot_id + ' ';
+  append_int(out, robot->index);
+  out += '\n';
+  out += io::format_cd_frame(frame, misses);
   return out;
+}
+
+std::string sse_data_lines(std::string_view data) {
+  if (data.ends_with('\n')) data.remove_suffix(1);
+  std::string out;
+  out.reserve(data.size() + 16 + data.size() / 8);
+  for (;;) {
+    const std::size_t nl = data.find('\n');
+    out += "data: ";
+    out += data.substr(0, nl);
+    out += '\n';
+    if (nl == std::string_view::npos) return out;
+    data.remove_prefix(nl + 1);
+  }
 }
 
 Expected<std::shared_ptr<LiveChannel>> LiveChannel::create(const LiveChannelOptions& options) {
@@ -157,13 +124,33 @@ Expected<std::shared_ptr<LiveChannel>> LiveChannel::create(const LiveChannelOpti
   return std::shared_ptr<LiveChannel>(new LiveChannel(options));
 }
 
-std::int64_t LiveChannel::push_frame(const LiveFrame& frame) {
-  // The JSON is formatted before taking the lock, so a page never holds up the producer for
+namespace {
+
+std::int64_t nonfinite_cells(const io::CdFrame& frame) {
+  std::int64_t n = 0;
+  for (const io::CdObject& o : frame.objects) {
+    for (const io::CdCell& c : o.cells) n += std::isfinite(c.probability) ? 0 : 1;
+  }
+  return n;
+}
+
+}  // namespace
+
+std::int64_t LiveChannel::push_frame(const io::CdFrame& frame,
+                                     const std::vector<mapping::CellIndex>* misses) {
+  return push_text(frame_event_data(frame, misses), nonfinite_cells(frame));
+}
+
+std::int64_t LiveChannel::push_robot_frame(const LiveRobotFrame& robot, const io::CdFrame& frame) {
+  return push_text(frame_event_data(frame, nullptr, &robot), nonfinite_cells(frame));
+}
+
+std::int64_t LiveChannel::push_text(const std::string& data, std::int64_t nonfinite) {
+  // The text is formatted before taking the lock, so a page never holds up the producer for
   // longer than a deque append; the sequence number goes into the `id:` line under the lock.
-  std::int64_t rejected = 0;
-  const std::string data = format_frame_json(frame, rejected);
+  const std::string lines = sse_data_lines(data);
   std::string text;
-  text.reserve(data.size() + 48);
+  text.reserve(lines.size() + 48);
   std::int64_t seq = 0;
   {
     std::lock_guard lock(mutex_);
@@ -172,7 +159,7 @@ std::int64_t LiveChannel::push_frame(const LiveFrame& frame) {
     text += "id: ";
     append_int(text, seq);
     text += '\n';
-    append_event(text, "frame", data);
+    append_event_lines(text, "frame", lines);
     ring_bytes_ += text.size();
     ring_.push_back(Event{seq, std::make_shared<const std::string>(std::move(text))});
     // Keep at least the newest frame, even when it alone is over the byte budget.
@@ -185,7 +172,7 @@ std::int64_t LiveChannel::push_frame(const LiveFrame& frame) {
       ++stats_.frames_evicted;
     }
     ++stats_.frames_pushed;
-    stats_.cells_rejected += rejected;
+    stats_.cells_nonfinite += nonfinite;
   }
   changed_.notify_all();
   return seq;

@@ -1,7 +1,8 @@
 #pragma once
-// Live mode: the mapping run pushes each frame's new cells, pose and objects into a LiveChannel;
-// the viewer's server streams them to every open page as Server-Sent Events, and serves the
-// latest left image and disparity thumbnail at fixed URLs. See docs/viewer.md ("Live API").
+// Live mode: the mapping run pushes each frame it wrote to map.cd into a LiveChannel; the
+// viewer's server streams them to every open page as Server-Sent Events, each frame as the
+// `.cd` text map.cd holds for it (one format, read by the page's one `.cd` parser), and serves
+// the latest left image and disparity thumbnail at fixed URLs. See docs/viewer.md ("Live API").
 //
 // Typical use by a run (one producer thread; any thread may call any method):
 //
@@ -9,7 +10,7 @@
 //   auto server = viewer::Server::start({.outdir = outdir, .port = 8080}, live).value();
 //   for (each frame) {
 //     ... append the frame to map.cd and flush it ...
-//     live->push_frame(frame);                          // after map.cd has it (see push_frame)
+//     live->push_frame(cd_frame, misses);               // after map.cd has it (see push_frame)
 //     live->set_left_image_png(io::encode_thumbnail(left, {}).value());
 //   }
 //   live->close();                                      // pages show "run finished"
@@ -35,34 +36,13 @@
 
 namespace stereomap::viewer {
 
-/// One cell of an object, as in a `.cd` cells line.
-struct LiveCell {
-  int x = 0;                  ///< world cell index (contracts.md cell convention)
-  int y = 0;                  ///< world cell index
-  float probability = 1.0f;   ///< occupancy after this frame's update, [0, 1]; 1 without overlay
+/// Where a fleet master's frame came from (`master --serve`): the robot, and the frame's index
+/// in that robot's robots/ID/map.cd (0, 1, ...), by which a page joins it to the file. A run's
+/// own frames have none: the channel's sequence numbers join them to its map.cd.
+struct LiveRobotFrame {
+  std::string robot_id;    ///< 1 to 64 of [A-Za-z0-9_-] (fleet::validate_robot_id)
+  std::int64_t index = 0;  ///< frame index in robots/ID/map.cd, >= 0
 };
-
-/// One detected object (a `.cd` record): its range and its cells.
-struct LiveObject {
-  int distance_mm = 0;  ///< range of the plane, mm
-  std::vector<LiveCell> cells;
-};
-
-/// One frame: the robot's pose and the objects detected in it (empty: nothing detected).
-struct LiveFrame {
-  int robot_x = 0;    ///< robot's world cell x
-  int robot_y = 0;    ///< robot's world cell y
-  int theta_deg = 0;  ///< heading, whole degrees; normalised to [0, 359]
-  std::vector<LiveObject> objects;
-  /// A fleet master's frame (`master --serve`): the robot it came from, and its index in that
-  /// robot's robots/ID/map.cd (0, 1, …), by which a page joins it to the file. Empty for a
-  /// run's own frames, which the channel's sequence numbers join to its map.cd.
-  std::string robot_id;
-  std::int64_t robot_frame = -1;
-};
-
-/// A .cd frame as the channel takes it (cells, poses and ranges as in the file).
-LiveFrame live_frame_of(const io::CdFrame& frame);
 
 struct LiveChannelOptions {
   int resolution_mm = 100;                   ///< cell side sent to pages, mm; [1, 10000]
@@ -78,7 +58,8 @@ struct LiveStats {
   std::int64_t frames_pushed = 0;
   std::int64_t frames_evicted = 0;   ///< dropped from the ring to keep it bounded
   std::int64_t resyncs = 0;          ///< streams that fell behind the ring and were told to reload
-  std::int64_t cells_rejected = 0;   ///< cells with a non-finite probability, not sent
+  /// Cells with a non-finite probability, sent as map.cd has them: 1.0000 (io::format_cd_frame).
+  std::int64_t cells_nonfinite = 0;
   std::int64_t image_updates = 0;    ///< calls to set_left_image_png / set_disparity_png
   int subscribers = 0;               ///< streams open now
   std::size_t buffered_bytes = 0;    ///< event text held in the ring now
@@ -93,9 +74,14 @@ class LiveChannel : public std::enable_shared_from_this<LiveChannel> {
   static Expected<std::shared_ptr<LiveChannel>> create(const LiveChannelOptions& options);
 
   /// Appends a frame and returns its sequence number (0, 1, 2, … in push order). Call it once per
-  /// frame written to map.cd, after that frame is flushed, so that stream frame n is the n-th
-  /// frame of map.cd (a page joins the two at that index). Cost: formatting plus a short lock.
-  std::int64_t push_frame(const LiveFrame& frame);
+  /// frame written to map.cd, after that frame is flushed, with what the writer was given
+  /// (io::PlaneDataWriter::write's frame and misses), so that stream frame n is the n-th frame
+  /// of map.cd and its event carries the bytes map.cd holds for it (io::format_cd_frame).
+  /// Cost: formatting plus a short lock.
+  std::int64_t push_frame(const io::CdFrame& frame,
+                          const std::vector<mapping::CellIndex>* misses = nullptr);
+  /// A fleet master's frame: as push_frame, its text headed by a `#robot ID INDEX` line.
+  std::int64_t push_robot_frame(const LiveRobotFrame& robot, const io::CdFrame& frame);
 
   /// Replaces the latest left image (PNG bytes); served at /live/left.png. Pages are told a new
   /// one exists and fetch it when they are ready, so frequent calls cost nothing per page.
@@ -127,6 +113,7 @@ class LiveChannel : public std::enable_shared_from_this<LiveChannel> {
  private:
   friend class LiveSubscription;
   explicit LiveChannel(const LiveChannelOptions& options) : options_(options) {}
+  std::int64_t push_text(const std::string& data, std::int64_t nonfinite_cells);
 
   struct Event {
     std::int64_t seq;
@@ -184,12 +171,16 @@ class LiveSubscription {
   std::chrono::steady_clock::time_point last_write_ = std::chrono::steady_clock::now();
 };
 
-/// Formats one frame as the JSON of a `frame` event (`{"pose":[x,y,theta],"objects":[{"d":mm,
-/// "cells":[x,y,p,…]},…]}`, with `"robot":"ID","frame":N,` first for a master's frame; the
-/// sequence number travels in the event's `id:`); exposed for tests.
-/// Cells with a non-finite probability are left out and counted in `rejected_cells`;
-/// probabilities are clamped to [0, 1] and written with 4 decimals as in `.cd`.
-std::string format_frame_json(const LiveFrame& frame, std::int64_t& rejected_cells);
+/// The data of a `frame` event: the frame's `.cd` text (io::format_cd_frame; the bytes map.cd
+/// holds for it), after a `#robot ID INDEX` line for a master's frame; exposed for tests. A
+/// `.cd` reader skips the `#robot` line as a comment. Format: docs/viewer.md ("Live API").
+std::string frame_event_data(const io::CdFrame& frame, const std::vector<mapping::CellIndex>* misses,
+                             const LiveRobotFrame* robot = nullptr);
+
+/// The SSE field lines of `data`: each of its lines as a `data: ` line, so that a browser's
+/// EventSource, which joins them with '\n' and drops the last line end, gives back `data`
+/// without its final '\n' (a `.cd` text always ends with one).
+std::string sse_data_lines(std::string_view data);
 
 /// `text` as a JSON string, quotes included (", \ and control characters escaped).
 std::string json_quoted(std::string_view text);

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "stereomap/io/test_dir.h"
 #include "stereomap/viewer/sse_test_util.h"
 
 namespace stereomap::viewer {
@@ -14,13 +15,21 @@ namespace {
 
 using std::chrono::milliseconds;
 
-LiveFrame frame_with_cell(int k) {
-  LiveFrame f;
+io::CdFrame frame_with_cell(int k) {
+  io::CdFrame f;
   f.robot_x = k;
   f.robot_y = -k;
-  f.theta_deg = 90;
-  f.objects.push_back({1000 + k, {{k, 2 * k, 0.5f}}});
+  f.robot_theta_deg = 90;
+  f.objects.push_back({1, 1000 + k, {{k, 2 * k, 0.5}}});
   return f;
+}
+
+// What a stream's frame event for `frame` decodes to: the frame's .cd text without its last
+// line end (the EventSource rule; the page puts it back).
+std::string event_data_of(const io::CdFrame& frame) {
+  std::string data = frame_event_data(frame, nullptr);
+  data.pop_back();
+  return data;
 }
 
 std::shared_ptr<LiveChannel> make_channel(LiveChannelOptions o = {}) {
@@ -58,46 +67,124 @@ TEST(LiveChannelOptions, ValidateNamesFieldValueAndRule) {
   EXPECT_FALSE(LiveChannel::create(o));
 }
 
-TEST(FormatFrameJson, WritesPoseObjectsAndCellsLikeTheCdFile) {
-  LiveFrame f;
-  f.robot_x = -3;
-  f.robot_y = 12;
-  f.theta_deg = -90;  // normalised to 270 as in .cd
-  f.objects.push_back({2450, {{-1, 5, 0.81234f}, {0, 5, 1.5f}}});
-  f.objects.push_back({900, {}});
-  std::int64_t rejected = 0;
-  EXPECT_EQ(format_frame_json(f, rejected),
-            "{\"pose\":[-3,12,270],\"objects\":[{\"d\":2450,\"cells\":[-1,5,0.8123,0,5,1.0000]},"
-            "{\"d\":900,\"cells\":[]}]}");
-  EXPECT_EQ(rejected, 0);
+class LiveFrameText : public io::testing::TempDirTest {
+ protected:
+  LiveFrameText() : TempDirTest("stereomap_live_") {}
+
+  // The bytes io::PlaneDataWriter appends to a fresh map.cd for `frames` (with their misses),
+  // frame by frame: what the file grew by at each write.
+  std::vector<std::string> written(const std::vector<io::CdFrame>& frames,
+                                   const std::vector<const std::vector<mapping::CellIndex>*>& misses) {
+    const auto path = dir_ / "map.cd";
+    auto w = io::PlaneDataWriter::create(path, 100);
+    EXPECT_TRUE(w) << w.status().message();
+    std::vector<std::string> out;
+    std::size_t size = slurp(path).size();
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      EXPECT_TRUE(w->write(frames[k], misses[k]));
+      const std::string all = slurp(path);
+      out.push_back(all.substr(size));
+      size = all.size();
+    }
+    return out;
+  }
+};
+
+// The issue's rule: a page is sent the bytes map.cd holds for each frame, records and #free line.
+TEST_F(LiveFrameText, AFramesEventCarriesTheBytesMapCdHoldsForIt) {
+  io::CdFrame seen;
+  seen.robot_x = -3;
+  seen.robot_y = 12;
+  seen.robot_theta_deg = 270;
+  seen.objects.push_back({1, 2450, {{-1, 5, 0.81234}, {0, 5, 1.0}}});
+  seen.objects.push_back({2, 900, {{4, 4, 0.5}}});
+  const io::CdFrame empty{1, 2, 45, {}};
+  const std::vector<mapping::CellIndex> misses{{0, 4}, {1, 4}, {2, 4}, {-2, 5}, {7, 4}};
+  const std::vector<mapping::CellIndex> none;
+  const auto bytes = written({seen, empty, seen, empty}, {&misses, &none, nullptr, nullptr});
+  EXPECT_EQ(frame_event_data(seen, &misses), bytes[0]);
+  EXPECT_EQ(frame_event_data(empty, &none), bytes[1]);
+  EXPECT_EQ(frame_event_data(seen, nullptr), bytes[2]);
+  EXPECT_EQ(frame_event_data(empty, nullptr), bytes[3]);
+  // Spelled out once, so that a change to both the writer and the channel is seen here too.
+  EXPECT_EQ(bytes[0],
+            "-3 12 270 1 2450\n-1 5 0.8123;0 5 1.0000;\n\n-3 12 270 2 900\n4 4 0.5000;\n\n"
+            "#free 4 0 3 7 1;5 -2 1\n");
+  EXPECT_EQ(bytes[1], "1 2 45 -1 -1\n\n#free\n");
+
+  // Through the channel and a stream, as a browser decodes it, plus the line end it drops.
+  auto ch = LiveChannel::create({}).value();
+  ch->push_frame(seen, &misses);
+  ch->push_frame(empty, &none);
+  ch->close();
+  auto sub = ch->subscribe(0);
+  std::string text;
+  while (sub->next(milliseconds(10), text) != LiveSubscription::Next::kFinished) {}
+  const auto events = parse_sse(text);
+  ASSERT_EQ(events.size(), 4u);  // hello, 2 frames, end
+  EXPECT_EQ(events[1].event, "frame");
+  EXPECT_EQ(events[1].id, "0");
+  EXPECT_EQ(events[1].data + "\n", bytes[0]);
+  EXPECT_EQ(events[2].id, "1");
+  EXPECT_EQ(events[2].data + "\n", bytes[1]);
 }
 
-TEST(FormatFrameJson, AMastersFrameNamesItsRobotAndItsIndexInTheRobotsMapCd) {
+TEST(FrameEventData, AMastersFrameIsHeadedByItsRobotAndItsIndexInTheRobotsMapCd) {
   io::CdFrame cd;
   cd.robot_x = 4;
   cd.robot_y = -1;
   cd.robot_theta_deg = 180;
   cd.objects.push_back({1, 1500, {{7, 8, 0.5}, {7, 9, 1.0}}});
-  LiveFrame f = live_frame_of(cd);
-  f.robot_id = "a\"b";  // escaped, whatever the master let through
-  f.robot_frame = 17;
-  std::int64_t rejected = 0;
-  EXPECT_EQ(format_frame_json(f, rejected),
-            "{\"robot\":\"a\\\"b\",\"frame\":17,\"pose\":[4,-1,180],\"objects\":[{\"d\":1500,"
-            "\"cells\":[7,8,0.5000,7,9,1.0000]}]}");
-  EXPECT_EQ(json_quoted(std::string("x\\\n\x01", 4)), "\"x\\\\\\u000a\\u0001\"");
+  const LiveRobotFrame robot{"sim-01_a", 17};
+  const std::string data = frame_event_data(cd, nullptr, &robot);
+  EXPECT_EQ(data, "#robot sim-01_a 17\n4 -1 180 1 1500\n7 8 0.5000;7 9 1.0000;\n\n");
+  EXPECT_EQ(data.substr(data.find('\n') + 1), io::format_cd_frame(cd));
+  // A .cd reader takes the whole data as a body, the #robot line as a comment.
+  auto file = io::parse_plane_data(io::cd_header_line(100) + data, "event");
+  ASSERT_TRUE(file) << file.status().message();
+  ASSERT_EQ(file->frames.size(), 1u);
+  EXPECT_EQ(file->frames[0], cd);
+  EXPECT_FALSE(file->truncated);
+
+  auto ch = LiveChannel::create({}).value();
+  EXPECT_EQ(ch->push_robot_frame(robot, cd), 0);
+  auto sub = ch->subscribe(0);
+  std::string text;
+  sub->next(milliseconds(10), text);
+  const auto events = parse_sse(text);
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[1].id, "0");
+  EXPECT_EQ(events[1].data + "\n", data);
 }
 
-TEST(FormatFrameJson, LeavesOutNonFiniteProbabilitiesAndCountsThem) {
-  LiveFrame f;
-  f.theta_deg = 725;
-  f.objects.push_back({100, {{1, 1, std::numeric_limits<float>::quiet_NaN()},
-                             {2, 2, 0.25f},
-                             {3, 3, std::numeric_limits<float>::infinity()}}});
-  std::int64_t rejected = 0;
-  EXPECT_EQ(format_frame_json(f, rejected),
-            "{\"pose\":[0,0,5],\"objects\":[{\"d\":100,\"cells\":[2,2,0.2500]}]}");
-  EXPECT_EQ(rejected, 2);
+// The writer puts 1.0000 for a probability that is not finite (io::format_cd_frame; the overlay
+// never gives one): the channel sends those same bytes, and counts the cells.
+TEST_F(LiveFrameText, NonFiniteProbabilitiesAreSentAsMapCdHasThemAndCounted) {
+  io::CdFrame f;
+  f.robot_theta_deg = 5;
+  f.objects.push_back({1, 100, {{1, 1, std::numeric_limits<double>::quiet_NaN()},
+                                {2, 2, 0.25},
+                                {3, 3, -std::numeric_limits<double>::infinity()},
+                                {4, 4, 1.5}}});
+  const auto bytes = written({f}, {nullptr});
+  EXPECT_EQ(bytes[0], "0 0 5 1 100\n1 1 1.0000;2 2 0.2500;3 3 1.0000;4 4 1.0000;\n\n");
+  EXPECT_EQ(frame_event_data(f, nullptr), bytes[0]);
+  auto ch = LiveChannel::create({}).value();
+  ch->push_frame(f);
+  ch->push_frame(frame_with_cell(1));
+  EXPECT_EQ(ch->stats().cells_nonfinite, 2);
+  EXPECT_EQ(ch->stats().frames_pushed, 2);
+}
+
+TEST(SseDataLines, EachLineIsADataLineAndABrowserGetsTheTextBackWithoutItsLastLineEnd) {
+  EXPECT_EQ(sse_data_lines("{\"a\":1}"), "data: {\"a\":1}\n");
+  EXPECT_EQ(sse_data_lines("1 2 3 -1 -1\n\n"), "data: 1 2 3 -1 -1\ndata: \n");
+  EXPECT_EQ(sse_data_lines(""), "data: \n");
+  for (const std::string text : {"a\n", "a\n\n", "a\nb\n\n#free\n", " x\n"}) {
+    const auto events = parse_sse("event: frame\n" + sse_data_lines(text) + "\n");
+    ASSERT_EQ(events.size(), 1u);
+    EXPECT_EQ(events[0].data + "\n", text);
+  }
 }
 
 TEST(LiveChannel, StreamStartsWithHelloThenFramesInOrder) {
@@ -115,8 +202,7 @@ TEST(LiveChannel, StreamStartsWithHelloThenFramesInOrder) {
   for (int k = 0; k < 3; ++k) {
     EXPECT_EQ(events[1 + k].event, "frame");
     EXPECT_EQ(events[1 + k].id, std::to_string(k));
-    std::int64_t unused = 0;
-    EXPECT_EQ(events[1 + k].data, format_frame_json(frame_with_cell(k), unused));
+    EXPECT_EQ(events[1 + k].data, event_data_of(frame_with_cell(k)));
   }
   sub.reset();
   EXPECT_EQ(ch->stats().subscribers, 0);
@@ -167,18 +253,18 @@ TEST(LiveChannel, RingIsBoundedInBytes) {
   LiveChannelOptions o;
   o.max_buffered_bytes = 64u << 10;
   auto ch = make_channel(o);
-  LiveFrame big;
-  big.objects.push_back({1000, {}});
-  for (int k = 0; k < 1000; ++k) big.objects[0].cells.push_back({k, k, 0.5f});  // ~20 KB
+  io::CdFrame big;
+  big.objects.push_back({1, 1000, {}});
+  for (int k = 0; k < 1000; ++k) big.objects[0].cells.push_back({k, k, 0.5});  // ~14 KB
   for (int k = 0; k < 50; ++k) {
     ch->push_frame(big);
     EXPECT_LE(ch->stats().buffered_bytes, o.max_buffered_bytes);
   }
   EXPECT_GT(ch->stats().frames_evicted, 40);
   // One frame larger than the whole budget is still kept (the newest is never dropped).
-  LiveFrame huge;
-  huge.objects.push_back({1000, {}});
-  for (int k = 0; k < 10000; ++k) huge.objects[0].cells.push_back({k, k, 0.5f});
+  io::CdFrame huge;
+  huge.objects.push_back({1, 1000, {}});
+  for (int k = 0; k < 10000; ++k) huge.objects[0].cells.push_back({k, k, 0.5});
   ch->push_frame(huge);
   EXPECT_GT(ch->stats().buffered_bytes, o.max_buffered_bytes);
   ch->push_frame(frame_with_cell(1));

@@ -352,12 +352,12 @@ TEST_F(ViewerServer, BadOptionsAndABusyPortAreClearErrors) {
   EXPECT_FALSE(Server::start(o));
 }
 
-LiveFrame test_frame(int k) {
-  LiveFrame f;
+io::CdFrame test_frame(int k) {
+  io::CdFrame f;
   f.robot_x = k;
   f.robot_y = 0;
-  f.theta_deg = 90;
-  f.objects.push_back({1000 + k, {{k, 5, 0.25f}, {k, 6, 0.75f}}});
+  f.robot_theta_deg = 90;
+  f.objects.push_back({1, 1000 + k, {{k, 5, 0.25}, {k, 6, 0.75}}});
   return f;
 }
 
@@ -414,9 +414,9 @@ TEST_F(ViewerServer, EventStreamDeliversPushedFramesInOrder) {
   int k = 0;
   for (const SseEvent& e : events) {
     if (e.event != "frame") continue;
-    std::int64_t unused = 0;
     EXPECT_EQ(e.id, std::to_string(k));
-    EXPECT_EQ(e.data, format_frame_json(test_frame(k), unused));
+    // The frame's .cd text, less the last line end a browser's EventSource drops.
+    EXPECT_EQ(e.data + "\n", io::format_cd_frame(test_frame(k)));
     ++k;
   }
   EXPECT_EQ(events.back().data, "{\"frames\":50}");
@@ -432,10 +432,7 @@ TEST_F(ViewerServer, AMastersPageGetsItsRobotsTheirFilesAndTheirFramesTagged) {
   auto live = LiveChannel::create({}).value();
   robots->update("b", 0, std::nullopt);  // frames came, its description not yet
   robots->update("a", 1, Pose2D{-500, 3000, deg_to_rad(180)});
-  LiveFrame f = test_frame(1);
-  f.robot_id = "a";
-  f.robot_frame = 0;
-  live->push_frame(f);
+  live->push_robot_frame({"a", 0}, test_frame(1));
   const int port = start(live, {}, robots).port();
   EXPECT_EQ(get(port, "/api/info").body, "{\"live\":true,\"run\":\"run\",\"master\":true}");
   const Reply list = get(port, "/api/robots");
@@ -462,8 +459,7 @@ TEST_F(ViewerServer, AMastersPageGetsItsRobotsTheirFilesAndTheirFramesTagged) {
                                   [](const auto& e) { return !e.empty() && e.back().event == "end"; });
   ASSERT_EQ(count_frames(events), 1);
   EXPECT_EQ(events[1].id, "0");
-  EXPECT_EQ(events[1].data.rfind("{\"robot\":\"a\",\"frame\":0,\"pose\":[1,0,90],", 0), 0u)
-      << events[1].data;
+  EXPECT_EQ(events[1].data + "\n", "#robot a 0\n" + io::format_cd_frame(test_frame(1)));
 }
 
 TEST_F(ViewerServer, EventStreamResumesAfterLastEventId) {

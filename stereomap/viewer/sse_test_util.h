@@ -1,6 +1,7 @@
 #pragma once
 // Test helper: splits Server-Sent-Event text into events (id, event name, data), the way a
-// browser's EventSource does for the fields stereomap sends. Comments (": ...") are dropped.
+// browser's EventSource does for the fields stereomap sends: an event's `data:` lines joined by
+// '\n', without the last one's. Comments (": ...") are dropped.
 
 #include <string>
 #include <string_view>
@@ -25,6 +26,8 @@ inline std::vector<SseEvent> parse_sse(std::string_view text) {
     const std::string_view line = text.substr(start, end - start);
     start = end + 1;
     if (line.empty()) {
+      // The data buffer's last line end is dropped (the EventSource dispatch rule).
+      if (current.data.ends_with('\n')) current.data.pop_back();
       if (any) events.push_back(current);
       current = SseEvent{};
       any = false;
@@ -37,7 +40,7 @@ inline std::vector<SseEvent> parse_sse(std::string_view text) {
     if (!value.empty() && value.front() == ' ') value.remove_prefix(1);
     if (field == "id") current.id = value;
     else if (field == "event") current.event = value;
-    else if (field == "data") current.data += value;
+    else if (field == "data") current.data.append(value).push_back('\n');  // lines joined by '\n'
     else continue;  // retry: and unknown fields do not make an event
     any = true;
   }

@@ -64,6 +64,32 @@ export function roomLap(x0, y0, x1, y1) {
   return lap;
 }
 
+// What a FrameStore (cd.mjs) holds, frame by frame, as plain data: to compare the store of a page
+// fed live frames with one read from map.cd. Self-contained (no imports, no closures), so that
+// a page can run it too: page.evaluate(`(${storeContents})(window.stereomapViewer.state.store)`).
+export function storeContents(store) {
+  const frames = [];
+  for (let f = 0; f < store.frameCount; f++) {
+    const [r0, r1] = store.frameRecords(f);
+    const records = [];
+    for (let r = r0; r < r1; r++) {
+      const c0 = store.recCellStart.data[r];
+      const c1 = r + 1 < store.recObject.length ? store.recCellStart.data[r + 1] : store.cellCount;
+      const cells = [];
+      for (let c = c0; c < c1; c++) cells.push(store.cellXY.data[2 * c], store.cellXY.data[2 * c + 1], store.cellP.data[c]);
+      records.push({ object: store.recObject.data[r], distance: store.recDistance.data[r], cells });
+    }
+    const free = store.frameFree(f);
+    frames.push({
+      frame: store.baseFrame + f,
+      pose: store.pose(f),
+      records,
+      free: free ? Array.from(store.freeRuns.data.subarray(3 * free[0], 3 * free[1])) : null,
+    });
+  }
+  return frames;
+}
+
 // A #free line (docs/formats.md): per row in ascending y, `y x0 n ...` with maximal runs.
 export function freeLine(cells) {
   const rows = new Map();

@@ -4,7 +4,8 @@
 // channel's ring, and say when the run ended.
 //
 // Producer frame k (see live_producer.cpp): robot at cell (k, 0) heading 0; cells (k, 8) and
-// (k, 9) detected, except when k % 3 == 2 (no object).
+// (k, 9) detected and (k, 1) … (k, 7) seen free, except when k % 3 == 2 (no object, nothing
+// free).
 
 import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -13,8 +14,9 @@ import path from 'node:path';
 import { spawnSync } from 'node:child_process';
 import {
   launchBrowser, startProducer, screenshot, tempDir, cellCentreOnCanvas, pixel, canvasSize, readPng,
-  ARTIFACTS, CHROMIUM,
+  storeContents, ARTIFACTS, CHROMIUM,
 } from './helpers.mjs';
+import { CdParser, FrameStore } from '../../stereomap/viewer/assets/cd.mjs';
 
 const BLACK = [0, 0, 0, 255];
 const WHITE = [255, 255, 255, 255];
@@ -85,6 +87,14 @@ test('frames pushed after the page loaded appear without reloading', async () =>
     assert.deepEqual(await cellPixel([k, 9], 4), hasObject(k) ? BLACK : WHITE, `frame ${k}`);
   }
   assert.equal(await page.locator('#frame-label').textContent(), 'frame 6 / 6');
+  // Their #free lines came too, in the events' .cd text: frame 4's runs (y, x0, n) are rows 1 … 7.
+  const free = await page.evaluate(() => {
+    const store = window.stereomapViewer.state.store;
+    const [a, b] = store.frameFree(4);
+    return { frames: store.freeFrames, runs: Array.from(store.freeRuns.data.subarray(3 * a, 3 * b)) };
+  });
+  assert.equal(free.frames, 7);
+  assert.deepEqual(free.runs, [1, 4, 1, 2, 4, 1, 3, 4, 1, 4, 4, 1, 5, 4, 1, 6, 4, 1, 7, 4, 1]);
   await screenshot(page, 'live-2-pushed');
 });
 
@@ -164,6 +174,15 @@ test('the page says when the run has finished', async () => {
   producer.send('close');
   await page.waitForFunction(() => document.getElementById('status').textContent === 'run finished: 49 frames');
   assert.equal(await frameCount(), 49);
+  // What the page holds (map.cd read twice, then frames 47 and 48 from the stream) is what the
+  // finished map.cd gives.
+  const parser = new CdParser();
+  parser.push(fs.readFileSync(path.join(dir, 'map.cd'), 'utf8'));
+  assert.equal(parser.finish().truncated, false);
+  const file = new FrameStore();
+  file.appendBatch(parser.takeBatch());
+  assert.deepEqual(await page.evaluate(`(${storeContents})(window.stereomapViewer.state.store)`),
+    storeContents(file));
   await page.locator('#fit').click();
   await page.evaluate(() => window.stereomapViewer.renderNow());
   await screenshot(page, 'live-4-finished');

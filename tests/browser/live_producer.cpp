@@ -10,47 +10,40 @@
 // and stops at end of input.
 //
 // Frame k: robot at cell (k, 0) heading 0°, one object at 800 mm with cells (k, 8) p 0.6000 and
-// (k, 9) p 0.9000. Every third frame (k % 3 == 2) has no object instead.
+// (k, 9) p 0.9000, and the cells (k, 1) … (k, 7) seen free (its #free line). Every third frame
+// (k % 3 == 2) has no object and sees nothing free instead. map.cd is written by io's writer, as
+// a run writes it, and the channel is given the same frame and misses.
 
-#include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "stereomap/core/image.h"
+#include "stereomap/io/plane_data.h"
+#include "stereomap/io/thumbnail.h"
 #include "stereomap/viewer/live_channel.h"
 #include "stereomap/viewer/server.h"
-#include "stereomap/io/thumbnail.h"
 
 namespace {
 
-using stereomap::viewer::LiveFrame;
+using stereomap::io::CdFrame;
+using stereomap::mapping::CellIndex;
 
-LiveFrame frame_for(int k) {
-  LiveFrame f;
+CdFrame frame_for(int k) {
+  CdFrame f;
   f.robot_x = k;
   f.robot_y = 0;
-  f.theta_deg = 0;
-  if (k % 3 != 2) f.objects.push_back({800, {{k, 8, 0.6f}, {k, 9, 0.9f}}});
+  f.robot_theta_deg = 0;
+  if (k % 3 != 2) f.objects.push_back({1, 800, {{k, 8, 0.6}, {k, 9, 0.9}}});
   return f;
 }
 
-// The .cd text of a frame, as contracts.md specifies it.
-std::string cd_text(const LiveFrame& f) {
-  const std::string pose = std::to_string(f.robot_x) + " " + std::to_string(f.robot_y) + " " +
-                           std::to_string(f.theta_deg) + " ";
-  if (f.objects.empty()) return pose + "-1 -1\n\n";
-  std::string out;
-  for (std::size_t o = 0; o < f.objects.size(); ++o) {
-    out += pose + std::to_string(o + 1) + " " + std::to_string(f.objects[o].distance_mm) + "\n";
-    for (const auto& c : f.objects[o].cells) {
-      char p[16];
-      std::snprintf(p, sizeof p, "%.4f", static_cast<double>(c.probability));
-      out += std::to_string(c.x) + " " + std::to_string(c.y) + " " + p + ";";
-    }
-    out += "\n\n";
+std::vector<CellIndex> misses_for(int k) {
+  std::vector<CellIndex> misses;
+  if (k % 3 != 2) {
+    for (int y = 1; y < 8; ++y) misses.push_back({k, y});
   }
-  return out;
+  return misses;
 }
 
 }  // namespace
@@ -61,10 +54,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string outdir = argv[1];
-  std::ofstream cd(outdir + "/map.cd", std::ios::binary | std::ios::trunc);
-  cd << "# stereomap-cd 1 resolution_mm=100 units: robot x y in cells, theta in whole degrees "
-        "0-359, distance in mm\n";
-  cd.flush();
+  auto cd = stereomap::io::PlaneDataWriter::create(outdir + "/map.cd", 100);
+  if (!cd) {
+    std::cerr << cd.status().message() << "\n";
+    return 2;
+  }
   stereomap::viewer::LiveChannelOptions live_options;
   if (argc == 3) live_options.max_buffered_frames = std::stoi(argv[2]);
   auto live = stereomap::viewer::LiveChannel::create(live_options);
@@ -88,10 +82,14 @@ int main(int argc, char** argv) {
       int n = 0;
       std::cin >> n;
       for (int k = 0; k < n; ++k, ++pushed) {
-        const LiveFrame f = frame_for(pushed);
-        cd << cd_text(f);
-        cd.flush();  // map.cd has the frame before the page is told about it
-        (*live)->push_frame(f);
+        const CdFrame f = frame_for(pushed);
+        const std::vector<CellIndex> misses = misses_for(pushed);
+        // map.cd has the frame (written and flushed) before the page is told about it.
+        if (auto st = cd->write(f, &misses); !st) {
+          std::cerr << st.message() << "\n";
+          return 2;
+        }
+        (*live)->push_frame(f, &misses);
         // A left image whose width tells the test which frame it shows.
         stereomap::Image<std::uint8_t> left(64 + pushed, 48, static_cast<std::uint8_t>(pushed * 20));
         (*live)->set_left_image_png(stereomap::io::encode_thumbnail(left, {}).value());

@@ -15,8 +15,9 @@ import fs from 'node:fs';
 import path from 'node:path';
 import {
   STEREOMAP_BIN, tempDir, cdText, startBroker, launchBrowser, screenshot, cellCentreOnCanvas,
-  pixel, canvasSize,
+  pixel, canvasSize, storeContents,
 } from './helpers.mjs';
+import { CdParser, FrameStore } from '../../stereomap/viewer/assets/cd.mjs';
 
 const FRAMES = 40;      // per robot
 const RATE_HZ = 5;      // 8 s of publishing: time for the page to join while it goes on
@@ -184,5 +185,16 @@ test('the master page shows a layer per robot and follows them while they publis
     null, { timeout: 10000 });
   assert.equal(cdFrames('sim000'), FRAMES);
   assert.equal(cdFrames('sim001'), FRAMES);
+  // Each robot's layer, read from its map.cd when the page joined and then from the frames
+  // tagged `#robot ID N` in the stream, is what the robot's finished map.cd gives.
+  for (const id of ['sim000', 'sim001']) {
+    const parser = new CdParser();
+    parser.push(fs.readFileSync(path.join(dir, 'master', 'robots', id, 'map.cd'), 'utf8'));
+    assert.equal(parser.finish().truncated, false);
+    const file = new FrameStore();
+    file.appendBatch(parser.takeBatch());
+    const shown = await page.evaluate(`(${storeContents})(window.stereomapViewer.state.robots.get('${id}').store)`);
+    assert.deepEqual(shown, storeContents(file), id);
+  }
   await screenshot(page, 'master-4-stopped');
 });

@@ -390,9 +390,9 @@ TEST_F(FleetE2E, OverTlsWithTheBrokersCa) {
 }
 
 // `master --serve`: what the viewer's page reads. /api/robots lists each robot with its layer
-// (robots/ID/map.cd and its fleet pose), the event stream carries every frame as written, tagged
-// with its robot and its index in that robot's map.cd, and SIGTERM ends the stream and the server
-// after everything was written.
+// (robots/ID/map.cd and its fleet pose), the event stream carries every frame as written (its
+// .cd text), tagged with its robot and its index in that robot's map.cd, and SIGTERM ends the
+// stream and the server after everything was written.
 TEST_F(FleetE2E, MasterServeListsTheRobotsAndStreamsTheirFramesAsWritten) {
   Broker broker(dir_ / "broker", "allow_anonymous true\n");
   broker.start();
@@ -479,26 +479,24 @@ TEST_F(FleetE2E, MasterServeListsTheRobotsAndStreamsTheirFramesAsWritten) {
   EXPECT_EQ(events.front().event, "hello");
   EXPECT_EQ(events.back().event, "end");
   EXPECT_EQ(events.back().data, "{\"frames\":60}");
-  // Every frame once, in each robot's order, as its robots/ID/map.cd holds it.
-  for (const char* id : {"a", "c"}) {
-    auto file = io::read_plane_data(dir_ / "master" / "robots" / id / "map.cd");
-    ASSERT_TRUE(file.has_value()) << file.status().message();
+  // Every frame once, in each robot's order: `#robot ID N`, then the bytes its robots/ID/map.cd
+  // holds for it, so that a robot's events joined are that file after its header line.
+  for (const std::string id : {"a", "c"}) {
+    const std::string head = "#robot " + id + " ";
+    std::string joined;
     long next = 0;
     for (const viewer::SseEvent& e : events) {
       if (e.event != "frame") continue;
-      const auto f = nlohmann::json::parse(e.data);
-      if (f["robot"] != id) continue;
-      ASSERT_EQ(f["frame"], next) << id;
-      const io::CdFrame& want = file->frames.at(static_cast<std::size_t>(next));
-      EXPECT_EQ(f["pose"], nlohmann::json::array({want.robot_x, want.robot_y, want.robot_theta_deg}));
-      ASSERT_EQ(f["objects"].size(), want.objects.size()) << id << " frame " << next;
-      for (std::size_t k = 0; k < want.objects.size(); ++k) {
-        EXPECT_EQ(f["objects"][k]["d"], want.objects[k].distance_mm);
-        EXPECT_EQ(f["objects"][k]["cells"].size(), 3 * want.objects[k].cells.size());
-      }
+      const std::string data = e.data + "\n";  // the line end a browser's EventSource drops
+      if (!data.starts_with(head)) continue;
+      const std::size_t nl = data.find('\n');
+      ASSERT_EQ(data.substr(head.size(), nl - head.size()), std::to_string(next)) << id;
+      joined += data.substr(nl + 1);
       ++next;
     }
     EXPECT_EQ(next, 30) << id;
+    const std::string file = text_of(dir_ / "master" / "robots" / id / "map.cd");
+    EXPECT_EQ(joined, file.substr(file.find('\n') + 1)) << id;
   }
   expect_same_cd("a");
   expect_same_cd("c");

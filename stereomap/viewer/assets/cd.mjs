@@ -648,18 +648,25 @@ export class FrameStore {
   }
 }
 
-// Converts a live `frame` event (the JSON of viewer::format_frame_json, frame number `seq`) into a
-// batch, so that live frames and map.cd frames take the same path into the store.
-export function batchFromLiveFrame(seq, frame, builder = new BatchBuilder()) {
-  const [x, y, theta] = frame.pose;
-  if (frame.objects.length === 0) {
-    builder.addRecord(seq, -1, -1, x, y, theta);
+// Parses the `.cd` text of frame `frame` alone (a live `frame` event: the bytes the run appended
+// to map.cd for that frame, records and `#free` line) into `builder`, with the parser that reads
+// map.cd, so that live frames and map.cd frames take the same path into the store. Throws
+// CdFormatError when the text is malformed or is not exactly one whole frame; the builder may
+// then hold part of it (the live page drops its builders and reloads map.cd).
+export function parseCdFrame(text, frame, builder = new BatchBuilder(), name = `live frame ${frame}`) {
+  const parser = new CdParser(name);
+  // A body without the file's header, whose first record starts frame `frame` (its object# is
+  // 1 or -1, so the parser counts a new frame there).
+  parser.state = STATE_POSE;
+  parser.frameCount = frame;
+  parser.batch = builder;
+  const records = builder.recordCount;
+  parser.push(text);
+  const end = parser.finish();
+  if (end.truncated) parser.fail('the frame is cut short');
+  if (builder.recordCount === records || parser.frameCount !== frame + 1) {
+    parser.fail('the text is not one whole frame');
   }
-  frame.objects.forEach((object, k) => {
-    builder.addRecord(seq, k + 1, object.d, x, y, theta);
-    const c = object.cells;
-    for (let i = 0; i + 2 < c.length; i += 3) builder.addCell(c[i], c[i + 1], c[i + 2]);
-  });
   return builder;
 }
 

@@ -1,10 +1,14 @@
 // Live mode's event stream (the server's /live/events, fed by viewer::LiveChannel). Frames are
 // numbered like map.cd's frames; the page loads map.cd first, then asks for the frames after it.
 // Events: hello, frame (id = frame number), images, fov, resync (this page fell behind: reload
-// map.cd), end (the run finished). A fleet master's frames name their robot and their index in
-// its robots/ID/map.cd ({"robot": ID, "frame": N, …}): each robot's frames are batched apart.
+// map.cd), end (the run finished). A frame's data is its `.cd` text, the bytes map.cd holds for
+// it, read by the parser that reads map.cd (cd.mjs). A fleet master's frames start with a line
+// `#robot ID N`: the robot and the frame's index in its robots/ID/map.cd; each robot's frames
+// are batched apart.
 
-import { BatchBuilder, batchFromLiveFrame } from './cd.mjs';
+import { BatchBuilder, parseCdFrame } from './cd.mjs';
+
+const ROBOT_LINE = /^#robot (\S+) (\d+)\n/;
 
 export class LiveClient {
   // handlers: {onHello(info), onFrames(batch, robot), onImages(version), onFov(fov), onResync(),
@@ -32,14 +36,24 @@ export class LiveClient {
     source.addEventListener('hello', (e) => this.h.onHello(JSON.parse(e.data)));
     source.addEventListener('frame', (e) => {
       this.lastSeq = Number(e.lastEventId);
-      const frame = JSON.parse(e.data);
-      const robot = frame.robot === undefined ? '' : frame.robot;
+      // EventSource drops the text's last line end: put it back.
+      const text = `${e.data}\n`;
+      const m = ROBOT_LINE.exec(text);
+      const robot = m ? m[1] : '';
       let builder = this.builders.get(robot);
       if (!builder) {
         builder = new BatchBuilder();
         this.builders.set(robot, builder);
       }
-      batchFromLiveFrame(robot === '' ? this.lastSeq : frame.frame, frame, builder);
+      try {
+        parseCdFrame(text, m ? Number(m[2]) : this.lastSeq, builder);
+      } catch (err) {
+        // map.cd has every frame: start over from it rather than show a broken one.
+        console.error(err);
+        this.stop();
+        this.h.onResync();
+        return;
+      }
       this.scheduleFlush();
     });
     source.addEventListener('images', (e) => this.h.onImages(JSON.parse(e.data).images));

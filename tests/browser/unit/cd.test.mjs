@@ -4,9 +4,9 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import {
-  CdParser, CdFormatError, FrameStore, BatchBuilder, batchFromLiveFrame, readCdStream,
+  CdParser, CdFormatError, FrameStore, BatchBuilder, parseCdFrame, readCdStream,
 } from '../../../stereomap/viewer/assets/cd.mjs';
-import { cdText, CD_HEADER } from '../helpers.mjs';
+import { cdText, storeContents, CD_HEADER } from '../helpers.mjs';
 
 const FRAMES = [
   { pose: [0, 0, 90], objects: [{ d: 1500, cells: [[3, 4, 0.8123], [-1, -20, 1]] }] },
@@ -17,22 +17,15 @@ const FRAMES = [
 
 // Everything in a store, as plain arrays, to compare two ways of reading the same text.
 function dump(store) {
-  const frames = [];
-  for (let f = 0; f < store.frameCount; f++) {
-    const [r0, r1] = store.frameRecords(f);
-    const objects = [];
-    for (let r = r0; r < r1; r++) {
-      const c0 = store.recCellStart.data[r];
-      const c1 = r + 1 < store.recObject.length ? store.recCellStart.data[r + 1] : store.cellCount;
+  return storeContents(store).map(({ frame, pose, records }) => ({
+    frame,
+    pose,
+    objects: records.map((r) => {
       const cells = [];
-      for (let c = c0; c < c1; c++) {
-        cells.push([store.cellXY.data[2 * c], store.cellXY.data[2 * c + 1], Math.round(store.cellP.data[c] * 1e4) / 1e4]);
-      }
-      objects.push({ n: store.recObject.data[r], d: store.recDistance.data[r], cells });
-    }
-    frames.push({ frame: store.baseFrame + f, pose: store.pose(f), objects });
-  }
-  return frames;
+      for (let i = 0; i < r.cells.length; i += 3) cells.push([r.cells[i], r.cells[i + 1], Math.round(r.cells[i + 2] * 1e4) / 1e4]);
+      return { n: r.object, d: r.distance, cells };
+    }),
+  }));
 }
 
 function expected(frames) {
@@ -173,6 +166,9 @@ test('an empty file and a header-only file', () => {
   assert.equal(p.takeBatch().recFrame.length, 0);
 });
 
+// One frame's text as map.cd holds it (and a live `frame` event carries it): no header.
+const frameText = (f) => cdText([f]).slice(CD_HEADER.length);
+
 test('the store joins live frames after map.cd and refuses gaps', () => {
   const parser = new CdParser();
   parser.push(cdText(FRAMES.slice(0, 2)));
@@ -181,18 +177,52 @@ test('the store joins live frames after map.cd and refuses gaps', () => {
   store.appendBatch(parser.takeBatch());
   assert.equal(store.endFrame, 2);
   // The stream repeats frame 1 (the page asks again for the last frame it read): skipped.
-  const again = batchFromLiveFrame(1, { pose: [0, 1, 90], objects: [] }).take();
+  const again = parseCdFrame(frameText(FRAMES[1]), 1).take();
   assert.equal(store.appendBatch(again), true);
   assert.equal(store.frameCount, 2);
-  const live = batchFromLiveFrame(2, {
-    pose: [1, 2, 359],
-    objects: [{ d: 900, cells: [5, 5, 0.5] }, { d: 2000, cells: [-7, 3, 0.25, -7, 4, 0.0001] }],
-  }).take();
+  const live = parseCdFrame(frameText(FRAMES[2]), 2).take();
   assert.equal(store.appendBatch(live), true);
   assert.deepEqual(dump(store), expected(FRAMES.slice(0, 3)));
   // Frame 5 after frame 2: a gap.
-  assert.equal(store.appendBatch(batchFromLiveFrame(5, { pose: [0, 0, 0], objects: [] }).take()), false);
+  assert.equal(store.appendBatch(parseCdFrame(frameText(FRAMES[1]), 5).take()), false);
   assert.equal(store.frameCount, 3);
+});
+
+test('live frames read one by one make the store that map.cd makes, #free lines included', () => {
+  const frames = FRAMES.map((f, k) => ({ ...f, free: k === 1 ? [] : [[k, -2], [k + 1, -2], [k, 0]] }));
+  const file = new CdParser();
+  file.push(cdText(frames));
+  assert.equal(file.finish().truncated, false);
+  const fromFile = new FrameStore();
+  fromFile.appendBatch(file.takeBatch());
+  const fromLive = new FrameStore();
+  const builder = new BatchBuilder();
+  frames.forEach((f, k) => parseCdFrame(frameText(f), k, builder));
+  assert.equal(fromLive.appendBatch(builder.take()), true);
+  assert.deepEqual(dump(fromLive), dump(fromFile));
+  assert.equal(fromLive.freeFrames, 4);
+  for (let f = 0; f < 4; f++) {
+    const [a, b] = fromFile.frameFree(f);
+    const [c, d] = fromLive.frameFree(f);
+    assert.deepEqual(fromLive.freeRuns.view().slice(3 * c, 3 * d), fromFile.freeRuns.view().slice(3 * a, 3 * b), `frame ${f}`);
+  }
+});
+
+test('a master\'s frame: its #robot line is a comment to the parser', () => {
+  const b = parseCdFrame(`#robot sim001 7\n${frameText(FRAMES[0])}`, 7).take();
+  assert.deepEqual([...b.recFrame], [7]);
+  assert.deepEqual([...b.recPose], [0, 0, 90]);
+  assert.deepEqual([...b.cellXY], [3, 4, -1, -20]);
+});
+
+test('a live frame that is not exactly one whole frame is refused', () => {
+  const text = frameText(FRAMES[2]);
+  assert.throws(() => parseCdFrame(text.slice(0, -1), 3), /live frame 3 line \d+: the frame is cut short/);
+  assert.throws(() => parseCdFrame(text.slice(0, text.indexOf('\n') + 1), 3), /cut short/);
+  assert.throws(() => parseCdFrame(text + frameText(FRAMES[1]), 3), /not one whole frame/);
+  assert.throws(() => parseCdFrame('#free 1 2 3\n', 3), /not one whole frame/);
+  assert.throws(() => parseCdFrame('', 3), /not one whole frame/);
+  assert.throws(() => parseCdFrame('1 2 3 x\n\n', 3), CdFormatError);
 });
 
 test('a frame split across batches keeps all its objects, once', () => {
@@ -212,8 +242,8 @@ test('a frame split across batches keeps all its objects, once', () => {
 test('a live page that joined late numbers frames from the first it got', () => {
   const store = new FrameStore();
   const b = new BatchBuilder();
-  batchFromLiveFrame(40, { pose: [1, 1, 0], objects: [{ d: 100, cells: [2, 2, 1] }] }, b);
-  batchFromLiveFrame(41, { pose: [2, 1, 0], objects: [] }, b);
+  parseCdFrame(frameText({ pose: [1, 1, 0], objects: [{ d: 100, cells: [[2, 2, 1]] }] }), 40, b);
+  parseCdFrame(frameText({ pose: [2, 1, 0], objects: [] }), 41, b);
   assert.equal(store.appendBatch(b.take()), true);
   assert.equal(store.baseFrame, 40);
   assert.equal(store.endFrame, 42);
