@@ -6,8 +6,10 @@
 #include <string>
 #include <vector>
 
+#include "stereomap/core/thesis_rig.h"
 #include "stereomap/mapping/frame_cells.h"
 #include "stereomap/mapping/projection.h"
+#include "stereomap/mapping/test_cells.h"
 
 namespace stereomap::mapping {
 namespace {
@@ -21,18 +23,11 @@ WorldSegment segment(Point2 a, Point2 b) { return {a, b, 0.0, 0}; }
 // One character per cell over `box`, top row = largest y:
 // 'C' camera, '#' hit, '-' miss, '.' neither.
 std::vector<std::string> draw(const FrameCells& f, const CellBox& box) {
-  std::vector<std::string> rows(static_cast<std::size_t>(box.height()),
-                                std::string(static_cast<std::size_t>(box.width()), '.'));
-  auto put = [&](CellIndex c, char ch) {
-    if (box.contains(c)) {
-      rows[static_cast<std::size_t>(box.max_y - c.y)][static_cast<std::size_t>(c.x - box.min_x)] =
-          ch;
-    }
-  };
-  for (CellIndex c : f.misses) put(c, '-');
-  for (CellIndex c : f.hits) put(c, '#');
-  put(f.camera, 'C');
-  return rows;
+  testing::CellPicture picture(box);
+  for (CellIndex c : f.misses) picture.put(c, '-');
+  for (CellIndex c : f.hits) picture.put(c, '#');
+  picture.put(f.camera, 'C');
+  return picture.rows;
 }
 
 // One character per cell of an occupancy grid: '#' p > 0.65, '.' p < 0.196 (the ROS map
@@ -176,23 +171,13 @@ TEST(OccupancyGrid, MergingWithItselfDoublesTheEvidence) {
 
 // The sonar grid's probabilities follow the same rules under its own field names.
 TEST(OccupancyGrid, ProbabilityRulesNameTheCallersFields) {
-  SonarOptions o;
-  o.min_probability = 0.45;
-  EXPECT_EQ(validate(o).message(), "sonar.min_probability = 0.45: must be in (0, empty_probability]");
-  o = {};
-  o.occupied_probability = 0.5;
-  EXPECT_EQ(validate(o).message(), "sonar.occupied_probability = 0.5: must be in (0.5, 1)");
-  o = {};
-  o.empty_probability = 0.0;
-  EXPECT_EQ(validate(o).message(), "sonar.empty_probability = 0: must be in (0, 0.5)");
+  EXPECT_EQ(validate(SonarOptions{.min_probability = 0.45}).message(),
+            "sonar.min_probability = 0.45: must be in (0, empty_probability]");
+  EXPECT_EQ(validate(SonarOptions{.occupied_probability = 0.5}).message(),
+            "sonar.occupied_probability = 0.5: must be in (0.5, 1)");
+  EXPECT_EQ(validate(SonarOptions{.empty_probability = 0.0}).message(),
+            "sonar.empty_probability = 0: must be in (0, 0.5)");
   EXPECT_TRUE(validate_probabilities("x", "a", 0.7, "b", 0.4, 0.1, 0.9).is_ok());
-}
-
-StereoRig thesis_rig() {
-  StereoRig rig;
-  rig.intrinsics = {250.0, 250.0, 159.5, 119.5, 320, 240};
-  rig.baseline_mm = 90.0;
-  return rig;
 }
 
 Plane plane(int level, int min_x, int max_x) {
@@ -212,7 +197,7 @@ void map_frames(OccupancyGrid& grid, const std::vector<Plane>& planes, const Pos
   DistanceModelOptions d;
   d.focal_baseline_px_mm = 30000;  // level 20 at 1500 mm, level 10 at 3000 mm
   const DistanceModel dist = *DistanceModel::create(d);
-  Projector proj = *Projector::create(po, thesis_rig(), Mount{});
+  Projector proj = *Projector::create(po, kThesisRig, Mount{});
   FrameRasterizer r = rasterizer();
   ProjectedFrame pf;
   FrameCells cells;
@@ -254,7 +239,7 @@ TEST(OccupancyGrid, ColumnsWithNoPlaneCarveOnlyUpToTheFreeRange) {
   const DistanceModel dist = *DistanceModel::create(d);
   ProjectionOptions po;
   po.free_range_mm = 1000;
-  Projector proj = *Projector::create(po, thesis_rig(), Mount{});
+  Projector proj = *Projector::create(po, kThesisRig, Mount{});
   FrameRasterizer r = rasterizer();
   ProjectedFrame pf;
   FrameCells cells;

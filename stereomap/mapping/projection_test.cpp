@@ -6,20 +6,13 @@
 #include <string>
 #include <vector>
 
+#include "stereomap/core/thesis_rig.h"
 #include "stereomap/mapping/frame_cells.h"
 #include "stereomap/mapping/rasterize.h"
+#include "stereomap/mapping/test_cells.h"
 
 namespace stereomap::mapping {
 namespace {
-
-// The thesis's head as the simulator renders it: 320×240, 6 mm lens on a 7.68 mm wide sensor
-// (fx = 320·6/7.68 = 250 px), 90 mm baseline.
-StereoRig thesis_rig() {
-  StereoRig rig;
-  rig.intrinsics = {250.0, 250.0, 159.5, 119.5, 320, 240};
-  rig.baseline_mm = 90.0;
-  return rig;
-}
 
 // f·B = 20000 px·mm puts level 10 at exactly 2000 mm.
 DistanceModel model_2000_at_10() {
@@ -43,7 +36,7 @@ Plane wall_ahead() {
 }
 
 Projector make(const Mount& mount, ProjectionOptions o = {}) {
-  auto p = Projector::create(o, thesis_rig(), mount);
+  auto p = Projector::create(o, kThesisRig, mount);
   EXPECT_TRUE(p.has_value()) << p.status().message();
   return *p;
 }
@@ -60,18 +53,11 @@ Mount mount_yaw(double deg, double ox = 0, double oy = 0) {
 std::vector<std::string> draw(const WorldSegment& s, Point2 robot, const CellBox& box,
                               double res) {
   const GridGeometry g{res};
-  std::vector<std::string> rows(static_cast<std::size_t>(box.height()),
-                                std::string(static_cast<std::size_t>(box.width()), '.'));
-  auto put = [&](CellIndex c, char ch) {
-    if (box.contains(c)) {
-      rows[static_cast<std::size_t>(box.max_y - c.y)][static_cast<std::size_t>(c.x - box.min_x)] =
-          ch;
-    }
-  };
+  testing::CellPicture picture(box);
   trace_line(g.cell_of(s.a_mm), g.cell_of(s.b_mm), LineEnd::kInclude,
-             [&](CellIndex c) { put(c, '#'); });
-  put(g.cell_of(robot), 'R');
-  return rows;
+             [&](CellIndex c) { picture.put(c, '#'); });
+  picture.put(g.cell_of(robot), 'R');
+  return picture.rows;
 }
 
 TEST(Projection, WallAheadLandsInTheDrawnCellsForMountYaw0_90_270) {
@@ -273,18 +259,18 @@ TEST(Projection, BadInputIsReportedNotProjected) {
   EXPECT_NE(st.message().find("robot pose"), std::string::npos);
   EXPECT_FALSE(p.project({}, model_2000_at_10(), {2e9, 0, 0}, f).is_ok());
 
-  ProjectionOptions o;
-  o.max_range_mm = 0;
-  EXPECT_NE(validate(o).message().find("projection.max_range_mm = 0"), std::string::npos);
-  o = {};
-  o.free_range_mm = 2e4;
-  EXPECT_NE(validate(o).message().find("projection.free_range_mm"), std::string::npos);
-  StereoRig rig = thesis_rig();
+  EXPECT_NE(validate(ProjectionOptions{.max_range_mm = 0}).message().find(
+                "projection.max_range_mm = 0"),
+            std::string::npos);
+  EXPECT_NE(validate(ProjectionOptions{.free_range_mm = 2e4}).message().find(
+                "projection.free_range_mm"),
+            std::string::npos);
+  StereoRig rig = kThesisRig;
   rig.intrinsics.fx = 0;
   EXPECT_FALSE(Projector::create({}, rig, Mount{}).has_value());
   Mount tilt;
   tilt.tilt_rad = deg_to_rad(95);
-  EXPECT_FALSE(Projector::create({}, thesis_rig(), tilt).has_value());
+  EXPECT_FALSE(Projector::create({}, kThesisRig, tilt).has_value());
 }
 
 }  // namespace

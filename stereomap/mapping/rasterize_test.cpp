@@ -9,6 +9,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "stereomap/mapping/test_cells.h"
+
 namespace stereomap::mapping {
 namespace {
 
@@ -41,14 +43,9 @@ std::vector<CellIndex> reference(CellIndex a, CellIndex b) {
 
 // Draws cells into rows of '.' and '#', top row = largest y, as the expected grids below are.
 std::vector<std::string> draw(const std::vector<CellIndex>& cells, const CellBox& box) {
-  std::vector<std::string> rows(static_cast<std::size_t>(box.height()),
-                                std::string(static_cast<std::size_t>(box.width()), '.'));
-  for (CellIndex c : cells) {
-    if (!box.contains(c)) continue;
-    rows[static_cast<std::size_t>(box.max_y - c.y)][static_cast<std::size_t>(c.x - box.min_x)] =
-        '#';
-  }
-  return rows;
+  testing::CellPicture picture(box);
+  for (CellIndex c : cells) picture.put(c, '#');
+  return picture.rows;
 }
 
 TEST(TraceLine, DrawsTheExpectedCellsShallowAndSteep) {

@@ -11,6 +11,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "stereomap/core/thesis_rig.h"
+
 namespace stereomap::stereo {
 namespace {
 
@@ -280,8 +282,8 @@ TEST(Rectifier, RectifiedCalibrationPassesImagesThroughAfterTheSizeCheck) {
   c.image_width = 320;
   c.image_height = 240;
   c.rectified = true;
-  c.rectified_intrinsics = {250.0, 250.0, 159.5, 119.5, 320, 240};
-  c.baseline_mm = 90.0;
+  c.rectified_intrinsics = kThesisRig.intrinsics;
+  c.baseline_mm = kThesisRig.baseline_mm;
   auto rectifier = Rectifier::create(c);
   ASSERT_TRUE(rectifier.has_value()) << rectifier.status().message();
   EXPECT_TRUE(rectifier->passes_through());
