@@ -369,23 +369,19 @@ void expect_equal_to_reference(const Gray& left, const Gray& right, int max_d,
 TEST(BtKernel, EqualsReferenceOnRandomOddSizes) {
   const EqualityCase cases[] = {{37, 13, 7, 3}, {101, 29, 20, 6}, {61, 9, 60, 0},
                                 {23, 1, 5, 2},  {17, 17, 16, 4},  {9, 31, 2, 1}};
-  std::vector<BirchfieldTomasiOptions> settings;
-  BirchfieldTomasiOptions birchfield;  // defaults = the birchfield preset
-  settings.push_back(birchfield);
-  BirchfieldTomasiOptions thesis;
-  thesis.occlusion_penalty = 5;
-  thesis.match_reward = 12;
-  thesis.resist_min_run = 15;
-  thesis.propagate_min_run = 25;
-  thesis.overrun_step_min_run = 15;
-  settings.push_back(thesis);
-  BirchfieldTomasiOptions loose;  // zero costs and short runs: many ties, much propagation
-  loose.occlusion_penalty = 0;
-  loose.match_reward = 0;
-  loose.resist_min_run = 2;
-  loose.propagate_min_run = 2;
-  loose.overrun_step_min_run = 3;
-  settings.push_back(loose);
+  const std::vector<BirchfieldTomasiOptions> settings = {
+      {},  // defaults = the birchfield preset
+      {.occlusion_penalty = 5,  // the thesis's
+       .match_reward = 12,
+       .resist_min_run = 15,
+       .propagate_min_run = 25,
+       .overrun_step_min_run = 15},
+      {.occlusion_penalty = 0,  // zero costs and short runs: many ties, much propagation
+       .match_reward = 0,
+       .resist_min_run = 2,
+       .propagate_min_run = 2,
+       .overrun_step_min_run = 3},
+  };
   std::mt19937 rng(20240611);
   int n = 0;
   for (const auto& c : cases) {

@@ -12,6 +12,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "stereomap/core/test_status.h"
+
 namespace stereomap::stereo {
 namespace {
 
@@ -456,15 +458,10 @@ TEST(CalibrationOptions, ParseBoardSize) {
 }
 
 TEST(CalibrationOptions, DistortionModelNames) {
-  for (DistortionModel m : {DistortionModel::kRadial2, DistortionModel::kBrown4,
-                            DistortionModel::kBrown5, DistortionModel::kRational8}) {
-    auto back = parse_distortion_model(to_string(m));
-    ASSERT_TRUE(back.has_value());
-    EXPECT_EQ(*back, m);
-  }
-  auto bad = parse_distortion_model("fisheye");
-  ASSERT_FALSE(bad.has_value());
-  EXPECT_EQ(bad.status().message(),
+  EXPECT_TRUE(names_round_trip({DistortionModel::kRadial2, DistortionModel::kBrown4,
+                                DistortionModel::kBrown5, DistortionModel::kRational8},
+                               parse_distortion_model));
+  EXPECT_EQ(error_message(parse_distortion_model("fisheye")),
             "distortion model 'fisheye': must be one of radial2, brown4, brown5, rational8");
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "stereomap/core/cv_interop.h"
+#include "stereomap/core/test_status.h"
 
 namespace stereomap::stereo {
 namespace {
@@ -232,15 +233,11 @@ TEST(OpenCvBM, BlockLargerThanImageIsAnError) {
 // ---------------------------------------------------------------------------------------------
 
 TEST(MatcherKindNames, RoundTripAndUnknown) {
-  for (auto k : {MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM, MatcherKind::kOpenCvSGBM,
-                 MatcherKind::kSemiGlobal, MatcherKind::kGroundTruth}) {
-    auto parsed = parse_matcher_kind(to_string(k));
-    ASSERT_TRUE(parsed.has_value());
-    EXPECT_EQ(*parsed, k);
-  }
-  auto bad = parse_matcher_kind("sad");
-  ASSERT_FALSE(bad.has_value());
-  EXPECT_EQ(bad.status().message(),
+  EXPECT_TRUE(names_round_trip({MatcherKind::kBirchfieldTomasi, MatcherKind::kOpenCvBM,
+                                MatcherKind::kOpenCvSGBM, MatcherKind::kSemiGlobal,
+                                MatcherKind::kGroundTruth},
+                               parse_matcher_kind));
+  EXPECT_EQ(error_message(parse_matcher_kind("sad")),
             "matcher.kind = 'sad': must be one of sgm, bt, opencv-bm, opencv-sgbm, ground-truth");
 }
 
@@ -282,9 +279,7 @@ TEST(MatcherPresets, ThesisIsTheConstantSignature) {
 }
 
 TEST(MatcherPresets, UnknownNameIsAnError) {
-  auto p = apply_matcher_preset("middlebury");
-  ASSERT_FALSE(p.has_value());
-  EXPECT_EQ(p.status().message(),
+  EXPECT_EQ(error_message(apply_matcher_preset("middlebury")),
             "matcher preset 'middlebury': unknown; known presets are birchfield, thesis");
   EXPECT_EQ(matcher_preset_names(), (std::vector<std::string>{"birchfield", "thesis"}));
 }

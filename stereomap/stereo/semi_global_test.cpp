@@ -177,25 +177,16 @@ INSTANTIATE_TEST_SUITE_P(
         EqualCase{"CensusOnly", 37, 19, 9, [](SemiGlobalOptions& o) { o.intensity_weight = 0; }},
         EqualCase{"NoPrefilter", 37, 19, 9, [](SemiGlobalOptions& o) { o.prefilter_sigma_px = 0; }},
         EqualCase{"SmallPenalties", 37, 19, 9,
-                  [](SemiGlobalOptions& o) {
-                    o.p1 = 7;
-                    o.p2 = 100;
-                  }},
+                  [](SemiGlobalOptions& o) { o.p1 = 7; o.p2 = 100; }},
         EqualCase{"StrongIntensity", 37, 19, 9,
-                  [](SemiGlobalOptions& o) {
-                    o.intensity_weight = 4;
-                    o.intensity_cap = 190;
-                  }},
+                  [](SemiGlobalOptions& o) { o.intensity_weight = 4; o.intensity_cap = 190; }},
         EqualCase{"FourPaths", 41, 13, 12, [](SemiGlobalOptions& o) { o.paths = 4; }},
         EqualCase{"Census5x5", 29, 17, 7, [](SemiGlobalOptions& o) { o.census = CensusWindow::k5x5; }},
         EqualCase{"Census7x7", 31, 15, 15, [](SemiGlobalOptions& o) { o.census = CensusWindow::k7x7; }},
         EqualCase{"ConstantP2", 33, 11, 8,
                   [](SemiGlobalOptions& o) { o.p2_adaptation = P2Adaptation::kConstant; }},
         EqualCase{"LargePenalties", 27, 14, 16,
-                  [](SemiGlobalOptions& o) {
-                    o.p1 = 255;
-                    o.p2 = 2000;
-                  }},
+                  [](SemiGlobalOptions& o) { o.p1 = 255; o.p2 = 2000; }},
         EqualCase{"NoUniquenessNoLrNoSubpixel", 35, 12, 10,
                   [](SemiGlobalOptions& o) {
                     o.uniqueness_ratio = 0;
@@ -203,10 +194,7 @@ INSTANTIATE_TEST_SUITE_P(
                     o.subpixel = SubpixelMode::kNone;
                   }},
         EqualCase{"StrictChecks", 30, 9, 11,
-                  [](SemiGlobalOptions& o) {
-                    o.uniqueness_ratio = 30;
-                    o.lr_max_diff = 0;
-                  }},
+                  [](SemiGlobalOptions& o) { o.uniqueness_ratio = 30; o.lr_max_diff = 0; }},
         EqualCase{"DisparityNearWidth", 18, 10, 17, [](SemiGlobalOptions&) {}},
         EqualCase{"LargestDisparity", 270, 9, 255, [](SemiGlobalOptions&) {}},
         EqualCase{"TwoThreads", 39, 21, 13, [](SemiGlobalOptions& o) { o.threads = 2; }},

@@ -5,6 +5,7 @@
 #include <set>
 #include <tuple>
 
+#include "stereomap/core/test_status.h"
 #include "stereomap/vision/test_images.h"
 
 namespace stereomap::vision {
@@ -40,9 +41,7 @@ TEST(VisionPresets, ThesisPresetsCarryTheExperimentsSettingsWithFloorRemovalOff)
 }
 
 TEST(VisionPresets, UnknownNamesListTheKnownOnes) {
-  auto bad = vision_preset("hallway");
-  ASSERT_FALSE(bad.has_value());
-  EXPECT_EQ(bad.status().message(),
+  EXPECT_EQ(error_message(vision_preset("hallway")),
             "preset = 'hallway': unknown; known presets: corridor, default, lowlight, open-area");
 }
 
@@ -50,9 +49,7 @@ TEST(VisionStages, ValidateReportsTheFirstBadStageOption) {
   VisionOptions o;
   o.spikes.max_run = -2;
   EXPECT_EQ(validate(o).message(), "spikes.max_run = -2: must be in [0, 254]");
-  auto stages = VisionStages::create(o);
-  ASSERT_FALSE(stages.has_value());
-  EXPECT_EQ(stages.status().message(), "spikes.max_run = -2: must be in [0, 254]");
+  EXPECT_EQ(error_message(VisionStages::create(o)), "spikes.max_run = -2: must be in [0, 254]");
 }
 
 // A 40×40 scene at D = 20: a near box (level 19) cut in two by a 2-row gap (halves of 14 and
@@ -345,9 +342,7 @@ TEST(VisionStages, RangeMaskErrorsNameTheKeys) {
             "meld.min_range_mm = 3000 and meld.max_range_mm = 3000: the minimum must be below "
             "the maximum");
   o.range = {.min_range_mm = 0, .max_range_mm = 3000};
-  auto no_camera = VisionStages::create(o, {}, {.max_disparity = 20, .camera = {}});
-  ASSERT_FALSE(no_camera.has_value());
-  EXPECT_EQ(no_camera.status().message(),
+  EXPECT_EQ(error_message(VisionStages::create(o, {}, {.max_disparity = 20, .camera = {}})),
             "meld.min_range_mm/max_range_mm: masking by range needs the camera's fx and baseline");
 }
 
