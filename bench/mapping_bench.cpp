@@ -12,6 +12,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "stereomap/core/thesis_rig.h"
 #include "stereomap/io/plane_data.h"
 #include "stereomap/mapping/distance.h"
 #include "stereomap/mapping/frame_cells.h"
@@ -22,13 +23,6 @@
 
 namespace stereomap::mapping {
 namespace {
-
-StereoRig thesis_rig() {
-  StereoRig rig;
-  rig.intrinsics = {250.0, 250.0, 159.5, 119.5, 320, 240};
-  rig.baseline_mm = 90.0;
-  return rig;
-}
 
 // Ten planes at levels 5..20 (4.5 m down to 1.1 m with f·B = 22500), 10..80 columns wide.
 std::vector<Plane> typical_planes(unsigned seed) {
@@ -54,8 +48,8 @@ Pose2D corridor_pose(std::int64_t frame) {
 
 struct Pipeline {
   Pipeline()
-      : distance(*DistanceModel::create(pinhole_distance(thesis_rig()))),
-        projector(*Projector::create({}, thesis_rig(), Mount{deg_to_rad(270), 215.9, 0, 470, 0})),
+      : distance(*DistanceModel::create(pinhole_distance(kThesisRig))),
+        projector(*Projector::create({}, kThesisRig, Mount{deg_to_rad(270), 215.9, 0, 470, 0})),
         raster(*FrameRasterizer::create(GridGeometry{100})),
         occupancy(*OccupancyGrid::create(GridGeometry{100})),
         detections(*DetectionGrid::create(GridGeometry{100})),
@@ -68,6 +62,11 @@ struct Pipeline {
   std::vector<Plane> planes;
   ProjectedFrame projected;
   FrameCells cells;
+
+  // The one frame that the rasterisation benchmarks take apart: the planes seen at (5 m, 5 m).
+  void project_fixed_frame() {
+    (void)projector.project(planes, distance, Pose2D{5000, 5000, 0}, projected);
+  }
 };
 
 // The whole mapping work of one frame, as `run` will do it: project, rasterise, update both
@@ -112,7 +111,7 @@ BENCHMARK(BM_Project);
 // Rasterise + occupancy update of one projected frame (the figure).
 void BM_RasterizeAndUpdate(benchmark::State& state) {
   Pipeline p;
-  (void)p.projector.project(p.planes, p.distance, Pose2D{5000, 5000, 0}, p.projected);
+  p.project_fixed_frame();
   for (auto _ : state) {
     p.raster.rasterize(p.projected, p.cells);
     p.occupancy.update(p.cells);
@@ -124,7 +123,7 @@ BENCHMARK(BM_RasterizeAndUpdate);
 // Occupancy update of one fixed frame: our sparse tiled grid against a dense fixed array.
 FrameCells fixed_frame() {
   Pipeline p;
-  (void)p.projector.project(p.planes, p.distance, Pose2D{5000, 5000, 0}, p.projected);
+  p.project_fixed_frame();
   p.raster.rasterize(p.projected, p.cells);
   return p.cells;
 }
@@ -166,7 +165,7 @@ BENCHMARK(BM_OccupancyUpdate_DenseReference);
 // Frame rasterisation with our O(1)-clear CellSet against std::unordered_set.
 void BM_Rasterize_CellSet(benchmark::State& state) {
   Pipeline p;
-  (void)p.projector.project(p.planes, p.distance, Pose2D{5000, 5000, 0}, p.projected);
+  p.project_fixed_frame();
   for (auto _ : state) {
     p.raster.rasterize(p.projected, p.cells);
     benchmark::DoNotOptimize(p.cells.misses.data());
@@ -177,7 +176,7 @@ BENCHMARK(BM_Rasterize_CellSet);
 
 void BM_Rasterize_UnorderedSet(benchmark::State& state) {
   Pipeline p;
-  (void)p.projector.project(p.planes, p.distance, Pose2D{5000, 5000, 0}, p.projected);
+  p.project_fixed_frame();
   const GridGeometry g{100};
   std::unordered_set<std::uint64_t> seen;
   std::vector<CellIndex> hits, misses;

@@ -3,7 +3,9 @@
 
 #include <benchmark/benchmark.h>
 
+#include <map>
 #include <memory>
+#include <string>
 
 #include "stereomap/sim/builtin_scenes.h"
 #include "stereomap/sim/renderer.h"
@@ -49,49 +51,46 @@ void run(benchmark::State& state, Fixture& f) {
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
 }
 
-void BM_RenderPair(benchmark::State& state) {
-  static Fixture f = make("corridor", 0, 0, 320, 240, RenderPath::kColumns);
-  run(state, f);
-}
-BENCHMARK(BM_RenderPair)->Unit(benchmark::kMillisecond);
+// One benchmark a row, registered by main() in this order; its fixture is made on its first run.
+struct Case {
+  const char* name;
+  const char* scene;
+  double yaw_deg;
+  double tilt_deg;
+  int width;
+  int height;
+  RenderPath render_path;
+};
+constexpr Case kCases[] = {
+    {"BM_RenderPair", "corridor", 0, 0, 320, 240, RenderPath::kColumns},
+    {"BM_RenderPair_PerSample", "corridor", 0, 0, 320, 240, RenderPath::kPerSample},
+    {"BM_RenderPair_CorridorRight", "corridor", 270, 0, 320, 240, RenderPath::kColumns},
+    {"BM_RenderPair_ClassroomTilted", "classroom", 270, 20, 320, 240, RenderPath::kPerSample},
+    {"BM_RenderPair_ClassroomLevel", "classroom", 270, 0, 320, 240, RenderPath::kColumns},
+    // The dim lobby (couches, chairs, tile floor), camera forward.
+    {"BM_RenderPair_Lobby", "lobby", 0, 0, 320, 240, RenderPath::kColumns},
+    {"BM_RenderPair_640", "corridor", 0, 0, 640, 480, RenderPath::kColumns},
+};
 
-void BM_RenderPair_PerSample(benchmark::State& state) {
-  static Fixture f = make("corridor", 0, 0, 320, 240, RenderPath::kPerSample);
-  run(state, f);
+void BM_RenderPair(benchmark::State& state, const Case& c) {
+  static std::map<std::string, Fixture> fixtures;
+  auto it = fixtures.find(c.name);
+  if (it == fixtures.end()) {
+    Fixture f = make(c.scene, c.yaw_deg, c.tilt_deg, c.width, c.height, c.render_path);
+    it = fixtures.emplace(c.name, std::move(f)).first;
+  }
+  run(state, it->second);
 }
-BENCHMARK(BM_RenderPair_PerSample)->Unit(benchmark::kMillisecond);
-
-void BM_RenderPair_CorridorRight(benchmark::State& state) {
-  static Fixture f = make("corridor", 270, 0, 320, 240, RenderPath::kColumns);
-  run(state, f);
-}
-BENCHMARK(BM_RenderPair_CorridorRight)->Unit(benchmark::kMillisecond);
-
-void BM_RenderPair_ClassroomTilted(benchmark::State& state) {
-  static Fixture f = make("classroom", 270, 20, 320, 240, RenderPath::kPerSample);
-  run(state, f);
-}
-BENCHMARK(BM_RenderPair_ClassroomTilted)->Unit(benchmark::kMillisecond);
-
-void BM_RenderPair_ClassroomLevel(benchmark::State& state) {
-  static Fixture f = make("classroom", 270, 0, 320, 240, RenderPath::kColumns);
-  run(state, f);
-}
-BENCHMARK(BM_RenderPair_ClassroomLevel)->Unit(benchmark::kMillisecond);
-
-// The dim lobby (couches, chairs, tile floor), camera forward.
-void BM_RenderPair_Lobby(benchmark::State& state) {
-  static Fixture f = make("lobby", 0, 0, 320, 240, RenderPath::kColumns);
-  run(state, f);
-}
-BENCHMARK(BM_RenderPair_Lobby)->Unit(benchmark::kMillisecond);
-
-void BM_RenderPair_640(benchmark::State& state) {
-  static Fixture f = make("corridor", 0, 0, 640, 480, RenderPath::kColumns);
-  run(state, f);
-}
-BENCHMARK(BM_RenderPair_640)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  for (const Case& c : kCases) {
+    benchmark::RegisterBenchmark(c.name, BM_RenderPair, c)->Unit(benchmark::kMillisecond);
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -11,6 +11,7 @@
 #include <map>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -150,36 +151,39 @@ void BM_Stage(benchmark::State& state, Stage stage, Impl impl, int width, int he
     return;
   }
   cv::Mat mask, cc_labels, cc_stats, cc_centroids;
+  // A stage that works in place: its input copied into `work`, then the stage on it; or its
+  // reference, which returns a new image.
+  auto in_place = [&](const Disparity& input, auto&& fast, auto&& plain) {
+    if (impl == Impl::kFast) {
+      copy_pixels(input, work);
+      benchmark::DoNotOptimize(fast(work.view()));
+    } else {
+      work = plain(input.view());
+    }
+  };
+  const MeldMaskOptions& m = f.options.meld;
   for (auto _ : state) {
     switch (stage) {
       case Stage::kCopy:
         copy_pixels(f.input, work);
         break;
       case Stage::kFloor:
-        if (impl == Impl::kFast) {
-          copy_pixels(f.input, work);
-          benchmark::DoNotOptimize(remove_floor(*floor, work.view()));
-        } else {
-          work = reference::remove_floor(f.input.view(), FloorOptions{}, f.camera);
-        }
+        in_place(
+            f.input, [&](auto out) { return remove_floor(*floor, out); },
+            [&](auto in) { return reference::remove_floor(in, FloorOptions{}, f.camera); });
         break;
       case Stage::kSpikes:
-        if (impl == Impl::kFast) {
-          copy_pixels(f.input, work);
-          benchmark::DoNotOptimize(smooth_spikes(f.options.spikes, work.view()));
-        } else {
-          work = reference::smooth_spikes(f.input.view(), f.options.spikes.max_run);
-        }
+        in_place(
+            f.input, [&](auto out) { return smooth_spikes(f.options.spikes, out); },
+            [&](auto in) { return reference::smooth_spikes(in, f.options.spikes.max_run); });
         break;
       case Stage::kMeld:
-        if (impl == Impl::kFast) {
-          copy_pixels(f.after_spikes, work);
-          benchmark::DoNotOptimize(meld_and_mask(f.options.meld, work.view()));
-        } else {
-          const MeldMaskOptions& m = f.options.meld;
-          work = reference::meld_and_mask(f.after_spikes.view(), m.mask_level, m.proximity_px,
-                                          m.variance_levels);
-        }
+        in_place(
+            f.after_spikes, [&](auto out) { return meld_and_mask(m, out); },
+            [&](auto in) {
+              return reference::meld_and_mask(in, m.mask_level, m.proximity_px,
+                                              m.variance_levels);
+            });
         break;
       case Stage::kLabels:
         if (impl == Impl::kFast) {
@@ -306,36 +310,69 @@ void BM_VisionStagesDefault(benchmark::State& state, bool subpixel) {
 BENCHMARK_CAPTURE(BM_VisionStagesDefault, levels/320x240, false);
 BENCHMARK_CAPTURE(BM_VisionStagesDefault, depth_bins/320x240, true);
 
-#define STAGE_BENCH(name, stage, impl)                                       \
-  BENCHMARK_CAPTURE(BM_Stage, name/320x240, stage, impl, 320, 240);         \
-  BENCHMARK_CAPTURE(BM_Stage, name/1280x1024, stage, impl, 1280, 1024)
+// Each stage with the implementations it is timed in, then the three runs of all stages; each
+// at both sizes, registered by main() as BM_Stage/<name><impl>/<size> and
+// BM_VisionStages/<name>/<size>.
+struct StageCase {
+  const char* name;
+  Stage stage;
+  std::vector<Impl> impls;
+};
+const std::vector<StageCase> kStageCases = {
+    {"copy_frame", Stage::kCopy, {Impl::kFast}},
+    {"floor", Stage::kFloor, {Impl::kFast, Impl::kReference}},
+    {"hss", Stage::kSpikes, {Impl::kFast, Impl::kReference}},
+    {"meld", Stage::kMeld, {Impl::kFast, Impl::kReference}},
+    {"labels", Stage::kLabels, {Impl::kFast, Impl::kReference, Impl::kOpenCv}},
+    {"planes", Stage::kPlanes, {Impl::kFast}},
+    {"planes_hull", Stage::kPlanesHull, {Impl::kFast}},
+};
+struct AllStagesCase {
+  const char* name;
+  const char* preset;
+  bool with_floor;
+};
+constexpr AllStagesCase kAllStagesCases[] = {
+    {"corridor", "corridor", false},
+    {"open_area", "open-area", false},
+    {"open_area_floor", "open-area", true},
+};
+constexpr std::pair<int, int> kSizes[] = {{320, 240}, {1280, 1024}};
 
-STAGE_BENCH(copy_frame, Stage::kCopy, Impl::kFast);
-STAGE_BENCH(floor, Stage::kFloor, Impl::kFast);
-STAGE_BENCH(floor_reference, Stage::kFloor, Impl::kReference);
-STAGE_BENCH(hss, Stage::kSpikes, Impl::kFast);
-STAGE_BENCH(hss_reference, Stage::kSpikes, Impl::kReference);
-STAGE_BENCH(meld, Stage::kMeld, Impl::kFast);
-STAGE_BENCH(meld_reference, Stage::kMeld, Impl::kReference);
-STAGE_BENCH(labels, Stage::kLabels, Impl::kFast);
-STAGE_BENCH(labels_reference, Stage::kLabels, Impl::kReference);
-STAGE_BENCH(labels_opencv_cc, Stage::kLabels, Impl::kOpenCv);
-STAGE_BENCH(planes, Stage::kPlanes, Impl::kFast);
-STAGE_BENCH(planes_hull, Stage::kPlanesHull, Impl::kFast);
+const char* suffix(Impl impl) {
+  return impl == Impl::kReference ? "_reference" : impl == Impl::kOpenCv ? "_opencv_cc" : "";
+}
 
-#define ALL_STAGES_BENCH(name, preset, floor)                                        \
-  BENCHMARK_CAPTURE(BM_VisionStages, name/320x240, preset, floor, 320, 240);        \
-  BENCHMARK_CAPTURE(BM_VisionStages, name/1280x1024, preset, floor, 1280, 1024)
+std::string size_name(std::pair<int, int> size) {
+  return std::to_string(size.first) + "x" + std::to_string(size.second);
+}
 
-ALL_STAGES_BENCH(corridor, "corridor", false);
-ALL_STAGES_BENCH(open_area, "open-area", false);
-ALL_STAGES_BENCH(open_area_floor, "open-area", true);
+void register_benchmarks() {
+  for (const StageCase& c : kStageCases) {
+    for (Impl impl : c.impls) {
+      for (const auto& size : kSizes) {
+        const std::string name =
+            std::string("BM_Stage/") + c.name + suffix(impl) + "/" + size_name(size);
+        benchmark::RegisterBenchmark(name.c_str(), BM_Stage, c.stage, impl, size.first,
+                                     size.second);
+      }
+    }
+  }
+  for (const AllStagesCase& c : kAllStagesCases) {
+    for (const auto& size : kSizes) {
+      const std::string name = std::string("BM_VisionStages/") + c.name + "/" + size_name(size);
+      benchmark::RegisterBenchmark(name.c_str(), BM_VisionStages, c.preset, c.with_floor,
+                                   size.first, size.second);
+    }
+  }
+}
 
 }  // namespace
 }  // namespace stereomap::vision
 
 int main(int argc, char** argv) {
   cv::setNumThreads(1);  // one core, for the OpenCV peers as for the stages
+  stereomap::vision::register_benchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
