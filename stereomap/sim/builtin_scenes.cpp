@@ -8,17 +8,6 @@ namespace {
 
 constexpr double kFoot = 304.8;  // mm
 
-Material mat(const std::string& name, MaterialKind kind, double albedo, double contrast = 0,
-             double scale = 0) {
-  Material m;
-  m.name = name;
-  m.kind = kind;
-  m.albedo = albedo;
-  m.contrast = contrast;
-  m.scale_mm = scale;
-  return m;
-}
-
 Wall wall(std::vector<Point2> pts, double height, const std::string& material,
           const std::string& baseboard = "baseboard", double baseboard_h = 100.0) {
   Wall w;
@@ -82,16 +71,16 @@ Scene corridor() {
       "textured partition near the start, two open doorways; camera facing the left wall (the "
       "thesis's run a, its pose 270).";
   s.materials = {
-      mat("white_paint", MaterialKind::kPaint, 0.82, 0.02),
-      mat("baseboard", MaterialKind::kBaseboard, 0.06),
-      mat("carpet", MaterialKind::kCarpet, 0.30, 0.35, 152),
-      mat("ceiling", MaterialKind::kCeilingTile, 0.75),
-      mat("sheet", MaterialKind::kPoster, 0.5, 0.9, 50),
-      mat("partition", MaterialKind::kFabric, 0.35, 0.4, 4),
-      mat("room_paint", MaterialKind::kPaint, 0.7, 0.03),
-      mat("grey_plastic", MaterialKind::kPaint, 0.30, 0.08, 20),
-      mat("blue_plastic", MaterialKind::kPaint, 0.15, 0.10, 20),
-      mat("bin_inside", MaterialKind::kPaint, 0.04, 0.05),
+      {"white_paint", MaterialKind::kPaint, 0.82, 0.02},
+      {"baseboard", MaterialKind::kBaseboard, 0.06},
+      {"carpet", MaterialKind::kCarpet, 0.30, 0.35, 152},
+      {"ceiling", MaterialKind::kCeilingTile, 0.75},
+      {"sheet", MaterialKind::kPoster, 0.5, 0.9, 50},
+      {"partition", MaterialKind::kFabric, 0.35, 0.4, 4},
+      {"room_paint", MaterialKind::kPaint, 0.7, 0.03},
+      {"grey_plastic", MaterialKind::kPaint, 0.30, 0.08, 20},
+      {"blue_plastic", MaterialKind::kPaint, 0.15, 0.10, 20},
+      {"bin_inside", MaterialKind::kPaint, 0.04, 0.05},
   };
   const double half = 2.5 * kFoot;  // 762 mm: the corridor is 5 ft wide
   const double y0 = -1000, y1 = y0 + 66 * kFoot;
@@ -142,15 +131,15 @@ Scene lobby() {
       "Thesis experiment 2 (sec. 4.3): a very dim lobby with dark couches and chairs on dark "
       "carpet, tile floor along the robot's way, a hall with an elevator recess; camera forward.";
   s.materials = {
-      mat("wall", MaterialKind::kPaint, 0.55, 0.03),
-      mat("baseboard", MaterialKind::kBaseboard, 0.05),
-      mat("tile", MaterialKind::kTile, 0.45, 0.2, 305),
-      mat("dark_carpet", MaterialKind::kCarpet, 0.08, 0.25, 120),
-      mat("couch", MaterialKind::kFabric, 0.05, 0.15, 3),
-      mat("chair", MaterialKind::kFabric, 0.07, 0.15, 2.5),
-      mat("wood", MaterialKind::kWood, 0.18, 0.25),
-      mat("ceiling", MaterialKind::kCeilingTile, 0.7),
-      mat("elevator", MaterialKind::kPaint, 0.35, 0.04, 60),
+      {"wall", MaterialKind::kPaint, 0.55, 0.03},
+      {"baseboard", MaterialKind::kBaseboard, 0.05},
+      {"tile", MaterialKind::kTile, 0.45, 0.2, 305},
+      {"dark_carpet", MaterialKind::kCarpet, 0.08, 0.25, 120},
+      {"couch", MaterialKind::kFabric, 0.05, 0.15, 3},
+      {"chair", MaterialKind::kFabric, 0.07, 0.15, 2.5},
+      {"wood", MaterialKind::kWood, 0.18, 0.25},
+      {"ceiling", MaterialKind::kCeilingTile, 0.7},
+      {"elevator", MaterialKind::kPaint, 0.35, 0.04, 60},
   };
   const double H = 3000;
   // One closed outline for lobby and hall, with the elevator recess's back wall separate.
@@ -209,13 +198,13 @@ Scene classroom() {
       "about 4 ft in front of the walls; driven counter-clockwise, camera facing out at the "
       "tables (the thesis's pose 90), tilted up 20 degrees.";
   s.materials = {
-      mat("white_paint", MaterialKind::kPaint, 0.8, 0.02),
-      mat("baseboard", MaterialKind::kBaseboard, 0.06),
-      mat("carpet", MaterialKind::kCarpet, 0.28, 0.35, 152),
-      mat("ceiling", MaterialKind::kCeilingTile, 0.75),
-      mat("table_top", MaterialKind::kWood, 0.35, 0.25),
-      mat("panel", MaterialKind::kPaint, 0.45, 0.08, 30),
-      mat("metal", MaterialKind::kPaint, 0.1, 0.05),
+      {"white_paint", MaterialKind::kPaint, 0.8, 0.02},
+      {"baseboard", MaterialKind::kBaseboard, 0.06},
+      {"carpet", MaterialKind::kCarpet, 0.28, 0.35, 152},
+      {"ceiling", MaterialKind::kCeilingTile, 0.75},
+      {"table_top", MaterialKind::kWood, 0.35, 0.25},
+      {"panel", MaterialKind::kPaint, 0.45, 0.08, 30},
+      {"metal", MaterialKind::kPaint, 0.1, 0.05},
   };
   const double L = 110 * kFoot, Wd = 45 * kFoot, H = 2900;
   const double door_w = 915, door_h = 2032;

@@ -3,6 +3,7 @@
 #include "stereomap/sim/builtin_scenes.h"
 #include "stereomap/sim/ground_truth.h"
 #include "stereomap/sim/renderer.h"
+#include "stereomap/sim/test_scenes.h"
 #include "stereomap/sim/trajectory.h"
 
 namespace stereomap::sim {
@@ -54,9 +55,8 @@ TEST(GroundTruth, WallsAndDoorwaysRasteriseAsDrawn) {
 }
 
 TEST(GroundTruth, VisibleIsASubsetOfTheFullMap) {
-  auto scene = builtin_scene("corridor");
+  auto scene = testing::corridor_looking_ahead();
   ASSERT_TRUE(scene.has_value());
-  scene->camera.mount_yaw_deg = 0;
   scene->camera.width = 160;
   scene->camera.height = 120;
   auto world = World::build(*scene);

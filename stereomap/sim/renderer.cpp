@@ -558,6 +558,26 @@ Status validate(const RenderOptions& o, const CameraRig& c) {
   return Status::ok();
 }
 
+namespace {
+
+// One image axis's rays, as normalised coordinates (i − c) / f: n evenly spread sub-pixel rays
+// per pixel (sub-pixel k of pixel i sits at i − 1/2 + (k + 1/2)/n, so n×n rays a pixel with both
+// axes) with the pixel each belongs to, and the pixel centres with the identity map.
+void axis_rays(int pixels, int n, double c, double f, std::vector<double>& sub,
+               std::vector<int>& pixel_of_sub, std::vector<int>& identity,
+               std::vector<double>& centre) {
+  for (int i = 0; i < pixels; ++i) {
+    for (int k = 0; k < n; ++k) {
+      sub.push_back((i - 0.5 + (k + 0.5) / n - c) / f);
+      pixel_of_sub.push_back(i);
+    }
+    identity.push_back(i);
+    centre.push_back((i - c) / f);
+  }
+}
+
+}  // namespace
+
 Renderer::Renderer() : scratch_(std::make_unique<Scratch>()) {}
 Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
@@ -581,23 +601,10 @@ Expected<Renderer> Renderer::create(std::shared_ptr<const World> world, const Ca
   sc.cx = rig.intrinsics.cx;
   sc.cy = rig.intrinsics.cy;
   const int n = camera.supersample;
-  // Sub-pixel k of pixel x sits at x − 1/2 + (k + 1/2)/n: n×n evenly spread rays per pixel.
-  for (int x = 0; x < camera.width; ++x) {
-    for (int k = 0; k < n; ++k) {
-      sc.sub_x.push_back((x - 0.5 + (k + 0.5) / n - sc.cx) / sc.fx);
-      sc.pixel_of_sub_x.push_back(x);
-    }
-    sc.identity_x.push_back(x);
-    sc.centre_x.push_back((x - sc.cx) / sc.fx);
-  }
-  for (int y = 0; y < camera.height; ++y) {
-    for (int k = 0; k < n; ++k) {
-      sc.sub_y.push_back((y - 0.5 + (k + 0.5) / n - sc.cy) / sc.fy);
-      sc.pixel_of_sub_y.push_back(y);
-    }
-    sc.identity_y.push_back(y);
-    sc.centre_y.push_back((y - sc.cy) / sc.fy);
-  }
+  axis_rays(camera.width, n, sc.cx, sc.fx, sc.sub_x, sc.pixel_of_sub_x, sc.identity_x,
+            sc.centre_x);
+  axis_rays(camera.height, n, sc.cy, sc.fy, sc.sub_y, sc.pixel_of_sub_y, sc.identity_y,
+            sc.centre_y);
   return r;
 }
 

@@ -6,27 +6,17 @@
 
 #include "stereomap/sim/builtin_scenes.h"
 #include "stereomap/sim/renderer.h"
+#include "stereomap/sim/test_scenes.h"
 #include "stereomap/sim/trajectory.h"
 
 namespace stereomap::sim {
 namespace {
 
-Material material(const std::string& name, MaterialKind kind, double albedo, double contrast = 0,
-                  double scale = 0) {
-  Material m;
-  m.name = name;
-  m.kind = kind;
-  m.albedo = albedo;
-  m.contrast = contrast;
-  m.scale_mm = scale;
-  return m;
-}
-
 // A camera at the origin facing +x (mount offset 0), lit from above, in front of one long wall
 // at x = distance_mm.
 Scene wall_scene(double distance_mm, MaterialKind kind, double scale = 0) {
   Scene s;
-  s.materials = {material("wall", kind, 0.5, 0, scale), material("floor", MaterialKind::kCarpet, 0.3)};
+  s.materials = {{"wall", kind, 0.5, 0, scale}, {"floor", MaterialKind::kCarpet, 0.3}};
   Wall w;
   w.points = {{distance_mm, -30000}, {distance_mm, 30000}};
   w.height_mm = 6000;
@@ -145,9 +135,8 @@ TEST(Renderer, TexturesKeepTheirWorldSizeWithDistance) {
 }
 
 TEST(Renderer, SameSeedSameBytesOtherSeedOtherNoise) {
-  auto scene = builtin_scene("corridor");
+  auto scene = testing::corridor_looking_ahead();
   ASSERT_TRUE(scene.has_value());
-  scene->camera.mount_yaw_deg = 0;
   scene->camera.width = 96;
   scene->camera.height = 72;
   Renderer r1 = make_renderer(*scene), r2 = make_renderer(*scene);
@@ -167,8 +156,8 @@ Scene random_scene(std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
   Scene s;
-  s.materials = {material("a", MaterialKind::kBrick, 0.4), material("b", MaterialKind::kPoster, 0.5),
-                 material("c", MaterialKind::kCarpet, 0.3), material("d", MaterialKind::kTile, 0.5)};
+  s.materials = {{"a", MaterialKind::kBrick, 0.4}, {"b", MaterialKind::kPoster, 0.5},
+                 {"c", MaterialKind::kCarpet, 0.3}, {"d", MaterialKind::kTile, 0.5}};
   for (int i = 0; i < 6; ++i) {
     Wall w;
     const double a = kPi * U(rng), r = 2500 + 1500 * U(rng);
@@ -299,9 +288,8 @@ double warp_rms(const StereoRender& f, const Image<std::uint8_t>& left,
 }
 
 TEST(Renderer, WarpingRightByTruthReproducesLeftWithinTheNoise) {
-  auto scene = builtin_scene("corridor");
+  auto scene = testing::corridor_looking_ahead();
   ASSERT_TRUE(scene.has_value());
-  scene->camera.mount_yaw_deg = 0;
   const Pose2D pose{0, 4000, kPi / 2};
   Scene clean = *scene;
   clean.camera.sensor.noise = NoiseMode::kOff;
@@ -341,9 +329,8 @@ TEST(Renderer, WarpingRightByTruthReproducesLeftWithinTheNoise) {
 TEST(Renderer, LowLightMeansLowSignalToNoise) {
   // The same view at full and at 1/50 light: auto exposure brings the mean back up by
   // exposure and gain, but the relative noise grows.
-  auto scene = builtin_scene("corridor");
+  auto scene = testing::corridor_looking_ahead();
   ASSERT_TRUE(scene.has_value());
-  scene->camera.mount_yaw_deg = 0;
   double rel_noise[2];
   for (int k = 0; k < 2; ++k) {
     Scene s = *scene;

@@ -117,6 +117,18 @@ class Obj {
       if (n == v.get<std::string>()) return e;
     fail(at(key), "= \"" + field_text(v.get<std::string>()) + "\": must be one of " + all);
   }
+  // Each object of the list at `key`, when there is one: read(item), then item.done().
+  template <typename F>
+  void for_each_in(const std::string& key, F&& read) {
+    if (!has(key)) return;
+    const json& list = get(key);
+    if (!list.is_array()) fail(at(key), "must be a list");
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      Obj item(list[k], index(at(key), k));
+      read(item);
+      item.done();
+    }
+  }
   // Call after reading: any key not read is a typo or an unsupported field.
   void done() const {
     for (auto it = j_.begin(); it != j_.end(); ++it) {
@@ -216,110 +228,80 @@ Scene parse(const json& root) {
     }
   }
 
-  if (top.has("walls")) {
-    const json& walls = top.get("walls");
-    if (!walls.is_array()) fail("walls", "must be a list");
-    for (std::size_t i = 0; i < walls.size(); ++i) {
-      Obj o(walls[i], index("walls", i));
-      Wall w;
-      w.points = read_points(o.get("points"), o.at("points"), 2);
-      w.height_mm = o.number("height_mm", 2700.0, 0.0, 20000.0, true);
-      w.material = o.required_string("material");
-      w.baseboard_height_mm = o.number("baseboard_height_mm", 0.0, 0.0, 20000.0);
-      w.baseboard_material = o.string("baseboard_material", "");
-      if (o.has("decals")) {
-        const json& ds = o.get("decals");
-        if (!ds.is_array()) fail(o.at("decals"), "must be a list");
-        for (std::size_t k = 0; k < ds.size(); ++k) {
-          Obj d(ds[k], index(o.at("decals"), k));
-          Decal dc;
-          dc.material = d.required_string("material");
-          dc.from_mm = d.required_number("from_mm", 0.0, kMaxCoord);
-          dc.to_mm = d.required_number("to_mm", 0.0, kMaxCoord);
-          dc.bottom_mm = d.required_number("bottom_mm", 0.0, 20000.0);
-          dc.top_mm = d.required_number("top_mm", 0.0, 20000.0);
-          d.done();
-          w.decals.push_back(dc);
-        }
-      }
-      if (o.has("doorways")) {
-        const json& ds = o.get("doorways");
-        if (!ds.is_array()) fail(o.at("doorways"), "must be a list");
-        for (std::size_t k = 0; k < ds.size(); ++k) {
-          Obj d(ds[k], index(o.at("doorways"), k));
-          Doorway dw;
-          dw.from_mm = d.required_number("from_mm", 0.0, kMaxCoord);
-          dw.to_mm = d.required_number("to_mm", 0.0, kMaxCoord);
-          dw.height_mm = d.number("height_mm", 0.0, 0.0, 20000.0);
-          d.done();
-          w.doorways.push_back(dw);
-        }
-      }
-      o.done();
-      s.walls.push_back(std::move(w));
-    }
-  }
+  top.for_each_in("walls", [&](Obj& o) {
+    Wall w;
+    w.points = read_points(o.get("points"), o.at("points"), 2);
+    w.height_mm = o.number("height_mm", 2700.0, 0.0, 20000.0, true);
+    w.material = o.required_string("material");
+    w.baseboard_height_mm = o.number("baseboard_height_mm", 0.0, 0.0, 20000.0);
+    w.baseboard_material = o.string("baseboard_material", "");
+    o.for_each_in("decals", [&](Obj& d) {
+      Decal dc;
+      dc.material = d.required_string("material");
+      dc.from_mm = d.required_number("from_mm", 0.0, kMaxCoord);
+      dc.to_mm = d.required_number("to_mm", 0.0, kMaxCoord);
+      dc.bottom_mm = d.required_number("bottom_mm", 0.0, 20000.0);
+      dc.top_mm = d.required_number("top_mm", 0.0, 20000.0);
+      w.decals.push_back(dc);
+    });
+    o.for_each_in("doorways", [&](Obj& d) {
+      Doorway dw;
+      dw.from_mm = d.required_number("from_mm", 0.0, kMaxCoord);
+      dw.to_mm = d.required_number("to_mm", 0.0, kMaxCoord);
+      dw.height_mm = d.number("height_mm", 0.0, 0.0, 20000.0);
+      w.doorways.push_back(dw);
+    });
+    s.walls.push_back(std::move(w));
+  });
 
-  if (top.has("boxes")) {
-    const json& boxes = top.get("boxes");
-    if (!boxes.is_array()) fail("boxes", "must be a list");
-    for (std::size_t i = 0; i < boxes.size(); ++i) {
-      Obj o(boxes[i], index("boxes", i));
-      Box b;
-      const bool has_fp = o.has("footprint");
-      const bool has_center = o.has("center_mm");
-      if (has_fp == has_center) {
-        fail(o.path(), "needs either footprint or center_mm (with size_mm or radius_mm)");
-      }
-      if (has_fp) {
-        b.footprint = read_points(o.get("footprint"), o.at("footprint"), 3);
-      } else {
-        const Point2 c = read_point(o.get("center_mm"), o.at("center_mm"));
-        const double yaw = deg_to_rad(o.number("yaw_deg", 0.0, -360.0, 360.0));
-        const double cy = std::cos(yaw), sy = std::sin(yaw);
-        if (o.has("size_mm")) {
-          const Point2 sz = read_point(o.get("size_mm"), o.at("size_mm"));
-          if (!(sz.x > 0 && sz.y > 0)) fail(o.at("size_mm"), "both sides must be > 0");
-          const double hx = sz.x / 2, hy = sz.y / 2;
-          for (Point2 p : {Point2{-hx, -hy}, Point2{hx, -hy}, Point2{hx, hy}, Point2{-hx, hy}}) {
-            b.footprint.push_back({c.x + cy * p.x - sy * p.y, c.y + sy * p.x + cy * p.y});
-          }
-        } else if (o.has("radius_mm")) {
-          const double r = o.required_number("radius_mm", 0.0, 1e5, true);
-          const int sides = o.integer("sides", 12, 3, 64);
-          for (int k = 0; k < sides; ++k) {
-            const double a = yaw + 2.0 * kPi * k / sides;
-            b.footprint.push_back({c.x + r * std::cos(a), c.y + r * std::sin(a)});
-          }
-        } else {
-          fail(o.path(), "center_mm needs size_mm or radius_mm");
-        }
-      }
-      b.bottom_mm = o.number("bottom_mm", 0.0, 0.0, 20000.0);
-      b.top_mm = o.required_number("top_mm", 0.0, 20000.0, true);
-      b.material = o.required_string("material");
-      b.top_material = o.string("top_material", "");
-      o.done();
-      s.boxes.push_back(std::move(b));
+  top.for_each_in("boxes", [&](Obj& o) {
+    Box b;
+    const bool has_fp = o.has("footprint");
+    const bool has_center = o.has("center_mm");
+    if (has_fp == has_center) {
+      fail(o.path(), "needs either footprint or center_mm (with size_mm or radius_mm)");
     }
-  }
+    if (has_fp) {
+      b.footprint = read_points(o.get("footprint"), o.at("footprint"), 3);
+    } else {
+      const Point2 c = read_point(o.get("center_mm"), o.at("center_mm"));
+      const double yaw = deg_to_rad(o.number("yaw_deg", 0.0, -360.0, 360.0));
+      const double cy = std::cos(yaw), sy = std::sin(yaw);
+      if (o.has("size_mm")) {
+        const Point2 sz = read_point(o.get("size_mm"), o.at("size_mm"));
+        if (!(sz.x > 0 && sz.y > 0)) fail(o.at("size_mm"), "both sides must be > 0");
+        const double hx = sz.x / 2, hy = sz.y / 2;
+        for (Point2 p : {Point2{-hx, -hy}, Point2{hx, -hy}, Point2{hx, hy}, Point2{-hx, hy}}) {
+          b.footprint.push_back({c.x + cy * p.x - sy * p.y, c.y + sy * p.x + cy * p.y});
+        }
+      } else if (o.has("radius_mm")) {
+        const double r = o.required_number("radius_mm", 0.0, 1e5, true);
+        const int sides = o.integer("sides", 12, 3, 64);
+        for (int k = 0; k < sides; ++k) {
+          const double a = yaw + 2.0 * kPi * k / sides;
+          b.footprint.push_back({c.x + r * std::cos(a), c.y + r * std::sin(a)});
+        }
+      } else {
+        fail(o.path(), "center_mm needs size_mm or radius_mm");
+      }
+    }
+    b.bottom_mm = o.number("bottom_mm", 0.0, 0.0, 20000.0);
+    b.top_mm = o.required_number("top_mm", 0.0, 20000.0, true);
+    b.material = o.required_string("material");
+    b.top_material = o.string("top_material", "");
+    s.boxes.push_back(std::move(b));
+  });
 
   {
     Obj o(top.get("floor"), "floor");
     s.floor.material = o.required_string("material");
-    if (o.has("regions")) {
-      const json& rs = o.get("regions");
-      if (!rs.is_array()) fail(o.at("regions"), "must be a list");
-      for (std::size_t k = 0; k < rs.size(); ++k) {
-        Obj r(rs[k], index(o.at("regions"), k));
-        FloorRegion fr;
-        fr.min_mm = read_point(r.get("min_mm"), r.at("min_mm"));
-        fr.max_mm = read_point(r.get("max_mm"), r.at("max_mm"));
-        fr.material = r.required_string("material");
-        r.done();
-        s.floor.regions.push_back(fr);
-      }
-    }
+    o.for_each_in("regions", [&](Obj& r) {
+      FloorRegion fr;
+      fr.min_mm = read_point(r.get("min_mm"), r.at("min_mm"));
+      fr.max_mm = read_point(r.get("max_mm"), r.at("max_mm"));
+      fr.material = r.required_string("material");
+      s.floor.regions.push_back(fr);
+    });
     o.done();
   }
 
@@ -338,20 +320,14 @@ Scene parse(const json& root) {
     Obj o(top.get("lighting"), "lighting");
     s.lighting.ambient_lux = o.number("ambient_lux", 50.0, 0.0, 1e5);
     s.lighting.level = o.number("level", 1.0, 0.0, 100.0);
-    if (o.has("fixtures")) {
-      const json& fs = o.get("fixtures");
-      if (!fs.is_array()) fail(o.at("fixtures"), "must be a list");
-      for (std::size_t k = 0; k < fs.size(); ++k) {
-        Obj f(fs[k], index(o.at("fixtures"), k));
-        Fixture fx;
-        fx.center_mm = read_point(f.get("center_mm"), f.at("center_mm"));
-        if (f.has("size_mm")) fx.size_mm = read_point(f.get("size_mm"), f.at("size_mm"));
-        fx.intensity_cd = f.number("intensity_cd", 1200.0, 0.0, 1e6);
-        fx.height_mm = f.number("height_mm", 0.0, 0.0, 20000.0);
-        f.done();
-        s.lighting.fixtures.push_back(fx);
-      }
-    }
+    o.for_each_in("fixtures", [&](Obj& f) {
+      Fixture fx;
+      fx.center_mm = read_point(f.get("center_mm"), f.at("center_mm"));
+      if (f.has("size_mm")) fx.size_mm = read_point(f.get("size_mm"), f.at("size_mm"));
+      fx.intensity_cd = f.number("intensity_cd", 1200.0, 0.0, 1e6);
+      fx.height_mm = f.number("height_mm", 0.0, 0.0, 20000.0);
+      s.lighting.fixtures.push_back(fx);
+    });
     o.done();
   }
 

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "stereomap/core/test_status.h"
 #include "stereomap/sim/builtin_scenes.h"
 #include "stereomap/sim/scene.h"
 
@@ -69,8 +70,7 @@ json small_scene() {
 }
 
 std::string error_of(const json& j) {
-  auto s = parse_scene(j.dump(), "scene.json");
-  return s.has_value() ? std::string("(accepted)") : s.status().message();
+  return error_message(parse_scene(j.dump(), "scene.json"));
 }
 
 TEST(SceneFile, SmallSceneIsValid) {
@@ -128,13 +128,11 @@ TEST(SceneFile, InvalidScenesGiveTheDocumentedErrors) {
     c.change(j);
     EXPECT_EQ(error_of(j), c.message);
   }
-  auto bad = parse_scene("{\n \"materials\": [\n}", "broken.json");
-  ASSERT_FALSE(bad.has_value());
-  EXPECT_EQ(bad.status().message(), "broken.json: not valid JSON (line 3)");
+  EXPECT_EQ(error_message(parse_scene("{\n \"materials\": [\n}", "broken.json")),
+            "broken.json: not valid JSON (line 3)");
   // fuzz/scene_fuzzer: a number past double's range is nlohmann's out_of_range, which escaped.
-  auto huge = parse_scene("{\"materials\": [{\"name\": 76e5555}]}", "huge.json");
-  ASSERT_FALSE(huge.has_value());
-  EXPECT_EQ(huge.status().message(), "huge.json: not valid JSON (a number out of range)");
+  EXPECT_EQ(error_message(parse_scene("{\"materials\": [{\"name\": 76e5555}]}", "huge.json")),
+            "huge.json: not valid JSON (a number out of range)");
 }
 
 TEST(SceneFile, ClockwiseFootprintsAreStoredCounterClockwise) {

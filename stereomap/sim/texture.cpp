@@ -64,19 +64,46 @@ struct Pattern {
   std::function<double(double u, double v)> value;
 };
 
+// Each kind's feature scale (mm) and contrast, for a material that gives none (0).
+struct KindDefaults {
+  double scale_mm;
+  double contrast;
+};
+
+KindDefaults defaults_of(MaterialKind kind) {
+  switch (kind) {
+    case MaterialKind::kPaint: return {40.0, 0.03};
+    case MaterialKind::kBaseboard: return {20.0, 0.04};
+    case MaterialKind::kCarpet: return {152.0, 0.35};
+    case MaterialKind::kWood: return {90.0, 0.25};  // plank width (along v)
+    case MaterialKind::kPoster: return {60.0, 0.9};
+    case MaterialKind::kBrick: return {215.0, 0.3};  // brick + joint along u
+    case MaterialKind::kTile: return {305.0, 0.2};
+    case MaterialKind::kFabric: return {3.0, 0.12};  // thread pitch
+    case MaterialKind::kCeilingTile: return {610.0, 0.15};
+  }
+  return {40.0, 0.03};
+}
+
+// Makes the pattern's tile T × T mm; returns T.
+double square_tile(Pattern& p, double T) {
+  p.tile_u = p.tile_v = T;
+  return T;
+}
+
 Pattern make_pattern(const Material& m) {
   const std::uint64_t seed = material_seed(m);
   const double A = m.albedo;
+  const KindDefaults defaults = defaults_of(m.kind);
+  const double s = m.scale_mm > 0 ? m.scale_mm : defaults.scale_mm;
+  const double c = m.contrast > 0 ? m.contrast : defaults.contrast;
   Pattern p;
   auto N = [seed](double u, double v, double tu, double tv, double feature, int octave) {
     return periodic_noise(u / tu, v / tv, cells(tu, feature), cells(tv, feature), seed, octave);
   };
   switch (m.kind) {
     case MaterialKind::kPaint: {
-      const double s = m.scale_mm > 0 ? m.scale_mm : 40.0;
-      const double c = m.contrast > 0 ? m.contrast : 0.03;
-      p.tile_u = p.tile_v = std::max(1024.0, 8 * s);
-      const double T = p.tile_u;
+      const double T = square_tile(p, std::max(1024.0, 8 * s));
       p.value = [=](double u, double v) {
         const double n = 0.5 * N(u, v, T, T, s / 4, 0) + 0.3 * N(u, v, T, T, s, 1) +
                          0.2 * N(u, v, T, T, 4 * s, 2);
@@ -85,20 +112,14 @@ Pattern make_pattern(const Material& m) {
       break;
     }
     case MaterialKind::kBaseboard: {
-      const double s = m.scale_mm > 0 ? m.scale_mm : 20.0;
-      const double c = m.contrast > 0 ? m.contrast : 0.04;
-      const double T = std::max(1024.0, 8 * s);
-      p.tile_u = p.tile_v = T;
+      const double T = square_tile(p, std::max(1024.0, 8 * s));
       p.value = [=](double u, double v) {
         return A * (1 + c * (0.6 * N(u, v, T, T, s, 0) + 0.4 * N(u, v, T, T, 4 * s, 1)));
       };
       break;
     }
     case MaterialKind::kCarpet: {
-      const double s = m.scale_mm > 0 ? m.scale_mm : 152.0;
-      const double c = m.contrast > 0 ? m.contrast : 0.35;
-      const double T = fit_tile(s, 1024);
-      p.tile_u = p.tile_v = T;
+      const double T = square_tile(p, fit_tile(s, 1024));
       p.value = [=](double u, double v) {
         // A diamond motif with a dot at its centre, over fibre-scale and blotch noise.
         const double fx = frac(u / s) - 0.5, fy = frac(v / s) - 0.5;
@@ -112,8 +133,6 @@ Pattern make_pattern(const Material& m) {
       break;
     }
     case MaterialKind::kWood: {
-      const double s = m.scale_mm > 0 ? m.scale_mm : 90.0;  // plank width (along v)
-      const double c = m.contrast > 0 ? m.contrast : 0.25;
       p.tile_u = 1024;
       p.tile_v = fit_tile(s, 1024);
       const double Tu = p.tile_u, Tv = p.tile_v;
@@ -130,10 +149,7 @@ Pattern make_pattern(const Material& m) {
       break;
     }
     case MaterialKind::kPoster: {
-      const double s = m.scale_mm > 0 ? m.scale_mm : 60.0;
-      const double c = m.contrast > 0 ? m.contrast : 0.9;
-      const double T = fit_tile(s, 1024);
-      p.tile_u = p.tile_v = T;
+      const double T = square_tile(p, fit_tile(s, 1024));
       const auto n = static_cast<std::uint64_t>(std::lround(T / s));
       p.value = [=](double u, double v) {
         const auto i = static_cast<std::uint64_t>(std::floor(u / s)) % n;
@@ -150,8 +166,6 @@ Pattern make_pattern(const Material& m) {
       break;
     }
     case MaterialKind::kBrick: {
-      const double s = m.scale_mm > 0 ? m.scale_mm : 215.0;  // brick + joint along u
-      const double c = m.contrast > 0 ? m.contrast : 0.3;
       const double h = s * 65.0 / 215.0, joint = s * 10.0 / 215.0;
       p.tile_u = fit_tile(s, 1024);
       p.tile_v = h * 2.0 * std::max(1.0, std::round(1024 / (2 * h)));
@@ -172,10 +186,7 @@ Pattern make_pattern(const Material& m) {
       break;
     }
     case MaterialKind::kTile: {
-      const double s = m.scale_mm > 0 ? m.scale_mm : 305.0;
-      const double c = m.contrast > 0 ? m.contrast : 0.2;
-      const double T = fit_tile(s, 915);
-      p.tile_u = p.tile_v = T;
+      const double T = square_tile(p, fit_tile(s, 915));
       const auto n = static_cast<std::uint64_t>(std::lround(T / s));
       p.value = [=](double u, double v) {
         const double fu = u - std::floor(u / s) * s, fv = v - std::floor(v / s) * s;
@@ -188,10 +199,7 @@ Pattern make_pattern(const Material& m) {
       break;
     }
     case MaterialKind::kFabric: {
-      const double s = m.scale_mm > 0 ? m.scale_mm : 3.0;  // thread pitch
-      const double c = m.contrast > 0 ? m.contrast : 0.12;
-      const double T = fit_tile(2 * s, 512);
-      p.tile_u = p.tile_v = T;
+      const double T = square_tile(p, fit_tile(2 * s, 512));
       p.value = [=](double u, double v) {
         const double weave = std::cos(kTwoPi * u / (2 * s)) * std::cos(kTwoPi * v / (2 * s));
         return A * (1 + c * (0.6 * weave + 0.4 * N(u, v, T, T, 25.0, 0)));
@@ -199,10 +207,7 @@ Pattern make_pattern(const Material& m) {
       break;
     }
     case MaterialKind::kCeilingTile: {
-      const double s = m.scale_mm > 0 ? m.scale_mm : 610.0;
-      const double c = m.contrast > 0 ? m.contrast : 0.15;
-      const double T = fit_tile(s, 1220);
-      p.tile_u = p.tile_v = T;
+      const double T = square_tile(p, fit_tile(s, 1220));
       p.value = [=](double u, double v) {
         const double fu = u - std::floor(u / s) * s, fv = v - std::floor(v / s) * s;
         const double bar = s * 24.0 / 610.0;
