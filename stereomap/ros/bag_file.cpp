@@ -24,6 +24,7 @@ constexpr const char* kOdometryType = "nav_msgs/Odometry";
 constexpr const char* kTfType = "tf2_msgs/TFMessage";
 
 using messages::from_ros;
+using messages::header_of;
 using messages::to_ros;
 using messages::to_time;
 
@@ -56,6 +57,31 @@ Status for_each_message(const rosbag::Bag& bag, const std::string& path, const s
     STEREOMAP_RETURN_IF_ERROR(each(*msg, m));
   }
   return Status::ok();
+}
+
+// Every message of one topic (checked for its type), in bag order, each added to the result by
+// `append(message, out)`.
+template <typename Msg, typename Out, typename Append>
+Expected<std::vector<Out>> collect(const rosbag::Bag& bag, const std::string& path,
+                                   const std::string& topic, const char* type, Append&& append) {
+  std::vector<Out> out;
+  Status st = for_each_message<Msg>(bag, path, topic, type,
+                                    [&](const Msg& m, const rosbag::MessageInstance&) {
+                                      append(m, out);
+                                      return Status::ok();
+                                    });
+  if (!st) return st;
+  return out;
+}
+
+// Writes one message recorded at `time`; rosbag's exceptions become an error naming the bag.
+template <typename Msg>
+Status write_message(rosbag::Bag& bag, const std::string& path, const std::string& topic,
+                     const ::ros::Time& time, const Msg& msg) {
+  return guarded(path, [&]() -> Status {
+    bag.write(topic, time, msg);
+    return Status::ok();
+  });
 }
 
 }  // namespace
@@ -146,30 +172,19 @@ Expected<std::optional<CameraInfoMsg>> BagReader::first_camera_info(const std::s
 }
 
 Expected<std::vector<PlanarPoseMsg>> BagReader::odometry(const std::string& topic) const {
-  return guarded(state_->path, [&]() -> Expected<std::vector<PlanarPoseMsg>> {
-    std::vector<PlanarPoseMsg> out;
-    Status st = for_each_message<nav_msgs::Odometry>(
+  return guarded(state_->path, [&] {
+    return collect<nav_msgs::Odometry, PlanarPoseMsg>(
         state_->bag, state_->path, topic, kOdometryType,
-        [&](const nav_msgs::Odometry& o, const rosbag::MessageInstance&) {
+        [](const nav_msgs::Odometry& o, std::vector<PlanarPoseMsg>& out) {
           out.push_back(from_ros(o));
-          return Status::ok();
         });
-    if (!st) return st;
-    return out;
   });
 }
 
 Expected<std::vector<TransformMsg>> BagReader::transforms(const std::string& topic) const {
-  return guarded(state_->path, [&]() -> Expected<std::vector<TransformMsg>> {
-    std::vector<TransformMsg> out;
-    Status st = for_each_message<tf2_msgs::TFMessage>(
-        state_->bag, state_->path, topic, kTfType,
-        [&](const tf2_msgs::TFMessage& m, const rosbag::MessageInstance&) {
-          messages::append_from_ros(m, out);
-          return Status::ok();
-        });
-    if (!st) return st;
-    return out;
+  return guarded(state_->path, [&] {
+    return collect<tf2_msgs::TFMessage, TransformMsg>(state_->bag, state_->path, topic, kTfType,
+                                                      messages::append_from_ros);
   });
 }
 
@@ -252,8 +267,7 @@ Expected<BagWriter> BagWriter::create(const std::string& path) {
 
 Status BagWriter::write(const std::string& topic, const CameraInfoMsg& c) {
   sensor_msgs::CameraInfo msg;
-  msg.header.stamp = to_time(c.stamp_ns);
-  msg.header.frame_id = c.frame_id;
+  msg.header = header_of(c.stamp_ns, c.frame_id);
   msg.width = static_cast<std::uint32_t>(c.width);
   msg.height = static_cast<std::uint32_t>(c.height);
   msg.distortion_model = c.distortion_model;
@@ -261,17 +275,12 @@ Status BagWriter::write(const std::string& topic, const CameraInfoMsg& c) {
   for (int i = 0; i < 9; ++i) msg.K[i] = c.K[i];
   for (int i = 0; i < 9; ++i) msg.R[i] = c.R[i];
   for (int i = 0; i < 12; ++i) msg.P[i] = c.P[i];
-  return guarded(state_->path, [&]() -> Status {
-    state_->bag.write(topic, msg.header.stamp, msg);
-    return Status::ok();
-  });
+  return write_message(state_->bag, state_->path, topic, msg.header.stamp, msg);
 }
 
 Status BagWriter::write(const std::string& topic, const ImageMsg& image) {
   return guarded(state_->path, [&]() -> Status {
-    std_msgs::Header header;
-    header.stamp = to_time(image.stamp_ns);
-    header.frame_id = image.frame_id;
+    const std_msgs::Header header = header_of(image.stamp_ns, image.frame_id);
     if (image.compressed) {
       sensor_msgs::CompressedImage msg;
       msg.header = header;
@@ -296,16 +305,13 @@ Status BagWriter::write_odometry(const std::string& topic, const PlanarPoseMsg& 
                                  const std::string& frame_id, const std::string& child_frame_id,
                                  std::uint64_t record_ns) {
   nav_msgs::Odometry msg;
-  msg.header.stamp = to_time(p.stamp_ns);
-  msg.header.frame_id = frame_id;
+  msg.header = header_of(p.stamp_ns, frame_id);
   msg.child_frame_id = child_frame_id;
   msg.pose.pose.position.x = p.x_m;
   msg.pose.pose.position.y = p.y_m;
   msg.pose.pose.orientation = messages::quaternion_of_yaw(p.yaw_rad);
-  return guarded(state_->path, [&]() -> Status {
-    state_->bag.write(topic, record_ns ? to_time(record_ns) : msg.header.stamp, msg);
-    return Status::ok();
-  });
+  return write_message(state_->bag, state_->path, topic,
+                       record_ns ? to_time(record_ns) : msg.header.stamp, msg);
 }
 
 Status BagWriter::write(const std::string& topic, std::uint64_t stamp_ns,
@@ -313,8 +319,7 @@ Status BagWriter::write(const std::string& topic, std::uint64_t stamp_ns,
   tf2_msgs::TFMessage msg;
   for (const TransformMsg& t : transforms) {
     geometry_msgs::TransformStamped x;
-    x.header.stamp = to_time(t.stamp_ns);
-    x.header.frame_id = t.parent;
+    x.header = header_of(t.stamp_ns, t.parent);
     x.child_frame_id = t.child;
     x.transform.translation.x = t.translation_m[0];
     x.transform.translation.y = t.translation_m[1];
@@ -325,34 +330,22 @@ Status BagWriter::write(const std::string& topic, std::uint64_t stamp_ns,
     x.transform.rotation.w = t.rotation_xyzw[3];
     msg.transforms.push_back(x);
   }
-  return guarded(state_->path, [&]() -> Status {
-    state_->bag.write(topic, to_time(stamp_ns), msg);
-    return Status::ok();
-  });
+  return write_message(state_->bag, state_->path, topic, to_time(stamp_ns), msg);
 }
 
 Status BagWriter::write(const std::string& topic, const OccupancyGridMsg& g) {
   const nav_msgs::OccupancyGrid msg = to_ros(g);
-  return guarded(state_->path, [&]() -> Status {
-    state_->bag.write(topic, msg.header.stamp, msg);
-    return Status::ok();
-  });
+  return write_message(state_->bag, state_->path, topic, msg.header.stamp, msg);
 }
 
 Status BagWriter::write(const std::string& topic, const PathMsg& p) {
   const nav_msgs::Path msg = to_ros(p);
-  return guarded(state_->path, [&]() -> Status {
-    state_->bag.write(topic, msg.header.stamp, msg);
-    return Status::ok();
-  });
+  return write_message(state_->bag, state_->path, topic, msg.header.stamp, msg);
 }
 
 Status BagWriter::write(const std::string& topic, const SegmentsMarkerMsg& s) {
   const visualization_msgs::Marker msg = to_ros(s);
-  return guarded(state_->path, [&]() -> Status {
-    state_->bag.write(topic, msg.header.stamp, msg);
-    return Status::ok();
-  });
+  return write_message(state_->bag, state_->path, topic, msg.header.stamp, msg);
 }
 
 Status BagWriter::close() {
@@ -372,45 +365,38 @@ Status BagWriter::close() {
 // ---------------------------------------------------------------------------------------------
 
 namespace {
-template <typename Msg, typename Out, typename Convert>
+// Every message of `topic` in the bag at `path`, converted by from_ros.
+template <typename Msg, typename Out>
 Expected<std::vector<Out>> read_all(const std::string& path, const std::string& topic,
-                                    const char* type, Convert&& convert) {
-  return guarded(path, [&]() -> Expected<std::vector<Out>> {
+                                    const char* type) {
+  return guarded(path, [&] {
     rosbag::Bag bag;
     bag.open(path, rosbag::bagmode::Read);
-    std::vector<Out> out;
-    Status st = for_each_message<Msg>(bag, path, topic, type,
-                                      [&](const Msg& m, const rosbag::MessageInstance&) {
-                                        out.push_back(convert(m));
-                                        return Status::ok();
-                                      });
-    if (!st) return st;
-    return out;
+    return collect<Msg, Out>(bag, path, topic, type,
+                             [](const Msg& m, std::vector<Out>& out) { out.push_back(from_ros(m)); });
   });
 }
 }  // namespace
 
 Expected<std::vector<OccupancyGridMsg>> read_occupancy_grids(const std::string& path,
                                                              const std::string& topic) {
-  return read_all<nav_msgs::OccupancyGrid, OccupancyGridMsg>(
-      path, topic, "nav_msgs/OccupancyGrid", [](const nav_msgs::OccupancyGrid& m) { return from_ros(m); });
+  return read_all<nav_msgs::OccupancyGrid, OccupancyGridMsg>(path, topic, "nav_msgs/OccupancyGrid");
 }
 
 Expected<std::vector<OccupancyGridUpdateMsg>> read_occupancy_grid_updates(
     const std::string& path, const std::string& topic) {
   return read_all<map_msgs::OccupancyGridUpdate, OccupancyGridUpdateMsg>(
-      path, topic, "map_msgs/OccupancyGridUpdate",
-      [](const map_msgs::OccupancyGridUpdate& m) { return from_ros(m); });
+      path, topic, "map_msgs/OccupancyGridUpdate");
 }
 
 Expected<std::vector<PathMsg>> read_paths(const std::string& path, const std::string& topic) {
-  return read_all<nav_msgs::Path, PathMsg>(path, topic, "nav_msgs/Path", [](const nav_msgs::Path& m) { return from_ros(m); });
+  return read_all<nav_msgs::Path, PathMsg>(path, topic, "nav_msgs/Path");
 }
 
 Expected<std::vector<SegmentsMarkerMsg>> read_segment_markers(const std::string& path,
                                                               const std::string& topic) {
-  return read_all<visualization_msgs::Marker, SegmentsMarkerMsg>(
-      path, topic, "visualization_msgs/Marker", [](const visualization_msgs::Marker& m) { return from_ros(m); });
+  return read_all<visualization_msgs::Marker, SegmentsMarkerMsg>(path, topic,
+                                                                 "visualization_msgs/Marker");
 }
 
 }  // namespace stereomap::ros

@@ -76,13 +76,16 @@ struct TransformMsg {
   std::array<double, 4> rotation_xyzw{0, 0, 0, 1};
 };
 
-/// nav_msgs/OccupancyGrid: cells row by row from the lower-left one, -1 unknown, 0..100.
-struct OccupancyGridMsg {
+/// The header of the messages stereomap publishes, which are in the map frame.
+struct MapHeader {
   std::uint64_t stamp_ns = 0;
   std::string frame_id = "map";
+};
+
+/// nav_msgs/OccupancyGrid: cells row by row from the lower-left one, -1 unknown, 0..100.
+struct OccupancyGridMsg : MapHeader {
   double resolution_m = 0.1;
-  int width = 0;
-  int height = 0;
+  int width = 0, height = 0;  ///< cells
   double origin_x_m = 0.0;
   double origin_y_m = 0.0;
   std::vector<std::int8_t> data;
@@ -90,28 +93,20 @@ struct OccupancyGridMsg {
 
 /// map_msgs/OccupancyGridUpdate: a rectangle of an OccupancyGrid's cells, (x, y) the cell of
 /// the last full grid that its first cell replaces.
-struct OccupancyGridUpdateMsg {
-  std::uint64_t stamp_ns = 0;
-  std::string frame_id = "map";
-  int x = 0;
-  int y = 0;
-  int width = 0;
-  int height = 0;
+struct OccupancyGridUpdateMsg : MapHeader {
+  int x = 0, y = 0;
+  int width = 0, height = 0;  ///< cells
   std::vector<std::int8_t> data;
 };
 
 /// nav_msgs/Path of planar poses.
-struct PathMsg {
-  std::uint64_t stamp_ns = 0;
-  std::string frame_id = "map";
+struct PathMsg : MapHeader {
   std::vector<PlanarPoseMsg> poses;
 };
 
 /// One visualization_msgs/Marker LINE_LIST of floor segments (x0, y0, x1, y1 in metres), as a
 /// MarkerArray of one marker per frame: the planes a frame saw.
-struct SegmentsMarkerMsg {
-  std::uint64_t stamp_ns = 0;
-  std::string frame_id = "map";
+struct SegmentsMarkerMsg : MapHeader {
   std::string ns = "planes";
   int id = 0;
   std::vector<std::array<double, 4>> segments;

@@ -422,24 +422,24 @@ bool wait_for(const LiveNodeOptions& o, double seconds, Done&& done) {
 }  // namespace
 
 Status validate(const LiveNodeOptions& o) {
+  // "--flag = value: must be in range".
+  auto outside = [](const std::string& flag, const std::string& value, const char* range) {
+    return Status::error(flag + " = " + value + ": must be in " + range);
+  };
   if (!(o.map_rate_hz > 0 && o.map_rate_hz <= 100)) {
-    return Status::error("--map-rate-hz = " + number(o.map_rate_hz) + ": must be in (0, 100]");
+    return outside("--map-rate-hz", number(o.map_rate_hz), "(0, 100]");
   }
   if (o.queue_frames < 1 || o.queue_frames > 100000) {
-    return Status::error("--queue-frames = " + std::to_string(o.queue_frames) +
-                         ": must be in [1, 100000]");
+    return outside("--queue-frames", std::to_string(o.queue_frames), "[1, 100000]");
   }
   if (!(o.camera_info_wait_s > 0 && o.camera_info_wait_s <= 3600)) {
-    return Status::error("--camera-info-wait-s = " + number(o.camera_info_wait_s) +
-                         ": must be in (0, 3600]");
+    return outside("--camera-info-wait-s", number(o.camera_info_wait_s), "(0, 3600]");
   }
   if (!(o.tf_static_wait_s >= 0 && o.tf_static_wait_s <= 3600)) {
-    return Status::error("--tf-static-wait-s = " + number(o.tf_static_wait_s) +
-                         ": must be in [0, 3600]");
+    return outside("--tf-static-wait-s", number(o.tf_static_wait_s), "[0, 3600]");
   }
   if (o.ros.sync_queue < 1 || o.ros.sync_queue > 1000) {
-    return Status::error("--sync-queue = " + std::to_string(o.ros.sync_queue) +
-                         ": must be in [1, 1000]");
+    return outside("--sync-queue", std::to_string(o.ros.sync_queue), "[1, 1000]");
   }
   if (!(o.ros.max_pair_interval_s > 0 && o.ros.max_pair_interval_s <= 1)) {
     return Status::error("--max-pair-interval-s: must be in (0, 1]");

@@ -5,6 +5,8 @@
 // why); the rest of stereomap sees the structs.
 
 #include <cmath>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 #include <geometry_msgs/PoseStamped.h>
@@ -15,6 +17,7 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
+#include <std_msgs/Header.h>
 #include <tf2_msgs/TFMessage.h>
 #include <visualization_msgs/Marker.h>
 
@@ -29,6 +32,23 @@ inline ::ros::Time to_time(std::uint64_t ns) {
   return t;
 }
 
+/// A std_msgs/Header of this stamp (0: none, see to_time) and frame.
+inline std_msgs::Header header_of(std::uint64_t stamp_ns, const std::string& frame_id) {
+  std_msgs::Header h;
+  h.stamp = to_time(stamp_ns);
+  h.frame_id = frame_id;
+  return h;
+}
+
+/// A plain struct's stamp_ns and frame_id from a message's header.
+template <typename Plain>
+void read_header(const std_msgs::Header& h, Plain& out) {
+  out.stamp_ns = h.stamp.toNSec();
+  out.frame_id = h.frame_id;
+}
+
+inline MapHeader map_header_of(const std_msgs::Header& h) { return {h.stamp.toNSec(), h.frame_id}; }
+
 inline double yaw_of(double x, double y, double z, double w) {
   return std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
 }
@@ -42,8 +62,7 @@ inline geometry_msgs::Quaternion quaternion_of_yaw(double yaw) {
 
 inline CameraInfoMsg from_ros(const sensor_msgs::CameraInfo& msg) {
   CameraInfoMsg c;
-  c.stamp_ns = msg.header.stamp.toNSec();
-  c.frame_id = msg.header.frame_id;
+  read_header(msg.header, c);
   c.width = static_cast<int>(msg.width);
   c.height = static_cast<int>(msg.height);
   c.distortion_model = msg.distortion_model;
@@ -57,8 +76,7 @@ inline CameraInfoMsg from_ros(const sensor_msgs::CameraInfo& msg) {
 /// Moves the pixels out of `msg` (a bag's instantiated message is not needed after).
 inline ImageMsg from_ros(sensor_msgs::Image&& msg) {
   ImageMsg out;
-  out.stamp_ns = msg.header.stamp.toNSec();
-  out.frame_id = msg.header.frame_id;
+  read_header(msg.header, out);
   out.encoding = msg.encoding;
   out.width = static_cast<int>(msg.width);
   out.height = static_cast<int>(msg.height);
@@ -69,8 +87,7 @@ inline ImageMsg from_ros(sensor_msgs::Image&& msg) {
 
 inline ImageMsg from_ros(sensor_msgs::CompressedImage&& msg) {
   ImageMsg out;
-  out.stamp_ns = msg.header.stamp.toNSec();
-  out.frame_id = msg.header.frame_id;
+  read_header(msg.header, out);
   out.compressed = true;
   out.encoding = msg.format;
   out.data = std::move(msg.data);
@@ -99,8 +116,7 @@ inline void append_from_ros(const tf2_msgs::TFMessage& m, std::vector<TransformM
 
 inline nav_msgs::OccupancyGrid to_ros(const OccupancyGridMsg& g) {
   nav_msgs::OccupancyGrid msg;
-  msg.header.stamp = to_time(g.stamp_ns);
-  msg.header.frame_id = g.frame_id;
+  msg.header = header_of(g.stamp_ns, g.frame_id);
   msg.info.map_load_time = msg.header.stamp;
   msg.info.resolution = static_cast<float>(g.resolution_m);
   msg.info.width = static_cast<std::uint32_t>(g.width);
@@ -113,22 +129,14 @@ inline nav_msgs::OccupancyGrid to_ros(const OccupancyGridMsg& g) {
 }
 
 inline OccupancyGridMsg from_ros(const nav_msgs::OccupancyGrid& m) {
-  OccupancyGridMsg g;
-  g.stamp_ns = m.header.stamp.toNSec();
-  g.frame_id = m.header.frame_id;
-  g.resolution_m = m.info.resolution;
-  g.width = static_cast<int>(m.info.width);
-  g.height = static_cast<int>(m.info.height);
-  g.origin_x_m = m.info.origin.position.x;
-  g.origin_y_m = m.info.origin.position.y;
-  g.data = m.data;
-  return g;
+  return {map_header_of(m.header), m.info.resolution,
+          static_cast<int>(m.info.width), static_cast<int>(m.info.height),
+          m.info.origin.position.x, m.info.origin.position.y, m.data};
 }
 
 inline map_msgs::OccupancyGridUpdate to_ros(const OccupancyGridUpdateMsg& u) {
   map_msgs::OccupancyGridUpdate msg;
-  msg.header.stamp = to_time(u.stamp_ns);
-  msg.header.frame_id = u.frame_id;
+  msg.header = header_of(u.stamp_ns, u.frame_id);
   msg.x = u.x;
   msg.y = u.y;
   msg.width = static_cast<std::uint32_t>(u.width);
@@ -138,25 +146,16 @@ inline map_msgs::OccupancyGridUpdate to_ros(const OccupancyGridUpdateMsg& u) {
 }
 
 inline OccupancyGridUpdateMsg from_ros(const map_msgs::OccupancyGridUpdate& m) {
-  OccupancyGridUpdateMsg u;
-  u.stamp_ns = m.header.stamp.toNSec();
-  u.frame_id = m.header.frame_id;
-  u.x = m.x;
-  u.y = m.y;
-  u.width = static_cast<int>(m.width);
-  u.height = static_cast<int>(m.height);
-  u.data = m.data;
-  return u;
+  return {map_header_of(m.header), m.x, m.y, static_cast<int>(m.width),
+          static_cast<int>(m.height), m.data};
 }
 
 inline nav_msgs::Path to_ros(const PathMsg& p) {
   nav_msgs::Path msg;
-  msg.header.stamp = to_time(p.stamp_ns);
-  msg.header.frame_id = p.frame_id;
+  msg.header = header_of(p.stamp_ns, p.frame_id);
   for (const PlanarPoseMsg& pose : p.poses) {
     geometry_msgs::PoseStamped ps;
-    ps.header.stamp = to_time(pose.stamp_ns);
-    ps.header.frame_id = p.frame_id;
+    ps.header = header_of(pose.stamp_ns, p.frame_id);
     ps.pose.position.x = pose.x_m;
     ps.pose.position.y = pose.y_m;
     ps.pose.orientation = quaternion_of_yaw(pose.yaw_rad);
@@ -167,8 +166,7 @@ inline nav_msgs::Path to_ros(const PathMsg& p) {
 
 inline PathMsg from_ros(const nav_msgs::Path& m) {
   PathMsg p;
-  p.stamp_ns = m.header.stamp.toNSec();
-  p.frame_id = m.header.frame_id;
+  read_header(m.header, p);
   for (const auto& ps : m.poses) {
     const auto& q = ps.pose.orientation;
     p.poses.push_back({ps.header.stamp.toNSec(), ps.pose.position.x, ps.pose.position.y,
@@ -179,8 +177,7 @@ inline PathMsg from_ros(const nav_msgs::Path& m) {
 
 inline visualization_msgs::Marker to_ros(const SegmentsMarkerMsg& s) {
   visualization_msgs::Marker msg;
-  msg.header.stamp = to_time(s.stamp_ns);
-  msg.header.frame_id = s.frame_id;
+  msg.header = header_of(s.stamp_ns, s.frame_id);
   msg.ns = s.ns;
   msg.id = s.id;
   msg.type = visualization_msgs::Marker::LINE_LIST;
@@ -204,8 +201,7 @@ inline visualization_msgs::Marker to_ros(const SegmentsMarkerMsg& s) {
 
 inline SegmentsMarkerMsg from_ros(const visualization_msgs::Marker& m) {
   SegmentsMarkerMsg s;
-  s.stamp_ns = m.header.stamp.toNSec();
-  s.frame_id = m.header.frame_id;
+  read_header(m.header, s);
   s.ns = m.ns;
   s.id = m.id;
   for (std::size_t i = 0; i + 1 < m.points.size(); i += 2) {
