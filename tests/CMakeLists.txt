@@ -166,22 +166,22 @@ stereomap_cli_error(disparity_calib_missing
 # `stereomap run RECORDING.bag` on bags written with the rosbag API (docs/ros.md); only where
 # Debian's ROS packages are (STEREOMAP_ROS).
 if(STEREOMAP_HAVE_ROS)
-  add_executable(bag_run_test ros/bag_run_test.cpp)
-  target_include_directories(bag_run_test PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(bag_run_test PRIVATE stereomap::ros stereomap::io
-    nlohmann_json::nlohmann_json GTest::gtest_main stereomap_flags)
-  target_compile_definitions(bag_run_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
-  add_dependencies(bag_run_test stereomap)
+  # stereomap_ros_cli_test(NAME): the gtest binary of ros/NAME.cpp, which runs the stereomap
+  # binary (STEREOMAP_CLI) on bags it writes with the rosbag API.
+  function(stereomap_ros_cli_test name)
+    add_executable(${name} ros/${name}.cpp)
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${name} PRIVATE stereomap::ros stereomap::io
+      nlohmann_json::nlohmann_json GTest::gtest_main stereomap_flags)
+    target_compile_definitions(${name} PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
+    add_dependencies(${name} stereomap)
+  endfunction()
+  stereomap_ros_cli_test(bag_run_test)
   gtest_discover_tests(bag_run_test DISCOVERY_TIMEOUT 60)
   stereomap_discovered_labels(bag_run_test cli ros)
   # The live node against a ROS master of each test's own, fed by `rosbag play` (python3-rosmaster
   # and python3-rosbag, installed by scripts/test.sh). Label `ros_live` too, to pick them out.
-  add_executable(live_node_test ros/live_node_test.cpp)
-  target_include_directories(live_node_test PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(live_node_test PRIVATE stereomap::ros stereomap::io
-    nlohmann_json::nlohmann_json GTest::gtest_main stereomap_flags)
-  target_compile_definitions(live_node_test PRIVATE STEREOMAP_CLI="$<TARGET_FILE:stereomap>")
-  add_dependencies(live_node_test stereomap)
+  stereomap_ros_cli_test(live_node_test)
   gtest_discover_tests(live_node_test DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
   stereomap_discovered_labels(live_node_test cli ros ros_live)

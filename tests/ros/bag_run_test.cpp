@@ -21,6 +21,7 @@
 #include "stereomap/ros/bag_input.h"
 #include "tests/cli_run.h"
 #include "tests/ros/dataset_bag.h"
+#include "tests/ros/map_checks.h"
 
 namespace stereomap {
 namespace {
@@ -58,9 +59,7 @@ TEST_F(BagRun, MapsLikeTheFolderItWasRecordedFrom) {
 
 TEST_F(BagRun, CompressedImagesMapTheSame) {
   const fs::path bag = root_ / "compressed.bag", out = root_ / "compressed";
-  BagEdits edits;
-  edits.compressed = true;
-  ASSERT_TRUE(write_bag_from(data_, bag, edits));
+  ASSERT_TRUE(write_bag_from(data_, bag, {.compressed = true}));
   Result r = run_cli("run " + bag.string() + " -q -o " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   expect_same_map(folder(), out);
@@ -85,9 +84,7 @@ TEST_F(BagRun, TopicsAreSettable) {
 
 TEST_F(BagRun, MissingCameraInfoIsOneLine) {
   const fs::path bag = root_ / "no_info.bag";
-  BagEdits edits;
-  edits.camera_info = false;
-  ASSERT_TRUE(write_bag_from(data_, bag, edits));
+  ASSERT_TRUE(write_bag_from(data_, bag, {.camera_info = false}));
   Result r = run_cli("run " + bag.string() + " -q -o " + (root_ / "no_info").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err.rfind("stereomap run: " + bag.string() +
@@ -101,18 +98,10 @@ TEST_F(BagRun, MissingCameraInfoIsOneLine) {
 
 TEST_F(BagRun, UnrectifiedCameraInfoIsOneLine) {
   const fs::path bag = root_ / "raw_info.bag";
-  BagEdits edits;
-  edits.right_info = [](ros::CameraInfoMsg& c) {
-    c.D = {-0.2, 0.05, 0, 0, 0};
-    c.R = {0.99995, -0.01, 0, 0.01, 0.99995, 0, 0, 0, 1};
-  };
-  ASSERT_TRUE(write_bag_from(data_, bag, edits));
+  ASSERT_TRUE(write_bag_from(data_, bag, unrectified_right_info()));
   Result r = run_cli("run " + bag.string() + " -q -o " + (root_ / "raw_info").string());
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err, "stereomap run: " + bag.string() +
-                       ": the right CameraInfo is not of rectified images (distortion D and a "
-                       "rectification R other than the identity): record the image_rect topics "
-                       "with a CameraInfo of the rectified camera (D all 0, R identity)\n");
+  EXPECT_EQ(r.err, "stereomap run: " + bag.string() + ": " + kUnrectifiedRefusal + "\n");
 }
 
 TEST_F(BagRun, BagOutMustNameABag) {
@@ -157,13 +146,7 @@ TEST_F(BagRun, ACutShortBagIsOneLine) {
 
 TEST_F(BagRun, ImagesOfAnotherSizeAreSkippedAndCounted) {
   const fs::path bag = root_ / "sizes.bag", out = root_ / "sizes";
-  BagEdits edits;
-  edits.images = [](int i, ros::ImageMsg&, ros::ImageMsg& right) {
-    if (i != 5) return;
-    cv::Mat big(480, 640, CV_8UC1, cv::Scalar(0));
-    right = image_msg(right.stamp_ns, big, false);
-  };
-  ASSERT_TRUE(write_bag_from(data_, bag, edits));
+  ASSERT_TRUE(write_bag_from(data_, bag, right_image_of_another_size_at_frame_5()));
   Result r = run_cli("run " + bag.string() + " -q -o " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err, "stereomap run: skipped frame 5: " + bag.string() +
@@ -181,9 +164,7 @@ TEST_F(BagRun, ImagesOfAnotherSizeAreSkippedAndCounted) {
 
 TEST_F(BagRun, WithoutTfStaticTheMountComesFromTheConfig) {
   const fs::path bag = root_ / "no_tf.bag", out = root_ / "no_tf", config = root_ / "mount.yaml";
-  BagEdits edits;
-  edits.tf_static = false;
-  ASSERT_TRUE(write_bag_from(data_, bag, edits));
+  ASSERT_TRUE(write_bag_from(data_, bag, {.tf_static = false}));
   // Without a mount the default preset's floor removal has no camera height.
   Result r = run_cli("run " + bag.string() + " -q -o " + out.string());
   EXPECT_EQ(r.exit_code, 2);
@@ -222,38 +203,19 @@ TEST_F(BagRun, BagOutHoldsTheMapThePathAndThePlanes) {
   auto map = io::read_ros_map(out / "map.yaml");
   ASSERT_TRUE(map.has_value()) << map.status().message();
   const ros::OccupancyGridMsg& last = grids->back();
-  ASSERT_EQ(last.width, map->cells.width());
-  ASSERT_EQ(last.height, map->cells.height());
-  EXPECT_NEAR(last.origin_x_m, map->origin_x_m, 1e-9);
-  EXPECT_NEAR(last.origin_y_m, map->origin_y_m, 1e-9);
-  EXPECT_NEAR(last.resolution_m, map->resolution_m, 1e-6);
-  int occupied = 0, mismatched = 0;
-  for (int y = 0; y < last.height; ++y) {
-    for (int x = 0; x < last.width; ++x) {
-      const std::int8_t v = last.data[static_cast<std::size_t>(y * last.width + x)];
-      const std::uint8_t pgm = map->cells(x, y);
-      const std::int8_t want = pgm == io::kPgmOccupied ? 100 : pgm == io::kPgmFree ? 0 : -1;
-      mismatched += v != want;
-      occupied += v == 100;
-    }
-  }
-  EXPECT_EQ(mismatched, 0);
-  EXPECT_GT(occupied, 0);
+  ASSERT_NO_FATAL_FAILURE(expect_grid_is_map(last, *map));
   // The map only grows: the first checkpoint's grid fits inside the last one's.
   EXPECT_LE(grids->front().width * grids->front().height, last.width * last.height);
 
   auto paths = ros::read_paths(bag.string(), "/path");
   ASSERT_TRUE(paths.has_value()) << paths.status().message();
   ASSERT_EQ(paths->size(), 3u);
-  ASSERT_EQ(paths->back().poses.size(), 20u);
   EXPECT_EQ(paths->front().poses.size(), 8u);
   auto ds = io::Dataset::open(data_);
   ASSERT_TRUE(ds.has_value());
+  ASSERT_NO_FATAL_FAILURE(expect_path_is_odometry(paths->back(), *ds, 20));
   for (std::size_t i = 0; i < 20; ++i) {
-    const Pose2D& odo = ds->frames()[i].odometry;
-    EXPECT_NEAR(paths->back().poses[i].x_m, odo.x_mm / 1000.0, 1e-9) << i;
-    EXPECT_NEAR(paths->back().poses[i].y_m, odo.y_mm / 1000.0, 1e-9) << i;
-    EXPECT_NEAR(paths->back().poses[i].yaw_rad, odo.theta_rad, 1e-9) << i;
+    EXPECT_NEAR(paths->back().poses[i].yaw_rad, ds->frames()[i].odometry.theta_rad, 1e-9) << i;
   }
   auto markers = ros::read_segment_markers(bag.string(), "/planes");
   ASSERT_TRUE(markers.has_value()) << markers.status().message();

@@ -66,11 +66,37 @@ struct BagEdits {
   bool compressed = false;
   bool camera_info = true;
   bool tf_static = true;
-  std::function<void(int, ros::ImageMsg&, ros::ImageMsg&)> images;
-  std::function<void(ros::CameraInfoMsg&)> right_info;
+  std::function<void(int, ros::ImageMsg&, ros::ImageMsg&)> images = {};
+  std::function<void(ros::CameraInfoMsg&)> right_info = {};
   /// Changes frame i's odometry message (recorded at the frame's stamp whatever its own).
-  std::function<void(int, ros::PlanarPoseMsg&)> odometry;
+  std::function<void(int, ros::PlanarPoseMsg&)> odometry = {};
 };
+
+/// The right CameraInfo of a raw camera (distortion and a rectification rotation), refused with
+/// kUnrectifiedRefusal after the name of the bag or the topics.
+inline constexpr const char* kUnrectifiedRefusal =
+    "the right CameraInfo is not of rectified images (distortion D and a rectification R other "
+    "than the identity): record the image_rect topics with a CameraInfo of the rectified camera "
+    "(D all 0, R identity)";
+inline BagEdits unrectified_right_info() {
+  BagEdits edits;
+  edits.right_info = [](ros::CameraInfoMsg& c) {
+    c.D = {-0.2, 0.05, 0, 0, 0};
+    c.R = {0.99995, -0.01, 0, 0.01, 0.99995, 0, 0, 0, 1};
+  };
+  return edits;
+}
+
+/// Frame 5's right image at 640x480 (the camera_info says 320x240): that frame is skipped.
+inline BagEdits right_image_of_another_size_at_frame_5() {
+  BagEdits edits;
+  edits.images = [](int i, ros::ImageMsg&, ros::ImageMsg& right) {
+    if (i != 5) return;
+    cv::Mat big(480, 640, CV_8UC1, cv::Scalar(0));
+    right = image_msg(right.stamp_ns, big, false);
+  };
+  return edits;
+}
 
 inline Status write_bag_from(const std::filesystem::path& data, const std::filesystem::path& bag,
                              const BagEdits& edits = {}) {

@@ -22,6 +22,7 @@
 #include "tests/child_process.h"
 #include "tests/cli_run.h"
 #include "tests/ros/dataset_bag.h"
+#include "tests/ros/map_checks.h"
 
 namespace stereomap {
 namespace {
@@ -111,6 +112,14 @@ class LiveNode : public SimulatedCorridorSuite<LiveNode> {
     return player.wait();
   }
 
+  // Starts the node with `args`, plays the bag to it and stops it once it has mapped (or
+  // skipped) `frames` frames; fatal failures when the player or the node fail.
+  void map_bag(const fs::path& bag, long frames, const std::vector<std::string>& args = {}) {
+    start_node(args);
+    ASSERT_EQ(play(bag), 0) << text_of(dir_ / "player.log");
+    ASSERT_EQ(stop_node_after(frames), 0) << node_log();
+  }
+
   // Waits for the node to have mapped (or skipped) `frames` frames, a little longer for the
   // /map after the last one (published within 1/--map-rate-hz), then stops it with SIGINT.
   int stop_node_after(long frames) {
@@ -132,18 +141,11 @@ class LiveNode : public SimulatedCorridorSuite<LiveNode> {
   Child master_, node_, recorder_;
 };
 
-// The cell of an OccupancyGrid that map.pgm's value `pgm` gives.
-std::int8_t grid_value(std::uint8_t pgm) {
-  return pgm == io::kPgmOccupied ? 100 : pgm == io::kPgmFree ? 0 : -1;
-}
-
 TEST_F(LiveNode, MapsTheBagAsRunMapsTheFolder) {
   const fs::path bag = root_ / "corridor.bag";
   ASSERT_TRUE(write_bag_from(data_, bag));
   start_recorder();
-  start_node();
-  ASSERT_EQ(play(bag), 0) << text_of(dir_ / "player.log");
-  ASSERT_EQ(stop_node_after(20), 0) << node_log();
+  ASSERT_NO_FATAL_FAILURE(map_bag(bag, 20));
   ASSERT_EQ(stop_recorder(), 0) << text_of(dir_ / "recorder.log");
 
   // Nothing dropped, skipped or refused: the two lines of a start.
@@ -172,34 +174,17 @@ TEST_F(LiveNode, MapsTheBagAsRunMapsTheFolder) {
   auto map = io::read_ros_map(folder() / "map.yaml");
   ASSERT_TRUE(map.has_value()) << map.status().message();
   const ros::OccupancyGridMsg& last = grids->back();
-  ASSERT_EQ(last.width, map->cells.width());
-  ASSERT_EQ(last.height, map->cells.height());
-  EXPECT_NEAR(last.origin_x_m, map->origin_x_m, 1e-9);
-  EXPECT_NEAR(last.origin_y_m, map->origin_y_m, 1e-9);
-  EXPECT_NEAR(last.resolution_m, map->resolution_m, 1e-6);
+  ASSERT_NO_FATAL_FAILURE(expect_grid_is_map(last, *map));
   EXPECT_EQ(last.frame_id, "map");
-  int mismatched = 0, occupied = 0;
-  for (int y = 0; y < last.height; ++y) {
-    for (int x = 0; x < last.width; ++x) {
-      const std::int8_t v = last.data[static_cast<std::size_t>(y * last.width + x)];
-      mismatched += v != grid_value(map->cells(x, y));
-      occupied += v == 100;
-    }
-  }
-  EXPECT_EQ(mismatched, 0);
-  EXPECT_GT(occupied, 0);
 
   // The path: every frame's odometry, as the data set has it.
   auto paths = ros::read_paths(published.string(), "/path");
   ASSERT_TRUE(paths.has_value()) << paths.status().message();
   ASSERT_FALSE(paths->empty());
-  ASSERT_EQ(paths->back().poses.size(), 20u);
   auto ds = io::Dataset::open(data_);
   ASSERT_TRUE(ds.has_value());
+  ASSERT_NO_FATAL_FAILURE(expect_path_is_odometry(paths->back(), *ds, 20));
   for (std::size_t i = 0; i < 20; ++i) {
-    const Pose2D& odo = ds->frames()[i].odometry;
-    EXPECT_NEAR(paths->back().poses[i].x_m, odo.x_mm / 1000.0, 1e-9) << i;
-    EXPECT_NEAR(paths->back().poses[i].y_m, odo.y_mm / 1000.0, 1e-9) << i;
     EXPECT_EQ(paths->back().poses[i].stamp_ns, stamp_of(ds->frames()[i].time_s)) << i;
   }
 
@@ -259,10 +244,9 @@ TEST_F(LiveNode, RosParametersOverrideTheConfigWithTheSameKeys) {
   ASSERT_TRUE(write_file_atomically(config, "preset: default\ncheckpoint_every_frames: 8\n"));
   const fs::path bag = root_ / "params.bag";
   ASSERT_TRUE(write_bag_from(data_, bag));
-  start_node({"--config", config.string(), "_checkpoint_every_frames:=5",
-              "_matcher/max_disparity:=40"});
-  ASSERT_EQ(play(bag), 0) << text_of(dir_ / "player.log");
-  ASSERT_EQ(stop_node_after(20), 0) << node_log();
+  ASSERT_NO_FATAL_FAILURE(map_bag(
+      bag, 20,
+      {"--config", config.string(), "_checkpoint_every_frames:=5", "_matcher/max_disparity:=40"}));
   const nlohmann::json s = summary();
   EXPECT_EQ(s["settings"]["checkpoint_every_frames"], 5) << s["settings"].dump();
   EXPECT_EQ(s["settings"]["matcher"]["max_disparity"], 40) << s["settings"].dump();
@@ -288,16 +272,8 @@ TEST_F(LiveNode, NoMasterIsOneLine) {
 
 TEST_F(LiveNode, ImagesOfAnotherSizeAreSkippedAndCounted) {
   const fs::path bag = root_ / "sizes.bag";
-  BagEdits edits;
-  edits.images = [](int i, ros::ImageMsg&, ros::ImageMsg& right) {
-    if (i != 5) return;
-    cv::Mat big(480, 640, CV_8UC1, cv::Scalar(0));
-    right = image_msg(right.stamp_ns, big, false);
-  };
-  ASSERT_TRUE(write_bag_from(data_, bag, edits));
-  start_node();
-  ASSERT_EQ(play(bag), 0) << text_of(dir_ / "player.log");
-  ASSERT_EQ(stop_node_after(19), 0) << node_log();
+  ASSERT_TRUE(write_bag_from(data_, bag, right_image_of_another_size_at_frame_5()));
+  ASSERT_NO_FATAL_FAILURE(map_bag(bag, 19));
   const auto lines = lines_of(node_log());
   ASSERT_EQ(lines.size(), 3u) << node_log();
   EXPECT_EQ(lines[2], "stereomap ros: skipped frame 5: /stereo/right/image_rect at "
@@ -309,9 +285,7 @@ TEST_F(LiveNode, ImagesOfAnotherSizeAreSkippedAndCounted) {
 
 TEST_F(LiveNode, MissingCameraInfoIsOneLine) {
   const fs::path bag = root_ / "no_info.bag";
-  BagEdits edits;
-  edits.camera_info = false;
-  ASSERT_TRUE(write_bag_from(data_, bag, edits));
+  ASSERT_TRUE(write_bag_from(data_, bag, {.camera_info = false}));
   start_node({"--camera-info-wait-s", "0.5"});
   play(bag);
   EXPECT_EQ(node_.wait(), 2);
@@ -328,21 +302,15 @@ TEST_F(LiveNode, MissingCameraInfoIsOneLine) {
 
 TEST_F(LiveNode, UnrectifiedCameraInfoIsOneLine) {
   const fs::path bag = root_ / "raw_info.bag";
-  BagEdits edits;
-  edits.right_info = [](ros::CameraInfoMsg& c) {
-    c.D = {-0.2, 0.05, 0, 0, 0};
-    c.R = {0.99995, -0.01, 0, 0.01, 0.99995, 0, 0, 0, 1};
-  };
-  ASSERT_TRUE(write_bag_from(data_, bag, edits));
+  ASSERT_TRUE(write_bag_from(data_, bag, unrectified_right_info()));
   start_node();
   play(bag);
   EXPECT_EQ(node_.wait(), 2);
   const auto lines = lines_of(node_log());
   ASSERT_EQ(lines.size(), 2u) << node_log();
-  EXPECT_EQ(lines[1], "stereomap ros: /stereo/left/camera_info and /stereo/right/camera_info: the "
-                      "right CameraInfo is not of rectified images (distortion D and a "
-                      "rectification R other than the identity): record the image_rect topics "
-                      "with a CameraInfo of the rectified camera (D all 0, R identity)");
+  EXPECT_EQ(lines[1], std::string("stereomap ros: /stereo/left/camera_info and "
+                                  "/stereo/right/camera_info: ") +
+                          kUnrectifiedRefusal);
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
@@ -353,9 +321,7 @@ TEST_F(LiveNode, OdometryBackInTimeIsOneLineAndIgnored) {
     if (i == 10) p.stamp_ns = stamp_of(0.85);  // before frame 9's, at 0.9 s
   };
   ASSERT_TRUE(write_bag_from(data_, bag, edits));
-  start_node();
-  ASSERT_EQ(play(bag), 0) << text_of(dir_ / "player.log");
-  ASSERT_EQ(stop_node_after(20), 0) << node_log();
+  ASSERT_NO_FATAL_FAILURE(map_bag(bag, 20));
   const auto lines = lines_of(node_log());
   ASSERT_EQ(lines.size(), 3u) << node_log();
   EXPECT_EQ(lines[2], "stereomap ros: /odom: a message stamped 1700000000.850000000 s came after "
