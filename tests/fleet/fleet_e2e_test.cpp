@@ -156,6 +156,17 @@ class FleetE2E : public ::testing::Test {
     args.insert(args.end(), extra.begin(), extra.end());
     return start(id, args);
   }
+  // The broker most tests use (anonymous clients), started, and a master on it.
+  struct BrokerAndMaster {
+    Broker broker;
+    Child master;
+  };
+  BrokerAndMaster broker_and_master() {
+    Broker broker(dir_ / "broker", "allow_anonymous true\n");
+    broker.start();
+    Child m = master(broker);
+    return {std::move(broker), std::move(m)};
+  }
   // The master's log says it is subscribed (the n-th time: a restarted master says it again).
   bool subscribed(std::size_t n = 1) {
     return wait_until([&] {
@@ -188,9 +199,7 @@ class FleetE2E : public ::testing::Test {
 fs::path FleetE2E::root_;
 
 TEST_F(FleetE2E, RobotsMapsReachTheMasterWholeAndTheMasterMapIsTheirMerge) {
-  Broker broker(dir_ / "broker", "allow_anonymous true\n");
-  broker.start();
-  Child m = master(broker);
+  auto [broker, m] = broker_and_master();
   ASSERT_TRUE(subscribed()) << log("master");
   // A robot that sends rubbish: counted and dropped, the master goes on.
   {
@@ -243,9 +252,7 @@ TEST_F(FleetE2E, RobotsMapsReachTheMasterWholeAndTheMasterMapIsTheirMerge) {
 }
 
 TEST_F(FleetE2E, MasterKilledMidRunAndRestartedLosesAndDoublesNothing) {
-  Broker broker(dir_ / "broker", "allow_anonymous true\n");
-  broker.start();
-  Child m = master(broker);
+  auto [broker, m] = broker_and_master();
   ASSERT_TRUE(subscribed()) << log("master");
   // 30 frames at 10 Hz: 3 s, so the kill lands mid-run.
   Child a = robot(broker, "a", "data_a", {"--realtime"});
@@ -269,9 +276,7 @@ TEST_F(FleetE2E, MasterKilledMidRunAndRestartedLosesAndDoublesNothing) {
 }
 
 TEST_F(FleetE2E, BrokerRestartedMidRunRobotsReconnectNothingLost) {
-  Broker broker(dir_ / "broker", "allow_anonymous true\n");
-  broker.start();
-  Child m = master(broker);
+  auto [broker, m] = broker_and_master();
   ASSERT_TRUE(subscribed()) << log("master");
   Child a = robot(broker, "a", "data_a", {"--realtime"});
   ASSERT_TRUE(wait_until([&] { return master_has("a", 6); })) << log("master");
@@ -292,9 +297,7 @@ TEST_F(FleetE2E, BrokerRestartedMidRunRobotsReconnectNothingLost) {
 }
 
 TEST_F(FleetE2E, FramesWaitForTheLinkUpToTheQueuesBound) {
-  Broker broker(dir_ / "broker", "allow_anonymous true\n");
-  broker.start();
-  Child m = master(broker);
+  auto [broker, m] = broker_and_master();
   ASSERT_TRUE(subscribed()) << log("master");
   broker.stop();  // the master's session is saved with the broker's database
   // The robot starts with the broker down and keeps 5 frames for it; the rest are dropped.
