@@ -37,6 +37,33 @@ namespace {
 
 std::atomic<bool> g_stop{false};  // set by SIGINT/SIGTERM; the run loop and its waits check it
 
+// `--serve`: each frame, as map.cd holds it (records and #free line), to the live channel once
+// map.cd has it (the run's own sinks come first), and a few thumbnails a second for the page.
+class LiveSink final : public pipeline::FrameSink {
+ public:
+  LiveSink(std::shared_ptr<viewer::LiveChannel> live, int max_disparity)
+      : live_(std::move(live)), max_disparity_(max_disparity) {}
+
+  Status frame(const pipeline::MappedFrame& f) override {
+    live_->push_frame(f.cd, f.free_cells);
+    // Thumbnails a few times a second are all a page needs.
+    if (f.frame.index % 3 == 0) {
+      if (auto png = io::encode_thumbnail(as_view<std::uint8_t>(f.frame.left), {}); png) {
+        live_->set_left_image_png(std::move(*png));
+      }
+      if (auto png = io::encode_thumbnail(f.result.disparity.view(), {320, 255.0 / max_disparity_});
+          png) {
+        live_->set_disparity_png(std::move(*png));
+      }
+    }
+    return Status::ok();
+  }
+
+ private:
+  std::shared_ptr<viewer::LiveChannel> live_;
+  int max_disparity_;
+};
+
 extern "C" void on_stop_signal(int) { g_stop.store(true); }
 
 struct RunArgs {
@@ -214,6 +241,7 @@ Status run_command(const RunArgs& a) {
 
   // Live viewer: a channel the loop pushes each written frame to, and a server on OUTDIR.
   std::shared_ptr<viewer::LiveChannel> live;
+  std::optional<LiveSink> live_sink;
   std::unique_ptr<viewer::Server> server;
   if (a.serve) {
     std::error_code ec;
@@ -236,24 +264,8 @@ Status run_command(const RunArgs& a) {
     if (!s) return s.status();
     server = std::move(*s);
     std::cerr << "stereomap run: live map at " << server->url() << "\n";
-    const int max_d = pipe->config().matcher.max_disparity;
-    const bool overlay = pipe->config().overlay;
-    options.on_frame = [live, max_d, overlay](const io::StereoFrame& frame,
-                                              const pipeline::FrameResult& r,
-                                              const io::CdFrame& cd) {
-      // What the run gave map.cd's writer (pipeline/runner.cpp): the records, and the #free
-      // line with the overlay; live_run.test.mjs checks that the events equal map.cd's bytes.
-      live->push_frame(cd, overlay ? &r.cells.misses : nullptr);
-      // Thumbnails a few times a second are all a page needs.
-      if (frame.index % 3 == 0) {
-        if (auto png = io::encode_thumbnail(as_view<std::uint8_t>(frame.left), {}); png) {
-          live->set_left_image_png(std::move(*png));
-        }
-        if (auto png = io::encode_thumbnail(r.disparity.view(), {320, 255.0 / max_d}); png) {
-          live->set_disparity_png(std::move(*png));
-        }
-      }
-    };
+    live_sink.emplace(live, pipe->config().matcher.max_disparity);
+    options.sinks.push_back(&*live_sink);
   }
 
 #if STEREOMAP_HAVE_ROS

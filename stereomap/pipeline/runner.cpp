@@ -222,7 +222,8 @@ Expected<RunSummary> run(Pipeline& pipeline, io::FrameSource& input, const RunOp
     const io::CdFrame cd_frame =
         io::make_cd_frame(result.robot, result.projected.segments, result.cells,
                           config.overlay ? &pipeline.occupancy() : nullptr, config.grid);
-    const MappedFrame mapped{summary.frames, **next, result, cd_frame};
+    const MappedFrame mapped{summary.frames, **next, result, cd_frame,
+                             config.overlay ? &result.cells.misses : nullptr};
     ++summary.frames;
     for (FrameSink* sink : sinks.all) {
       Status st = sink->frame(mapped);

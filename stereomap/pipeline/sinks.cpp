@@ -45,7 +45,7 @@ Expected<std::unique_ptr<CdSink>> CdSink::create(const fs::path& file,
 Status CdSink::frame(const MappedFrame& f) {
   // With the overlay, the frame's misses follow its records as its #free line, so that the
   // viewer can replay the overlay.
-  STEREOMAP_RETURN_IF_ERROR(writer_.write(f.cd, overlay_ ? &f.result.cells.misses : nullptr));
+  STEREOMAP_RETURN_IF_ERROR(writer_.write(f.cd, f.free_cells));
   if (sync_every_frames_ > 0 && (f.number + 1) % sync_every_frames_ == 0) return writer_.sync();
   return Status::ok();
 }

@@ -37,6 +37,9 @@ struct MappedFrame {
   const io::StereoFrame& frame;
   const FrameResult& result;
   const io::CdFrame& cd;            ///< the records map.cd gets
+  /// The misses map.cd's #free line gets (with the overlay; else null): what a reader needs to
+  /// replay the overlay (io::format_cd_frame gives the frame's text from cd and these).
+  const std::vector<mapping::CellIndex>* free_cells = nullptr;
 };
 
 /// The run so far, at a checkpoint.
@@ -87,7 +90,7 @@ class CdSink final : public FrameSink {
       : writer_(std::move(writer)), overlay_(config.overlay),
         sync_every_frames_(config.cd_sync_every_frames) {}
   io::PlaneDataWriter writer_;
-  bool overlay_;
+  bool overlay_;  // for summary.json's free_line_bytes_per_frame
   int sync_every_frames_;
 };
 
