@@ -17,6 +17,12 @@ if(STEREOMAP_SANITIZE OR STEREOMAP_FUZZ)
   target_compile_options(stereomap_flags INTERFACE -fsanitize=${stereomap_sanitizers}
     -fno-sanitize-recover=undefined,float-cast-overflow -fno-omit-frame-pointer)
   target_link_options(stereomap_flags INTERFACE -fsanitize=${stereomap_sanitizers})
+  # GCC 12's -Wmaybe-uninitialized reports std::optional moves under ASan at -O1 that its -O3
+  # build does not (false positives, GCC bug 105562 and kin); the Release build, which has the
+  # same code without the instrumentation, keeps the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(stereomap_flags INTERFACE -Wno-maybe-uninitialized)
+  endif()
 endif()
 
 # stereomap_add_module(NAME SOURCES a.cpp ... DEPS target ... TESTS a_test.cpp ...)

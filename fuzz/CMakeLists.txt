@@ -22,8 +22,11 @@ if(STEREOMAP_FUZZ)
 elseif(STEREOMAP_BUILD_TESTS)
   # 10 000 mutants take 0.5-1.2 s a harness under ASan+UBSan here (docs/reliability.md).
   set(STEREOMAP_FUZZ_MUTANTS 10000 CACHE STRING "Mutants each fuzz_replay test runs")
+  # The replay driver once for all harnesses.
+  add_library(stereomap_fuzz_replay_main OBJECT replay_main.cpp)
+  target_link_libraries(stereomap_fuzz_replay_main PRIVATE stereomap_flags)
   foreach(name ${stereomap_fuzzers})
-    add_executable(${name}_replay ${name}_fuzzer.cpp replay_main.cpp)
+    add_executable(${name}_replay ${name}_fuzzer.cpp $<TARGET_OBJECTS:stereomap_fuzz_replay_main>)
     target_include_directories(${name}_replay PRIVATE ${PROJECT_SOURCE_DIR})
     target_link_libraries(${name}_replay PRIVATE ${stereomap_fuzz_libs})
     add_test(NAME fuzz_replay.${name}

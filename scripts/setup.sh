@@ -11,7 +11,11 @@ build_dir=build
 cmake_args=(-DCMAKE_BUILD_TYPE=Release)
 if [[ "${1:-}" == "--sanitize" ]]; then
   build_dir=build-sanitize
-  cmake_args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTEREOMAP_SANITIZE=ON -DSTEREOMAP_BUILD_BENCHMARKS=OFF)
+  # -O1 and line tables only (-g1): what ASan's documentation advises, enough for symbolized
+  # stack traces, and half the compile time of RelWithDebInfo's -O2 -g (measured on four of the
+  # slowest files: 57 → 28 s, 13 → 8 s, 30 → 14 s, 64 → 31 s), which CI's budget needs.
+  cmake_args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG"
+    -DSTEREOMAP_SANITIZE=ON -DSTEREOMAP_BUILD_BENCHMARKS=OFF)
 fi
 [[ -n "${CI:-}" ]] && cmake_args+=(-DSTEREOMAP_WERROR=ON)
 
