@@ -1,16 +1,15 @@
 #include "stereomap/io/dataset.h"
 
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <map>
 #include <sstream>
 
-#include "stereomap/core/field_text.h"
 #include "stereomap/core/files.h"
 #include "stereomap/core/number_text.h"
+#include "stereomap/io/csv.h"
 #include "stereomap/io/images.h"
 
 namespace stereomap::io {
@@ -26,61 +25,6 @@ std::string fixed(double v, int decimals) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
   return buf;
-}
-
-std::vector<std::string> split(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : line) {
-    if (c == sep) {
-      out.push_back(cur);
-      cur.clear();
-    } else if (c != '\r') {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  return out;
-}
-
-// Parses a whole field as a number; "nan", "inf" and trailing junk are rejected.
-bool parse_number(const std::string& s, double& out) {
-  if (s.empty()) return false;
-  const char* b = s.data();
-  const char* e = s.data() + s.size();
-  auto [p, ec] = std::from_chars(b, e, out);
-  return ec == std::errc() && p == e && std::isfinite(out);
-}
-
-// A CSV file split into lines, knowing whether the last one was cut short (no newline).
-struct CsvText {
-  std::vector<std::string> lines;
-  std::vector<int> numbers;  // 1-based line numbers in the file
-  bool last_unterminated = false;
-};
-
-Expected<CsvText> read_csv(const fs::path& path) {
-  auto text = read_file(path);
-  if (!text) return text.status();
-  CsvText csv;
-  std::string cur;
-  int line = 1;
-  for (char c : *text) {
-    if (c == '\n') {
-      csv.lines.push_back(cur);
-      csv.numbers.push_back(line);
-      cur.clear();
-      ++line;
-    } else {
-      cur += c;
-    }
-  }
-  if (!cur.empty()) {
-    csv.lines.push_back(cur);
-    csv.numbers.push_back(line);
-    csv.last_unterminated = true;
-  }
-  return csv;
 }
 
 }  // namespace
@@ -211,83 +155,53 @@ Expected<Dataset> Dataset::open(const fs::path& dir, const DatasetReadOptions& o
   d.calib_ = *calib;
 
   // poses.csv: columns by header name, so files without the truth columns work too.
-  const fs::path poses_path = dir / "poses.csv";
-  auto csv = read_csv(poses_path);
+  auto csv = CsvFile::read(dir / "poses.csv", {CsvHeader::kRequired});
   if (!csv) return csv.status();
-  const std::string pname = poses_path.string();
-  if (csv->lines.empty()) return Status::error(pname + ": empty (needs a header line)");
-  const std::vector<std::string> header = split(csv->lines[0], ',');
-  std::map<std::string, std::size_t> col;
-  for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
-  for (const char* need : {"frame", "time_s", "x_mm", "y_mm", "theta_deg"}) {
-    if (!col.count(need)) {
-      return Status::error(pname + ":1: header lacks column " + need + " (expected " +
-                           kPosesHeader + ")");
-    }
-  }
-  const bool truth_cols = col.count("true_x_mm") && col.count("true_y_mm") &&
-                          col.count("true_theta_deg");
-  for (std::size_t li = 1; li < csv->lines.size(); ++li) {
-    const std::string& line = csv->lines[li];
-    const std::string where = pname + ":" + std::to_string(csv->numbers[li]);
-    if (line.empty()) continue;
-    const std::vector<std::string> f = split(line, ',');
-    const bool last = li + 1 == csv->lines.size();
-    auto bad = [&](const std::string& why) -> Status {
-      return Status::error(where + ": " + why);
-    };
-    Status problem;
-    if (f.size() != header.size()) {
-      problem = bad("has " + std::to_string(f.size()) + " fields, the header has " +
-                    std::to_string(header.size()));
-    }
+  const std::string& pname = csv->name();
+  if (!csv->header()) return Status::error(pname + ": empty (needs a header line)");
+  const char* const names[5] = {"frame", "time_s", "x_mm", "y_mm", "theta_deg"};
+  STEREOMAP_RETURN_IF_ERROR(csv->require_columns(names, kPosesHeader));
+  const std::vector<std::size_t> at = csv->positions(names);
+  const char* const truth_names[3] = {"true_x_mm", "true_y_mm", "true_theta_deg"};
+  const bool truth_cols = csv->column(truth_names[0]) && csv->column(truth_names[1]) &&
+                          csv->column(truth_names[2]);
+  const std::vector<std::size_t> truth_at =
+      truth_cols ? csv->positions(truth_names) : std::vector<std::size_t>{};
+  for (const CsvRecord& r : csv->records()) {
+    Status problem = csv->check_fields_match_header(r);
     DatasetFrame fr;
     double v[5] = {0, 0, 0, 0, 0};
-    const char* names[5] = {"frame", "time_s", "x_mm", "y_mm", "theta_deg"};
-    for (int k = 0; k < 5 && problem.is_ok(); ++k) {
-      const std::string& s = f[col[names[k]]];
-      if (!parse_number(s, v[k])) {
-        problem = bad(std::string(names[k]) + " = \"" + field_text(s) + "\": not a finite number");
-      }
-    }
+    if (problem.is_ok()) problem = csv->numbers(r, at, names, v);
     if (problem.is_ok() && (v[0] != std::floor(v[0]) || v[0] < 0 || v[0] > 99999999)) {
-      problem = bad("frame = " + f[col["frame"]] + ": must be a whole number >= 0");
+      problem = csv->field_error(r, at[0], "frame", "must be a whole number >= 0");
     }
     if (problem.is_ok()) {
       fr.index = static_cast<int>(v[0]);
       fr.time_s = v[1];
       fr.odometry = {v[2], v[3], deg_to_rad(v[4])};
-      if (truth_cols) {
-        const std::string &a = f[col["true_x_mm"]], &b = f[col["true_y_mm"]],
-                          &c = f[col["true_theta_deg"]];
-        if (!(a.empty() && b.empty() && c.empty())) {
-          double t[3];
-          const std::string* fs3[3] = {&a, &b, &c};
-          const char* tn[3] = {"true_x_mm", "true_y_mm", "true_theta_deg"};
-          for (int k = 0; k < 3 && problem.is_ok(); ++k) {
-            if (!parse_number(*fs3[k], t[k])) {
-              problem = bad(std::string(tn[k]) + " = \"" + field_text(*fs3[k]) + "\": not a finite number");
-            }
-          }
-          if (problem.is_ok()) fr.truth = Pose2D{t[0], t[1], deg_to_rad(t[2])};
-        }
+      if (truth_cols && !(r.fields[truth_at[0]].empty() && r.fields[truth_at[1]].empty() &&
+                          r.fields[truth_at[2]].empty())) {
+        double t[3] = {0, 0, 0};
+        problem = csv->numbers(r, truth_at, truth_names, t);
+        if (problem.is_ok()) fr.truth = Pose2D{t[0], t[1], deg_to_rad(t[2])};
       }
       if (problem.is_ok() && !d.frames_.empty()) {
         if (fr.index <= d.frames_.back().index) {
-          problem = bad("frame " + std::to_string(fr.index) + " does not follow frame " +
-                        std::to_string(d.frames_.back().index));
+          problem = csv->error(r.line, "frame " + std::to_string(fr.index) +
+                                           " does not follow frame " +
+                                           std::to_string(d.frames_.back().index));
         } else if (fr.time_s < d.frames_.back().time_s) {
-          problem = bad("time_s goes backwards");
+          problem = csv->error(r.line, "time_s goes backwards");
         }
       }
     }
     if (!problem.is_ok()) {
       // A kill while the writer appended leaves a last line without its newline: keep what
       // came before it and say so, unless asked to be strict.
-      if (last && csv->last_unterminated &&
-          options.truncated_tail == TruncatedTail::kDropAndNote) {
-        d.notes_.push_back(where + ": last line is cut short; ignored (" + problem.message() +
-                           ")");
+      if (r.unterminated && options.truncated_tail == TruncatedTail::kDropAndNote) {
+        d.notes_.push_back(
+            csv->error(r.line, "last line is cut short; ignored (" + problem.message() + ")")
+                .message());
         break;
       }
       return problem;
@@ -297,119 +211,106 @@ Expected<Dataset> Dataset::open(const fs::path& dir, const DatasetReadOptions& o
   }
   if (d.frames_.empty()) return Status::error(pname + ": no frames");
 
-  // sonar.csv, optional.
+  // sonar.csv, optional. Its ring is in the comment lines above the header; comments below it
+  // are only comments.
   const fs::path sonar_path = dir / "sonar.csv";
   if (fs::exists(sonar_path, ec)) {
-    auto sc = read_csv(sonar_path);
+    auto sc = CsvFile::read(sonar_path, {CsvHeader::kRequired});
     if (!sc) return sc.status();
-    const std::string sname = sonar_path.string();
+    const std::string& sname = sc->name();
+    if (!sc->header()) return Status::error(sname + ": no header line");
+    const CsvRecord& header = *sc->header();
     SonarSetup setup;
-    bool have_header = false;
-    std::size_t columns = 0;
-    for (std::size_t li = 0; li < sc->lines.size(); ++li) {
-      const std::string& line = sc->lines[li];
-      const std::string where = sname + ":" + std::to_string(sc->numbers[li]);
-      if (line.empty()) continue;
-      if (line[0] == '#') {
-        std::istringstream in(line.substr(1));
-        std::string word;
-        in >> word;
-        std::map<std::string, double> kv;
-        std::string tok;
-        int id = -1;
-        if (word == "transducer") in >> id;
-        while (in >> tok) {
-          const auto eq = tok.find('=');
-          double val = 0;
-          if (eq != std::string::npos && parse_number(tok.substr(eq + 1), val)) {
-            kv[tok.substr(0, eq)] = val;
-          }
+    for (const CsvComment& comment : sc->comments()) {
+      if (comment.line > header.line) break;
+      std::istringstream in(comment.text);
+      std::string word;
+      in >> word;
+      std::map<std::string, double> kv;
+      std::string tok;
+      int id = -1;
+      if (word == "transducer") in >> id;
+      while (in >> tok) {
+        const auto eq = tok.find('=');
+        double val = 0;
+        if (eq != std::string::npos && parse_number(std::string_view(tok).substr(eq + 1), val)) {
+          kv[tok.substr(0, eq)] = val;
         }
-        if (word == "stereomap-sonar") {
-          if (kv.count("cone_deg")) setup.cone_deg = kv["cone_deg"];
-          if (kv.count("min_range_mm")) setup.min_range_mm = kv["min_range_mm"];
-          if (kv.count("max_range_mm")) setup.max_range_mm = kv["max_range_mm"];
-        } else if (word == "transducer") {
-          if (id != static_cast<int>(setup.transducers.size()) || !kv.count("x_mm") ||
-              !kv.count("y_mm") || !kv.count("yaw_deg")) {
-            return Status::error(where + ": transducer line must be \"# transducer " +
-                                 std::to_string(setup.transducers.size()) +
-                                 " x_mm=.. y_mm=.. yaw_deg=..\"");
-          }
-          if (setup.transducers.size() >= kMaxSonarTransducers) {
-            return Status::error(where + ": more than " + std::to_string(kMaxSonarTransducers) +
-                                 " transducers (docs/formats.md#limits)");
-          }
-          for (const std::string key : {"x_mm", "y_mm"}) {
-            if (std::abs(kv[key]) > kMaxSonarOffsetMm) {
-              std::string text = where;
-              text += ": " + key + "=" + exact_number_text(kv[key]);
-              text += ": a transducer must be within ±" + number_text(kMaxSonarOffsetMm);
-              text += " mm of the robot's centre (docs/formats.md#limits)";
-              return Status::error(text);
-            }
-          }
-          if (std::abs(kv["yaw_deg"]) > 360.0) {
-            return Status::error(where + ": yaw_deg=" + exact_number_text(kv["yaw_deg"]) +
-                                 ": must be in [-360, 360]");
-          }
-          setup.transducers.push_back({kv["x_mm"], kv["y_mm"], kv["yaw_deg"]});
-        }
-        continue;
       }
-      const std::vector<std::string> f = split(line, ',');
-      if (!have_header) {
-        if (f.size() < 3 || f[0] != "frame" || f[1] != "time_s") {
-          return Status::error(where + ": header must be frame,time_s,s0_mm,...");
+      if (word == "stereomap-sonar") {
+        if (kv.count("cone_deg")) setup.cone_deg = kv["cone_deg"];
+        if (kv.count("min_range_mm")) setup.min_range_mm = kv["min_range_mm"];
+        if (kv.count("max_range_mm")) setup.max_range_mm = kv["max_range_mm"];
+      } else if (word == "transducer") {
+        if (id != static_cast<int>(setup.transducers.size()) || !kv.count("x_mm") ||
+            !kv.count("y_mm") || !kv.count("yaw_deg")) {
+          return sc->error(comment.line, "transducer line must be \"# transducer " +
+                                             std::to_string(setup.transducers.size()) +
+                                             " x_mm=.. y_mm=.. yaw_deg=..\"");
         }
-        columns = f.size();
-        if (!(setup.cone_deg > 0 && setup.cone_deg <= 120)) {
-          return Status::error(sname + ": cone_deg=" + number_text(setup.cone_deg) +
-                               ": must be in (0, 120]");
+        if (setup.transducers.size() >= kMaxSonarTransducers) {
+          return sc->error(comment.line, "more than " + std::to_string(kMaxSonarTransducers) +
+                                             " transducers (docs/formats.md#limits)");
         }
-        if (!(setup.min_range_mm >= 0 && setup.min_range_mm < setup.max_range_mm &&
-              setup.max_range_mm <= kMaxSonarRangeMm)) {
-          return Status::error(sname + ": min_range_mm=" + exact_number_text(setup.min_range_mm) +
-                               " max_range_mm=" + exact_number_text(setup.max_range_mm) +
-                               ": need 0 <= min < max <= " + number_text(kMaxSonarRangeMm) +
-                               " (docs/formats.md#limits)");
+        for (const std::string key : {"x_mm", "y_mm"}) {
+          if (std::abs(kv[key]) > kMaxSonarOffsetMm) {
+            std::string text = key + "=" + exact_number_text(kv[key]);
+            text += ": a transducer must be within ±" + number_text(kMaxSonarOffsetMm);
+            text += " mm of the robot's centre (docs/formats.md#limits)";
+            return sc->error(comment.line, text);
+          }
         }
-        if (columns - 2 != setup.transducers.size()) {
-          return Status::error(where + ": " + std::to_string(columns - 2) +
-                               " range columns but " + std::to_string(setup.transducers.size()) +
-                               " transducer lines");
+        if (std::abs(kv["yaw_deg"]) > 360.0) {
+          return sc->error(comment.line, "yaw_deg=" + exact_number_text(kv["yaw_deg"]) +
+                                             ": must be in [-360, 360]");
         }
-        have_header = true;
-        continue;
+        setup.transducers.push_back({kv["x_mm"], kv["y_mm"], kv["yaw_deg"]});
       }
-      const bool last = li + 1 == sc->lines.size();
-      Status problem;
+    }
+    const std::vector<std::string>& h = header.fields;
+    if (h.size() < 3 || h[0] != "frame" || h[1] != "time_s") {
+      return sc->error(header.line, "header must be frame,time_s,s0_mm,...");
+    }
+    if (!(setup.cone_deg > 0 && setup.cone_deg <= 120)) {
+      return Status::error(sname + ": cone_deg=" + number_text(setup.cone_deg) +
+                           ": must be in (0, 120]");
+    }
+    if (!(setup.min_range_mm >= 0 && setup.min_range_mm < setup.max_range_mm &&
+          setup.max_range_mm <= kMaxSonarRangeMm)) {
+      return Status::error(sname + ": min_range_mm=" + exact_number_text(setup.min_range_mm) +
+                           " max_range_mm=" + exact_number_text(setup.max_range_mm) +
+                           ": need 0 <= min < max <= " + number_text(kMaxSonarRangeMm) +
+                           " (docs/formats.md#limits)");
+    }
+    if (h.size() - 2 != setup.transducers.size()) {
+      return sc->error(header.line, std::to_string(h.size() - 2) + " range columns but " +
+                                        std::to_string(setup.transducers.size()) +
+                                        " transducer lines");
+    }
+    for (const CsvRecord& r : sc->records()) {
+      const std::vector<std::string>& f = r.fields;
+      Status problem = sc->check_fields_match_header(r);
       SonarFrame sf;
-      if (f.size() != columns) {
-        problem = Status::error(where + ": has " + std::to_string(f.size()) +
-                                " fields, the header has " + std::to_string(columns));
-      }
       double fi = 0;
       if (problem.is_ok() && (!parse_number(f[0], fi) || !parse_number(f[1], sf.time_s))) {
-        problem = Status::error(where + ": frame and time_s must be finite numbers");
+        problem = sc->error(r.line, "frame and time_s must be finite numbers");
       } else if (problem.is_ok() && !(fi >= 0 && fi <= 1e9 && fi == std::floor(fi))) {
-        problem = Status::error(where + ": frame = " + f[0] + ": must be a frame number, 0..1e9");
+        problem = sc->error(r.line, "frame = " + f[0] + ": must be a frame number, 0..1e9");
       }
       for (std::size_t k = 2; k < f.size() && problem.is_ok(); ++k) {
-        double r = 0;
-        if (!parse_number(f[k], r) || (r < 0 && r != kNoEcho)) {
-          problem = Status::error(where + ": s" + std::to_string(k - 2) + "_mm = \"" + field_text(f[k]) +
-                                  "\": must be a range in mm or -1 (no echo)");
-        } else if (r > setup.max_range_mm) {
-          problem = Status::error(where + ": s" + std::to_string(k - 2) + "_mm = " + f[k] +
-                                  ": beyond max_range_mm=" + number_text(setup.max_range_mm));
+        const std::string column = "s" + std::to_string(k - 2) + "_mm";
+        double range = 0;
+        if (!parse_number(f[k], range) || (range < 0 && range != kNoEcho)) {
+          problem = sc->field_error(r, k, column, "must be a range in mm or -1 (no echo)");
+        } else if (range > setup.max_range_mm) {
+          problem = sc->error(r.line, column + " = " + f[k] + ": beyond max_range_mm=" +
+                                          number_text(setup.max_range_mm));
         }
-        sf.ranges_mm.push_back(r);
+        sf.ranges_mm.push_back(range);
       }
       if (!problem.is_ok()) {
-        if (last && sc->last_unterminated &&
-            options.truncated_tail == TruncatedTail::kDropAndNote) {
-          d.notes_.push_back(where + ": last line is cut short; ignored");
+        if (r.unterminated && options.truncated_tail == TruncatedTail::kDropAndNote) {
+          d.notes_.push_back(sc->error(r.line, "last line is cut short; ignored").message());
           break;
         }
         return problem;
@@ -417,7 +318,6 @@ Expected<Dataset> Dataset::open(const fs::path& dir, const DatasetReadOptions& o
       sf.index = static_cast<int>(fi);
       d.sonar_.push_back(std::move(sf));
     }
-    if (!have_header) return Status::error(sname + ": no header line");
     d.sonar_setup_ = setup;
   }
   return d;

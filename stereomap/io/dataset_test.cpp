@@ -85,6 +85,61 @@ TEST(Dataset, WriterAndReaderRoundTrip) {
   fs::remove_all(dir);
 }
 
+// poses.csv and sonar.csv by the CSV rules (docs/formats.md#csv-files): comments and blank
+// lines, the header below them, CRLF, blanks around fields and columns in another order read
+// the same values as the writer's own files.
+TEST(Dataset, CsvFilesReadByTheCsvRules) {
+  const fs::path dir = write_set("csv_rules");
+  replace_file(dir / "poses.csv",
+               "# written by hand\r\n\r\n"
+               "time_s, frame ,x_mm,y_mm,theta_deg,true_theta_deg,true_x_mm,true_y_mm\r\n"
+               "0.0, 0 ,0,1,0,,,\r\n"
+               "0.1,1,10,1,0.5729577951308232,1.1459155902616465,11,1.5 # frame 1\r\n"
+               "0.2,2,20,1,1.1459155902616465,2.291831180523293,21,1.5");
+  auto ds = Dataset::open(dir);
+  ASSERT_TRUE(ds.has_value()) << ds.status().message();
+  ASSERT_EQ(ds->size(), 3);
+  EXPECT_TRUE(ds->notes().empty());
+  EXPECT_FALSE(ds->has_truth());  // frame 0 has none
+  EXPECT_EQ(ds->frames()[2].index, 2);
+  EXPECT_NEAR(ds->frames()[2].time_s, 0.2, 1e-12);
+  EXPECT_NEAR(ds->frames()[2].odometry.x_mm, 20.0, 1e-12);
+  EXPECT_NEAR(ds->frames()[2].odometry.theta_rad, 0.02, 1e-12);
+  ASSERT_TRUE(ds->frames()[1].truth.has_value());
+  EXPECT_NEAR(ds->frames()[1].truth->x_mm, 11.0, 1e-12);
+  EXPECT_NEAR(ds->frames()[1].truth->theta_rad, 0.02, 1e-12);
+
+  // A header naming a column twice is ambiguous: refused, not read by the last one.
+  replace_file(dir / "poses.csv", "frame,time_s,x_mm,y_mm,theta_deg,x_mm\n0,0,1,2,3,4\n");
+  auto twice = Dataset::open(dir);
+  ASSERT_FALSE(twice.has_value());
+  EXPECT_EQ(twice.status().message(),
+            (dir / "poses.csv").string() + ":1: header has column x_mm twice");
+  fs::remove_all(dir);
+}
+
+// The ring of sonar.csv is in the comment lines above its header. One below it was read too,
+// after the ring had been checked, so "# stereomap-sonar max_range_mm=1e12" there let any range
+// through, and a late "# transducer 2" gave the ring more transducers than range columns.
+TEST(Dataset, SonarSettingsBelowTheHeaderAreOnlyComments) {
+  const fs::path dir = write_set("sonar_late_settings");
+  const std::string sonar = *read_file(dir / "sonar.csv");
+  const std::string late = "# stereomap-sonar 1 cone_deg=30 min_range_mm=0 max_range_mm=1e12\n"
+                           "# transducer 2 x_mm=0 y_mm=0 yaw_deg=0\n";
+  replace_file(dir / "sonar.csv", sonar + late);
+  auto ds = Dataset::open(dir);
+  ASSERT_TRUE(ds.has_value()) << ds.status().message();
+  ASSERT_TRUE(ds->sonar_setup().has_value());
+  EXPECT_EQ(ds->sonar_setup()->transducers.size(), 2u);
+  EXPECT_DOUBLE_EQ(ds->sonar_setup()->max_range_mm, 5000);
+  replace_file(dir / "sonar.csv", sonar + late + "3,0.3,12,60000\n");
+  auto far = Dataset::open(dir);
+  ASSERT_FALSE(far.has_value());
+  EXPECT_EQ(far.status().message(),
+            (dir / "sonar.csv").string() + ":10: s1_mm = 60000: beyond max_range_mm=5000");
+  fs::remove_all(dir);
+}
+
 TEST(Dataset, ErrorsNameTheFileAndLine) {
   const fs::path dir = write_set("errors");
   const fs::path poses = dir / "poses.csv";
