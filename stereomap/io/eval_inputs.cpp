@@ -1,12 +1,9 @@
 #include "stereomap/io/eval_inputs.h"
 
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
-#include <sstream>
 
-#include "stereomap/core/field_text.h"
 #include "stereomap/core/number_text.h"
+#include "stereomap/io/csv.h"
 #include "stereomap/io/map_export.h"
 
 namespace stereomap::io {
@@ -47,86 +44,39 @@ Expected<mapping::CellMap> read_cell_map(const fs::path& yaml_path) {
   return to_cell_map(*map, yaml_path.string());
 }
 
-namespace {
-
-constexpr const char* kDoorwayHeader = "wall,x0_mm,y0_mm,x1_mm,y1_mm";
-
-std::vector<std::string> split_commas(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(field);
-  if (!line.empty() && line.back() == ',') fields.emplace_back();
-  return fields;
-}
-
-std::string trimmed(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return {};
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
-}  // namespace
-
 Expected<std::vector<mapping::Doorway>> read_doorways(const fs::path& csv_path) {
-  const std::string name = csv_path.string();
+  constexpr const char* kDoorwayHeader = "wall,x0_mm,y0_mm,x1_mm,y1_mm";
+  const char* const columns[5] = {"wall", "x0_mm", "y0_mm", "x1_mm", "y1_mm"};
   std::error_code ec;
-  if (!fs::exists(csv_path, ec)) return Status::error(name + ": no such file");
-  std::ifstream in(csv_path);
-  if (!in) return Status::error(name + ": cannot open");
+  if (!fs::exists(csv_path, ec)) return Status::error(csv_path.string() + ": no such file");
+  auto csv = CsvFile::read(csv_path, {CsvHeader::kRequired});
+  if (!csv) return csv.status();
+  STEREOMAP_RETURN_IF_ERROR(csv->require_columns(columns, kDoorwayHeader));
+  const std::vector<std::size_t> at = csv->positions(columns);
   std::vector<mapping::Doorway> doors;
-  std::string line;
-  int number = 0;
-  bool header = false;
-  const char* columns[5] = {"wall", "x0_mm", "y0_mm", "x1_mm", "y1_mm"};
-  while (std::getline(in, line)) {
-    ++number;
-    const std::string text = trimmed(line);
-    if (text.empty() || text[0] == '#') continue;
-    const std::string where = name + ":" + std::to_string(number) + ": ";
-    if (!header) {
-      if (text != kDoorwayHeader) {
-        return Status::error(where + "expected the header " + kDoorwayHeader);
-      }
-      header = true;
-      continue;
-    }
-    const std::vector<std::string> fields = split_commas(text);
-    if (fields.size() != 5) {
-      return Status::error(where + "has " + std::to_string(fields.size()) +
-                           " fields, expected 5 (" + kDoorwayHeader + ")");
-    }
+  for (const CsvRecord& r : csv->records()) {
+    STEREOMAP_RETURN_IF_ERROR(csv->check_fields_match_header(r));
     double v[5];
-    for (int k = 0; k < 5; ++k) {
-      const std::string f = trimmed(fields[static_cast<std::size_t>(k)]);
-      char* end = nullptr;
-      v[k] = std::strtod(f.c_str(), &end);
-      if (f.empty() || end != f.c_str() + f.size() || !std::isfinite(v[k])) {
-        return Status::error(where + columns[k] + " = \"" + field_text(f) + "\": not a finite number");
-      }
-    }
+    STEREOMAP_RETURN_IF_ERROR(csv->numbers(r, at, columns, v));
     if (v[0] < 0 || v[0] != std::floor(v[0]) || v[0] > 1e6) {
-      return Status::error(where + "wall = \"" + field_text(trimmed(fields[0])) +
-                           "\": must be a wall index (0, 1, ...)");
+      return csv->field_error(r, at[0], "wall", "must be a wall index (0, 1, ...)");
     }
     for (int k = 1; k < 5; ++k) {
       if (std::abs(v[k]) > kMaxDoorwayCoordinateMm) {
-        return Status::error(where + columns[k] + " = " + trimmed(fields[static_cast<std::size_t>(k)]) +
-                             ": beyond the limit of ±" +
-                             std::to_string(static_cast<long long>(kMaxDoorwayCoordinateMm)) +
-                             " mm (docs/formats.md#limits)");
+        const auto limit = static_cast<long long>(kMaxDoorwayCoordinateMm);
+        return csv->error(r.line, std::string(columns[k]) + " = " + r.fields[at[k]] +
+                                      ": beyond the limit of ±" + std::to_string(limit) +
+                                      " mm (docs/formats.md#limits)");
       }
     }
     const double length = std::hypot(v[3] - v[1], v[4] - v[2]);
     if (length > kMaxDoorwayLengthMm) {
-      return Status::error(where + "the doorway is " + number_text(length) +
-                           " mm long, more than the limit of " + number_text(kMaxDoorwayLengthMm) +
-                           " mm (docs/formats.md#limits)");
+      return csv->error(r.line, "the doorway is " + number_text(length) +
+                                    " mm long, more than the limit of " +
+                                    number_text(kMaxDoorwayLengthMm) + " mm (docs/formats.md#limits)");
     }
     doors.push_back({static_cast<int>(v[0]), {v[1], v[2]}, {v[3], v[4]}});
   }
-  if (!header) return Status::error(name + ": no header line " + kDoorwayHeader);
   return doors;
 }
 

@@ -28,8 +28,9 @@ Expected<mapping::CellMap> read_cell_map(const std::filesystem::path& yaml_path)
 inline constexpr double kMaxDoorwayLengthMm = 20000.0;       ///< 20 m: wider is no doorway
 inline constexpr double kMaxDoorwayCoordinateMm = 1.0e8;     ///< 100 km from the origin
 
-/// Reads gt/doorways.csv (docs/dataset-format.md): `#` comment lines, the header
-/// `wall,x0_mm,y0_mm,x1_mm,y1_mm`, then one doorway per line. Errors name the file and line.
+/// Reads gt/doorways.csv (docs/dataset-format.md; CSV rules: docs/formats.md#csv-files): the
+/// header `wall,x0_mm,y0_mm,x1_mm,y1_mm` (columns by name), then one doorway per line. Errors
+/// name the file and line.
 Expected<std::vector<mapping::Doorway>> read_doorways(const std::filesystem::path& csv_path);
 
 /// A ground truth as read from disk.

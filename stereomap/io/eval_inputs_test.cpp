@@ -99,7 +99,7 @@ TEST(EvalInputs, DoorwaysCsv) {
     EXPECT_EQ(r.status().message(), f + message);
   };
   expect_error("wall,x0_mm,y0_mm,x1_mm,y1_mm\n0,1,2,3\n",
-               ":2: has 4 fields, expected 5 (wall,x0_mm,y0_mm,x1_mm,y1_mm)");
+               ":2: has 4 fields, the header has 5");
   expect_error("wall,x0_mm,y0_mm,x1_mm,y1_mm\n0,1,nan,3,4\n",
                ":2: y0_mm = \"nan\": not a finite number");
   expect_error("wall,x0_mm,y0_mm,x1_mm,y1_mm\n1.5,1,2,3,4\n",
@@ -115,8 +115,21 @@ TEST(EvalInputs, DoorwaysCsv) {
   // one-line message.
   expect_error("wall,x0_mm,y0_mm,x1_mm,y1_mm\n0,1,2,-762\r5,4\n",
                ":2: x1_mm = \"-762\\r5\": not a finite number");
-  expect_error("0,1,2,3,4\n", ":1: expected the header wall,x0_mm,y0_mm,x1_mm,y1_mm");
-  expect_error("# nothing\n", ": no header line wall,x0_mm,y0_mm,x1_mm,y1_mm");
+  expect_error("0,1,2,3,4\n", ":1: header lacks column wall (expected wall,x0_mm,y0_mm,x1_mm,y1_mm)");
+  expect_error("# nothing\n", ": no header line (expected wall,x0_mm,y0_mm,x1_mm,y1_mm)");
+  // The CSV rules (docs/formats.md#csv-files): columns by header name in any order, blanks
+  // around fields, end-of-line comments, CRLF and a last line without its newline.
+  std::ofstream(f) << "y1_mm, x1_mm ,wall,y0_mm,x0_mm\r\n\r\n9157.5,762.0,1,8242.5,762.0 # left\r\n"
+                      "  13457.5 , -762 , 0 , 12542.5 , -762";
+  auto reordered = read_doorways(f);
+  ASSERT_TRUE(reordered) << reordered.status().message();
+  ASSERT_EQ(reordered->size(), 2u);
+  EXPECT_EQ((*reordered)[0].wall, 1);
+  EXPECT_DOUBLE_EQ((*reordered)[0].a_mm.x, 762.0);
+  EXPECT_DOUBLE_EQ((*reordered)[0].a_mm.y, 8242.5);
+  EXPECT_DOUBLE_EQ((*reordered)[0].b_mm.y, 9157.5);
+  EXPECT_EQ((*reordered)[1].wall, 0);
+  EXPECT_DOUBLE_EQ((*reordered)[1].b_mm.y, 13457.5);
   auto missing = read_doorways(dir / "absent.csv");
   ASSERT_FALSE(missing);
   EXPECT_EQ(missing.status().message(), (dir / "absent.csv").string() + ": no such file");
