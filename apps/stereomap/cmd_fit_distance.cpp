@@ -65,7 +65,7 @@ const CommandSpec kFitDistance{
       auto args = std::make_shared<FitArgs>();
       sub.add_option("samples", args->samples,
                      "CSV of 'disparity_px, distance' pairs (header line and '#' comments "
-                     "allowed)")->type_name("FILE")
+                     "allowed; docs/formats.md#csv-files)")->type_name("FILE")
           ->required();
       sub.add_option("--unit", args->unit, "unit of the distance column: mm, m, ft or in")
           ->check(CLI::IsMember({"mm", "m", "ft", "in"}))

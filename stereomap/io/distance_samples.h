@@ -10,10 +10,11 @@
 
 namespace stereomap::io {
 
-/// Reads two numbers per line (disparity in px, distance in the file's unit), separated by a
-/// comma, semicolon or blanks; `#` comments and blank lines are skipped and a first line that is
-/// not two numbers is the column header. Distances are multiplied by `mm_per_unit` (1 for mm).
-/// Errors name the file and line; a file without samples is an error.
+/// Reads two numbers per line (disparity in px, distance in the file's unit) by the CSV rules
+/// (docs/formats.md#csv-files) with any run of commas, semicolons and blanks as the separator;
+/// a first line whose first field is not a number is the column header. Distances are
+/// multiplied by `mm_per_unit` (1 for mm). Errors name the file and line; a file without
+/// samples is an error.
 Expected<std::vector<mapping::DistanceSample>> read_distance_samples(
     const std::filesystem::path& path, double mm_per_unit);
 
