@@ -1,12 +1,11 @@
 #include "stereomap/pipeline/inputs.h"
 
+#include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
-#include "stereomap/core/field_text.h"
 #include "stereomap/core/files.h"
 #include "stereomap/io/calib.h"
+#include "stereomap/io/csv.h"
 #include "stereomap/io/dataset.h"
 #include "stereomap/io/images.h"
 #include "stereomap/io/kitti.h"
@@ -160,31 +159,27 @@ std::vector<mapping::SonarSensor> ring_of(const io::SonarSetup& setup) {
 
 Expected<std::vector<Pose2D>> read_poses_csv(const fs::path& path) {
   STEREOMAP_RETURN_IF_ERROR(check_regular_file(path));
-  std::ifstream in(path);
-  if (!in) return Status::error(path.string() + ": cannot open");
+  auto csv = io::CsvFile::read(path, {io::CsvHeader::kOptional});
+  if (!csv) return csv.status();
+  // A header naming the five columns places them; without one (or with other names, as files
+  // before the one CSV reader had) they are the first five, in this order. Later ones are not read.
+  constexpr const char* kColumns = "frame,time_s,x_mm,y_mm,theta_deg";
+  const char* const names[5] = {"frame", "time_s", "x_mm", "y_mm", "theta_deg"};
+  std::vector<std::size_t> at = {0, 1, 2, 3, 4};
+  if (csv->header() && csv->column(names[0]) && csv->column(names[1]) && csv->column(names[2]) &&
+      csv->column(names[3]) && csv->column(names[4])) {
+    STEREOMAP_RETURN_IF_ERROR(csv->require_columns(names, kColumns));
+    at = csv->positions(names);
+  }
+  const std::size_t needed = *std::max_element(at.begin(), at.end()) + 1;
   std::vector<Pose2D> poses;
-  std::string line;
-  for (int n = 1; std::getline(in, line); ++n) {
-    if (n == 1 && line.rfind("frame", 0) == 0) continue;  // header
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::stringstream ss(line);
-    std::string cell;
-    std::vector<double> v;
-    while (std::getline(ss, cell, ',') && v.size() < 5) {
-      char* end = nullptr;
-      const double x = std::strtod(cell.c_str(), &end);
-      const char* last = cell.c_str() + cell.size();
-      while (end < last && (*end == ' ' || *end == '\t' || *end == '\r')) ++end;  // CRLF files
-      if (end == cell.c_str() || end != last || !std::isfinite(x)) {
-        return Status::error(path.string() + ":" + std::to_string(n) + ": '" +
-                             field_text(cell) + "' is not a finite number");
-      }
-      v.push_back(x);
+  for (const io::CsvRecord& r : csv->records()) {
+    if (r.fields.size() < needed) {
+      return csv->error(r.line, "has " + std::to_string(r.fields.size()) + " fields, needs " +
+                                    kColumns);
     }
-    if (v.size() < 5) {
-      return Status::error(path.string() + ":" + std::to_string(n) +
-                           ": needs frame,time_s,x_mm,y_mm,theta_deg");
-    }
+    double v[5];
+    STEREOMAP_RETURN_IF_ERROR(csv->numbers(r, at, names, v));
     poses.push_back({v[2], v[3], deg_to_rad(v[4])});
   }
   return poses;

@@ -38,7 +38,9 @@ struct OpenedInput {
 /// Opens the input; errors name the file and the problem.
 Expected<OpenedInput> open_input(const InputSpec& spec, const PipelineConfig& config);
 
-/// Reads a poses CSV (header `frame,time_s,x_mm,y_mm,theta_deg,...`) into odometry poses.
+/// Reads a poses CSV (`run --poses`) into odometry poses, one per record in file order: the
+/// CSV rules of docs/formats.md#csv-files, an optional header, and the columns frame, time_s,
+/// x_mm, y_mm, theta_deg by the header's names when it has them, else the first five in order.
 Expected<std::vector<Pose2D>> read_poses_csv(const std::filesystem::path& path);
 
 }  // namespace stereomap::pipeline

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -41,9 +42,43 @@ TEST(ReadPosesCsv, BadFieldsAreQuotedOnOneLineAndTrailingJunkIsRefused) {
   };
   constexpr char kControl[] = "frame,time_s,x_mm,y_mm,theta_deg\n0,0.0,x\r\0y,0,0\n";
   EXPECT_EQ(error_of({kControl, sizeof kControl - 1}),
-            poses.string() + ":2: 'x\\r\\x00y' is not a finite number");
-  EXPECT_EQ(error_of("0,0.0,2x,0,0\n"), poses.string() + ":1: '2x' is not a finite number");
+            poses.string() + ":2: x_mm = \"x\\r\\x00y\": not a finite number");
+  EXPECT_EQ(error_of("0,0.0,2x,0,0\n"), poses.string() + ":1: x_mm = \"2x\": not a finite number");
   EXPECT_EQ(error_of("frame,time_s,x_mm,y_mm,theta_deg\r\n0,0.0,2,0,0\r\n"), "(accepted)");
+  EXPECT_EQ(error_of("0,0.0,2,0\n"),
+            poses.string() + ":1: has 4 fields, needs frame,time_s,x_mm,y_mm,theta_deg");
+  fs::remove_all(dir);
+}
+
+// The CSV rules (docs/formats.md#csv-files): a header that names the columns places them (in
+// any order, below comments); one with other names, or none, leaves them the first five, as
+// before; fields after those are not read.
+TEST(ReadPosesCsv, ColumnsByHeaderNameOrElseInOrder) {
+  const fs::path dir = fs::temp_directory_path() / "stereomap_inputs_poses_columns";
+  fs::create_directories(dir);
+  const fs::path poses = dir / "poses.csv";
+  auto read = [&](std::string_view text) {
+    std::ofstream(poses, std::ios::binary).write(text.data(), static_cast<long>(text.size()));
+    return read_poses_csv(poses);
+  };
+  auto named = read("# odometry\n\ntheta_deg,x_mm,y_mm,frame,time_s\n90,10,20,0,0.0 # start\n"
+                    "180,+11, 21 ,1,0.1");
+  ASSERT_TRUE(named.has_value()) << named.status().message();
+  ASSERT_EQ(named->size(), 2u);
+  EXPECT_DOUBLE_EQ((*named)[0].x_mm, 10);
+  EXPECT_DOUBLE_EQ((*named)[0].y_mm, 20);
+  EXPECT_NEAR((*named)[0].theta_rad, M_PI / 2, 1e-12);
+  EXPECT_DOUBLE_EQ((*named)[1].x_mm, 11);
+  EXPECT_DOUBLE_EQ((*named)[1].y_mm, 21);
+  for (std::string_view text : {"frame,t,x,y,theta\n0,0.0,10,20,90,junk\n",
+                                "0,0.0,10,20,90,,,\n"}) {
+    auto in_order = read(text);
+    ASSERT_TRUE(in_order.has_value()) << in_order.status().message();
+    ASSERT_EQ(in_order->size(), 1u) << text;
+    EXPECT_DOUBLE_EQ((*in_order)[0].x_mm, 10) << text;
+    EXPECT_DOUBLE_EQ((*in_order)[0].y_mm, 20) << text;
+    EXPECT_NEAR((*in_order)[0].theta_rad, M_PI / 2, 1e-12) << text;
+  }
   fs::remove_all(dir);
 }
 
