@@ -7,11 +7,13 @@
 #include <chrono>
 #include <cstring>
 #include <future>
+#include <limits>
 #include <thread>
 
 #include "stereomap/core/field_text.h"
 #include "stereomap/core/files.h"
 #include "stereomap/core/number_text.h"
+#include "stereomap/io/csv.h"
 #include "stereomap/io/map_export.h"
 #include "stereomap/io/ros_map.h"
 
@@ -42,26 +44,34 @@ Status append_gap(RobotRecord& r, const fs::path& path, std::int64_t first, std:
   return Status::ok();
 }
 
-// gaps.csv back: the number of frames its gaps skipped; a torn last line (a kill inside the
-// write) is ignored, as its frame was never written either.
-Expected<long> read_gaps(const fs::path& path, long& gaps) {
+// gaps.csv back (CSV rules of docs/formats.md#csv-files, no header): the number of frames its
+// gaps skipped. A torn last line (a kill inside the write) is not counted, as the frame after
+// that gap was never written either; `torn_line` gets its number (0: none).
+Expected<long> read_gaps(const fs::path& path, long& gaps, int& torn_line) {
+  torn_line = 0;
   std::error_code ec;
   if (!fs::exists(path, ec)) return 0L;
-  auto bytes = read_file(path);
-  if (!bytes) return bytes.status();
+  auto csv = io::CsvFile::read(path, {io::CsvHeader::kNone});
+  if (!csv) return csv.status();
   long missing = 0;
-  std::size_t at = 0;
-  while (at < bytes->size()) {
-    const std::size_t eol = bytes->find('\n', at);
-    if (eol == std::string::npos) break;
-    long first = 0, last = 0;
-    if (std::sscanf(bytes->c_str() + at, "%ld,%ld", &first, &last) != 2 || last < first ||
-        first < 0) {
-      return Status::error(path.string() + ": expected 'first,last' lines");
+  for (const io::CsvRecord& r : csv->records()) {
+    if (r.unterminated) {
+      torn_line = r.line;
+      break;
     }
-    missing += last - first + 1;
+    STEREOMAP_RETURN_IF_ERROR(csv->check_field_count(r, 2, "first,last"));
+    std::int64_t first = 0, last = 0;
+    if (!parse_integer(r.fields[0], first) || first < 0) {
+      return csv->field_error(r, 0, "first", "must be a sequence number >= 0");
+    }
+    if (!parse_integer(r.fields[1], last) || last < first) {
+      return csv->field_error(r, 1, "last", "must be a sequence number >= first");
+    }
+    if (last - first >= std::numeric_limits<long>::max() - missing) {
+      return csv->error(r.line, "the gaps add up to more frames than a long counts");
+    }
+    missing += static_cast<long>(last - first + 1);
     ++gaps;
-    at = eol + 1;
   }
   return missing;
 }
@@ -169,8 +179,20 @@ Status FleetMap::recover() {
       r.frames = static_cast<long>(cd->frames.size());
       for (const io::CdFrame& f : cd->frames) place(r, f);
     }
-    auto missing = read_gaps(dir / "gaps.csv", r.gaps);
+    const fs::path gaps_path = dir / "gaps.csv";
+    int torn_line = 0;
+    auto missing = read_gaps(gaps_path, r.gaps, torn_line);
     if (!missing) return missing.status();
+    if (torn_line > 0) {
+      // The next gap is appended to this file: the torn line goes first, atomically, or the
+      // two would run together into one bad line ("5," then "7,9": "5,7,9").
+      auto bytes = read_file(gaps_path);
+      if (!bytes) return bytes.status();
+      STEREOMAP_RETURN_IF_ERROR(
+          write_file_atomically(gaps_path, bytes->substr(0, bytes->rfind('\n') + 1)));
+      note(gaps_path.string() + ":" + std::to_string(torn_line) +
+           ": last line is cut short; dropped");
+    }
     r.missing = *missing;
     r.next_seq = r.frames + r.missing;
     frames_ += r.frames;

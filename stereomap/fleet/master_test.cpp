@@ -224,5 +224,57 @@ TEST_F(FleetMapTest, ARestartGoesOnWhereTheLastMasterStopped) {
   EXPECT_EQ(occupied(dir_ / "map.yaml").size(), 1u + 2 + 3 + 5 + 6 + 7);
 }
 
+// gaps.csv is appended to after a restart, so a line torn by the kill went on with the next gap
+// ("5," then "7,9\n": "5,7,9"); the torn line is dropped first, and the file reads back whole.
+TEST_F(FleetMapTest, ATornGapsLineIsDroppedBeforeTheNextGapIsAppended) {
+  {
+    FleetMap m = open();
+    send(m, "stereomap/robots/r1/info", info("r1"));
+    for (int seq : {0, 1, 2, 4}) send(m, "stereomap/robots/r1/frames", payload(seq, seq));
+    ASSERT_TRUE(m.checkpoint());
+  }
+  const fs::path gaps = dir_ / "robots/r1/gaps.csv";
+  std::ofstream(gaps, std::ios::app) << "5,";
+  {
+    FleetMap m = open();
+    EXPECT_EQ(m.robots().at("r1").next_seq, 5);
+    EXPECT_EQ(slurp(gaps), "3,3\n");
+    EXPECT_NE(std::find(notes_.begin(), notes_.end(),
+                        gaps.string() + ":2: last line is cut short; dropped"),
+              notes_.end());
+    send(m, "stereomap/robots/r1/frames", payload(7, 7));
+    ASSERT_TRUE(m.close());
+  }
+  EXPECT_EQ(slurp(gaps), "3,3\n5,6\n");
+  FleetMap m = open();
+  EXPECT_EQ(m.robots().at("r1").missing, 3);
+  EXPECT_EQ(m.robots().at("r1").next_seq, 8);
+}
+
+// gaps.csv by the CSV rules: a bad line names the file, the line and the column.
+TEST_F(FleetMapTest, ABadGapsLineIsAnErrorNamingItsLine) {
+  {
+    FleetMap m = open();
+    send(m, "stereomap/robots/r1/info", info("r1"));
+    send(m, "stereomap/robots/r1/frames", payload(0, 0));
+    ASSERT_TRUE(m.close());
+  }
+  const fs::path gaps = dir_ / "robots/r1/gaps.csv";
+  FleetMapOptions o;
+  o.outdir = dir_;
+  for (auto [text, message] : std::vector<std::pair<std::string, std::string>>{
+           {"3,4\n6,5\n", ":2: last = \"5\": must be a sequence number >= first"},
+           {"3,4x\n", ":1: last = \"4x\": must be a sequence number >= first"},
+           {"-1,4\n", ":1: first = \"-1\": must be a sequence number >= 0"},
+           {"3,4,5\n", ":1: has 3 fields, expected 2 (first,last)"},
+           {"0,9223372036854775806\n1,9223372036854775806\n",
+            ":2: the gaps add up to more frames than a long counts"}}) {
+    std::ofstream(gaps, std::ios::trunc) << text;
+    auto m = FleetMap::open(o);
+    ASSERT_FALSE(m.has_value()) << text;
+    EXPECT_EQ(m.status().message(), gaps.string() + message);
+  }
+}
+
 }  // namespace
 }  // namespace stereomap::fleet
