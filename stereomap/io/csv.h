@@ -63,7 +63,8 @@ struct CsvComment {
 /// the records after it, and its comment lines, each with its line number.
 class CsvFile {
  public:
-  /// Reads and splits `path`; fails only when the file cannot be read ("PATH: no such file").
+  /// Reads and splits `path`; fails only when it cannot be read (read_file's message: a FIFO or
+  /// a folder is refused before it is opened).
   static Expected<CsvFile> read(const std::filesystem::path& path, const CsvFormat& format);
   /// Splits `text` as read() does; messages name the file `name`.
   static CsvFile parse(std::string name, std::string_view text, const CsvFormat& format);

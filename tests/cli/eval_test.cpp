@@ -259,7 +259,7 @@ TEST_F(EvalCli, ErrorsAreOneLineNamingTheFile) {
   r = cli("eval " + quoted(bad_doors.string()));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err, "stereomap eval: " + (bad_doors / "gt" / "doorways.csv").string() +
-                       ":2: has 3 fields, expected 5 (wall,x0_mm,y0_mm,x1_mm,y1_mm)\n");
+                       ":2: has 3 fields, the header has 5\n");
 }
 
 }  // namespace
