@@ -37,6 +37,24 @@ namespace {
 
 std::atomic<bool> g_stop{false};  // set by SIGINT/SIGTERM; the run loop and its waits check it
 
+#if STEREOMAP_HAVE_ROS
+// `--bag-out`: each frame's planes, and at checkpoints the map and the path; a failed write
+// stops the run (what map.cd and the maps hold stays).
+class BagSink final : public pipeline::FrameSink {
+ public:
+  explicit BagSink(ros::BagOutput& bag) : bag_(bag) {}
+  Status frame(const pipeline::MappedFrame& f) override {
+    return bag_.add_frame(f.frame.time_s, f.result.robot, f.result.projected.segments);
+  }
+  Status checkpoint(const pipeline::RunProgress& p) override {
+    return bag_.add_map(pipeline::map_of_run(p.pipeline, p.path));
+  }
+
+ private:
+  ros::BagOutput& bag_;
+};
+#endif
+
 // `--serve`: each frame, as map.cd holds it (records and #free line), to the live channel once
 // map.cd has it (the run's own sinks come first), and a few thumbnails a second for the page.
 class LiveSink final : public pipeline::FrameSink {
@@ -271,26 +289,13 @@ Status run_command(const RunArgs& a) {
 #if STEREOMAP_HAVE_ROS
   // --bag-out: the planes of every frame, the map and the path at checkpoints and at the end.
   std::optional<ros::BagOutput> bag_out;
-  Status bag_failure;
+  std::optional<BagSink> bag_sink;
   if (!a.bag_out.empty()) {
     auto b = ros::BagOutput::create(a.bag_out);
     if (!b) return b.status();
     bag_out.emplace(std::move(*b));
-    auto serve_hook = options.on_frame;
-    options.on_frame = [serve_hook, &bag_out, &bag_failure](
-                           const io::StereoFrame& frame, const pipeline::FrameResult& r,
-                           const io::CdFrame& cd) {
-      // Writes only while every write so far succeeded; the next checkpoint reports a failure.
-      if (bag_failure.is_ok()) {
-        bag_failure = bag_out->add_frame(frame.time_s, r.robot, r.projected.segments);
-      }
-      if (serve_hook) serve_hook(frame, r, cd);
-    };
-    const pipeline::Pipeline& p = *pipe;
-    options.on_checkpoint = [&bag_out, &bag_failure, &p](const std::vector<Point2>& path) {
-      STEREOMAP_RETURN_IF_ERROR(bag_failure);  // a frame's write failed: stop here
-      return bag_out->add_map(pipeline::map_of_run(p, path));
-    };
+    bag_sink.emplace(*bag_out);
+    options.sinks.push_back(&*bag_sink);
   }
 #endif
   if (!a.publish.url.empty()) {
