@@ -166,10 +166,50 @@ Expected<pipeline::PipelineConfig> build_config(const RunArgs& a) {
   return config;
 }
 
-// --publish: each frame written to map.cd also goes to the broker with its sequence number (its
-// index in map.cd), and summary.json gets the publisher's counts.
-Status start_publishing(const RunArgs& a, const pipeline::Pipeline& pipe, const Mount& mount,
-                        pipeline::RunOptions& options) {
+#ifdef STEREOMAP_HAVE_MQTT
+// --publish: each frame written to map.cd also goes to the broker, numbered by its index in
+// map.cd, and summary.json gets the publisher's counts (after waiting, bounded, for its acks).
+class PublishSink final : public pipeline::FrameSink {
+ public:
+  PublishSink(std::shared_ptr<fleet::FramePublisher> publisher, double resolution_mm,
+              std::string url, std::chrono::milliseconds wait, std::size_t queue_frames)
+      : publisher_(std::move(publisher)), resolution_mm_(resolution_mm), url_(std::move(url)),
+        wait_(wait), queue_frames_(queue_frames) {}
+
+  Status frame(const pipeline::MappedFrame& f) override {
+    fleet::FrameMessage m;
+    m.seq = f.number;
+    m.resolution_mm = resolution_mm_;
+    m.sent_us = fleet::now_us();
+    m.frame = f.cd;
+    publisher_->publish(m.seq, fleet::encode_frame(m));
+    return Status::ok();
+  }
+  void summarize(nlohmann::json& j) override {
+    const fleet::PublisherStats s = publisher_->finish(wait_);
+    j["publish"] = {{"broker", url_},
+                    {"queue_frames", queue_frames_},
+                    {"frames", s.published},
+                    {"acknowledged", s.acknowledged},
+                    {"waited_offline", s.waited_offline},
+                    {"dropped_queue_full", s.dropped},
+                    {"unsent", s.dropped + s.pending},
+                    {"connects", s.connects}};
+  }
+
+ private:
+  std::shared_ptr<fleet::FramePublisher> publisher_;
+  double resolution_mm_;
+  std::string url_;
+  std::chrono::milliseconds wait_;
+  std::size_t queue_frames_;
+};
+#endif
+
+// --publish: connects the publisher and returns its sink.
+Expected<std::unique_ptr<pipeline::FrameSink>> start_publishing(const RunArgs& a,
+                                                                const pipeline::Pipeline& pipe,
+                                                                const Mount& mount) {
 #ifdef STEREOMAP_HAVE_MQTT
   if (a.robot_id.empty()) return Status::error("--publish needs --robot-id");
   auto client = client_options(a.publish, "--publish");
@@ -186,36 +226,11 @@ Status start_publishing(const RunArgs& a, const pipeline::Pipeline& pipe, const 
   po.queue_frames = a.publish_queue_frames;
   auto started = fleet::FramePublisher::start(po, info);
   if (!started) return started.status();
-  std::shared_ptr<fleet::FramePublisher> publisher = std::move(*started);
-  auto seq = std::make_shared<std::int64_t>(0);
-  const double resolution_mm = info.resolution_mm;
-  options.on_frame = [publisher, seq, resolution_mm, shown = options.on_frame](
-                         const io::StereoFrame& frame, const pipeline::FrameResult& r,
-                         const io::CdFrame& cd) {
-    if (shown) shown(frame, r, cd);
-    fleet::FrameMessage m;
-    m.seq = (*seq)++;
-    m.resolution_mm = resolution_mm;
-    m.sent_us = fleet::now_us();
-    m.frame = cd;
-    publisher->publish(m.seq, fleet::encode_frame(m));
-  };
-  const std::string url = a.publish.url;
-  const auto wait = std::chrono::milliseconds(static_cast<long>(a.publish_wait_s * 1000));
-  options.on_summary = [publisher, url, wait, queue = po.queue_frames](nlohmann::json& j) {
-    const fleet::PublisherStats s = publisher->finish(wait);
-    j["publish"] = {{"broker", url},
-                    {"queue_frames", queue},
-                    {"frames", s.published},
-                    {"acknowledged", s.acknowledged},
-                    {"waited_offline", s.waited_offline},
-                    {"dropped_queue_full", s.dropped},
-                    {"unsent", s.dropped + s.pending},
-                    {"connects", s.connects}};
-  };
-  return Status::ok();
+  return std::unique_ptr<pipeline::FrameSink>(std::make_unique<PublishSink>(
+      std::move(*started), info.resolution_mm, a.publish.url,
+      std::chrono::milliseconds(static_cast<long>(a.publish_wait_s * 1000)), po.queue_frames));
 #else
-  (void)pipe, (void)mount, (void)options;
+  (void)pipe, (void)mount;
   return no_mqtt_support("--publish " + a.publish.url);
 #endif
 }
@@ -298,8 +313,12 @@ Status run_command(const RunArgs& a) {
     options.sinks.push_back(&*bag_sink);
   }
 #endif
+  std::unique_ptr<pipeline::FrameSink> publish_sink;
   if (!a.publish.url.empty()) {
-    STEREOMAP_RETURN_IF_ERROR(start_publishing(a, *pipe, input->mount, options));
+    auto started = start_publishing(a, *pipe, input->mount);
+    if (!started) return started.status();
+    publish_sink = std::move(*started);
+    options.sinks.push_back(publish_sink.get());
   } else if (!a.robot_id.empty()) {
     return Status::error("--robot-id: only with --publish");
   }
