@@ -23,14 +23,18 @@ mapping::CellBox map_box(const Pipeline& p, const std::vector<Point2>& path) {
   return box;
 }
 
+// map.pgm's map over `box` (not empty): the overlay when there is one; without it the
+// detections, as the thesis drew.
+io::RosMap map_in(const Pipeline& p, const mapping::CellBox& box) {
+  return p.config().overlay ? io::occupancy_to_ros_map(p.occupancy(), box)
+                            : io::detections_to_ros_map(p.detections(), box);
+}
+
 }  // namespace
 
 io::RosMap map_of_run(const Pipeline& p, const std::vector<Point2>& path) {
   const mapping::CellBox box = map_box(p, path);
-  if (box.empty()) return {};
-  // The overlay when there is one; without it the detections, as the thesis drew.
-  return p.config().overlay ? io::occupancy_to_ros_map(p.occupancy(), box)
-                            : io::detections_to_ros_map(p.detections(), box);
+  return box.empty() ? io::RosMap{} : map_in(p, box);
 }
 
 // --- map.cd
@@ -108,7 +112,7 @@ Status MapSink::checkpoint(const RunProgress& progress) {
   STEREOMAP_RETURN_IF_ERROR(mapping::check_map_span(
       box.united(sonar != nullptr ? sonar->bounds() : mapping::CellBox{}),
       mapping::kExportBytesPerCell, (outdir_ / "map.pgm").string()));
-  STEREOMAP_RETURN_IF_ERROR(io::write_ros_map(outdir_ / "map", map_of_run(p, progress.path)));
+  STEREOMAP_RETURN_IF_ERROR(io::write_ros_map(outdir_ / "map", map_in(p, box)));
   STEREOMAP_RETURN_IF_ERROR(
       io::write_ros_map(outdir_ / "detections", io::detections_to_ros_map(p.detections(), box)));
   if (sonar != nullptr && !sonar->bounds().empty()) {
