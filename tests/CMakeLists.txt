@@ -55,7 +55,7 @@ stereomap_cli_error(unknown_command_option_suggests_the_nearest
   "^stereomap view: unknown option '--prot' \\(did you mean '--port'\\?\\) \\(see --help\\)$"
   view --prot 0)
 stereomap_cli_error(no_command_lists_the_commands
-  "^stereomap: a command is required: calibrate, demo, .*, run, simulate, view \\(see --help\\)$")
+  "^stereomap: a command is required: calibrate, config, demo, .*, run, simulate, view \\(see --help\\)$")
 # --port and --bind without --serve: nothing would listen, so they are refused while parsing.
 stereomap_cli_error(run_port_needs_serve
   "^stereomap run: --port requires --serve \\(see --help\\)$" run unused-input -o unused-run --port 5)
@@ -86,6 +86,21 @@ stereomap_cli_error(run_ground_truth_names_the_missing_folder
 stereomap_cli_error(run_empty_range_window
   "^stereomap run: matcher.max_disparity = 16 sees nothing nearer than 23738 mm, beyond meld.max_range_mm/projection.max_range_mm = 19490 mm: nothing would be mapped \\(fx·B = 379814 px·mm\\)$"
   run ${CMAKE_CURRENT_SOURCE_DIR}/data/kitti-excerpt -o unused-run --max-disparity 16)
+
+# --set KEY=VALUE and `stereomap config` (issue 19): checked as the file reader checks a key.
+stereomap_cli_error(run_set_is_checked_as_a_file_key_is
+  "^stereomap run: --set matcher.sgm.p1=300: matcher.sgm.p1 = 300: must be in \\[1, 255\\]$"
+  run unused-input -o unused-run --set matcher.sgm.p1=300)
+stereomap_cli_error(run_max_disparity_is_a_setting_of_its_key
+  "^stereomap run: --max-disparity 300: matcher.max_disparity = 300: must be in \\[1, 255\\]$"
+  run unused-input -o unused-run --max-disparity 300)
+stereomap_cli_error(config_set_names_an_unknown_key
+  "^stereomap config: --set matcher.max_disparty=3: matcher.max_disparty: unknown key"
+  config --set matcher.max_disparty=3)
+add_test(NAME cli.config_set_is_a_key_of_the_file
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/config_set.sh $<TARGET_FILE:stereomap>
+    ${STEREOMAP_TEST_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli/config_set)
+set_tests_properties(cli.config_set_is_a_key_of_the_file PROPERTIES LABELS cli)
 
 add_test(NAME cli.disparity_writes_16bit_png
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disparity_png.sh $<TARGET_FILE:stereomap>

@@ -3,6 +3,7 @@ add_executable(stereomap
   main.cpp
   cli_docs.cpp
   cmd_calibrate.cpp
+  cmd_config.cpp
   cmd_demo.cpp
   cmd_disparity.cpp
   cmd_eval.cpp

@@ -12,10 +12,12 @@
 #include <sstream>
 
 #include "apps/stereomap/command.h"
+#include "apps/stereomap/config_option.h"
 #include "apps/stereomap/fleet_cli.h"
 #include "apps/stereomap/run_report.h"
 #include "stereomap/core/stderr_lock.h"
 #include "stereomap/core/cv_interop.h"
+#include "stereomap/core/number_text.h"
 #include "stereomap/pipeline/inputs.h"
 #include "stereomap/pipeline/runner.h"
 #include "stereomap/viewer/live_channel.h"
@@ -92,8 +94,9 @@ struct RunArgs {
   std::string calib;
   std::string poses;
   std::string matcher;
-  int max_disparity = 0;
+  std::optional<int> max_disparity;
   std::optional<double> mount_yaw_deg;
+  std::vector<std::string> sets;  ///< --set KEY=VALUE
   long max_frames = -1;
   bool strict = false;
   bool realtime = false;
@@ -131,38 +134,32 @@ Expected<pipeline::OpenedInput> open_run_input(const RunArgs& a,
   return pipeline::open_input(spec, config);
 }
 
+// --matcher, --max-disparity and --mount-yaw-deg are --set of their keys, after the --set options.
 Expected<pipeline::PipelineConfig> build_config(const RunArgs& a) {
-  pipeline::PipelineConfig config;
-  if (!a.config.empty()) {
-    auto c = pipeline::load_config(a.config);
-    if (!c) return c.status();
-    config = *c;
-    if (!a.preset.empty() && a.preset != config.preset) {
-      return Status::error("--preset " + a.preset + ": the config file says preset " +
-                           config.preset + "; give one or the other");
-    }
-  } else {
-    auto c = pipeline::preset(a.preset.empty() ? "default" : a.preset);
-    if (!c) return Status::error("--preset: " + c.status().message());
-    config = *c;
+  std::vector<pipeline::KeySetting> flags;
+  const auto flag = [&](const char* option, const char* key, const std::string& value) {
+    pipeline::KeySetting s{key, value};
+    STEREOMAP_RETURN_IF_ERROR(pipeline::check_key_setting(s, std::string(option) + " " + value));
+    flags.push_back(std::move(s));
+    return Status::ok();
+  };
+  if (!a.matcher.empty()) STEREOMAP_RETURN_IF_ERROR(flag("--matcher", "matcher.kind", a.matcher));
+  if (a.max_disparity) {
+    STEREOMAP_RETURN_IF_ERROR(flag("--max-disparity", "matcher.max_disparity",
+                                   std::to_string(*a.max_disparity)));
   }
-  if (!a.matcher.empty()) {
-    auto k = stereo::parse_matcher_kind(a.matcher);
-    if (!k) return Status::error("--matcher: " + k.status().message());
-    config.matcher.kind = *k;
+  if (a.mount_yaw_deg) {
+    STEREOMAP_RETURN_IF_ERROR(
+        flag("--mount-yaw-deg", "mount.yaw_deg", exact_number_text(*a.mount_yaw_deg)));
   }
-  if (a.max_disparity > 0) {
-    config.matcher.max_disparity = a.max_disparity;
-    config.window.derive_max_disparity = false;
-  }
-  if (a.mount_yaw_deg) config.mount_yaw_deg = a.mount_yaw_deg;
+  auto config = configure(a.config, a.preset, a.sets, flags);
+  if (!config) return config.status();
   if (a.save_thumbnails != 0) {
     if (a.save_thumbnails < 1 || a.save_thumbnails > 100000) {
       return Status::error("--save-thumbnails=N: N must be in [1, 100000] (without =N: every frame)");
     }
-    config.thumbnails_every_frames = a.save_thumbnails;
+    config->thumbnails_every_frames = a.save_thumbnails;
   }
-  STEREOMAP_RETURN_IF_ERROR(pipeline::validate(config));
   return config;
 }
 
@@ -371,6 +368,7 @@ const CommandSpec kRun{
           ->expected(1, 2);
       sub.add_option("-o,--output", a->outdir, "Output folder (made if missing)")->type_name("DIR")->required();
       sub.add_option("--config", a->config, "YAML config (docs/configuration.md)")->type_name("FILE");
+      add_set_option(sub, a->sets);
       sub.add_option("--preset", a->preset,
                      "default | thesis-corridor | thesis-lowlight | thesis-open-area")
           ->type_name("NAME")
@@ -381,9 +379,13 @@ const CommandSpec kRun{
       sub.add_option("--poses", a->poses, "Odometry CSV (poses.csv layout) for a video")->type_name("FILE");
       sub.add_option("--matcher", a->matcher, "sgm | bt | opencv-bm | opencv-sgbm | ground-truth (a simulated data set's gt/disparity; overrides the config)")->type_name("NAME")
           ->check(CLI::IsMember(stereo::matcher_kind_names()));
-      sub.add_option("--max-disparity", a->max_disparity, "D, [1, 255] (overrides the config)");
+      sub.add_option("--max-disparity", a->max_disparity,
+                     "D: " + key_help("matcher.max_disparity") + " (overrides the config)")
+          ->type_name("N");
       sub.add_option("--mount-yaw-deg", a->mount_yaw_deg,
-                     "Camera yaw on the robot: 0 forward, 90 left, 270 right (overrides the input)");
+                     "Camera yaw on the robot: " + key_help("mount.yaw_deg") +
+                         " (overrides the input)")
+          ->type_name("DEG");
       sub.add_option("--max-frames", a->max_frames, "Stop after N frames");
       sub.add_flag("--strict", a->strict, "Stop at the first bad frame instead of skipping it");
       sub.add_flag("--realtime", a->realtime, "Pace frames at the input's rate");

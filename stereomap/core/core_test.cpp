@@ -16,6 +16,7 @@
 #include "stereomap/core/histogram.h"
 #include "stereomap/core/image.h"
 #include "stereomap/core/progress.h"
+#include "stereomap/core/range.h"
 #include "stereomap/core/status.h"
 
 namespace stereomap {
@@ -256,6 +257,28 @@ TEST(FieldText, EscapesControlBytesAndCutsLongFields) {
   EXPECT_EQ(field_text(std::string("a\r\nb\t\0\x7f", 7)), "a\\r\\nb\\t\\x00\\x7f");
   EXPECT_EQ(field_text(std::string(70, 'x')), std::string(64, 'x') + "...");
   EXPECT_EQ(field_text("\xc3\xa9"), "\xc3\xa9");  // UTF-8 passes through
+}
+
+TEST(Range, ContainsItsClosedEndsOnlyAndSaysWhatItIs) {
+  const Range r = open_closed(0, 1e6);
+  EXPECT_FALSE(r.contains(0));
+  EXPECT_TRUE(r.contains(1e-300));
+  EXPECT_TRUE(r.contains(1e6));
+  EXPECT_FALSE(r.contains(std::nextafter(1e6, 2e6)));
+  EXPECT_FALSE(r.contains(std::nan("")));
+  EXPECT_EQ(r.text(), "(0, 1e6]");
+  EXPECT_EQ(closed(-1, 100000).text(), "[-1, 100000]");
+  EXPECT_EQ(open(0.5, 1).text(), "(0.5, 1)");
+  EXPECT_EQ(closed(0.0625, 4).text(), "[0.0625, 4]");
+  EXPECT_EQ(at_least(0).text(), ">= 0");
+  EXPECT_EQ(above(0).text(), "> 0");
+  EXPECT_EQ(Range{}.text(), "");
+  EXPECT_FALSE(Range{}.bounded());
+  EXPECT_TRUE(Range{}.contains(-1e300));
+  EXPECT_EQ(check_in("matcher.sgm.p1", 300, closed(1, 255)).message(),
+            "matcher.sgm.p1 = 300: must be in [1, 255]");
+  EXPECT_EQ(check_in("camera.fx", -0.5, above(0)).message(), "camera.fx = -0.5: must be > 0");
+  EXPECT_TRUE(check_in("camera.fx", 0.5, above(0)));
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "stereomap/core/geometry.h"
+#include "stereomap/core/range.h"
 #include "stereomap/core/status.h"
 #include "stereomap/mapping/distance.h"
 #include "stereomap/mapping/grid.h"
@@ -115,6 +116,32 @@ Expected<PipelineConfig> load_config(const std::filesystem::path& path);
 /// The same from YAML text (`name` is used in messages).
 Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::string& name);
 
+/// `--set KEY=VALUE`: one configuration key (dotted, as docs/configuration.md names it) and its
+/// value as YAML text ("40", "bt", "[2000, 1000]").
+struct KeySetting {
+  std::string key;
+  std::string value;
+};
+/// Reads "KEY=VALUE", checking that KEY is a key (not a section) and VALUE has its type and
+/// range; errors start with "--set KEY=VALUE: ". Rules between keys (p1 < p2) are checked once
+/// the whole configuration is read.
+Expected<KeySetting> parse_key_setting(std::string_view text);
+/// The same checks of a setting made otherwise (`run --max-disparity N` is
+/// matcher.max_disparity=N); errors start with `source` + ": ".
+Status check_key_setting(const KeySetting& setting, const std::string& source);
+/// The configuration `yaml_text` with each setting applied over it, in order, as if written in
+/// it: a setting's key replaces the file's, its section's other keys stay. `name` + " with
+/// --set" names it in messages.
+Expected<PipelineConfig> parse_config(const std::string& yaml_text, const std::string& name,
+                                      const std::vector<KeySetting>& settings);
+Expected<PipelineConfig> load_config(const std::filesystem::path& path,
+                                     const std::vector<KeySetting>& settings);
+
+/// `over` (a configuration's YAML text, e.g. a ROS node's private parameters) over `base`, key
+/// by key (sections merged, anything else replaced), as YAML text for parse_config.
+Expected<std::string> merge_config_text(const std::string& base, const std::string& over,
+                                        const std::string& over_name);
+
 /// Checks every field through the stages' own validate().
 Status validate(const PipelineConfig& config);
 
@@ -133,6 +160,25 @@ nlohmann::json to_json(const PipelineConfig& config, const Mount& mount);
 /// The rectified camera a run used, for summary.json's `rig`: fx, fy, cx, cy, width, height (px),
 /// baseline_mm.
 nlohmann::json rig_json(const StereoRig& rig);
+
+/// One configuration key as docs/configuration.md's table shows it (`stereomap config --keys`),
+/// made from its declaration in config.cpp: the same list the reader, the validation of a given
+/// value against its range and summary.json's settings come from.
+struct KeyDoc {
+  std::string key;            ///< dotted path: "matcher.sgm.p1"
+  std::string type;           ///< "integer", "number", "true or false", "name", "text", "list of numbers"
+  std::string unit;           ///< "mm", "px", … or empty
+  std::string range;          ///< the values taken, in words: "[1, 255]", "`none`, `background`"
+  Range numeric_range;        ///< a number's bounds, which the reader checks (unbounded otherwise)
+  bool integer = false;
+  std::string default_value;  ///< in the `default` preset, with where it comes from
+  std::string meaning;
+};
+/// Every key, in the order the reader applies them.
+std::vector<KeyDoc> key_docs();
+/// docs/configuration.md's table of keys (Markdown, one row per key).
+std::string key_table_markdown();
+nlohmann::json to_json(const KeyDoc& key);
 
 /// The camera's field of view (core/geometry.h): the mount's yaw, 2·atan(width / 2·fx), and
 /// projection.max_range_mm as the range.

@@ -1,12 +1,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "stereomap/core/number_text.h"
 #include "stereomap/pipeline/config.h"
 
 namespace stereomap::pipeline {
@@ -98,7 +100,7 @@ TEST(Config, ErrorsNameTheFieldAndTheRule) {
   expect_error("matcher: {sgm: {fill: always}}\n",
                "matcher.sgm.fill: 'always': must be one of none, background");
   expect_error("matcher: {sgm: {pathz: 4}}\n", "matcher.sgm.pathz: unknown key");
-  expect_error("hss: -1\n", "max_run");
+  expect_error("hss: -1\n", "hss = -1: must be in [0, 254]");
   expect_error("floor: {mode: sometimes}\n", "floor.mode");
   expect_error("distance: {model: table}\n", "distance.table_mm: needed");
   expect_error("distance: {offset_px: .nan}\n", "distance.offset_px: must be a finite number");
@@ -226,17 +228,30 @@ TEST(Config, RecordedSettingsReadBackForEveryPreset) {
 namespace stereomap::pipeline {
 namespace {
 
-// docs/configuration.md documents every key the reader takes: each declared key (as the
-// settings write them, with every optional part given) is in a row of its tables, by its full
-// path (`overlay.hit_probability`) or in a row of its section (`sonar.cone_deg`, `min_range_mm`;
-// `matcher.sgbm.*` ... `block_size`).
-TEST(Config, EveryKeyIsInTheConfigurationDocs) {
+// docs/configuration.md's table of keys is the declarations' own (key_table_markdown, printed
+// by `stereomap config --keys`), between its two marker lines; and it names every key the
+// settings write (with every optional part given).
+TEST(Config, TheDocsTableOfKeysIsMadeFromTheDeclarations) {
+  std::ifstream in(std::string(STEREOMAP_SOURCE_DIR) + "/docs/configuration.md");
+  ASSERT_TRUE(in.good());
+  const std::string begin = "<!-- keys: `stereomap config --keys` writes this table -->";
+  const std::string end = "<!-- end of keys -->";
+  std::string table, line;
+  bool inside = false, ended = false;
+  while (std::getline(in, line)) {
+    if (line == begin) inside = true;
+    else if (line == end && inside) ended = true, inside = false;
+    else if (inside) table += line + "\n";
+  }
+  ASSERT_TRUE(ended) << "docs/configuration.md has no " << begin << " ... " << end;
+  EXPECT_EQ(table, key_table_markdown())
+      << "regenerate it: build/bin/stereomap config --keys";
+
   auto c = parse_config("camera: {fx: 400, cx: 300, cy: 200, baseline_mm: 120}\n"
                         "distance: {model: table, table_mm: [2000, 1000]}\n",
                         "all.yaml");
   ASSERT_TRUE(c.has_value()) << c.status().message();
-  const nlohmann::json j = to_json(*c, Mount{});
-  std::vector<std::string> keys;
+  std::vector<std::string> written;
   std::function<void(const nlohmann::json&, const std::string&)> walk =
       [&](const nlohmann::json& o, const std::string& path) {
         for (const auto& [k, v] : o.items()) {
@@ -244,34 +259,146 @@ TEST(Config, EveryKeyIsInTheConfigurationDocs) {
           if (v.is_object()) {
             walk(v, p);
           } else {
-            keys.push_back(p);
+            written.push_back(p);
           }
         }
       };
-  walk(j, "");
-  ASSERT_GT(keys.size(), 80u);
-  std::ifstream in(std::string(STEREOMAP_SOURCE_DIR) + "/docs/configuration.md");
-  ASSERT_TRUE(in.good());
-  std::vector<std::string> rows;
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind("| `", 0) == 0) rows.push_back(line);
+  walk(to_json(*c, Mount{}), "");
+  std::vector<std::string> declared;
+  for (const KeyDoc& k : key_docs()) {
+    declared.push_back(k.key);
+    EXPECT_FALSE(k.meaning.empty()) << k.key;
+    EXPECT_FALSE(k.type.empty()) << k.key;
   }
-  for (const std::string& key : keys) {
-    const std::size_t dot = key.rfind('.');
-    const std::string quote = "`";
-    std::string whole = quote;
-    whole.append(key).append(quote);
-    std::string leaf = quote;
-    leaf.append(key.substr(dot == std::string::npos ? 0 : dot + 1)).append(quote);
-    std::string row_start = "| `";
-    if (dot != std::string::npos) row_start.append(key.substr(0, dot + 1));
-    const bool documented = std::any_of(rows.begin(), rows.end(), [&](const std::string& row) {
-      return row.find(whole) != std::string::npos ||
-             (dot != std::string::npos && row.rfind(row_start, 0) == 0 &&
-              row.find(leaf) != std::string::npos);
-    });
-    EXPECT_TRUE(documented) << key << " is not in docs/configuration.md's tables";
+  ASSERT_GT(written.size(), 80u);
+  for (const std::string& key : written) {
+    EXPECT_NE(std::find(declared.begin(), declared.end(), key), declared.end()) << key;
   }
+  // Written and declared differ only by matcher.preset, which is read and not a setting.
+  EXPECT_EQ(declared.size(), written.size() + 1);
+}
+
+// Each declared bound of a number is the truth of both the reader and the stages' validate():
+// a value at a closed end (or just inside an open one) reads into a valid configuration, and one
+// just outside is refused with a message naming the key (`matcher.sgm.p1 = 256: ...`). Some ends
+// are reachable only with other keys moved out of the way (p2 > p1, min < max); those are the
+// companions.
+TEST(Config, EveryDeclaredRangeIsWhatTheReaderAndTheStagesTake) {
+  const std::vector<KeySetting> camera = {
+      {"camera.fx", "400"}, {"camera.cx", "300"}, {"camera.cy", "200"},
+      {"camera.baseline_mm", "120"}};
+  auto companions = [&](const std::string& key, double value) {
+    std::vector<KeySetting> s;
+    if (key.rfind("camera.", 0) == 0) s = camera;
+    if (key == "matcher.sgm.p2") s.push_back({"matcher.sgm.p1", "1"});
+    if (key == "matcher.sgbm.p1") s.push_back({"matcher.sgbm.p2", "100000"});
+    if (key == "matcher.sgbm.p2") s.push_back({"matcher.sgbm.p1", "0"});
+    if (key == "meld.min_range_mm") s.push_back({"meld.max_range_mm", "0"});
+    if (key == "projection.min_range_mm" || key == "projection.free_range_mm") {
+      s.push_back({"projection.max_range_mm", "1000000"});
+    }
+    if (key == "projection.max_range_mm") s.push_back({"projection.free_range_mm", "0"});
+    if (key == "sonar.min_range_mm") s.push_back({"sonar.max_range_mm", "20000"});
+    if (key == "sonar.max_range_mm") s.push_back({"sonar.min_range_mm", "0"});
+    if (key == "overlay.hit_probability") {
+      s.push_back({"overlay.max_probability", exact_number_text(std::max(value, 0.97))});
+    }
+    if (key == "overlay.max_probability") {
+      s.push_back({"overlay.hit_probability", exact_number_text(value > 0.5 ? std::min(value, 0.7) : 0.7)});
+    }
+    if (key == "overlay.miss_probability") {
+      s.push_back({"overlay.min_probability", exact_number_text(std::min(value, 0.12))});
+    }
+    if (key == "overlay.min_probability") {
+      s.push_back({"overlay.miss_probability", exact_number_text(value < 0.5 ? std::max(value, 0.4) : 0.4)});
+    }
+    return s;
+  };
+  auto text = [](const KeyDoc& k, double value) {
+    return k.integer ? std::to_string(static_cast<long long>(value)) : exact_number_text(value);
+  };
+  auto read = [&](const KeyDoc& k, double value) {
+    std::vector<KeySetting> s = companions(k.key, value);
+    s.push_back({k.key, text(k, value)});
+    return parse_config("", "range.yaml", s);
+  };
+  int ends = 0;
+  for (const KeyDoc& k : key_docs()) {
+    const Range& r = k.numeric_range;
+    for (const bool low : {true, false}) {
+      const double bound = low ? r.lo : r.hi;
+      if (!std::isfinite(bound)) continue;
+      const bool open_end = low ? r.lo_open : r.hi_open;
+      const double step = k.integer ? 1.0 : 1e-6 * std::max(1.0, std::abs(bound));
+      const double inward = low ? step : -step;
+      const double in = open_end ? bound + inward : bound;
+      const double out = open_end ? bound : bound - inward;
+      SCOPED_TRACE(k.key + (low ? " low end " : " high end ") + exact_number_text(bound));
+      auto ok = read(k, in);
+      EXPECT_TRUE(ok.has_value()) << ok.status().message();
+      auto bad = read(k, out);
+      ASSERT_FALSE(bad.has_value());
+      EXPECT_NE(bad.status().message().find(k.key + " = " + text(k, out) + ": must be"),
+                std::string::npos)
+          << bad.status().message();
+      ++ends;
+    }
+  }
+  EXPECT_GT(ends, 120);
+}
+
+// --set KEY=VALUE: read as a file holding that key would be, over the file or preset.
+TEST(Config, SettingsFromTheCommandLineAreKeysOfTheFile) {
+  auto one = [](std::string_view text) { return parse_key_setting(text); };
+  ASSERT_TRUE(one("matcher.sgm.p2=900").has_value());
+  EXPECT_EQ(one("matcher.sgm.p2=900")->value, "900");
+  EXPECT_EQ(one("matcher.sgm.p2").status().message(), "--set matcher.sgm.p2: must be KEY=VALUE");
+  EXPECT_EQ(one("=3").status().message(), "--set =3: must be KEY=VALUE");
+  EXPECT_EQ(one("matcher.sgm.p3=1").status().message(),
+            "--set matcher.sgm.p3=1: matcher.sgm.p3: unknown key (docs/configuration.md; "
+            "`stereomap config --keys` lists them)");
+  EXPECT_EQ(one("matcher.sgm=1").status().message().rfind(
+                "--set matcher.sgm=1: matcher.sgm is a section: set its keys one by one "
+                "(matcher.sgm.census, ",
+                0),
+            0u)
+      << one("matcher.sgm=1").status().message();
+  EXPECT_EQ(one("matcher.sgm.p1=300").status().message(),
+            "--set matcher.sgm.p1=300: matcher.sgm.p1 = 300: must be in [1, 255]");
+  EXPECT_EQ(one("hss=-1").status().message(), "--set hss=-1: hss = -1: must be in [0, 254]");
+  EXPECT_EQ(one("matcher.sgm.p1=many").status().message(),
+            "--set matcher.sgm.p1=many: matcher.sgm.p1: has the wrong type (an integer expected)");
+  EXPECT_EQ(one("floor.mode=sometimes").status().message(),
+            "--set floor.mode=sometimes: floor.mode: 'sometimes': must be one of off, floor, "
+            "floor-and-ceiling");
+  EXPECT_EQ(one("grid.resolution_mm=").status().message(),
+            "--set grid.resolution_mm=: needs a value");
+
+  // Over a file: the setting replaces the file's key, its section's other keys stay, and the
+  // reader's rules apply as if the file said it (a D given is not derived; meld sets labels).
+  const std::string file = "preset: thesis-corridor\nmatcher: {max_disparity: 32, match_reward: 9}\n";
+  auto c = parse_config(file, "f.yaml",
+                        {{"matcher.max_disparity", "40"}, {"meld.mask", "7"},
+                         {"distance.table_mm", "[3000, 2000, 1000]"}, {"distance.model", "table"}});
+  ASSERT_TRUE(c.has_value()) << c.status().message();
+  auto same = parse_config("preset: thesis-corridor\n"
+                           "matcher: {max_disparity: 40, match_reward: 9}\nmeld: {mask: 7}\n"
+                           "distance: {model: table, table_mm: [3000, 2000, 1000]}\n",
+                           "same.yaml");
+  ASSERT_TRUE(same.has_value()) << same.status().message();
+  EXPECT_EQ(to_json(*c, Mount{}), to_json(*same, Mount{}));
+  EXPECT_EQ(c->vision.labels.min_level, 7);
+  EXPECT_EQ(c->matcher.bt.match_reward, 9);
+  EXPECT_FALSE(c->window.derive_max_disparity);
+  // A later setting wins; rules between keys are checked on the whole.
+  auto later = parse_config("", "--preset default", {{"grid.resolution_mm", "50"},
+                                                     {"grid.resolution_mm", "200"}});
+  ASSERT_TRUE(later.has_value());
+  EXPECT_DOUBLE_EQ(later->grid.resolution_mm, 200);
+  auto clash = parse_config("matcher: {sgm: {p1: 60}}\n", "g.yaml", {{"matcher.sgm.p2", "50"}});
+  ASSERT_FALSE(clash.has_value());
+  EXPECT_EQ(clash.status().message(),
+            "g.yaml with --set: matcher.sgm.p2 = 50: must be greater than matcher.sgm.p1 = 60");
 }
 
 TEST(Config, DefaultRunsOnDepthBinsWithARangeMaskAndThesisPresetsOnLevels) {

@@ -12,5 +12,4 @@ set_target_properties(stereomap_roslink PROPERTIES CXX_STANDARD 17)
 stereomap_add_module(ros
   SOURCES bag_input.cpp bag_output.cpp stereo_frames.cpp live_node.cpp
   DEPS stereomap::rosbag stereomap::roslink stereomap::pipeline stereomap::io opencv_imgproc
-    yaml-cpp
   TESTS bag_input_test.cpp)

@@ -9,7 +9,6 @@
 #include <optional>
 #include <thread>
 
-#include <yaml-cpp/yaml.h>
 
 #include "stereomap/core/files.h"
 #include "stereomap/io/map_export.h"
@@ -365,17 +364,6 @@ class Publisher {
   std::optional<Clock::time_point> last_done_;
 };
 
-// Over `base`, every key of `over` (mappings merged key by key, anything else replaced).
-YAML::Node overlay(YAML::Node base, const YAML::Node& over) {
-  if (!base.IsMap() || !over.IsMap()) return YAML::Clone(over);
-  YAML::Node out = YAML::Clone(base);
-  for (const auto& kv : over) {
-    const std::string key = kv.first.as<std::string>();
-    out[key] = out[key] ? overlay(out[key], kv.second) : YAML::Clone(kv.second);
-  }
-  return out;
-}
-
 // The config file (or the preset), then the node's private ROS parameters with the same keys.
 Expected<pipeline::PipelineConfig> node_config(const LiveNodeOptions& o, const RosConnection& ros) {
   auto params = ros.private_parameters_yaml();
@@ -394,16 +382,10 @@ Expected<pipeline::PipelineConfig> node_config(const LiveNodeOptions& o, const R
   } else {
     file_text = "preset: " + (o.preset.empty() ? std::string("default") : o.preset) + "\n";
   }
-  try {
-    YAML::Node file = YAML::Load(file_text);
-    if (file.IsNull()) file = YAML::Node(YAML::NodeType::Map);
-    YAML::Emitter out;
-    out << overlay(file, YAML::Load(*params));
-    return pipeline::parse_config(out.c_str(), (o.config.empty() ? "--preset" : o.config.string()) +
-                                                   " with the " + params_name);
-  } catch (const YAML::Exception& e) {
-    return Status::error(params_name + ": " + e.what());
-  }
+  auto merged = pipeline::merge_config_text(file_text, *params, params_name);
+  if (!merged) return merged.status();
+  return pipeline::parse_config(*merged, (o.config.empty() ? "--preset" : o.config.string()) +
+                                             " with the " + params_name);
 }
 
 // Waits `seconds` (or until `done`), polling the stop flag; false when stopped.

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "stereomap/core/cv_interop.h"
+#include "stereomap/core/range.h"
 #include "stereomap/stereo/birchfield_tomasi.h"
 #include "stereomap/stereo/semi_global.h"
 
@@ -18,11 +19,7 @@ namespace {
 constexpr int kMaxImageSide = 65535;
 
 Status check_range(const std::string& field, int value, int lo, int hi) {
-  if (value < lo || value > hi) {
-    return Status::error("matcher." + field + " = " + std::to_string(value) + ": must be in [" +
-                         std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  }
-  return Status::ok();
+  return check_in("matcher." + field, value, closed(lo, hi));
 }
 
 Status check_odd(const std::string& field, int value, int lo, int hi) {
@@ -276,10 +273,8 @@ Status validate(const MatcherOptions& o) {
   if (sm.paths != 4 && sm.paths != 8) {
     return Status::error("matcher.sgm.paths = " + std::to_string(sm.paths) + ": must be 4 or 8");
   }
-  if (!(sm.prefilter_sigma_px >= 0.0 && sm.prefilter_sigma_px <= 5.0)) {
-    return Status::error("matcher.sgm.prefilter_sigma_px = " + std::to_string(sm.prefilter_sigma_px) +
-                         ": must be in [0, 5]");
-  }
+  STEREOMAP_RETURN_IF_ERROR(
+      check_in("matcher.sgm.prefilter_sigma_px", sm.prefilter_sigma_px, closed(0, 5)));
   STEREOMAP_RETURN_IF_ERROR(check_range("sgm.intensity_weight", sm.intensity_weight, 0, 64));
   STEREOMAP_RETURN_IF_ERROR(check_range("sgm.intensity_cap", sm.intensity_cap, 0, 190));
   STEREOMAP_RETURN_IF_ERROR(check_range("sgm.p1", sm.p1, 1, 255));

@@ -7,6 +7,7 @@
 #include <limits>
 #include <string>
 
+#include "stereomap/core/range.h"
 #include "stereomap/vision/flag_scan.h"
 
 namespace stereomap::vision {
@@ -17,11 +18,7 @@ namespace {
 constexpr int kStrip = 64;
 
 Status check_range(const char* field, int value, int lo, int hi) {
-  if (value < lo || value > hi) {
-    return Status::error(std::string("meld.") + field + " = " + std::to_string(value) +
-                         ": must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  }
-  return Status::ok();
+  return check_in(std::string("meld.") + field, value, closed(lo, hi));
 }
 
 }  // namespace
