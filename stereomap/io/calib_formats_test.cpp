@@ -11,6 +11,7 @@
 
 #include "stereomap/io/calib.h"
 #include "stereomap/io/camera_info.h"
+#include "stereomap/io/test_data.h"
 #include "stereomap/io/test_dir.h"
 
 namespace stereomap::io {
@@ -193,22 +194,7 @@ TEST_F(CalibFormats, BadCameraInfoFieldsNameFileAndKey) {
   EXPECT_EQ(left_error(replaced(good, "rows: 3\n  cols: 4", "rows: 3\n  cols: 3")), path("left.yaml") + ": projection_matrix: must be 3x4, is 3x3");
 }
 
-// A consistent raw calibration, as stereomap calibrate makes one (fx 480, baseline 60 mm).
-Calibration raw_calib() {
-  Calibration c;
-  c.image_width = 640;
-  c.image_height = 480;
-  c.K1 = (cv::Mat_<double>(3, 3) << 500, 0, 320, 0, 500, 240, 0, 0, 1);
-  c.K2 = (cv::Mat_<double>(3, 3) << 502, 0, 322, 0, 501, 238, 0, 0, 1);
-  c.D1 = (cv::Mat_<double>(1, 5) << 0.1, -0.05, 0.001, 0, 0.01);
-  c.D2 = (cv::Mat_<double>(1, 4) << 0.09, -0.04, 0, 0.002);
-  cv::Rodrigues(cv::Vec3d(0.0, -0.02, 0.005), c.R);
-  c.T = (cv::Mat_<double>(3, 1) << -60, 0.5, 0.2);
-  cv::stereoRectify(c.K1, c.D1, c.K2, c.D2, cv::Size(640, 480), c.R, c.T, c.R1, c.R2, c.P1, c.P2,
-                    c.Q, cv::CALIB_ZERO_DISPARITY, 0.0);
-  EXPECT_TRUE(derive_rectified_geometry(c).is_ok());
-  return c;
-}
+using testing::raw_calibration;
 
 void expect_same_mat(const cv::Mat& a, const cv::Mat& b, const char* name) {
   ASSERT_EQ(a.size(), b.size()) << name;
@@ -217,7 +203,7 @@ void expect_same_mat(const cv::Mat& a, const cv::Mat& b, const char* name) {
 }
 
 TEST_F(CalibFormats, WrittenCameraInfoPairReadsBackToTheSameRig) {
-  const Calibration c = raw_calib();
+  const stereo::Calibration c = raw_calibration();
   ASSERT_TRUE(write_camera_info_pair(dir_ / "ros", c).is_ok());
   auto back = read_calibration(dir_ / "ros" / "left.yaml");
   ASSERT_TRUE(back.has_value()) << back.status().message();
@@ -249,7 +235,7 @@ TEST_F(CalibFormats, WrittenCameraInfoPairReadsBackToTheSameRig) {
 }
 
 TEST_F(CalibFormats, WrittenRectifiedCameraInfoPairReadsBackRectified) {
-  Calibration c;
+  stereo::Calibration c;
   c.image_width = 320;
   c.image_height = 240;
   c.rectified = true;
@@ -267,7 +253,7 @@ TEST_F(CalibFormats, WrittenRectifiedCameraInfoPairReadsBackRectified) {
 }
 
 TEST_F(CalibFormats, CameraInfoWriterRejectsADistortionRosCannotHold) {
-  Calibration c = raw_calib();
+  stereo::Calibration c = raw_calibration();
   c.D1 = cv::Mat::zeros(1, 14, CV_64F);
   const Status st = write_camera_info_pair(dir_ / "ros", c);
   EXPECT_EQ(st.message(), (dir_ / "ros").string() +
@@ -277,7 +263,7 @@ TEST_F(CalibFormats, CameraInfoWriterRejectsADistortionRosCannotHold) {
 }
 
 // An OpenCV stereo calibration as a script saves it with cv::FileStorage.
-void write_opencv(const fs::path& file, const Calibration& c, bool with_rectification,
+void write_opencv(const fs::path& file, const stereo::Calibration& c, bool with_rectification,
                   double t_scale = 1.0, const char* t_unit = nullptr) {
   cv::FileStorage out(file.string(), cv::FileStorage::WRITE);
   out << "imageSize" << cv::Size(c.image_width, c.image_height);
@@ -294,7 +280,7 @@ void write_opencv(const fs::path& file, const Calibration& c, bool with_rectific
 }
 
 TEST_F(CalibFormats, OpenCvStorageReadsBackInYamlAndXml) {
-  const Calibration c = raw_calib();
+  const stereo::Calibration c = raw_calibration();
   for (const char* name : {"stereo.yml", "stereo.xml", "stereo.json"}) {
     write_opencv(dir_ / name, c, true);
     auto back = read_calibration(dir_ / name);
@@ -312,7 +298,7 @@ TEST_F(CalibFormats, OpenCvStorageReadsBackInYamlAndXml) {
 }
 
 TEST_F(CalibFormats, OpenCvStorageWithoutRectificationIsRectifiedOnReading) {
-  const Calibration c = raw_calib();
+  const stereo::Calibration c = raw_calibration();
   write_opencv(dir_ / "stereo.yml", c, false);
   auto back = read_calibration(dir_ / "stereo.yml");
   ASSERT_TRUE(back.has_value()) << back.status().message();
@@ -324,7 +310,7 @@ TEST_F(CalibFormats, OpenCvStorageWithoutRectificationIsRectifiedOnReading) {
 }
 
 TEST_F(CalibFormats, OpenCvStorageInMetresSaysSo) {
-  const Calibration c = raw_calib();
+  const stereo::Calibration c = raw_calibration();
   write_opencv(dir_ / "metres.yml", c, true, 1e-3, "m");
   auto back = read_calibration(dir_ / "metres.yml");
   ASSERT_TRUE(back.has_value()) << back.status().message();
@@ -340,7 +326,7 @@ TEST_F(CalibFormats, OpenCvStorageInMetresSaysSo) {
 }
 
 TEST_F(CalibFormats, BadOpenCvStorageNamesTheKey) {
-  const Calibration c = raw_calib();
+  const stereo::Calibration c = raw_calibration();
   {
     cv::FileStorage out((dir_ / "nosize.yml").string(), cv::FileStorage::WRITE);
     out << "M1" << c.K1 << "D1" << c.D1 << "M2" << c.K2 << "D2" << c.D2 << "R" << c.R << "T"

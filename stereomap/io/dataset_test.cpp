@@ -8,44 +8,22 @@
 
 #include "stereomap/core/files.h"
 #include "stereomap/io/dataset.h"
+#include "stereomap/io/test_data.h"
 
 namespace stereomap::io {
 namespace {
 
 namespace fs = std::filesystem;
 
-Calibration calib() {
-  Calibration c;
-  c.image_width = 8;
-  c.image_height = 6;
-  c.rectified = true;
-  c.rectified_intrinsics = {250, 250, 3.5, 2.5, 8, 6};
-  c.baseline_mm = 90;
-  c.mount = Mount{0, 216, 0, 470, 0};
-  return c;
-}
+using testing::tiny_calibration;
 
-SonarSetup ring() {
-  SonarSetup s;
-  s.transducers = {{100, 50, 90}, {120, 0, 0}};
-  return s;
-}
-
-// Writes a 3-frame data set and returns its folder.
+// Writes the 3-frame data set of write_tiny_dataset() and returns its folder.
 fs::path write_set(const std::string& name) {
   // The pid keeps concurrent runs (two build folders) apart.
   const fs::path dir =
       fs::temp_directory_path() / ("stereomap_dataset_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  auto w = DatasetWriter::create(dir, calib(), ring(), OverwriteMode::kRefuse);
-  EXPECT_TRUE(w.has_value()) << w.status().message();
-  for (int i = 0; i < 3; ++i) {
-    cv::Mat l(6, 8, CV_8UC1, cv::Scalar(10 * i)), r(6, 8, CV_8UC1, cv::Scalar(5 * i));
-    cv::Mat d(6, 8, CV_32F, cv::Scalar(2.5 + i)), z(6, 8, CV_32F, cv::Scalar(1000.0f));
-    const std::vector<double> sonar = {1000.0 + i, kNoEcho};
-    DatasetFrame f{i, 0.1 * i, {10.0 * i, 1.0, 0.01 * i}, Pose2D{10.0 * i + 1, 1.5, 0.02 * i}};
-    EXPECT_TRUE(w->write_frame(f, l, r, d, z, &sonar).is_ok());
-  }
+  testing::write_tiny_dataset(dir);
   return dir;
 }
 
@@ -80,7 +58,7 @@ TEST(Dataset, WriterAndReaderRoundTrip) {
   ASSERT_TRUE(ds->calibration().mount.has_value());
   EXPECT_DOUBLE_EQ(ds->calibration().mount->offset_x_mm, 216);
   // A second writer refuses to overwrite.
-  auto again = DatasetWriter::create(dir, calib(), std::nullopt, OverwriteMode::kRefuse);
+  auto again = DatasetWriter::create(dir, tiny_calibration(), std::nullopt, OverwriteMode::kRefuse);
   EXPECT_FALSE(again.has_value());
   fs::remove_all(dir);
 }

@@ -1,6 +1,8 @@
 #pragma once
-// Where stereo frames come from: a stereomap data set, the KITTI odometry layout, a single pair,
-// or a video/camera. `stereomap run` reads every input through this interface.
+// Where stereo frames come from: a stereomap data set (dataset_source.h), the KITTI odometry
+// layout (kitti.h), a single pair or a video/camera (video_source.h), a raw camera's pairs
+// rectified on the way (rectifying_source.h). `stereomap run` reads every input through this
+// interface; pipeline/inputs.h chooses which.
 
 #include <memory>
 #include <optional>
@@ -41,5 +43,10 @@ class FrameSource {
   /// Frame rate of the input when known (for --realtime pacing), else 0.
   [[nodiscard]] virtual double rate_hz() const { return 0.0; }
 };
+
+/// `first`, then the frames of `rest`: a stream whose first frame was read to learn the image
+/// size gets it back, since a camera cannot be opened twice (and a video need not be). size()
+/// and rate_hz() are rest's.
+std::unique_ptr<FrameSource> prepend_frame(StereoFrame first, std::unique_ptr<FrameSource> rest);
 
 }  // namespace stereomap::io

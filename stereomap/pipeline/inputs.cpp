@@ -7,8 +7,10 @@
 #include "stereomap/io/calib.h"
 #include "stereomap/io/csv.h"
 #include "stereomap/io/dataset.h"
+#include "stereomap/io/dataset_source.h"
 #include "stereomap/io/images.h"
 #include "stereomap/io/kitti.h"
+#include "stereomap/io/rectifying_source.h"
 #include "stereomap/io/video_source.h"
 #include "stereomap/stereo/rectify.h"
 
@@ -21,99 +23,6 @@ namespace {
 // KITTI's cameras sit 1.65 m above the road (its setup description); used when the config
 // does not say.
 constexpr double kKittiCameraHeightMm = 1650.0;
-
-class DatasetSource final : public io::FrameSource {
- public:
-  DatasetSource(io::Dataset ds, bool with_gt_disparity)
-      : ds_(std::move(ds)), with_gt_disparity_(with_gt_disparity) {
-    for (std::size_t i = 0; i < ds_.sonar().size(); ++i) sonar_by_index_[ds_.sonar()[i].index] = i;
-  }
-  Expected<std::optional<io::StereoFrame>> next() override {
-    if (next_ >= ds_.size()) return std::optional<io::StereoFrame>{};
-    const int i = next_++;
-    const io::DatasetFrame& meta = ds_.frames()[static_cast<std::size_t>(i)];
-    io::StereoFrame f;
-    f.index = meta.index;
-    f.time_s = meta.time_s;
-    f.odometry = meta.odometry;
-    f.truth = meta.truth;
-    f.name = "left/" + io::frame_stem(meta.index) + ".png";
-    auto pair = ds_.read_pair(i);
-    if (!pair) return pair.status();
-    f.left = pair->left;
-    f.right = pair->right;
-    if (with_gt_disparity_) {
-      auto gt = ds_.read_gt_disparity(i);
-      if (!gt) return gt.status();
-      f.gt_disparity = std::move(*gt);
-    }
-    if (auto it = sonar_by_index_.find(meta.index); it != sonar_by_index_.end()) {
-      for (double r : ds_.sonar()[it->second].ranges_mm) {
-        f.sonar_mm.push_back(r == io::kNoEcho ? 0.0 : r);  // the grids' "no echo" is 0
-      }
-    }
-    return std::optional<io::StereoFrame>(std::move(f));
-  }
-  [[nodiscard]] long size() const override { return ds_.size(); }
-  [[nodiscard]] double rate_hz() const override {
-    const auto& fr = ds_.frames();
-    if (fr.size() < 2) return 0.0;
-    const double span = fr.back().time_s - fr.front().time_s;
-    return span > 0 ? static_cast<double>(fr.size() - 1) / span : 0.0;
-  }
-
- private:
-  io::Dataset ds_;
-  bool with_gt_disparity_ = false;
-  int next_ = 0;
-  std::map<int, std::size_t> sonar_by_index_;
-};
-
-// Rectifies each pair of a raw camera with maps made once.
-class RectifyingSource final : public io::FrameSource {
- public:
-  RectifyingSource(std::unique_ptr<io::FrameSource> inner, stereo::Rectifier rectifier)
-      : inner_(std::move(inner)), rectifier_(std::move(rectifier)) {}
-  Expected<std::optional<io::StereoFrame>> next() override {
-    auto f = inner_->next();
-    if (!f || !f->has_value()) return f;
-    io::StereoFrame& frame = **f;
-    stereo::RectifiedPair out;
-    Status st = rectifier_.rectify(frame.left, frame.right, out);
-    if (!st) return st.with_context(frame.name);
-    frame.left = out.left;
-    frame.right = out.right;
-    return f;
-  }
-  [[nodiscard]] long size() const override { return inner_->size(); }
-  [[nodiscard]] double rate_hz() const override { return inner_->rate_hz(); }
-
- private:
-  std::unique_ptr<io::FrameSource> inner_;
-  stereo::Rectifier rectifier_;
-};
-
-// A stream whose first frame was read ahead (to learn the image size): that frame, then the rest.
-// A camera cannot be opened twice, and a video need not be.
-class ReadAheadSource final : public io::FrameSource {
- public:
-  ReadAheadSource(io::StereoFrame first, std::unique_ptr<io::FrameSource> rest)
-      : first_(std::move(first)), rest_(std::move(rest)) {}
-  Expected<std::optional<io::StereoFrame>> next() override {
-    if (first_) {
-      std::optional<io::StereoFrame> f = std::move(first_);
-      first_.reset();
-      return f;
-    }
-    return rest_->next();
-  }
-  [[nodiscard]] long size() const override { return rest_->size(); }
-  [[nodiscard]] double rate_hz() const override { return rest_->rate_hz(); }
-
- private:
-  std::optional<io::StereoFrame> first_;
-  std::unique_ptr<io::FrameSource> rest_;
-};
 
 bool is_dataset_dir(const fs::path& dir) {
   std::error_code ec;
@@ -215,7 +124,9 @@ Expected<OpenedInput> open_input(const InputSpec& spec, const PipelineConfig& co
     if (!cam) return cam.status();
     in.rig = cam->first;
     in.source = std::move(*src);
-    if (cam->second) in.source = std::make_unique<RectifyingSource>(std::move(in.source), std::move(*cam->second));
+    if (cam->second) {
+      in.source = io::make_rectifying_source(std::move(in.source), std::move(*cam->second));
+    }
     in.mount = effective_mount(config, mount.value_or(Mount{}));
     in.kind = "pair";
     in.name = spec.paths[0] + " " + spec.paths[1];
@@ -250,8 +161,9 @@ Expected<OpenedInput> open_input(const InputSpec& spec, const PipelineConfig& co
                              ": --matcher ground-truth needs rectified images (gt/disparity is of "
                              "the rectified pair)");
       }
-      in.source = std::make_unique<DatasetSource>(std::move(*ds), gt);
-      if (rect) in.source = std::make_unique<RectifyingSource>(std::move(in.source), std::move(*rect));
+      in.source = io::make_dataset_source(std::move(*ds),
+                                          gt ? io::GtDisparity::kRead : io::GtDisparity::kSkip);
+      if (rect) in.source = io::make_rectifying_source(std::move(in.source), std::move(*rect));
       in.kind = "dataset";
       in.name = p.string();
       return in;
@@ -298,8 +210,10 @@ Expected<OpenedInput> open_input(const InputSpec& spec, const PipelineConfig& co
   auto cam = camera_for(spec, config, w, h, mount);
   if (!cam) return cam.status();
   in.rig = cam->first;
-  in.source = std::make_unique<ReadAheadSource>(std::move(**f), std::move(*src));
-  if (cam->second) in.source = std::make_unique<RectifyingSource>(std::move(in.source), std::move(*cam->second));
+  in.source = io::prepend_frame(std::move(**f), std::move(*src));
+  if (cam->second) {
+    in.source = io::make_rectifying_source(std::move(in.source), std::move(*cam->second));
+  }
   in.mount = effective_mount(config, mount.value_or(Mount{}));
   in.kind = "video";
   in.name = p.string();
