@@ -4,6 +4,7 @@
 // it for the camera_info pair.
 #include "fuzz/fuzz_common.h"
 #include "stereomap/io/calib.h"
+#include "stereomap/stereo/camera_calibration.h"
 
 namespace {
 constexpr const char* kRightCameraInfo = R"(image_width: 64
@@ -24,6 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const auto left = fuzz::write_scratch("left.yaml", fuzz::as_text(data, size));
   auto calib = io::read_calibration(left);
   fuzz::check_one_line(calib.status());
-  if (calib && !io::validate(*calib).is_ok()) fuzz::broken("read_calibration accepted an invalid calibration");
+  if (calib && !stereo::validate(*calib).is_ok()) {
+    fuzz::broken("read_calibration accepted an invalid calibration");
+  }
   return 0;
 }

@@ -17,6 +17,7 @@
 #include "stereomap/core/cv_interop.h"
 #include "stereomap/io/calib.h"
 #include "stereomap/io/images.h"
+#include "stereomap/stereo/camera_calibration.h"
 
 namespace stereomap {
 namespace {
@@ -197,7 +198,7 @@ TEST_F(PlanesCli, DebugDirGetsEveryStagesPicture) {
 // A level camera 470 mm above a flat floor, 40×40 pixels: levels follow d = fx·B·(v − cy)/(fy·h)
 // below the horizon; a box at 1.5 m fills columns 10..29 above the floor.
 TEST_F(PlanesCli, CalibWithAMountTurnsFloorRemovalOn) {
-  io::Calibration calib;
+  stereo::Calibration calib;
   calib.image_width = 40;
   calib.image_height = 40;
   calib.rectified = true;
@@ -242,7 +243,7 @@ TEST_F(PlanesCli, CalibWithAMountTurnsFloorRemovalOn) {
 TEST_F(PlanesCli, BadInputIsOneLineNamingFileOrOptionWithExitCode2) {
   ASSERT_TRUE(io::write_disparity_png(dir_ / "d.png", scene().view()).is_ok());
   std::ofstream(dir_ / "bad.png") << "not a png";
-  io::Calibration calib;
+  stereo::Calibration calib;
   calib.image_width = 64;
   calib.image_height = 48;
   calib.rectified = true;

@@ -74,11 +74,12 @@ Expected<T> required(const YAML::Node& parent, const std::string& key) {
 namespace {
 
 // calib.yaml, already parsed into the mapping `root`.
-Expected<Calibration> read_stereomap_calibration(const fs::path& path, const YAML::Node& root) {
-  auto fail = [&](const Status& st) -> Expected<Calibration> {
+Expected<stereo::Calibration> read_stereomap_calibration(const fs::path& path,
+                                                         const YAML::Node& root) {
+  auto fail = [&](const Status& st) -> Expected<stereo::Calibration> {
     return Status::error(path.string() + ": " + st.message());
   };
-  Calibration c;
+  stereo::Calibration c;
   auto w = required<int>(root, "image_width");
   if (!w) return fail(w.status());
   auto h = required<int>(root, "image_height");
@@ -112,7 +113,7 @@ Expected<Calibration> read_stereomap_calibration(const fs::path& path, const YAM
       *dst = *v;
     }
   } else {
-    Status st = derive_rectified_geometry(c);
+    Status st = stereo::derive_rectified_geometry(c);
     if (!st) return fail(st);
   }
   c.rectified_intrinsics.width = c.image_width;
@@ -141,7 +142,7 @@ Expected<Calibration> read_stereomap_calibration(const fs::path& path, const YAM
     }
     c.mount = mount;
   }
-  Status st = validate(c);
+  Status st = stereo::validate(c);
   if (!st) return fail(st);
   return c;
 }
@@ -161,7 +162,7 @@ CalibFormat format_of(const YAML::Node& root) {
 
 }  // namespace
 
-Expected<Calibration> read_calibration(const fs::path& path) {
+Expected<stereo::Calibration> read_calibration(const fs::path& path) {
   auto text = read_file(path, kMaxSettingsFileBytes, "a calibration");
   if (!text) return text.status();
   // XML can only be cv::FileStorage's (yaml-cpp would take it for one long string).
@@ -185,8 +186,8 @@ Expected<Calibration> read_calibration(const fs::path& path) {
                        "docs/formats.md#calibration-formats");
 }
 
-Status write_calibration(const fs::path& path, const Calibration& c) {
-  STEREOMAP_RETURN_IF_ERROR(validate(c).with_context(path.string()));
+Status write_calibration(const fs::path& path, const stereo::Calibration& c) {
+  STEREOMAP_RETURN_IF_ERROR(stereo::validate(c).with_context(path.string()));
   YAML::Emitter out;
   out.SetDoublePrecision(12);
   YAML::Node root;

@@ -12,20 +12,13 @@
 
 namespace stereomap::io {
 
-/// The calibration type and its checks are the stereo module's (stereo/camera_calibration.h);
-/// io reads and writes it.
-using stereo::Calibration;
-using stereo::derive_rectified_geometry;
-using stereo::validate;
-
 /// Reads and validates a calibration in any format stereomap accepts, told apart by content:
 /// calib.yaml, a ROS camera_info pair (`path` is the left camera's file; camera_info.h) or an
 /// OpenCV stereo FileStorage file (opencv_calib.h). Errors name the file and the field; a file
 /// in none of the formats names the formats tried (docs/formats.md#calibration-formats).
-Expected<Calibration> read_calibration(const std::filesystem::path& path);
+Expected<stereo::Calibration> read_calibration(const std::filesystem::path& path);
 
 /// Writes calib.yaml atomically.
-Status write_calibration(const std::filesystem::path& path, const Calibration& calib);
-
+Status write_calibration(const std::filesystem::path& path, const stereo::Calibration& calib);
 
 }  // namespace stereomap::io

@@ -18,8 +18,8 @@ fs::path temp_file(const std::string& name) {
   return dir / name;
 }
 
-Calibration rectified_calib() {
-  Calibration c;
+stereo::Calibration rectified_calib() {
+  stereo::Calibration c;
   c.image_width = 320;
   c.image_height = 240;
   c.rectified = true;
@@ -44,7 +44,7 @@ TEST(Calibration, RectifiedRoundTrip) {
 }
 
 TEST(Calibration, RawRoundTripDerivesRigFromP1P2) {
-  Calibration c;
+  stereo::Calibration c;
   c.image_width = 640;
   c.image_height = 480;
   c.rectified = false;
@@ -58,7 +58,7 @@ TEST(Calibration, RawRoundTripDerivesRigFromP1P2) {
   c.R2 = cv::Mat::eye(3, 3, CV_64F);
   c.P1 = (cv::Mat_<double>(3, 4) << 480, 0, 310, 0, 0, 480, 235, 0, 0, 0, 1, 0);
   c.P2 = (cv::Mat_<double>(3, 4) << 480, 0, 310, -480 * 60.0, 0, 480, 235, 0, 0, 0, 1, 0);
-  ASSERT_TRUE(derive_rectified_geometry(c).is_ok());
+  ASSERT_TRUE(stereo::derive_rectified_geometry(c).is_ok());
   EXPECT_DOUBLE_EQ(c.baseline_mm, 60.0);
   fs::path f = temp_file("raw.yaml");
   ASSERT_TRUE(write_calibration(f, c).is_ok());
@@ -80,8 +80,8 @@ cv::Mat rotation(double rad, double rad2) {
 }
 
 // A consistent raw (not rectified) calibration, as stereomap calibrate writes one.
-Calibration raw_calib() {
-  Calibration c;
+stereo::Calibration raw_calib() {
+  stereo::Calibration c;
   c.image_width = 640;
   c.image_height = 480;
   c.K1 = (cv::Mat_<double>(3, 3) << 500, 0, 320, 0, 500, 240, 0, 0, 1);
@@ -94,19 +94,19 @@ Calibration raw_calib() {
   c.R2 = rotation(-0.01, 0.005);
   c.P1 = (cv::Mat_<double>(3, 4) << 480, 0, 310, 0, 0, 480, 235, 0, 0, 0, 1, 0);
   c.P2 = (cv::Mat_<double>(3, 4) << 480, 0, 310, -480 * 60.0, 0, 480, 235, 0, 0, 0, 1, 0);
-  EXPECT_TRUE(derive_rectified_geometry(c).is_ok());
+  EXPECT_TRUE(stereo::derive_rectified_geometry(c).is_ok());
   return c;
 }
 
-void expect_invalid(const Calibration& c, const std::string& needle) {
-  Status st = validate(c);
+void expect_invalid(const stereo::Calibration& c, const std::string& needle) {
+  Status st = stereo::validate(c);
   ASSERT_FALSE(st.is_ok()) << needle;
   EXPECT_NE(st.message().find(needle), std::string::npos) << st.message();
 }
 
 TEST(Calibration, RawFieldsMustBeConsistent) {
-  ASSERT_TRUE(validate(raw_calib()).is_ok()) << validate(raw_calib()).message();
-  Calibration c = raw_calib();
+  ASSERT_TRUE(stereo::validate(raw_calib()).is_ok()) << stereo::validate(raw_calib()).message();
+  stereo::Calibration c = raw_calib();
   c.K1 = cv::Mat();
   expect_invalid(c, "K1: missing");
   c = raw_calib();
@@ -139,7 +139,7 @@ TEST(Calibration, RawFieldsMustBeConsistent) {
 }
 
 TEST(Calibration, RectifiedProjectionsMustSuitTheMatcher) {
-  Calibration c = raw_calib();
+  stereo::Calibration c = raw_calib();
   c.P2.at<double>(0, 2) = 330;  // rectified without zero disparity: cx differs
   expect_invalid(c, "P2: its camera matrix differs from P1's (P2[0][2] = 330");
   c = raw_calib();

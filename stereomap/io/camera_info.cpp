@@ -213,8 +213,8 @@ cv::Mat projection_mm(const cv::Mat& p) {
   return out;
 }
 
-Calibration assemble(const CameraInfo& l, const CameraInfo& r) {
-  Calibration c;
+stereo::Calibration assemble(const CameraInfo& l, const CameraInfo& r) {
+  stereo::Calibration c;
   c.image_width = l.width;
   c.image_height = l.height;
   c.rectified_intrinsics = {l.P.at<double>(0, 0), l.P.at<double>(1, 1), l.P.at<double>(0, 2),
@@ -284,7 +284,7 @@ Expected<std::pair<std::string, cv::Mat>> ros_distortion(const cv::Mat& d, const
                        "rational_polynomial 8)");
 }
 
-Status write_one(const fs::path& path, const std::string& side, const Calibration& c,
+Status write_one(const fs::path& path, const std::string& side, const stereo::Calibration& c,
                  const cv::Mat& k, const std::pair<std::string, cv::Mat>& d, const cv::Mat& r,
                  const cv::Mat& p_mm) {
   cv::Mat p = p_mm.clone();
@@ -324,7 +324,7 @@ Expected<fs::path> camera_info_partner(const fs::path& left) {
   return left.parent_path() / partner;
 }
 
-Expected<Calibration> read_camera_info_pair(const fs::path& left) {
+Expected<stereo::Calibration> read_camera_info_pair(const fs::path& left) {
   auto right_path = camera_info_partner(left);
   if (!right_path) return right_path.status();
   auto l = read_camera_info(left);
@@ -337,13 +337,13 @@ Expected<Calibration> read_camera_info_pair(const fs::path& left) {
   auto r = read_camera_info(*right_path);
   if (!r) return r.status();
   STEREOMAP_RETURN_IF_ERROR(check_pair(*l, *r));
-  Calibration c = assemble(*l, *r);
-  STEREOMAP_RETURN_IF_ERROR(validate(c).with_context(l->file + ", " + r->file));
+  stereo::Calibration c = assemble(*l, *r);
+  STEREOMAP_RETURN_IF_ERROR(stereo::validate(c).with_context(l->file + ", " + r->file));
   return c;
 }
 
-Status write_camera_info_pair(const fs::path& dir, const Calibration& c) {
-  STEREOMAP_RETURN_IF_ERROR(validate(c).with_context(dir.string()));
+Status write_camera_info_pair(const fs::path& dir, const stereo::Calibration& c) {
+  STEREOMAP_RETURN_IF_ERROR(stereo::validate(c).with_context(dir.string()));
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return Status::error(dir.string() + ": cannot create the folder: " + ec.message());

@@ -7,7 +7,7 @@
 #include <filesystem>
 
 #include "stereomap/core/status.h"
-#include "stereomap/io/calib.h"
+#include "stereomap/stereo/camera_calibration.h"
 
 namespace stereomap::io {
 
@@ -22,11 +22,11 @@ Expected<std::filesystem::path> camera_info_partner(const std::filesystem::path&
 /// -P_right[0][3] / P_right[0][0] in metres (the ROS unit), stored in mm. When neither camera
 /// needs remapping (no distortion, R identity, K equal to P's camera matrix) the pair is
 /// `rectified`. Errors name the file and the key.
-Expected<Calibration> read_camera_info_pair(const std::filesystem::path& left);
+Expected<stereo::Calibration> read_camera_info_pair(const std::filesystem::path& left);
 
 /// Writes `dir`/left.yaml and `dir`/right.yaml (creating `dir`), each atomically. A raw
 /// calibration's D must fit a ROS model: plumb_bob (up to 5 coefficients) or
 /// rational_polynomial (8).
-Status write_camera_info_pair(const std::filesystem::path& dir, const Calibration& calib);
+Status write_camera_info_pair(const std::filesystem::path& dir, const stereo::Calibration& calib);
 
 }  // namespace stereomap::io

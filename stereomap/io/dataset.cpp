@@ -9,6 +9,7 @@
 
 #include "stereomap/core/files.h"
 #include "stereomap/core/number_text.h"
+#include "stereomap/io/calib.h"
 #include "stereomap/io/csv.h"
 #include "stereomap/io/images.h"
 
@@ -35,7 +36,7 @@ std::string frame_stem(int index) {
   return buf;
 }
 
-Expected<DatasetWriter> DatasetWriter::create(const fs::path& dir, const Calibration& calib,
+Expected<DatasetWriter> DatasetWriter::create(const fs::path& dir, const stereo::Calibration& calib,
                                               const std::optional<SonarSetup>& sonar,
                                               OverwriteMode mode) {
   std::error_code ec;
@@ -50,7 +51,7 @@ Expected<DatasetWriter> DatasetWriter::create(const fs::path& dir, const Calibra
     fs::create_directories(dir / sub, ec);
     if (ec) return Status::error((dir / sub).string() + ": cannot create: " + ec.message());
   }
-  Calibration c = calib;
+  stereo::Calibration c = calib;
   c.rectified = true;
   STEREOMAP_RETURN_IF_ERROR(write_calibration(dir / "calib.yaml", c));
   DatasetWriter w;

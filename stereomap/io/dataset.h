@@ -17,7 +17,7 @@
 
 #include "stereomap/core/geometry.h"
 #include "stereomap/core/status.h"
-#include "stereomap/io/calib.h"
+#include "stereomap/stereo/camera_calibration.h"
 
 namespace stereomap::io {
 
@@ -69,7 +69,7 @@ class DatasetWriter {
   /// Creates the folder layout and writes calib.yaml and the CSV headers. Fails when `dir`
   /// already holds a poses.csv and `mode` is kRefuse.
   static Expected<DatasetWriter> create(const std::filesystem::path& dir,
-                                        const Calibration& calib,
+                                        const stereo::Calibration& calib,
                                         const std::optional<SonarSetup>& sonar,
                                         OverwriteMode mode);
 
@@ -89,7 +89,7 @@ class DatasetWriter {
  private:
   DatasetWriter() = default;
   std::filesystem::path dir_;
-  Calibration calib_;
+  stereo::Calibration calib_;
   std::optional<SonarSetup> sonar_;
   std::unique_ptr<std::ofstream> poses_, sonar_csv_;
   int frames_ = 0;
@@ -116,7 +116,7 @@ class Dataset {
                                 const DatasetReadOptions& options = {});
 
   [[nodiscard]] const std::filesystem::path& dir() const { return dir_; }
-  [[nodiscard]] const Calibration& calibration() const { return calib_; }
+  [[nodiscard]] const stereo::Calibration& calibration() const { return calib_; }
   [[nodiscard]] int size() const { return static_cast<int>(frames_.size()); }
   [[nodiscard]] const std::vector<DatasetFrame>& frames() const { return frames_; }
   /// Whether poses.csv carries the true pose.
@@ -145,7 +145,7 @@ class Dataset {
  private:
   Dataset() = default;
   std::filesystem::path dir_;
-  Calibration calib_;
+  stereo::Calibration calib_;
   std::vector<DatasetFrame> frames_;
   bool has_truth_ = false;
   std::optional<SonarSetup> sonar_setup_;

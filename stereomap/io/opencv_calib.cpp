@@ -109,7 +109,7 @@ Status check_camera(const cv::Mat& k, const cv::Mat& d, const char* k_name, cons
   return detail::check_distortion(d, d_name);
 }
 
-Status read_into(const cv::FileStorage& fs, Calibration& c, double& unit_mm) {
+Status read_into(const cv::FileStorage& fs, stereo::Calibration& c, double& unit_mm) {
   struct MatField { const char* key; cv::Mat* m; };
   for (MatField f : {MatField{"M1", &c.K1}, {"D1", &c.D1}, {"M2", &c.K2}, {"D2", &c.D2},
                      {"R", &c.R}, {"T", &c.T}, {"R1", &c.R1}, {"R2", &c.R2}, {"P1", &c.P1},
@@ -145,7 +145,7 @@ Status read_into(const cv::FileStorage& fs, Calibration& c, double& unit_mm) {
 }
 
 // R1, R2, P1, P2 as the file has them (P's baseline column and Q in T's unit), or computed.
-Status rectification(Calibration& c, double unit_mm) {
+Status rectification(stereo::Calibration& c, double unit_mm) {
   const std::vector<std::pair<const char*, const cv::Mat*>> parts = {
       {"R1", &c.R1}, {"R2", &c.R2}, {"P1", &c.P1}, {"P2", &c.P2}};
   std::string missing;
@@ -297,8 +297,9 @@ Expected<std::string> storage_from_yaml(const YAML::Node& root) {
 
 }  // namespace
 
-Expected<Calibration> read_opencv_calibration(const fs::path& path, const std::string& text) {
-  auto fail = [&](const Status& st) -> Expected<Calibration> {
+Expected<stereo::Calibration> read_opencv_calibration(const fs::path& path,
+                                                      const std::string& text) {
+  auto fail = [&](const Status& st) -> Expected<stereo::Calibration> {
     return Status::error(path.string() + ": " + st.message());
   };
   // OpenCV 4.6's parser dereferences null on some broken files (a lone `<?xml version=`, found
@@ -326,20 +327,21 @@ Expected<Calibration> read_opencv_calibration(const fs::path& path, const std::s
     return fail(Status::error("not a valid OpenCV FileStorage file (" + e.err + ")"));
   }
   if (!fs.isOpened()) return fail(Status::error("not a valid OpenCV FileStorage file"));
-  Calibration c;
+  stereo::Calibration c;
   double unit_mm = 1.0;
   Status st = read_into(fs, c, unit_mm);
   if (!st) return fail(st);
   st = rectification(c, unit_mm);
   if (!st) return fail(st);
-  st = derive_rectified_geometry(c);
+  st = stereo::derive_rectified_geometry(c);
   if (!st) return fail(st);
-  st = validate(c);
+  st = stereo::validate(c);
   if (!st) return fail(st);
   return c;
 }
 
-Expected<Calibration> read_opencv_calibration(const fs::path& path, const YAML::Node& root) {
+Expected<stereo::Calibration> read_opencv_calibration(const fs::path& path,
+                                                      const YAML::Node& root) {
   auto text = storage_from_yaml(root);
   if (!text) return Status::error(path.string() + ": " + text.status().message());
   return read_opencv_calibration(path, *text);

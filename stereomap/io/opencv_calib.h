@@ -10,7 +10,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "stereomap/core/status.h"
-#include "stereomap/io/calib.h"
+#include "stereomap/stereo/camera_calibration.h"
 
 namespace stereomap::io {
 
@@ -20,13 +20,13 @@ namespace stereomap::io {
 /// image_size as [width, height]). T is in mm unless `T_unit` says cm or m. Errors name `path`
 /// and the key.
 /// This overload takes the file as OpenCV writes it in XML (`text`); OpenCV's parser reads it.
-Expected<Calibration> read_opencv_calibration(const std::filesystem::path& path,
-                                              const std::string& text);
+Expected<stereo::Calibration> read_opencv_calibration(const std::filesystem::path& path,
+                                                      const std::string& text);
 
 /// The same for a YAML or JSON file already parsed by yaml-cpp (`root`): only the keys above are
 /// taken, checked for their shape and passed on as cv::FileStorage's own output, so OpenCV's
 /// YAML parser, which can abort the process on a hostile file, never sees the file itself.
-Expected<Calibration> read_opencv_calibration(const std::filesystem::path& path,
-                                              const YAML::Node& root);
+Expected<stereo::Calibration> read_opencv_calibration(const std::filesystem::path& path,
+                                                      const YAML::Node& root);
 
 }  // namespace stereomap::io

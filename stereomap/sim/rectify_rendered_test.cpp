@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "stereomap/core/cv_interop.h"
-#include "stereomap/io/calib.h"
 #include "stereomap/sim/renderer.h"
 #include "stereomap/sim/scene.h"
+#include "stereomap/stereo/camera_calibration.h"
 #include "stereomap/stereo/rectify.h"
 
 namespace stereomap::sim {
@@ -85,9 +85,9 @@ RenderedPair render_room() {
 // already parallel, so cv::stereoRectify's rotations are the identity (checked); its P1/P2 would
 // zoom (a new focal length chosen by `alpha`), so they are set to the simulator's camera instead:
 // the rectified images are then the rendered ones, pixel for pixel.
-io::Calibration raw_calibration(const StereoRig& rig) {
+stereo::Calibration raw_calibration(const StereoRig& rig) {
   const Intrinsics& in = rig.intrinsics;
-  io::Calibration c;
+  stereo::Calibration c;
   c.image_width = in.width;
   c.image_height = in.height;
   c.rectified = false;
@@ -109,7 +109,7 @@ io::Calibration raw_calibration(const StereoRig& rig) {
   // Q maps (x, y, d, 1) to (X, Y, Z, W) for these P1/P2 (Z = f·B/d).
   c.Q = (cv::Mat_<double>(4, 4) << 1, 0, 0, -in.cx, 0, 1, 0, -in.cy, 0, 0, 0, in.fx, 0, 0,
          1.0 / rig.baseline_mm, 0);
-  EXPECT_TRUE(io::derive_rectified_geometry(c).is_ok());
+  EXPECT_TRUE(stereo::derive_rectified_geometry(c).is_ok());
   return c;
 }
 
@@ -121,7 +121,7 @@ struct DistortionMaps {
   double worst_inverse_px = 0;
 };
 
-DistortionMaps distortion_maps(const io::Calibration& c) {
+DistortionMaps distortion_maps(const stereo::Calibration& c) {
   const int w = c.image_width, h = c.image_height;
   std::vector<cv::Point2f> raw;
   raw.reserve(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
@@ -379,7 +379,7 @@ double truth_warp_residual(const cv::Mat& left, const cv::Mat& right, const Rend
 // docs/calibration.md).
 TEST(RectifyRendered, DistortedSimulatedPairComesBackWithinAPixel) {
   const RenderedPair ideal = render_room();
-  const io::Calibration calib = raw_calibration(ideal.rig);
+  const stereo::Calibration calib = raw_calibration(ideal.rig);
   const cv::Size size(calib.image_width, calib.image_height);
   const DistortionMaps maps = distortion_maps(calib);
   // The distortion added is the model the Rectifier inverts, to well below its 1/32 px maps.

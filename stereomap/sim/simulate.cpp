@@ -18,8 +18,8 @@ Status validate(const SimulateOptions& o) {
   return Status::ok();
 }
 
-io::Calibration calibration_of(const CameraRig& camera) {
-  io::Calibration c;
+stereo::Calibration calibration_of(const CameraRig& camera) {
+  stereo::Calibration c;
   const StereoRig rig = camera.rig();
   c.image_width = camera.width;
   c.image_height = camera.height;

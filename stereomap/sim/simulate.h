@@ -11,6 +11,7 @@
 #include "stereomap/io/dataset.h"
 #include "stereomap/sim/ground_truth.h"
 #include "stereomap/sim/scene.h"
+#include "stereomap/stereo/camera_calibration.h"
 
 namespace stereomap::sim {
 
@@ -39,6 +40,6 @@ Expected<SimulateStats> simulate_dataset(const Scene& scene, const SimulateOptio
                                          const SimulateProgress& progress = {});
 
 /// The calibration a simulated rig amounts to (rectified, with the mount).
-io::Calibration calibration_of(const CameraRig& camera);
+stereo::Calibration calibration_of(const CameraRig& camera);
 
 }  // namespace stereomap::sim
