@@ -69,7 +69,7 @@ class LiveSink final : public pipeline::FrameSink {
       if (auto png = io::encode_thumbnail(as_view<std::uint8_t>(f.frame.left), {}); png) {
         live_->set_left_image_png(std::move(*png));
       }
-      if (auto png = io::encode_thumbnail(f.result.disparity.view(), {320, 255.0 / max_disparity_});
+      if (auto png = io::encode_disparity_thumbnail(f.result.disparity.view(), max_disparity_);
           png) {
         live_->set_disparity_png(std::move(*png));
       }

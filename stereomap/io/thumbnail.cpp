@@ -54,4 +54,8 @@ Expected<std::string> encode_thumbnail(ImageView<const std::uint8_t> image,
   return std::string(bytes.begin(), bytes.end());
 }
 
+Expected<std::string> encode_disparity_thumbnail(ConstDisparityView disparity, int max_disparity) {
+  return encode_thumbnail(disparity, {.gain = 255.0 / max_disparity});
+}
+
 }  // namespace stereomap::io

@@ -31,4 +31,10 @@ struct ThumbnailOptions {
 Expected<std::string> encode_thumbnail(ImageView<const std::uint8_t> image,
                                        const ThumbnailOptions& options);
 
+/// A disparity's thumbnail, the live page's panel and `run --save-thumbnails`' file alike:
+/// levels 0..max_disparity (D) stretched to 0..255 by the gain 255 / D, so that D is white and
+/// more is saturated, encoded as PNG, which keeps the levels exact. Fails as encode_thumbnail()
+/// does, and for D < 1 (no gain in (0, 255]).
+Expected<std::string> encode_disparity_thumbnail(ConstDisparityView disparity, int max_disparity);
+
 }  // namespace stereomap::io

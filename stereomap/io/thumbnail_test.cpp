@@ -57,5 +57,32 @@ TEST(EncodeThumbnail, JpegOfACameraImageDecodesAtTheThumbnailSize) {
             "thumbnail.jpeg_quality = 0: must be in [1, 100]");
 }
 
+// The live page's panel and `run --save-thumbnails` both show a disparity this way: D is white,
+// level d is 255·d / D rounded, more than D saturates, and the PNG keeps the levels exact.
+TEST(EncodeDisparityThumbnail, StretchesLevelsSoThatTheMaximumIsWhite) {
+  constexpr int kMaxDisparity = 20;
+  Image<std::uint8_t> disparity(40, 30, 0);
+  const int levels[] = {0, 1, 8, 19, 20, 25};
+  for (int y = 0; y < 30; ++y) {
+    for (int x = 0; x < 40; ++x) disparity(x, y) = static_cast<std::uint8_t>(levels[x / 7]);
+  }
+  auto png = encode_disparity_thumbnail(disparity.view(), kMaxDisparity);
+  ASSERT_TRUE(png) << png.status().message();
+  const std::vector<unsigned char> bytes(png->begin(), png->end());
+  const cv::Mat decoded = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(decoded.type(), CV_8UC1);
+  ASSERT_EQ(decoded.size(), cv::Size(40, 30));
+  const int expected[] = {0, 13, 102, 242, 255, 255};  // 255·d / 20, rounded; 25 saturates
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(decoded.at<std::uint8_t>(15, 7 * i + 3), expected[i]) << i;
+  // The bytes of encode_thumbnail with the gain 255 / D: the helper is only that gain.
+  auto same = encode_thumbnail(disparity.view(), {.gain = 255.0 / kMaxDisparity});
+  ASSERT_TRUE(same);
+  EXPECT_EQ(*png, *same);
+  EXPECT_EQ(encode_disparity_thumbnail(disparity.view(), 255).value(),
+            encode_thumbnail(disparity.view(), {}).value());  // a gain of 1
+  EXPECT_FALSE(encode_disparity_thumbnail(disparity.view(), 0));
+  EXPECT_FALSE(encode_disparity_thumbnail(disparity.view(), -4));
+}
+
 }  // namespace
 }  // namespace stereomap::io

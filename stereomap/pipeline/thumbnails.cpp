@@ -61,10 +61,10 @@ Status ThumbnailWriter::write(long frame, ImageView<const std::uint8_t> left,
   STEREOMAP_RETURN_IF_ERROR(write_thumbnail(
       outdir_ / left_thumbnail_name(frame),
       io::encode_thumbnail(left, {.format = io::ThumbnailFormat::kJpeg}), bytes_written_));
-  // The live page's scale: D is white.
+  // The live page's panel, the same bytes.
   STEREOMAP_RETURN_IF_ERROR(write_thumbnail(
       outdir_ / disparity_thumbnail_name(frame),
-      io::encode_thumbnail(disparity, {.gain = 255.0 / max_disparity_}), bytes_written_));
+      io::encode_disparity_thumbnail(disparity, max_disparity_), bytes_written_));
   ++frames_written_;
   return Status::ok();
 }
