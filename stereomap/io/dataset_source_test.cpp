@@ -14,8 +14,6 @@
 namespace stereomap::io {
 namespace {
 
-namespace fs = std::filesystem;
-
 class DatasetSourceTest : public testing::TempDirTest {
  protected:
   DatasetSourceTest() : TempDirTest("stereomap_dataset_source_") {}
@@ -28,6 +26,8 @@ class DatasetSourceTest : public testing::TempDirTest {
     return ds ? make_dataset_source(std::move(*ds), gt) : nullptr;
   }
 };
+
+namespace fs = std::filesystem;
 
 TEST_F(DatasetSourceTest, YieldsTheFramesWithTheirPosesSonarAndTrueDisparity) {
   write_set();

@@ -15,8 +15,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-using testing::tiny_calibration;
-
 // Writes the 3-frame data set of write_tiny_dataset() and returns its folder.
 fs::path write_set(const std::string& name) {
   // The pid keeps concurrent runs (two build folders) apart.
@@ -58,7 +56,8 @@ TEST(Dataset, WriterAndReaderRoundTrip) {
   ASSERT_TRUE(ds->calibration().mount.has_value());
   EXPECT_DOUBLE_EQ(ds->calibration().mount->offset_x_mm, 216);
   // A second writer refuses to overwrite.
-  auto again = DatasetWriter::create(dir, tiny_calibration(), std::nullopt, OverwriteMode::kRefuse);
+  auto again = DatasetWriter::create(dir, testing::tiny_calibration(), std::nullopt,
+                                     OverwriteMode::kRefuse);
   EXPECT_FALSE(again.has_value());
   fs::remove_all(dir);
 }
