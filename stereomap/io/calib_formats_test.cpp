@@ -235,12 +235,7 @@ TEST_F(CalibFormats, WrittenCameraInfoPairReadsBackToTheSameRig) {
 }
 
 TEST_F(CalibFormats, WrittenRectifiedCameraInfoPairReadsBackRectified) {
-  stereo::Calibration c;
-  c.image_width = 320;
-  c.image_height = 240;
-  c.rectified = true;
-  c.rectified_intrinsics = {250.0, 251.0, 159.5, 119.5, 320, 240};
-  c.baseline_mm = 90.0;
+  const stereo::Calibration c = testing::rectified_calibration(320, 240, 250.0, 251.0, 90.0);
   ASSERT_TRUE(write_camera_info_pair(dir_, c).is_ok());
   auto back = read_calibration(dir_ / "left.yaml");
   ASSERT_TRUE(back.has_value()) << back.status().message();

@@ -6,6 +6,7 @@
 
 #include "stereomap/core/files.h"
 #include "stereomap/io/calib.h"
+#include "stereomap/io/test_data.h"
 
 namespace stereomap::io {
 namespace {
@@ -19,14 +20,8 @@ fs::path temp_file(const std::string& name) {
 }
 
 stereo::Calibration rectified_calib() {
-  stereo::Calibration c;
-  c.image_width = 320;
-  c.image_height = 240;
-  c.rectified = true;
-  c.rectified_intrinsics = {250.0, 250.0, 159.5, 119.5, 320, 240};
-  c.baseline_mm = 90.0;
-  c.mount = Mount{deg_to_rad(270), 216, 0, 470, 0};
-  return c;
+  return testing::rectified_calibration(320, 240, 250.0, 250.0, 90.0,
+                                        Mount{deg_to_rad(270), 216, 0, 470, 0});
 }
 
 TEST(Calibration, RectifiedRoundTrip) {

@@ -13,16 +13,23 @@
 
 namespace stereomap::io::testing {
 
+/// A rectified width × height camera with focal lengths fx, fy (px), the principal point in the
+/// image's middle, the baseline (mm) and the mount.
+inline stereo::Calibration rectified_calibration(int width, int height, double fx, double fy,
+                                                 double baseline_mm, Mount mount = {}) {
+  stereo::Calibration c;
+  c.image_width = width;
+  c.image_height = height;
+  c.rectified = true;
+  c.rectified_intrinsics = {fx, fy, (width - 1) / 2.0, (height - 1) / 2.0, width, height};
+  c.baseline_mm = baseline_mm;
+  c.mount = mount;
+  return c;
+}
+
 /// A rectified 8×6 camera (f 250 px, baseline 90 mm) on a mount 470 mm up.
 inline stereo::Calibration tiny_calibration() {
-  stereo::Calibration c;
-  c.image_width = 8;
-  c.image_height = 6;
-  c.rectified = true;
-  c.rectified_intrinsics = {250, 250, 3.5, 2.5, 8, 6};
-  c.baseline_mm = 90;
-  c.mount = Mount{0, 216, 0, 470, 0};
-  return c;
+  return rectified_calibration(8, 6, 250, 250, 90, Mount{0, 216, 0, 470, 0});
 }
 
 /// Two sonar transducers: one looking left, one ahead.
