@@ -112,7 +112,6 @@ Expected<Sinks> make_sinks(const Pipeline& pipeline, const RunOptions& options,
     sinks.add(std::make_unique<ThumbnailSink>(std::move(*t)));
   }
   sinks.all.insert(sinks.all.end(), options.sinks.begin(), options.sinks.end());
-  sinks.add(std::make_unique<HookSink>(options.on_frame, options.on_checkpoint, options.on_summary));
   return sinks;
 }
 

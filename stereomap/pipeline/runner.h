@@ -45,20 +45,13 @@ struct RunOptions {
   /// Set from another thread (a signal handler) to stop after the current frame; a wait for
   /// the next frame (or for --realtime pacing) notices it within 50 ms.
   const std::atomic<bool>* stop = nullptr;
-  /// More outputs (not owned), each handed every frame after the run's own sinks (map.cd, sonar,
-  /// maps, debug images, thumbnails) and before the hooks below.
+  /// The caller's outputs (not owned), each handed every frame after the run's own sinks
+  /// (map.cd, sonar, maps, debug images, thumbnails): the live viewer, the bag, the MQTT
+  /// publisher, the live ROS node's topics.
   std::vector<FrameSink*> sinks;
-  /// Called after each frame is written to map.cd (the live viewer hooks in here).
-  std::function<void(const io::StereoFrame&, const FrameResult&, const io::CdFrame&)> on_frame;
-  /// Called at every checkpoint and at the end, after the map files are written, with the
-  /// robot's path so far (the ROS bag output hooks in here); a failure stops the run.
-  std::function<Status(const std::vector<Point2>& path)> on_checkpoint;
   /// Called on the run's thread about every 20 ms while it waits for the next frame (the live
   /// ROS node publishes its map at a set rate from here, where the grids are not changing).
   std::function<void()> on_idle;
-  /// Called once after the last frame, before summary.json is written, to add to it (the MQTT
-  /// publisher's counts); it may wait, bounded, for what it needs (the broker's last acks).
-  std::function<void(nlohmann::json&)> on_summary;
   /// Called with each skipped frame's message (the CLI prints it).
   std::function<void(const std::string&)> on_warning;
   bool progress = true;       ///< a progress line, when stderr is a terminal

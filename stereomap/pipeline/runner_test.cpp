@@ -256,7 +256,31 @@ TEST_F(RunnerTest, SonarReadingsStartSonarSdAtTheFirstFrameThatHasThem) {
   EXPECT_TRUE(fs::exists(dir_ / "run" / "sonar.pgm"));
 }
 
-TEST_F(RunnerTest, MapCdSyncsAndTheHooksSeeFramesInOrder) {
+// A caller's sink: sees each frame only once map.cd holds it (flushed), and the path at each
+// checkpoint.
+class CdWatchingSink final : public FrameSink {
+ public:
+  explicit CdWatchingSink(fs::path cd) : cd_(std::move(cd)) {}
+  Status frame(const MappedFrame& f) override {
+    seen.push_back(f.frame.index);
+    auto cd = io::read_plane_data(cd_);
+    cd_frames_when_seen = cd ? static_cast<long>(cd->frames.size()) : -2;
+    return Status::ok();
+  }
+  Status checkpoint(const RunProgress& progress) override {
+    ++checkpoints;
+    EXPECT_EQ(progress.path.size(), 3u);
+    return Status::ok();
+  }
+  std::vector<long> seen;
+  long cd_frames_when_seen = -1;
+  int checkpoints = 0;
+
+ private:
+  fs::path cd_;
+};
+
+TEST_F(RunnerTest, MapCdSyncsAndTheCallersSinksSeeFramesInOrder) {
   auto config = preset("default");
   ASSERT_TRUE(config);
   config->cd_sync_every_frames = 1;
@@ -265,24 +289,12 @@ TEST_F(RunnerTest, MapCdSyncsAndTheHooksSeeFramesInOrder) {
   ListSource source(walls(3));
   RecordingSink sink;
   RunOptions o = options(sink);
-  std::vector<long> seen;
-  long cd_frames_when_seen = -1;
-  o.on_frame = [&](const io::StereoFrame& f, const FrameResult&, const io::CdFrame&) {
-    seen.push_back(f.index);
-    // map.cd holds the frame (flushed) before any hook sees it.
-    auto cd = io::read_plane_data(dir_ / "run" / "map.cd");
-    cd_frames_when_seen = cd ? static_cast<long>(cd->frames.size()) : -2;
-  };
-  int checkpoints = 0;
-  o.on_checkpoint = [&](const std::vector<Point2>& path) {
-    ++checkpoints;
-    EXPECT_EQ(path.size(), 3u);
-    return Status::ok();
-  };
+  CdWatchingSink watcher(dir_ / "run" / "map.cd");
+  o.sinks.push_back(&watcher);
   ASSERT_TRUE(run(*p, source, o));
-  EXPECT_EQ(seen, (std::vector<long>{0, 1, 2}));
-  EXPECT_EQ(cd_frames_when_seen, 3);
-  EXPECT_EQ(checkpoints, 1);  // the last one only: 3 frames < checkpoint_every_frames
+  EXPECT_EQ(watcher.seen, (std::vector<long>{0, 1, 2}));
+  EXPECT_EQ(watcher.cd_frames_when_seen, 3);
+  EXPECT_EQ(watcher.checkpoints, 1);  // the last one only: 3 frames < checkpoint_every_frames
 }
 
 }  // namespace

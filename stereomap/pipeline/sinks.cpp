@@ -153,19 +153,4 @@ Status ThumbnailSink::frame(const MappedFrame& f) {
 
 void ThumbnailSink::summarize(nlohmann::json& j) { j["thumbnails"] = writer_.json(); }
 
-// --- the caller's hooks
-
-Status HookSink::frame(const MappedFrame& f) {
-  if (on_frame_) on_frame_(f.frame, f.result, f.cd);
-  return Status::ok();
-}
-
-Status HookSink::checkpoint(const RunProgress& progress) {
-  return on_checkpoint_ ? on_checkpoint_(progress.path) : Status::ok();
-}
-
-void HookSink::summarize(nlohmann::json& j) {
-  if (on_summary_) on_summary_(j);
-}
-
 }  // namespace stereomap::pipeline

@@ -166,23 +166,4 @@ class ThumbnailSink final : public FrameSink {
   ThumbnailWriter writer_;
 };
 
-/// The caller's hooks (RunOptions' on_frame, on_checkpoint and on_summary) as a sink.
-class HookSink final : public FrameSink {
- public:
-  using OnFrame = std::function<void(const io::StereoFrame&, const FrameResult&, const io::CdFrame&)>;
-  using OnCheckpoint = std::function<Status(const std::vector<Point2>& path)>;
-  using OnSummary = std::function<void(nlohmann::json&)>;
-  HookSink(OnFrame on_frame, OnCheckpoint on_checkpoint, OnSummary on_summary)
-      : on_frame_(std::move(on_frame)), on_checkpoint_(std::move(on_checkpoint)),
-        on_summary_(std::move(on_summary)) {}
-  Status frame(const MappedFrame& frame) override;
-  Status checkpoint(const RunProgress& progress) override;
-  void summarize(nlohmann::json& summary) override;
-
- private:
-  OnFrame on_frame_;
-  OnCheckpoint on_checkpoint_;
-  OnSummary on_summary_;
-};
-
 }  // namespace stereomap::pipeline

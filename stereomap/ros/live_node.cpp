@@ -269,13 +269,32 @@ class LiveSource final : public io::FrameSource {
   LiveInput& input_;
 };
 
-// What the node publishes, from the runner's thread (on_frame, on_idle, on_checkpoint), where
-// the grids do not change under it.
-class Publisher {
+// What the node publishes, from the runner's thread (a sink's frame() and checkpoint(), and
+// RunOptions::on_idle), where the grids do not change under it; and summary.json's `ros`.
+class Publisher final : public pipeline::FrameSink {
  public:
   Publisher(RosConnection& ros, const pipeline::Pipeline& pipe, LiveInput& input, double rate_hz)
       : ros_(ros), pipe_(pipe), input_(input),
         period_(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_hz))) {}
+
+  Status frame(const pipeline::MappedFrame& f) override {
+    add_frame(f.frame, f.result);
+    return Status::ok();
+  }
+  Status checkpoint(const pipeline::RunProgress&) override {
+    publish_map();
+    return Status::ok();
+  }
+  void summarize(nlohmann::json& j) override {
+    const LiveInput::Counts c = input_.counts();
+    j["ros"] = {{"master", ros_.master_uri()},
+                {"dropped_frames", c.dropped},
+                {"dropped_before_camera_info", c.dropped_before_rig},
+                {"odometry_back_in_time", c.odometry_back},
+                {"maps_published", maps()},
+                {"map_updates_published", updates()},
+                {"mapping_fps", fps(c.first_taken, j["frames"].get<long>())}};
+  }
 
   void add_frame(const io::StereoFrame& frame, const pipeline::FrameResult& r) {
     const std::uint64_t stamp = input_.stamp_of(frame.time_s);
@@ -510,26 +529,10 @@ Expected<pipeline::RunSummary> run_live_node(const LiveNodeOptions& o) {
   run.input_name = "ros:" + (*ros)->master_uri();
   run.stop = o.stop;
   run.progress = false;
-  run.on_frame = [&](const io::StereoFrame& f, const pipeline::FrameResult& r, const io::CdFrame&) {
-    publisher.add_frame(f, r);
-  };
+  run.sinks.push_back(&publisher);
   run.on_idle = [&] { publisher.publish_if_due(); };
-  run.on_checkpoint = [&](const std::vector<Point2>&) {
-    publisher.publish_map();
-    return Status::ok();
-  };
   run.on_warning = [&](const std::string& msg) {
     if (o.log) o.log("skipped " + msg);
-  };
-  run.on_summary = [&](nlohmann::json& j) {
-    const LiveInput::Counts c = input.counts();
-    j["ros"] = {{"master", (*ros)->master_uri()},
-                {"dropped_frames", c.dropped},
-                {"dropped_before_camera_info", c.dropped_before_rig},
-                {"odometry_back_in_time", c.odometry_back},
-                {"maps_published", publisher.maps()},
-                {"map_updates_published", publisher.updates()},
-                {"mapping_fps", publisher.fps(c.first_taken, j["frames"].get<long>())}};
   };
   LiveSource source(input);
   auto summary = pipeline::run(*pipe, source, run);
