@@ -380,11 +380,12 @@ const CommandSpec kRun{
       sub.add_option("--matcher", a->matcher, "sgm | bt | opencv-bm | opencv-sgbm | ground-truth (a simulated data set's gt/disparity; overrides the config)")->type_name("NAME")
           ->check(CLI::IsMember(stereo::matcher_kind_names()));
       sub.add_option("--max-disparity", a->max_disparity,
-                     "D: " + key_help("matcher.max_disparity") + " (overrides the config)")
+                     "D, the largest disparity searched (" + key_help("matcher.max_disparity") +
+                         "; overrides the config)")
           ->type_name("N");
       sub.add_option("--mount-yaw-deg", a->mount_yaw_deg,
-                     "Camera yaw on the robot: " + key_help("mount.yaw_deg") +
-                         " (overrides the input)")
+                     "Camera yaw on the robot: 0 forward, 90 left, 270 right (" +
+                         key_help("mount.yaw_deg") + "; overrides the input)")
           ->type_name("DEG");
       sub.add_option("--max-frames", a->max_frames, "Stop after N frames");
       sub.add_flag("--strict", a->strict, "Stop at the first bad frame instead of skipping it");

@@ -13,19 +13,21 @@
 
 namespace stereomap::cli {
 
-/// "KEY, RANGE: MEANING" of a configuration key, for the help of a flag that sets it.
+/// "--set KEY=…, RANGE" of a configuration key, from its declaration, for the help of a flag
+/// that sets it.
 inline std::string key_help(const std::string& key) {
+  std::string help = "--set " + key + "=…";
   for (const pipeline::KeyDoc& k : pipeline::key_docs()) {
-    if (k.key == key) return "--set " + k.key + (k.range.empty() ? "" : ", " + k.range) + ": " + k.meaning;
+    if (k.key == key && !k.range.empty()) help += ", " + k.range;
   }
-  return "--set " + key;
+  return help;
 }
 
 inline CLI::Option* add_set_option(CLI::App& sub, std::vector<std::string>& target) {
   return sub
       .add_option("--set", target,
                   "Set one configuration key, as a config file would (docs/configuration.md; "
-                  "`stereomap config keys` lists them): --set matcher.sgm.p2=900 --set "
+                  "`stereomap config --keys` lists them): --set matcher.sgm.p2=900 --set "
                   "floor.mode=off; after --config or --preset, in order")
       ->type_name("KEY=VALUE")
       ->take_all()
