@@ -40,6 +40,7 @@ int padded_levels(int max_disparity) { return (max_disparity + 1 + 15) / 16 * 16
 #define STEREOMAP_SGM_CLONES __attribute__((target_clones("avx2", "default")))
 #define STEREOMAP_SGM_POPCNT_CLONES __attribute__((target_clones("popcnt", "default")))
 #define STEREOMAP_SGM_AVX2 __attribute__((target("avx2")))
+#define STEREOMAP_SGM_AVX512VL __attribute__((target("avx2,avx512f,avx512vl,avx512bw")))
 #define STEREOMAP_SGM_AVX512 \
   __attribute__((target("avx2,avx512f,avx512bw,avx512vl,avx512vpopcntdq")))
 #else
@@ -136,65 +137,31 @@ template <SumMode kSum, int K>
 #endif
 namespace avx2 {
 
-// path_steps with AVX2 intrinsics, 16 levels a vector (n is a multiple of 16): the same
-// arithmetic on the same 16-bit wrap-around values, so the same vectors, minima and sums. Unlike
-// the compiler's version it needs no run-time alias checks, and reduces each minimum with one
-// PHMINPOSUW.
-[[gnu::always_inline]] inline __m256i load(const std::uint16_t* q) {
-  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q));
-}
-
-[[gnu::always_inline]] inline __m256i load(const std::uint8_t* q) {
-  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q));
-}
-
-[[gnu::always_inline]] inline __m256i bytes(int v) {
-  return _mm256_set1_epi8(static_cast<char>(v));
-}
-
-// The smallest of 16 unsigned 16-bit lanes.
-[[gnu::always_inline]] inline std::uint16_t smallest(__m256i x) {
-  const __m128i half = _mm_min_epu16(_mm256_castsi256_si128(x), _mm256_extracti128_si256(x, 1));
-  return static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(half)) & 0xffff);
-}
-
-template <SumMode kSum, int K>
-[[gnu::always_inline]] inline void path_steps(const std::uint8_t* c, const PathInput* in,
-                                              std::uint16_t p1, std::uint16_t* sum,
-                                              const std::uint16_t* base, int n,
-                                              std::uint16_t* mins) {
-  const __m256i vp1 = _mm256_set1_epi16(static_cast<short>(p1));
-  __m256i vmin[K], vjump[K], lowest[K];
-  for (int k = 0; k < K; ++k) {
-    vmin[k] = _mm256_set1_epi16(static_cast<short>(in[k].prev_min));
-    vjump[k] = _mm256_set1_epi16(static_cast<short>(in[k].prev_min + in[k].p2));
-    lowest[k] = _mm256_set1_epi16(static_cast<short>(kPad));
-  }
-  for (int d = 0; d < n; d += 16) {
-    const __m256i cost =
-        _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(c + d)));
-    __m256i total = _mm256_setzero_si256();
-    for (int k = 0; k < K; ++k) {
-      const std::uint16_t* prev = in[k].prev + d;
-      const __m256i slope = _mm256_add_epi16(_mm256_min_epu16(load(prev - 1), load(prev + 1)), vp1);
-      const __m256i best = _mm256_min_epu16(_mm256_min_epu16(load(prev), vjump[k]), slope);
-      const __m256i v = _mm256_sub_epi16(_mm256_add_epi16(cost, best), vmin[k]);
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(in[k].cur + d), v);
-      lowest[k] = _mm256_min_epu16(lowest[k], v);
-      total = _mm256_add_epi16(total, v);
-    }
-    auto* out = reinterpret_cast<__m256i*>(sum + d);
-    if constexpr (kSum == SumMode::kStore) _mm256_storeu_si256(out, total);
-    if constexpr (kSum == SumMode::kAddFrom) {
-      _mm256_storeu_si256(out, _mm256_add_epi16(load(base + d), total));
-    }
-  }
-  for (int k = 0; k < K; ++k) mins[k] = smallest(lowest[k]);
-}
-
+#include "stereomap/stereo/semi_global_steps.inc"
 #include "stereomap/stereo/semi_global_paths.inc"
 
 }  // namespace avx2
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
+#pragma GCC pop_options
+#endif
+
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2,avx512f,avx512vl,avx512bw"))), \
+                             apply_to = function)
+#else
+#pragma GCC push_options
+#pragma GCC target("avx2,avx512f,avx512vl,avx512bw")
+#endif
+namespace avx512 {
+
+#define STEREOMAP_SGM_STEPS_512 1
+#include "stereomap/stereo/semi_global_steps.inc"
+#undef STEREOMAP_SGM_STEPS_512
+#include "stereomap/stereo/semi_global_paths.inc"
+
+}  // namespace avx512
 #if defined(__clang__)
 #pragma clang attribute pop
 #else
@@ -215,21 +182,27 @@ template <SumMode kSum, int K>
 STEREOMAP_SGM_ROWS(STEREOMAP_SGM_CLONES, portable, )
 #if STEREOMAP_SGM_X86
 STEREOMAP_SGM_ROWS(STEREOMAP_SGM_AVX2, avx2, _avx2)
+STEREOMAP_SGM_ROWS(STEREOMAP_SGM_AVX512VL, avx512, _avx512)
 #endif
 #undef STEREOMAP_SGM_ROWS
 
 // One row of a pass: `mode` kNone outside the band (vertical and diagonal paths only), else
 // with the horizontal path too.
-void path_row_any(SumMode mode, int paths, const PathRow& r, bool use_avx2) {
+void path_row_any(SumMode mode, int paths, const PathRow& r, SgmKernels kernels) {
   const bool three = paths == 3;
 #if STEREOMAP_SGM_X86
-  if (use_avx2) {
+  if (kernels >= SgmKernels::kAvx512) {
+    if (mode == SumMode::kNone) return three ? rows_none3_avx512(r) : rows_none1_avx512(r);
+    if (mode == SumMode::kStore) return three ? rows_store3_avx512(r) : rows_store1_avx512(r);
+    return three ? rows_from3_avx512(r) : rows_from1_avx512(r);
+  }
+  if (kernels >= SgmKernels::kAvx2) {
     if (mode == SumMode::kNone) return three ? rows_none3_avx2(r) : rows_none1_avx2(r);
     if (mode == SumMode::kStore) return three ? rows_store3_avx2(r) : rows_store1_avx2(r);
     return three ? rows_from3_avx2(r) : rows_from1_avx2(r);
   }
 #else
-  (void)use_avx2;
+  (void)kernels;
 #endif
   if (mode == SumMode::kNone) return three ? rows_none3(r) : rows_none1(r);
   if (mode == SumMode::kStore) return three ? rows_store3(r) : rows_store1(r);
@@ -1084,7 +1057,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       pr.horizontal[0] = ps.row_prev.data();
       pr.horizontal[1] = ps.row_cur.data();
       path_row_any(!in_band ? SumMode::kNone : (completes ? SumMode::kAddFrom : SumMode::kStore),
-                   path_count, pr, use_avx2);
+                   path_count, pr, kernels_);
       for (int k = 0; k < path_count; ++k) {
         std::swap(ps.prev[k], ps.cur[k]);
         std::swap(ps.prev_min[k], ps.cur_min[k]);

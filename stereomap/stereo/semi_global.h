@@ -26,7 +26,8 @@ inline constexpr std::uint8_t kSgmInvalidCost = 255;
 enum class SgmKernels {
   kPortable,  ///< plain C++ loops, which the compiler vectorises where it can (AVX2 clones)
   kAvx2,      ///< + the path steps written with AVX2 intrinsics
-  kAvx512,    ///< + the census costs with AVX-512 VPOPCNTDQ (a vector popcount)
+  kAvx512,    ///< + the census costs with AVX-512 VPOPCNTDQ (a vector popcount), the path
+              ///<   steps 32 levels a 512-bit vector (AVX-512BW)
 };
 /// The best level this processor runs (kPortable off x86-64).
 SgmKernels sgm_supported_kernels();

@@ -197,6 +197,10 @@ INSTANTIATE_TEST_SUITE_P(
                   [](SemiGlobalOptions& o) { o.uniqueness_ratio = 30; o.lr_max_diff = 0; }},
         EqualCase{"DisparityNearWidth", 18, 10, 17, [](SemiGlobalOptions&) {}},
         EqualCase{"LargestDisparity", 270, 9, 255, [](SemiGlobalOptions&) {}},
+        // 48 levels: the AVX-512 steps' 32-level vector and then a 16-level one.
+        EqualCase{"WideAndNarrowVectors", 75, 13, 40, [](SemiGlobalOptions&) {}},
+        EqualCase{"WideAndNarrowVectorsFourPaths", 61, 11, 33,
+                  [](SemiGlobalOptions& o) { o.paths = 4; }},
         EqualCase{"TwoThreads", 39, 21, 13, [](SemiGlobalOptions& o) { o.threads = 2; }},
         EqualCase{"ThreeThreads", 39, 21, 13, [](SemiGlobalOptions& o) { o.threads = 3; }}),
     [](const ::testing::TestParamInfo<EqualCase>& p) { return p.param.name; });
