@@ -34,6 +34,14 @@ constexpr std::uint16_t kPad = 0x7fff;
 // costs, so that the vector loops have no scalar tail); levels above D carry kSgmInvalidCost.
 int padded_levels(int max_disparity) { return (max_disparity + 1 + 15) / 16 * 16; }
 
+// 0, 1, …, 31 as 16-bit lanes, and the same reversed.
+alignas(64) constexpr std::uint16_t kLanes32[32] = {0,  1,  2,  3,  4,  5,  6,  7,  8,  9,  10,
+                                                    11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21,
+                                                    22, 23, 24, 25, 26, 27, 28, 29, 30, 31};
+alignas(64) constexpr std::uint16_t kReversed32[32] = {31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21,
+                                                       20, 19, 18, 17, 16, 15, 14, 13, 12, 11, 10,
+                                                       9,  8,  7,  6,  5,  4,  3,  2,  1,  0};
+
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && \
     !defined(STEREOMAP_NO_TARGET_CLONES)
 #define STEREOMAP_SGM_X86 1
@@ -346,16 +354,55 @@ STEREOMAP_SGM_AVX2 void add_intensity_row_avx2(const IntensityRows& in, int widt
 }
 #endif
 
+#if STEREOMAP_SGM_X86
+// add_intensity_row_avx2 with 64 levels a 512-bit step, the same byte arithmetic; levels above
+// top masked. A step may run up to 63 bytes past the pixel's n levels (adding 0 there): the cost
+// row and the reversed right rows are padded by 64 bytes.
+STEREOMAP_SGM_AVX512 void add_intensity_row_avx512(const IntensityRows& in, int width,
+                                                   int max_disparity, int n, std::uint8_t* out) {
+  const __m512i q = _mm512_set1_epi8(static_cast<char>((in.cap + in.weight - 1) / in.weight));
+  const __m512i cap = _mm512_set1_epi8(static_cast<char>(in.cap));
+  const __m512i weight = _mm512_set1_epi16(static_cast<short>(in.weight));
+  const __m512i zero = _mm512_setzero_si512();
+  for (int x = 0; x < width; ++x) {
+    std::uint8_t* c = out + static_cast<std::ptrdiff_t>(x) * n;
+    const int top = std::min(max_disparity, x);
+    const __m512i lv = _mm512_set1_epi8(static_cast<char>(in.left[x]));
+    const __m512i llo = _mm512_set1_epi8(static_cast<char>(in.left_lo[x]));
+    const __m512i lhi = _mm512_set1_epi8(static_cast<char>(in.left_hi[x]));
+    const std::ptrdiff_t base = width - 1 - x;
+    for (int d = 0; d <= top; d += 64) {
+      const std::ptrdiff_t k = base + d;
+      const __m512i r = _mm512_loadu_si512(in.right_rev + k);
+      const __m512i a =
+          _mm512_max_epu8(_mm512_subs_epu8(lv, _mm512_loadu_si512(in.right_hi_rev + k)),
+                          _mm512_subs_epu8(_mm512_loadu_si512(in.right_lo_rev + k), lv));
+      const __m512i b = _mm512_max_epu8(_mm512_subs_epu8(r, lhi), _mm512_subs_epu8(llo, r));
+      const __m512i m = _mm512_min_epu8(_mm512_min_epu8(a, b), q);
+      const __m512i lo = _mm512_mullo_epi16(_mm512_unpacklo_epi8(m, zero), weight);
+      const __m512i hi = _mm512_mullo_epi16(_mm512_unpackhi_epi8(m, zero), weight);
+      // Levels d + j ≤ top only (at most 63 + 191 < 256: unsigned bytes).
+      const __mmask64 keep = top - d >= 63 ? ~__mmask64{0} : (__mmask64{2} << (top - d)) - 1;
+      const __m512i term = _mm512_maskz_min_epu8(keep, _mm512_packus_epi16(lo, hi), cap);
+      _mm512_storeu_si512(c + d, _mm512_adds_epu8(_mm512_loadu_si512(c + d), term));
+    }
+  }
+}
+#endif
+
+// No right winner yet: cost 0xffff, level 0, for `count` entries.
+void reset_right_winners(std::uint16_t* cost, std::uint16_t* level, int count) {
+  std::fill(cost, cost + count, std::uint16_t{0xffff});
+  std::fill(level, level + count, std::uint16_t{0});
+}
+
 // The right image's winners from the left image's aggregated costs of one row: right pixel xr
 // sees left pixel xr + d at level d, so its cost for d is s[(xr + d)·n + d]. Walking left pixels
 // x and their levels d in increasing order and keeping only strictly smaller costs gives the
 // lowest level of a tie, as the left winner does; each x touches right pixels x − top..x.
 STEREOMAP_SGM_CLONES void right_winners(const std::uint16_t* s, int width, int n, int max_disparity,
                                         std::uint16_t* cost, std::uint16_t* level) {
-  for (int x = 0; x < width; ++x) {
-    cost[x] = 0xffff;
-    level[x] = 0;
-  }
+  reset_right_winners(cost, level, width);
   for (int x = 0; x < width; ++x) {
     const std::uint16_t* sx = s + static_cast<std::ptrdiff_t>(x) * n;
     std::uint16_t* rc = cost + x;
@@ -379,10 +426,7 @@ STEREOMAP_SGM_CLONES void right_winners(const std::uint16_t* s, int width, int n
 STEREOMAP_SGM_AVX2 void right_winners_avx2(const std::uint16_t* s, int width, int n,
                                            int max_disparity, std::uint16_t* cost,
                                            std::uint16_t* level) {
-  for (int x = -16; x < width; ++x) {
-    cost[x] = 0xffff;
-    level[x] = 0;
-  }
+  reset_right_winners(cost - 16, level - 16, width + 16);
   const __m256i lanes = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   // Reverses the 16 lanes: the 128-bit halves swapped, then the words within each half.
   const __m256i reverse_words = _mm256_setr_epi8(14, 15, 12, 13, 10, 11, 8, 9, 6, 7, 4, 5, 2, 3,
@@ -405,6 +449,36 @@ STEREOMAP_SGM_AVX2 void right_winners_avx2(const std::uint16_t* s, int width, in
       const __m256i kept = _mm256_cmpeq_epi16(lower, old);
       _mm256_storeu_si256(rc, lower);
       _mm256_storeu_si256(rl, _mm256_blendv_epi8(levels, _mm256_loadu_si256(rl), kept));
+    }
+  }
+}
+#endif
+
+#if STEREOMAP_SGM_X86
+// right_winners_avx2 with 32 levels a 512-bit vector (reversed with one VPERMW); `cost` and
+// `level` have 32 entries of padding before index 0, and s 32 entries after its row.
+STEREOMAP_SGM_AVX512 void right_winners_avx512(const std::uint16_t* s, int width, int n,
+                                               int max_disparity, std::uint16_t* cost,
+                                               std::uint16_t* level) {
+  reset_right_winners(cost - 32, level - 32, width + 32);
+  const __m512i lanes = _mm512_load_si512(kLanes32);
+  const __m512i reverse = _mm512_load_si512(kReversed32);
+  const __m512i ones = _mm512_set1_epi16(-1);
+  for (int x = 0; x < width; ++x) {
+    const std::uint16_t* sx = s + static_cast<std::ptrdiff_t>(x) * n;
+    const int top = std::min(max_disparity, x);
+    const __m512i top_v = _mm512_set1_epi16(static_cast<short>(top));
+    for (int d = 0; d <= top; d += 32) {
+      // Lane j: level d + 31 − j, right pixel x − d − 31 + j.
+      const __m512i levels = _mm512_sub_epi16(_mm512_set1_epi16(static_cast<short>(d + 31)), lanes);
+      __m512i v = _mm512_permutexvar_epi16(reverse, _mm512_loadu_si512(sx + d));
+      v = _mm512_mask_mov_epi16(v, _mm512_cmpgt_epi16_mask(levels, top_v), ones);
+      std::uint16_t* rc = cost + (x - d - 31);
+      std::uint16_t* rl = level + (x - d - 31);
+      const __m512i old = _mm512_loadu_si512(rc);
+      const __m512i lower = _mm512_min_epu16(old, v);
+      _mm512_storeu_si512(rc, lower);
+      _mm512_mask_storeu_epi16(rl, _mm512_cmpneq_epu16_mask(lower, old), levels);
     }
   }
 }
@@ -453,7 +527,7 @@ Winner find_winner(const std::uint16_t* s, int top, bool second) {
 // lie in other lanes than d, so the second best is, over the lanes, the lane's second where the
 // lane's own winner is d − 1, d or d + 1, and its smallest elsewhere. Levels above top count as
 // 0xffff (no real sum is that large). s has a whole number of vectors past top.
-STEREOMAP_SGM_AVX2 Winner find_winner_avx2(const std::uint16_t* s, int top, bool second) {
+[[gnu::always_inline]] STEREOMAP_SGM_AVX2 inline Winner find_winner_avx2(const std::uint16_t* s, int top, bool second) {
   const __m256i lanes = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   const __m256i top_v = _mm256_set1_epi16(static_cast<short>(top));
   const __m256i sixteen = _mm256_set1_epi16(16);
@@ -488,12 +562,56 @@ STEREOMAP_SGM_AVX2 Winner find_winner_avx2(const std::uint16_t* s, int top, bool
 }
 #endif
 
+#if STEREOMAP_SGM_X86
+// The smallest of 32 unsigned 16-bit lanes (zero-masked extracts: GCC 12's plain ones trip
+// -Wmaybe-uninitialized).
+STEREOMAP_SGM_AVX512 inline std::uint16_t smallest32(__m512i x) {
+  return avx512::smallest(_mm256_min_epu16(_mm512_maskz_extracti64x4_epi64(0xff, x, 0),
+                                           _mm512_maskz_extracti64x4_epi64(0xff, x, 1)));
+}
+
+// find_winner_avx2 with 32 levels a 512-bit vector: lane k holds levels k, k + 32, …; the same
+// per-lane bests, first levels and seconds, so the same winner and second best. Reads whole
+// vectors past top (the row being completed is padded by 32 entries).
+[[gnu::always_inline]] STEREOMAP_SGM_AVX512 inline Winner find_winner_avx512(const std::uint16_t* s, int top, bool second) {
+  const __m512i top_v = _mm512_set1_epi16(static_cast<short>(top));
+  const __m512i step = _mm512_set1_epi16(32);
+  const __m512i ones = _mm512_set1_epi16(-1);
+  const int vectors = (top + 32) / 32;
+  __m512i min1 = ones;
+  __m512i min2 = ones;
+  __m512i first = _mm512_setzero_si512();
+  __m512i level = _mm512_load_si512(kLanes32);
+  for (int i = 0; i < vectors; ++i) {
+    const __m512i v = _mm512_mask_mov_epi16(_mm512_loadu_si512(s + 32 * i),
+                                            _mm512_cmpgt_epu16_mask(level, top_v), ones);
+    const __m512i lower = _mm512_min_epu16(min1, v);
+    min2 = _mm512_min_epu16(min2, _mm512_max_epu16(min1, v));
+    first = _mm512_mask_mov_epi16(level, _mm512_cmpeq_epu16_mask(lower, min1), first);
+    min1 = lower;
+    level = _mm512_add_epi16(level, step);
+  }
+  const std::uint16_t best = smallest32(min1);
+  const __mmask32 holds = _mm512_cmpeq_epu16_mask(min1, _mm512_set1_epi16(static_cast<short>(best)));
+  const int d = smallest32(_mm512_mask_mov_epi16(ones, holds, first));
+  Winner w{best, d, 0xffff};
+  if (!second) return w;
+  const __mmask32 near =
+      _mm512_cmpeq_epu16_mask(first, _mm512_set1_epi16(static_cast<short>(d - 1))) |
+      _mm512_cmpeq_epu16_mask(first, _mm512_set1_epi16(static_cast<short>(d))) |
+      _mm512_cmpeq_epu16_mask(first, _mm512_set1_epi16(static_cast<short>(d + 1)));
+  w.second = smallest32(_mm512_mask_mov_epi16(min1, near, min2));
+  return w;
+}
+#endif
+
 // The winner of one pixel's aggregated costs s[0..top]: the smallest cost (the lowest level of
 // a tie) unless it is at the search's end, its second best away from it (|Δd| > 1) for the
 // uniqueness test, and the parabola's vertex for sub-pixel refinement. Returns disparity × 16,
 // or 0 for no estimate.
-std::uint16_t select_disparity(const std::uint16_t* s, int top, const SemiGlobalOptions& o,
-                               FindWinner find, int* level) {
+[[gnu::always_inline]] inline std::uint16_t select_disparity(const std::uint16_t* s, int top,
+                                                             const SemiGlobalOptions& o,
+                                                             FindWinner find, int* level) {
   const Winner w = find(s, top, o.uniqueness_ratio > 0);
   const std::uint16_t best = w.best;
   const int d = w.level;
@@ -522,6 +640,32 @@ std::uint16_t select_disparity(const std::uint16_t* s, int top, const SemiGlobal
   }
   return static_cast<std::uint16_t>(std::max(value, 0));
 }
+
+// The winners of one row of aggregated costs `s` (W × n) into `out`, their levels into `level`:
+// written once, compiled per kernel level below so that the winner search inlines into the
+// loop over the row's pixels (no call per pixel).
+template <FindWinner kFind>
+[[gnu::always_inline]] inline void left_winners_row(const std::uint16_t* s, int width, int n,
+                                                    int max_disparity, const SemiGlobalOptions& o,
+                                                    std::uint16_t* out, int* level) {
+  for (int x = 0; x < width; ++x) {
+    out[x] = select_disparity(s + static_cast<std::ptrdiff_t>(x) * n, std::min(max_disparity, x),
+                              o, kFind, &level[x]);
+  }
+}
+using LeftWinners = void (*)(const std::uint16_t*, int, int, int, const SemiGlobalOptions&,
+                             std::uint16_t*, int*);
+#define STEREOMAP_SGM_WINNERS(attr, find, name)                                                 \
+  attr void name(const std::uint16_t* s, int width, int n, int max_disparity,                 \
+                 const SemiGlobalOptions& o, std::uint16_t* out, int* level) {                 \
+    left_winners_row<find>(s, width, n, max_disparity, o, out, level);                         \
+  }
+STEREOMAP_SGM_WINNERS(, find_winner, left_winners)
+#if STEREOMAP_SGM_X86
+STEREOMAP_SGM_WINNERS(STEREOMAP_SGM_AVX2, find_winner_avx2, left_winners_avx2)
+STEREOMAP_SGM_WINNERS(STEREOMAP_SGM_AVX512, find_winner_avx512, left_winners_avx512)
+#endif
+#undef STEREOMAP_SGM_WINNERS
 
 int resolve_threads(int requested) {
   if (requested > 0) return requested;
@@ -881,12 +1025,15 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   const int concurrent = std::min(lay.concurrent, band_count);
   const int per_band = lay.per_band;
   const bool use_avx2 = kernels_ >= SgmKernels::kAvx2;
+  const bool avx512_kernels = kernels_ >= SgmKernels::kAvx512;
 #if STEREOMAP_SGM_X86
-  const FindWinner find = use_avx2 ? find_winner_avx2 : find_winner;
+  const LeftWinners winners_of_row = avx512_kernels ? left_winners_avx512
+                                     : use_avx2     ? left_winners_avx2
+                                                    : left_winners;
 #else
-  const FindWinner find = find_winner;
+  const LeftWinners winners_of_row = left_winners;
 #endif
-  const bool avx512 = kernels_ >= SgmKernels::kAvx512;
+
   while (static_cast<int>(workers_.size()) < concurrent) {
     workers_.push_back(std::make_unique<Worker>());
   }
@@ -905,16 +1052,15 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   // left–right steps.
   auto select_row = [&](Worker::Pass& ps, int y, const std::uint16_t* s) {
     std::uint16_t* o_row = out.row(y);
-    for (int x = 0; x < w; ++x) {
-      o_row[x] = select_disparity(s + static_cast<std::size_t>(x) * n,
-                                  std::min(max_disparity_, x), o, find, &ps.level[x]);
-    }
+    winners_of_row(s, w, n, max_disparity_, o, o_row, ps.level.data());
     if (o.lr_max_diff < 0) return;
-    // (16 entries of padding in front, for the AVX2 version.)
-    std::uint16_t* right_cost = ps.right_cost.data() + 16;
-    std::uint16_t* right_level = ps.right_level.data() + 16;
+    // (32 entries of padding in front, for the vector versions.)
+    std::uint16_t* right_cost = ps.right_cost.data() + 32;
+    std::uint16_t* right_level = ps.right_level.data() + 32;
 #if STEREOMAP_SGM_X86
-    if (use_avx2) {
+    if (avx512_kernels) {
+      right_winners_avx512(s, w, n, max_disparity_, right_cost, right_level);
+    } else if (use_avx2) {
       right_winners_avx2(s, w, n, max_disparity_, right_cost, right_level);
     } else {
       right_winners(s, w, n, max_disparity_, right_cost, right_level);
@@ -931,9 +1077,9 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
 
   // The matching costs of image row y into `c` (W × n): census, then the intensity term.
   auto cost_row = [&](Worker::Pass& ps, int y, std::uint8_t* c) {
-    // Left lo, hi; right lo, hi; the right row and its lo, hi reversed; each padded by 32 bytes
+    // Left lo, hi; right lo, hi; the right row and its lo, hi reversed; each padded by 64 bytes
     // for the vector loads. The right census row reversed, padded by n entries.
-    const int pitch = w + 32;
+    const int pitch = w + 64;
     ensure(ps.scratch, static_cast<std::size_t>(7 * pitch));
     std::uint8_t* left_lo = ps.scratch.data();
     std::uint8_t* left_hi = left_lo + pitch;
@@ -943,7 +1089,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     std::uint8_t* right_lo_rev = right_rev + pitch;
     std::uint8_t* right_hi_rev = right_lo_rev + pitch;
 #if STEREOMAP_SGM_X86
-    if (avx512) {
+    if (avx512_kernels) {
       ensure(ps.census_rev, static_cast<std::size_t>(w + n));
       const std::uint64_t* cr = census_right_.row(y);
       for (int k = 0; k < w; ++k) ps.census_rev[static_cast<std::size_t>(w - 1 - k)] = cr[k];
@@ -966,6 +1112,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     const IntensityRows row{left.row(y),  left_lo,      left_hi,           right_rev,
                             right_lo_rev, right_hi_rev, o.intensity_weight, o.intensity_cap};
 #if STEREOMAP_SGM_X86
+    if (avx512_kernels) return add_intensity_row_avx512(row, w, max_disparity_, n, c);
     if (use_avx2) return add_intensity_row_avx2(row, w, max_disparity_, n, c);
 #endif
     add_intensity_row(row, w, max_disparity_, n, c);
@@ -993,11 +1140,11 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     }
     ensure(ps.row_prev, vec_len);
     ensure(ps.row_cur, vec_len);
-    ensure(ps.row_sum, unit);
-    ensure(ps.cost, unit + 32);  // (padded for add_intensity_row_avx2)
+    ensure(ps.row_sum, unit + 32);  // (padded for find_winner_avx512)
+    ensure(ps.cost, unit + 64);     // (padded for add_intensity_row_avx512)
     ensure(ps.level, static_cast<std::size_t>(w));
-    ensure(ps.right_level, static_cast<std::size_t>(w + 16));
-    ensure(ps.right_cost, static_cast<std::size_t>(w + 16));
+    ensure(ps.right_level, static_cast<std::size_t>(w + 32));
+    ensure(ps.right_cost, static_cast<std::size_t>(w + 32));
     if (ps.zero.size() != vec_len) {
       ps.zero.assign(vec_len, 0);
       ps.zero.front() = kPad;
