@@ -4,6 +4,7 @@
 #include <array>
 #include <atomic>
 #include <cassert>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
@@ -874,6 +875,9 @@ struct SemiGlobal::Worker {
     // (counting up from the band's top); the upward pass, the last row stored (counting down
     // from the band's end).
     std::atomic<int> stored{0};
+    // How many of the rows it leaves to the other pass (Band::hand_down, hand_up) it has
+    // completed.
+    std::atomic<int> handed{0};
   };
   std::vector<std::uint16_t> sum;
   Pass pass[2];
@@ -1046,6 +1050,10 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     int y0, y1;  // the band's own rows
     int ys, ye;  // with the overlap rows where its vertical paths start
     int mid;     // the downward pass completes rows [mid, y1), the upward one [y0, mid)
+    // On two threads, where one pass has more overlap rows to step than the other: how many of
+    // the rows it completes first (the upward pass: mid − 1 down to mid − hand_down; the
+    // downward: mid up to mid + hand_up − 1) it leaves to the other pass to pick the winners of.
+    int hand_down = 0, hand_up = 0;
   };
 
   // Winner takes all over one row's aggregated costs `s`, with the uniqueness, sub-pixel and
@@ -1166,9 +1174,15 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     const int dx_of[3] = {0, -1, 1};
     const int start = dir > 0 ? band.ys : band.ye - 1;
     const int stop = dir > 0 ? band.y1 : band.y0 - 1;
+    // The rows this pass completes but leaves to the other to pick the winners of: [hand_from,
+    // hand_to); and how many the other leaves to this one.
+    const int hand_from = dir > 0 ? band.mid : band.mid - band.hand_down;
+    const int hand_to = dir > 0 ? band.mid + band.hand_up : band.mid;
+    const int handed_in = dir > 0 ? band.hand_down : band.hand_up;
     for (int y = start; y != stop; y += dir) {
       const bool in_band = y >= band.y0 && y < band.y1;
       const bool completes = in_band && (dir > 0 ? y >= band.mid : y < band.mid);
+      const bool hands = completes && y >= hand_from && y < hand_to;
       const bool path_start = y == start;
       std::uint16_t* stored =
           in_band ? wk.sum.data() + static_cast<std::size_t>(y - band.y0) * unit : nullptr;
@@ -1190,7 +1204,9 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
         pr.cur[k] = ps.cur[k].data();
         pr.cur_min[k] = ps.cur_min[k].data();
       }
-      pr.sum = completes ? ps.row_sum.data() : stored;
+      // (A row left to the other pass is completed in place: the whole sum where the other
+      // pass's half was.)
+      pr.sum = completes && !hands ? ps.row_sum.data() : stored;
       pr.base = stored;
       pr.zero = zero;
       pr.img = left.row(y);
@@ -1210,13 +1226,43 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
         std::swap(ps.prev_min[k], ps.cur_min[k]);
       }
       if (!in_band) continue;
-      if (completes) {
+      if (hands) {
+        ps.handed.fetch_add(1, std::memory_order_release);
+        ps.handed.notify_all();
+      } else if (completes) {
         select_row(ps, y, ps.row_sum.data());
       } else {
         ps.stored.store(dir > 0 ? y + 1 : y, std::memory_order_release);
         ps.stored.notify_all();
       }
     }
+    // The winners of the rows the other pass completed for this one, in the order it did.
+    for (int i = 0; i < handed_in; ++i) {
+      int seen = other.handed.load(std::memory_order_acquire);
+      while (seen <= i) {
+        other.handed.wait(seen, std::memory_order_acquire);
+        seen = other.handed.load(std::memory_order_acquire);
+      }
+      const int y = dir > 0 ? band.mid - 1 - i : band.mid + i;
+      select_row(ps, y, wk.sum.data() + static_cast<std::size_t>(y - band.y0) * unit);
+    }
+  };
+
+  // With its two passes side by side, a band whose passes have unequal overlap rows (the first
+  // and the last band: the image's edge is where their vertical paths start) would keep one
+  // thread waiting for the other. The pass with fewer overlap rows stores more rows (mid moves
+  // by half the difference, in rows stored), so that neither waits for the other's stores; it
+  // then completes fewer, and the other leaves it the winners of enough of its own to even
+  // out. The weights are the parts of a row measured with perf (640×480, D = 128, AVX-512): an
+  // overlap row costs 0.8 of a stored row, a completed row 3.4 times its winners. The split
+  // changes which thread does what, not the result.
+  auto balance_passes = [&](Band& band) {
+    const int extra = (band.ye - band.y1) - (band.y0 - band.ys);  // the upward pass's surplus
+    const int shift = static_cast<int>(std::lround(0.4 * extra));
+    band.mid = std::clamp(band.mid + shift, band.y0, band.y1);
+    const int hand = static_cast<int>(std::lround(3.4 * std::abs(shift)));
+    if (shift > 0) band.hand_down = std::min(hand, band.mid - band.y0);
+    if (shift < 0) band.hand_up = std::min(hand, band.y1 - band.mid);
   };
 
   auto run_band_group = [&](int first_band) {
@@ -1229,11 +1275,15 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       band.ys = std::max(0, band.y0 - overlap);
       band.ye = std::min(h, band.y1 + overlap);
       band.mid = per_band == 2 ? (band.y0 + band.y1) / 2 : band.y1;
+      if (per_band == 2) balance_passes(band);
       bands.push_back(band);
       Worker& wk = *workers_[static_cast<std::size_t>(b)];
-      ensure(wk.sum, static_cast<std::size_t>(band.y1 - band.y0) * unit);
+      // (32 entries more: find_winner_avx512 reads whole vectors past a row's last pixel.)
+      ensure(wk.sum, static_cast<std::size_t>(band.y1 - band.y0) * unit + 32);
       wk.pass[0].stored.store(band.y0);
       wk.pass[1].stored.store(band.y1);
+      wk.pass[0].handed.store(0);
+      wk.pass[1].handed.store(0);
     }
     // Tasks: per band, its `per_band` threads.
     const int tasks = group * per_band;

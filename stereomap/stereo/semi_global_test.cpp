@@ -4,6 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <utility>
 #include <sstream>
 #include <string>
 
@@ -212,27 +213,33 @@ TEST(SemiGlobalBands, EachBandEqualsTheReferenceWithPathsStartingAtItsOverlap) {
   const int d = 60;
   Gray l, r;
   shifted_pair(w, h, 9.3, 4, l, r, 3.0);
-  // One thread; two: the band's two passes side by side, each completing half of its rows;
-  // four: two bands at once, each with its two passes on two threads.
-  for (int threads : {1, 2, 4}) {
+  // One thread; two: the band's two passes side by side, each completing about half of its
+  // rows, and in the first and the last band (overlap rows on one side only) the pass with fewer
+  // overlap rows storing more rows and picking the winners of some that the other completes
+  // (with 12 overlap rows, as many as the other completes); four: two bands at once, each with
+  // its two passes on two threads.
+  for (const auto& [threads, overlap] : {std::pair{1, 5}, std::pair{2, 5}, std::pair{2, 12},
+                                         std::pair{4, 5}, std::pair{4, 12}}) {
     SemiGlobalOptions o = raw_options();
     o.threads = threads;
     o.memory_mib = 4;
-    o.band_overlap_rows = 5;
+    o.band_overlap_rows = overlap;
     SemiGlobal sgm(d, o);
     const int rows = sgm.band_rows(w, h);
     ASSERT_LT(rows, h) << "the test needs several bands (threads " << threads << ")";
     const Sixteenths fast = run_fast(l, r, d, o, SgmKernels::kPortable);
-    EXPECT_EQ(first_difference(fast, run_fast(l, r, d, o)), "") << "threads " << threads;
+    EXPECT_EQ(first_difference(fast, run_fast(l, r, d, o)), "")
+        << "threads " << threads << ", overlap " << overlap;
     const int bands = (h + rows - 1) / rows;
     const int band_height = (h + bands - 1) / bands;
     for (int b = 0; b < bands; ++b) {
       const int y0 = b * band_height;
       const int y1 = std::min(h, y0 + band_height);
-      const Sixteenths ref = reference::semi_global(l.view(), r.view(), d, o, std::max(0, y0 - 5),
-                                                    std::min(h, y1 + 5));
+      const Sixteenths ref = reference::semi_global(
+          l.view(), r.view(), d, o, std::max(0, y0 - overlap), std::min(h, y1 + overlap));
       EXPECT_EQ(first_difference(fast, ref, y0, y1), "")
-          << "band " << b << " of " << bands << ", threads " << threads;
+          << "band " << b << " of " << bands << ", threads " << threads << ", overlap "
+          << overlap;
     }
   }
 }
