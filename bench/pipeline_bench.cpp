@@ -119,6 +119,20 @@ void BM_PipelineKitti(benchmark::State& state, stereo::MatcherKind kind) {
 }
 BENCHMARK_CAPTURE(BM_PipelineKitti, sgm, stereo::MatcherKind::kSemiGlobal)
     ->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+// The same with more working memory than the default 60 MiB (matcher.sgm.memory_mib, the second
+// argument): 80 MiB holds the image in two bands instead of three, 150 MiB in one, so that fewer
+// overlap rows are stepped twice (docs/performance.md).
+void BM_PipelineKittiMemory(benchmark::State& state) {
+  cv::setNumThreads(1);
+  static const Frames f = read_frames(STEREOMAP_TEST_KITTI);
+  auto config = *pipeline::preset("default");
+  config.matcher.kind = stereo::MatcherKind::kSemiGlobal;
+  config.matcher.sgm.threads = static_cast<int>(state.range(0));
+  config.matcher.sgm.memory_mib = static_cast<int>(state.range(1));
+  time_frames(state, config, f);
+}
+BENCHMARK(BM_PipelineKittiMemory)
+    ->Args({2, 80})->Args({2, 150})->Unit(benchmark::kMillisecond)->UseRealTime();
 // The peer in the same run: OpenCV's StereoSGBM (5 paths, one thread) in sgm's place.
 BENCHMARK_CAPTURE(BM_PipelineKitti, opencv_sgbm, stereo::MatcherKind::kOpenCvSGBM)
     ->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
