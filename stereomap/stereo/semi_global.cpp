@@ -1028,8 +1028,8 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   const int overlap = band_count > 1 ? o.band_overlap_rows : 0;
   const int concurrent = std::min(lay.concurrent, band_count);
   const int per_band = lay.per_band;
-  const bool use_avx2 = kernels_ >= SgmKernels::kAvx2;
-  const bool avx512_kernels = kernels_ >= SgmKernels::kAvx512;
+  [[maybe_unused]] const bool use_avx2 = kernels_ >= SgmKernels::kAvx2;
+  [[maybe_unused]] const bool avx512_kernels = kernels_ >= SgmKernels::kAvx512;
 #if STEREOMAP_SGM_X86
   const LeftWinners winners_of_row = avx512_kernels ? left_winners_avx512
                                      : use_avx2     ? left_winners_avx2
