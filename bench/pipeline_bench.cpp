@@ -59,6 +59,12 @@ void time_frames(benchmark::State& state, const pipeline::PipelineConfig& config
     return;
   }
   pipeline::FrameResult result;
+  // One untimed frame first, as BM_Disparity does: a camera stream sizes the matcher's scratch
+  // memory (and faults it in, ~60 MB at 1226×370) once, not on every frame the loop times.
+  if (const Status st = p->process(f.frames.front(), result); !st) {
+    state.SkipWithError(st.message().c_str());
+    return;
+  }
   std::size_t i = 0;
   for (auto _ : state) {
     const Status st = p->process(f.frames[i++ % f.frames.size()], result);
@@ -107,7 +113,7 @@ void BM_Pipeline(benchmark::State& state, stereo::MatcherKind kind) {
 }
 
 // Real frames: the five KITTI pairs of tests/data/kitti-excerpt (1226×370), the `default`
-// preset with what its window derives for that rig (D = 128, 19.5 m), sgm on 1 or 2 threads and
+// preset with what its window derives for that rig (D = 127, 19.5 m), sgm on 1 or 2 threads and
 // OpenCV's SGBM.
 void BM_PipelineKitti(benchmark::State& state, stereo::MatcherKind kind) {
   cv::setNumThreads(1);

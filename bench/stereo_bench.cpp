@@ -149,6 +149,10 @@ void register_all() {
       {"sgm/640x480/D64", MatcherKind::kSemiGlobal, 640, 480, 64},
       {"sgm/640x480/D128", MatcherKind::kSemiGlobal, 640, 480, 128},
       {"sgm/640x480/D128/threads2", MatcherKind::kSemiGlobal, 640, 480, 128, 2},
+      // The same 128 candidate disparities as OpenCV's numDisparities = 128 (0..127): our D is
+      // the largest disparity searched, so D = 128 is 129 candidates, a 16-level vector more.
+      {"sgm/640x480/D127", MatcherKind::kSemiGlobal, 640, 480, 127},
+      {"sgm/640x480/D127/threads2", MatcherKind::kSemiGlobal, 640, 480, 127, 2},
       {"opencv_sgbm/640x480/D128", MatcherKind::kOpenCvSGBM, 640, 480, 128},
       {"opencv_sgbm_hh/640x480/D128", MatcherKind::kOpenCvSGBM, 640, 480, 128, 1, true},
       {"sgm/1280x1024/D128/threads2", MatcherKind::kSemiGlobal, 1280, 1024, 128, 2},

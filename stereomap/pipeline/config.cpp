@@ -270,7 +270,8 @@ Status declare_keys(V& v, PipelineConfig& c) {
   SM_KEY("window.near_mm", w.near_mm, .unit = "mm", .range = open_closed(0, 1e6),
          .meaning = "nearest range to see");
   SM_KEY("window.max_disparity_cap", w.max_disparity_cap, .range = closed(16, 255),
-         .meaning = "largest D derived (matching time grows with D)");
+         .meaning = "largest D derived (matching time grows with D + 1, the candidates 0..D, in "
+                    "steps of 16: 127 is 128 candidates, as OpenCV's numDisparities = 128)");
   SM_KEY("window.disparity_error_px", w.disparity_error_px, .unit = "px",
          .range = open_closed(0, 4), .meaning = "the matcher's typical disparity error");
   SM_KEY("window.depth_error_mm", w.depth_error_mm, .unit = "mm", .range = open_closed(0, 10000),

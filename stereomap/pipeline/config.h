@@ -46,7 +46,10 @@ struct RangeWindow {
   bool enabled = false;            ///< the default preset: true; the thesis presets: false
   /// Nearest range to see: D = ceil(fx·B / near_mm − d0), at most max_disparity_cap. mm, > 0.
   double near_mm = 470.0;
-  int max_disparity_cap = 128;     ///< [16, 255]: matching time grows with D
+  /// [16, 255]: matching time grows with D, in steps of 16 candidates (the matcher's vectors):
+  /// 127 searches 0..127, 128 candidates as OpenCV's numDisparities = 128; 128 would search a
+  /// whole vector of 16 more for one level.
+  int max_disparity_cap = 127;
   /// The matcher's typical disparity error and the depth error worth mapping with: ranges are
   /// kept out to Z = sqrt(depth_error_mm · fx·B / disparity_error_px), where an error of
   /// disparity_error_px moves a point by depth_error_mm. px (0, 4]; mm (0, 10000].

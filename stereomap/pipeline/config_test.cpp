@@ -458,7 +458,7 @@ TEST(RigWindow, DefaultDerivesDAndTheFarRangeFromFxB) {
   // KITTI: fx·B = 707.09 px · 537.2 mm.
   auto kitti = preset("default");
   ASSERT_TRUE(derive_for_rig(*kitti, rig_of(707.09, 537.2)).is_ok());
-  EXPECT_EQ(kitti->matcher.max_disparity, 128);  // the cap: 809 wanted for 0.47 m
+  EXPECT_EQ(kitti->matcher.max_disparity, 127);  // the cap: 809 wanted for 0.47 m
   EXPECT_NEAR(kitti->vision.range.max_range_mm, 19490, 10);
   EXPECT_NE(kitti->window.derived[0].find("wants D = 809"), std::string::npos)
       << kitti->window.derived[0];
@@ -475,13 +475,13 @@ TEST(RigWindow, DefaultDerivesDAndTheFarRangeFromFxB) {
 TEST(RigWindow, HugeFocalBaselineWantsTheCapNotAnIntOverflow) {
   auto c = preset("default");
   const Status st = derive_for_rig(*c, rig_of(1e9, 1e6));
-  EXPECT_EQ(c->matcher.max_disparity, 128);
+  EXPECT_EQ(c->matcher.max_disparity, 127);
   ASSERT_FALSE(c->window.derived.empty());
-  EXPECT_NE(c->window.derived[0].find("e+12, at most window.max_disparity_cap 128"),
+  EXPECT_NE(c->window.derived[0].find("e+12, at most window.max_disparity_cap 127"),
             std::string::npos)
       << c->window.derived[0];
   ASSERT_FALSE(st.is_ok());
-  EXPECT_EQ(st.message().rfind("matcher.max_disparity = 128 sees nothing nearer than ", 0), 0u)
+  EXPECT_EQ(st.message().rfind("matcher.max_disparity = 127 sees nothing nearer than ", 0), 0u)
       << st.message();
 }
 

@@ -549,7 +549,7 @@ TEST(RealKitti, DefaultMapsTheStreetOnBothSidesAndNothingOnTheRoad) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto summary = nlohmann::json::parse(read_file(out / "summary.json").value());
   EXPECT_EQ(summary["frames"], 5);
-  EXPECT_EQ(summary["settings"]["matcher"]["max_disparity"], 128);
+  EXPECT_EQ(summary["settings"]["matcher"]["max_disparity"], 127);
   EXPECT_EQ(summary["derived"].size(), 3u);
   // Read back, the settings map the same street: D and the ranges now given explicitly.
   const fs::path config = out.string() + "-settings.json";
