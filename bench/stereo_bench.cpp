@@ -11,6 +11,8 @@
 
 #include <cstdio>
 #include <map>
+#include <algorithm>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -118,6 +120,49 @@ void BM_SemiGlobalKernels(benchmark::State& state, stereomap::stereo::SgmKernels
   state.SetItemsProcessed(state.iterations() * static_cast<long>(width) * height *
                           (max_disparity + 1));
 }
+
+// Speckle removal on sgm's own output at 640×480, D = 127 (everything before the speckle step:
+// median on, speckles and fill off), with its default window (100 px, 2 px): ours
+// (stereo::remove_speckles) beside OpenCV's cv::filterSpeckles with the 16-bit conversions it
+// needs, which it replaced in the matcher. The same pixels are cleared (tested).
+void BM_Speckles(benchmark::State& state, bool opencv) {
+  const Pair& pair = aloe(640, 480);
+  if (pair.left.empty()) {
+    state.SkipWithError("Aloe pair not found (apt-get install opencv-doc)");
+    return;
+  }
+  stereomap::stereo::SemiGlobalOptions options;
+  options.threads = 1;
+  options.speckle_window_size = 0;
+  options.fill = stereomap::stereo::FillMode::kNone;
+  stereomap::stereo::SemiGlobal sgm(127, options);
+  stereomap::Image<std::uint16_t> raw(640, 480);
+  sgm.compute(stereomap::as_view<std::uint8_t>(pair.left),
+              stereomap::as_view<std::uint8_t>(pair.right), raw.view());
+  const int max_size = stereomap::stereo::SemiGlobalOptions{}.speckle_window_size;
+  const int max_diff = stereomap::stereo::SemiGlobalOptions{}.speckle_range_px * 16;
+  stereomap::Image<std::uint16_t> work(640, 480);
+  stereomap::stereo::SpeckleScratch scratch;
+  cv::Mat signed16, buffer;
+  long cleared = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::copy(raw.data(), raw.data() + 640 * 480, work.data());
+    state.ResumeTiming();
+    if (opencv) {
+      cv::Mat d = stereomap::as_mat(work);
+      d.convertTo(signed16, CV_16S);
+      cv::filterSpeckles(signed16, 0, max_size, max_diff, buffer);
+      signed16.convertTo(d, CV_16U);
+    } else {
+      cleared = stereomap::stereo::remove_speckles(work.view(), max_size, max_diff, scratch);
+    }
+    benchmark::DoNotOptimize(work.data());
+  }
+  if (!opencv) state.counters["cleared"] = static_cast<double>(cleared);
+}
+BENCHMARK_CAPTURE(BM_Speckles, ours, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Speckles, opencv, true)->Unit(benchmark::kMillisecond);
 
 void register_all() {
   struct Case {

@@ -91,6 +91,8 @@ class Image {
     pixels_.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
   }
   void fill(T value) { pixels_.assign(pixels_.size(), value); }
+  /// Bytes of pixel memory held: a resize to fewer pixels keeps the memory of the larger size.
+  [[nodiscard]] std::size_t capacity_bytes() const { return pixels_.capacity() * sizeof(T); }
 
   friend bool operator==(const Image& a, const Image& b) {
     return a.width_ == b.width_ && a.height_ == b.height_ && a.pixels_ == b.pixels_;

@@ -8,7 +8,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
-#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
 #include <utility>
@@ -850,6 +849,99 @@ template long fill_missing_background<std::uint8_t>(ImageView<std::uint8_t>, int
 template long fill_missing_background<std::uint16_t>(ImageView<std::uint16_t>, int,
                                                      ImageView<std::uint8_t>);
 
+long remove_speckles(ImageView<std::uint16_t> disparity, int max_size, int max_diff,
+                     SpeckleScratch& scratch) {
+  const int w = disparity.width();
+  const int h = disparity.height();
+  std::vector<std::int32_t>& labels = scratch.labels;
+  std::vector<std::int32_t>& parent = scratch.parent;
+  std::vector<std::int32_t>& size = scratch.size;
+  labels.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+  parent.assign(1, 0);  // label 0: no estimate
+  size.assign(1, 0);
+  const auto root = [&parent](std::int32_t a) {
+    while (parent[static_cast<std::size_t>(a)] != a) {
+      const std::int32_t up = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
+      parent[static_cast<std::size_t>(a)] = up;  // (path halving)
+      a = up;
+    }
+    return a;
+  };
+  // Pass 1: a provisional label per estimate, from its left or upper neighbour where they join;
+  // where both join with different labels the two regions are one (the smaller label stays the
+  // root, so that parent[l] ≤ l).
+  for (int y = 0; y < h; ++y) {
+    const std::uint16_t* row = disparity.row(y);
+    const std::uint16_t* up = y > 0 ? disparity.row(y - 1) : nullptr;
+    std::int32_t* lab = labels.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    const std::int32_t* lab_up = lab - w;
+    // The pixels of the current run of one label, counted here and added to its size when the
+    // label changes (not an increment in memory per pixel, a chain through the store).
+    std::int32_t run_label = 0;
+    std::int32_t run = 0;
+    int left = 0;               // the left neighbour's value, 0 at the row's start
+    std::int32_t left_label = 0;
+    for (int x = 0; x < w; ++x) {
+      const int v = row[x];
+      std::int32_t l = 0;
+      if (v != 0) {
+        if (left != 0 && std::abs(v - left) <= max_diff) l = left_label;
+        if (up != nullptr && up[x] != 0 && std::abs(v - up[x]) <= max_diff) {
+          const std::int32_t u = lab_up[x];
+          if (l == 0) {
+            l = u;
+          } else if (u != l) {
+            const std::int32_t a = root(l);
+            const std::int32_t b = root(u);
+            l = std::min(a, b);
+            parent[static_cast<std::size_t>(std::max(a, b))] = l;
+          }
+        }
+        if (l == 0) {
+          l = static_cast<std::int32_t>(parent.size());
+          parent.push_back(l);
+          size.push_back(0);
+        }
+        if (l != run_label) {
+          size[static_cast<std::size_t>(run_label)] += run;
+          run_label = l;
+          run = 0;
+        }
+        ++run;
+      }
+      lab[x] = l;
+      left = v;
+      left_label = l;
+    }
+    size[static_cast<std::size_t>(run_label)] += run;
+  }
+  // Each label's root (its parent is smaller, so already resolved) and the sizes summed into
+  // the roots; then, from the last label down so that a root is read before it is rewritten,
+  // each label says whether its region goes (1) or stays (0).
+  const std::size_t count = parent.size();
+  for (std::size_t l = 1; l < count; ++l) {
+    const auto r = parent[static_cast<std::size_t>(parent[l])];
+    parent[l] = r;
+    if (r != static_cast<std::int32_t>(l)) size[static_cast<std::size_t>(r)] += size[l];
+  }
+  for (std::size_t l = count; l-- > 1;) {
+    size[l] = size[static_cast<std::size_t>(parent[l])] <= max_size ? 1 : 0;
+  }
+  size[0] = 0;  // no estimate: nothing to clear
+  long cleared = 0;
+  for (int y = 0; y < h; ++y) {
+    std::uint16_t* row = disparity.row(y);
+    const std::int32_t* lab =
+        labels.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    for (int x = 0; x < w; ++x) {
+      const std::int32_t goes = size[static_cast<std::size_t>(lab[x])];
+      row[x] = goes != 0 ? std::uint16_t{0} : row[x];
+      cleared += goes;
+    }
+  }
+  return cleared;
+}
+
 // The buffers of one band: the sums that the pass that reaches a row first leaves there for the
 // other, and per pass its path vectors, the current row's costs (each pass computes them for the
 // rows it steps: cheaper than keeping a W × H × n cost volume in memory), the row it completes
@@ -880,6 +972,10 @@ struct SemiGlobal::Worker {
     std::atomic<int> handed{0};
   };
   std::vector<std::uint16_t> sum;
+  // Both images' census of the rows [census_y0, census_y0 + height) that the band's passes step
+  // (and a few beyond, for the window; those are not read).
+  Image<std::uint64_t> census_left, census_right;
+  int census_y0 = 0;
   Pass pass[2];
 };
 
@@ -933,11 +1029,15 @@ struct Layout {
   int concurrent = 1;    // bands in flight at once
   int per_band = 1;      // threads per band: 2 when its two passes run side by side
   std::size_t unit = 0;  // entries per image row: W × n
+  std::size_t per_row = 0;  // bytes per band row: its sums and both images' census
+  int edge_rows = 0;        // census rows a band needs beyond its own: its overlap and window
+  std::size_t census_row = 0;  // bytes of both images' census of one row
   std::size_t fixed_per_worker = 0;
   std::size_t fixed_shared = 0;
 };
 
-Layout make_layout(int width, int height, int max_disparity, int threads) {
+Layout make_layout(int width, int height, int max_disparity, int threads,
+                   const SemiGlobalOptions& o) {
   Layout l;
   l.n = padded_levels(max_disparity);
   l.per_band = threads >= 2 ? 2 : 1;
@@ -949,42 +1049,69 @@ Layout make_layout(int width, int height, int max_disparity, int threads) {
   // completed row's sum, the winners.
   l.fixed_per_worker = 2 * (6 * vec * 2 + 6 * w * 2 + l.unit * 3 + 7 * (w + 32) +
                             8 * (w + static_cast<std::size_t>(l.n)) + (w + 16) * 4);
-  // Census of both images, the fill mark and the output's scratch.
-  l.fixed_shared = w * static_cast<std::size_t>(height) * (16 + 1 + 4);
+  // Each band holds the census of both images (8 bytes a pixel each) for the rows its passes
+  // step, and the rows its window reaches beyond them.
+  l.census_row = w * 16;
+  l.per_row = l.unit * 2 + l.census_row;
+  l.edge_rows = 2 * o.band_overlap_rows + 2 * (census_shape(o.census).height / 2);
+  // Per pixel of the image: the fill mark (1 byte), the smoothed images (2), the median's output
+  // (2) and the speckle removal's labels (at most 12).
+  l.fixed_shared = w * static_cast<std::size_t>(height) * (1 + 2 + 2 + 12);
   return l;
 }
 }  // namespace
 
 int SemiGlobal::band_rows(int width, int height) const {
-  const Layout l = make_layout(width, height, max_disparity_, threads_);
+  const Layout l = make_layout(width, height, max_disparity_, threads_, options_);
   const std::size_t budget = static_cast<std::size_t>(options_.memory_mib) << 20;
   const std::size_t per_worker =
       budget > l.fixed_shared ? (budget - l.fixed_shared) / static_cast<std::size_t>(l.concurrent)
                               : 0;
-  // A band of h rows: one sum, two bytes an entry.
-  const std::size_t per_row = l.unit * 2;
-  const std::size_t whole = static_cast<std::size_t>(height) * per_row + l.fixed_per_worker;
+  // The whole image in one band: its sums and census, no overlap.
+  const std::size_t whole = static_cast<std::size_t>(height) * l.per_row + l.fixed_per_worker;
   if (whole <= per_worker) return height;
-  const std::size_t rows =
-      per_worker > l.fixed_per_worker ? (per_worker - l.fixed_per_worker) / per_row : 0;
+  // A band of r rows: r rows of sums and r + edge_rows of census.
+  const std::size_t fixed =
+      l.fixed_per_worker + static_cast<std::size_t>(l.edge_rows) * l.census_row;
+  const std::size_t rows = per_worker > fixed ? (per_worker - fixed) / l.per_row : 0;
   return static_cast<int>(std::clamp<std::size_t>(rows, 8, static_cast<std::size_t>(height)));
 }
 
 std::size_t SemiGlobal::working_bytes(int width, int height) const {
-  const Layout l = make_layout(width, height, max_disparity_, threads_);
+  const Layout l = make_layout(width, height, max_disparity_, threads_, options_);
   const int rows = band_rows(width, height);
-  const std::size_t per_worker =
-      static_cast<std::size_t>(rows) * l.unit * 2 + l.fixed_per_worker;
+  const int census_rows = rows == height ? height : std::min(height, rows + l.edge_rows);
+  const std::size_t per_worker = static_cast<std::size_t>(rows) * l.unit * 2 +
+                                 static_cast<std::size_t>(census_rows) * l.census_row +
+                                 l.fixed_per_worker;
   const int bands = (height + rows - 1) / rows;
   return l.fixed_shared + per_worker * static_cast<std::size_t>(std::min(l.concurrent, bands));
+}
+
+std::size_t SemiGlobal::held_bytes() const {
+  const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  const auto mat = [](const cv::Mat& m) { return m.total() * m.elemSize(); };
+  std::size_t total = filled_.capacity_bytes() + mat(smoothed_left_) + mat(smoothed_right_) +
+                      mat(median_) + bytes(speckles_.labels) + bytes(speckles_.parent) +
+                      bytes(speckles_.size);
+  for (const auto& wk : workers_) {
+    total += bytes(wk->sum) + wk->census_left.capacity_bytes() + wk->census_right.capacity_bytes();
+    for (const Worker::Pass& ps : wk->pass) {
+      for (int k = 0; k < 3; ++k) {
+        total += bytes(ps.prev[k]) + bytes(ps.cur[k]) + bytes(ps.prev_min[k]) + bytes(ps.cur_min[k]);
+      }
+      total += bytes(ps.row_prev) + bytes(ps.row_cur) + bytes(ps.zero) + bytes(ps.cost) +
+               bytes(ps.scratch) + bytes(ps.census_rev) + bytes(ps.row_sum) + bytes(ps.level) +
+               bytes(ps.right_level) + bytes(ps.right_cost);
+    }
+  }
+  return total;
 }
 
 void SemiGlobal::prepare(int width, int height) {
   if (width == width_ && height == height_) return;
   width_ = width;
   height_ = height;
-  census_left_.resize(width, height);
-  census_right_.resize(width, height);
   filled_.resize(width, height);
   filled_.fill(0);
   workers_.clear();
@@ -995,7 +1122,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   const int h = left.height();
   prepare(w, h);
   const SemiGlobalOptions& o = options_;
-  const Layout lay = make_layout(w, h, max_disparity_, threads_);
+  const Layout lay = make_layout(w, h, max_disparity_, threads_, options_);
   const int n = lay.n;
   const std::size_t unit = lay.unit;
   const std::size_t vec_len = static_cast<std::size_t>(n + 2);
@@ -1016,11 +1143,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     left_in = as_view<std::uint8_t>(std::as_const(smoothed_left_));
     right_in = as_view<std::uint8_t>(std::as_const(smoothed_right_));
   }
-  // Census of both images, split over two threads when there are.
-  run_parallel(std::min(threads_, 2), [&](int i) {
-    if (i == 0) census_transform(left_in, o.census, census_left_.view(), kernels_);
-    if (i == 1 || threads_ < 2) census_transform(right_in, o.census, census_right_.view(), kernels_);
-  });
+  const int census_ry = census_shape(o.census).height / 2;
 
   const int rows = band_rows(w, h);
   const int band_count = (h + rows - 1) / rows;
@@ -1084,7 +1207,9 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   };
 
   // The matching costs of image row y into `c` (W × n): census, then the intensity term.
-  auto cost_row = [&](Worker::Pass& ps, int y, std::uint8_t* c) {
+  auto cost_row = [&](Worker& wk, Worker::Pass& ps, int y, std::uint8_t* c) {
+    const std::uint64_t* census_l = wk.census_left.row(y - wk.census_y0);
+    const std::uint64_t* census_r = wk.census_right.row(y - wk.census_y0);
     // Left lo, hi; right lo, hi; the right row and its lo, hi reversed; each padded by 64 bytes
     // for the vector loads. The right census row reversed, padded by n entries.
     const int pitch = w + 64;
@@ -1099,14 +1224,13 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
 #if STEREOMAP_SGM_X86
     if (avx512_kernels) {
       ensure(ps.census_rev, static_cast<std::size_t>(w + n));
-      const std::uint64_t* cr = census_right_.row(y);
-      for (int k = 0; k < w; ++k) ps.census_rev[static_cast<std::size_t>(w - 1 - k)] = cr[k];
-      census_cost_row_avx512(census_left_.row(y), ps.census_rev.data(), w, max_disparity_, n, c);
+      for (int k = 0; k < w; ++k) ps.census_rev[static_cast<std::size_t>(w - 1 - k)] = census_r[k];
+      census_cost_row_avx512(census_l, ps.census_rev.data(), w, max_disparity_, n, c);
     } else {
-      census_cost_row(census_left_.row(y), census_right_.row(y), w, max_disparity_, n, c);
+      census_cost_row(census_l, census_r, w, max_disparity_, n, c);
     }
 #else
-    census_cost_row(census_left_.row(y), census_right_.row(y), w, max_disparity_, n, c);
+    census_cost_row(census_l, census_r, w, max_disparity_, n, c);
 #endif
     if (o.intensity_weight == 0) return;
     const std::uint8_t* r = right.row(y);
@@ -1194,7 +1318,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
           seen = other.stored.load(std::memory_order_acquire);
         }
       }
-      cost_row(ps, y, ps.cost.data());
+      cost_row(wk, ps, y, ps.cost.data());
       PathRow pr{};
       pr.cost = ps.cost.data();
       for (int k = 0; k < path_count; ++k) {
@@ -1285,6 +1409,22 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       wk.pass[0].handed.store(0);
       wk.pass[1].handed.store(0);
     }
+    // Each band's census, of both images for the rows its passes step and those its window
+    // reaches, split over two threads a band when there are.
+    run_parallel(std::min(threads_, 2 * group), [&](int t) {
+      for (int task = t; task < 2 * group; task += std::max(1, std::min(threads_, 2 * group))) {
+        const Band& band = bands[static_cast<std::size_t>(task / 2)];
+        Worker& wk = *workers_[static_cast<std::size_t>(task / 2)];
+        const int y0 = std::max(0, band.ys - census_ry);
+        const int y1 = std::min(h, band.ye + census_ry);
+        const GrayView image = task % 2 == 0 ? left_in : right_in;
+        Image<std::uint64_t>& census = task % 2 == 0 ? wk.census_left : wk.census_right;
+        census.resize(w, y1 - y0);
+        wk.census_y0 = y0;
+        census_transform(GrayView(image.row(y0), w, y1 - y0, image.stride()), o.census,
+                         census.view(), kernels_);
+      }
+    });
     // Tasks: per band, its `per_band` threads.
     const int tasks = group * per_band;
     run_parallel(tasks, [&](int t) {
@@ -1308,11 +1448,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     median_.copyTo(disp);
   }
   if (o.speckle_window_size > 0) {
-    // filterSpeckles works on signed 16-bit; our values are at most 255 × 16 and fit.
-    disp.convertTo(signed16_, CV_16S);
-    cv::filterSpeckles(signed16_, 0, o.speckle_window_size, o.speckle_range_px * 16,
-                       speckle_buffer_);
-    signed16_.convertTo(disp, CV_16U);
+    remove_speckles(out, o.speckle_window_size, o.speckle_range_px * 16, speckles_);
   }
   if (o.fill == FillMode::kBackground) {
     fill_missing_background(out, o.fill_max_width_px, filled_.view());

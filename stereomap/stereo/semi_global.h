@@ -67,6 +67,22 @@ long fill_missing_background(ImageView<T> disparity, int max_width,
                              ImageView<std::uint8_t> filled = {});
 
 
+/// Scratch memory of remove_speckles, kept from call to call.
+struct SpeckleScratch {
+  std::vector<std::int32_t> labels;  ///< per pixel: its provisional region, 0 = no estimate
+  std::vector<std::int32_t> parent;  ///< per provisional region: the one it joined (≤ itself)
+  std::vector<std::int32_t> size;    ///< per provisional region, then per region: its pixels
+};
+
+/// Sets to 0 each region of at most `max_size` pixels. Regions are 4-connected: two neighbouring
+/// estimates (≠ 0) belong to one where they differ by at most `max_diff`. The same pixels as
+/// OpenCV's cv::filterSpeckles with newVal 0 (tested), by one labelling pass with union–find
+/// (Wu, Otoo & Suzuki's two-pass scheme) rather than a flood fill per region. Bytes of scratch:
+/// at most 12 per pixel. Returns the number of pixels cleared.
+long remove_speckles(ImageView<std::uint16_t> disparity, int max_size, int max_diff,
+                     SpeckleScratch& scratch);
+
+
 /// The semi-global matcher's stages with its scratch memory, sized on the first image and reused
 /// while the size and options stay the same. Inputs are assumed checked (Matcher does that).
 class SemiGlobal {
@@ -95,6 +111,8 @@ class SemiGlobal {
   [[nodiscard]] int band_rows(int width, int height) const;
   /// Bytes of working memory that compute() holds for an image of this size.
   [[nodiscard]] std::size_t working_bytes(int width, int height) const;
+  /// Bytes of scratch memory held now (every buffer's capacity): what working_bytes bounds.
+  [[nodiscard]] std::size_t held_bytes() const;
 
  private:
   struct Worker;
@@ -106,15 +124,12 @@ class SemiGlobal {
   SgmKernels kernels_;
   int width_ = 0;
   int height_ = 0;
-  Image<std::uint64_t> census_left_;
-  Image<std::uint64_t> census_right_;
   Disparity filled_;
   std::vector<std::unique_ptr<Worker>> workers_;
   cv::Mat smoothed_left_;
   cv::Mat smoothed_right_;
   cv::Mat median_;
-  cv::Mat signed16_;
-  cv::Mat speckle_buffer_;
+  SpeckleScratch speckles_;
 };
 
 }  // namespace stereomap::stereo

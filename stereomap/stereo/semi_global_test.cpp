@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <utility>
@@ -255,6 +256,30 @@ TEST(SemiGlobalBands, WorkingMemoryStaysWithinTheBudget) {
   EXPECT_EQ(sgm.band_rows(320, 240), 240);
 }
 
+// What compute() really holds, every buffer's capacity, stays within what working_bytes counts,
+// in one band and in several, on one thread and on more: the count once left out OpenCV's
+// speckle buffer and the smoothed images (about 11 bytes a pixel).
+TEST(SemiGlobalBands, HeldMemoryIsWhatTheBudgetCounts) {
+  const Gray l = random_image(300, 170, 5);
+  const Gray r = random_image(300, 170, 6);
+  for (const int threads : {1, 2, 4}) {
+    for (const int memory_mib : {4, 8, 64}) {
+      SemiGlobalOptions o;
+      o.threads = threads;
+      o.memory_mib = memory_mib;
+      SemiGlobal sgm(64, o);
+      Sixteenths out(l.width(), l.height());
+      sgm.compute(l, r, out.view());
+      sgm.compute(l, r, out.view());
+      EXPECT_LE(sgm.held_bytes(), sgm.working_bytes(l.width(), l.height()))
+          << threads << " threads, " << memory_mib << " MiB, " << sgm.band_rows(300, 170)
+          << " rows a band";
+      EXPECT_GT(sgm.held_bytes(), sgm.working_bytes(l.width(), l.height()) / 2)
+          << "the count is a bound, not a guess far above";
+    }
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // What it finds
 // ---------------------------------------------------------------------------------------------
@@ -379,6 +404,94 @@ TEST(FillMissingBackground, WideRunsAreLeftWhenLimited) {
   EXPECT_EQ(d(1, 0), 64);
   EXPECT_EQ(d(2, 0), 64);
   EXPECT_EQ(d(5, 0), 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Speckle removal: the same pixels as OpenCV's flood fill
+// ---------------------------------------------------------------------------------------------
+
+// What cv::filterSpeckles (newVal 0) leaves of `d`: the peer remove_speckles must equal.
+Sixteenths opencv_speckles(const Sixteenths& d, int max_size, int max_diff) {
+  cv::Mat s;
+  as_mat(d).convertTo(s, CV_16S);
+  cv::filterSpeckles(s, 0, max_size, max_diff);
+  Sixteenths out(d.width(), d.height());
+  s.convertTo(as_mat(out), CV_16U);
+  return out;
+}
+
+// Blobs of a few values with holes (0) and steps of various sizes, so that regions of every size
+// form, join through chains of small steps, and touch the borders.
+Sixteenths speckled(int w, int h, unsigned seed, int zero_percent) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> level(1, 6);
+  std::uniform_int_distribution<int> jitter(-20, 20);
+  std::uniform_int_distribution<int> percent(0, 99);
+  Sixteenths d(w, h);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int block = level(rng) * 32 + ((x / 7 + y / 5) % 3) * 100;
+      d(x, y) = static_cast<std::uint16_t>(
+          percent(rng) < zero_percent ? 0 : std::clamp(block + jitter(rng), 1, 4080));
+    }
+  }
+  return d;
+}
+
+TEST(RemoveSpeckles, ClearsTheSamePixelsAsOpenCvsFloodFill) {
+  SpeckleScratch scratch;
+  int cases = 0;
+  for (const auto& [w, h] : {std::pair{1, 1}, std::pair{1, 37}, std::pair{41, 1}, std::pair{64, 48},
+                            std::pair{203, 117}}) {
+    for (const int zeros : {0, 15, 60}) {
+      for (const auto& [max_size, max_diff] :
+           {std::pair{1, 0}, std::pair{20, 16}, std::pair{100, 32}, std::pair{400, 8},
+            std::pair{100000, 32}}) {
+        const Sixteenths in = speckled(w, h, static_cast<unsigned>(w * 31 + h + zeros), zeros);
+        const Sixteenths want = opencv_speckles(in, max_size, max_diff);
+        Sixteenths got = in;
+        const long cleared = remove_speckles(got.view(), max_size, max_diff, scratch);
+        long differ = 0;
+        long want_cleared = 0;
+        for (int y = 0; y < h; ++y) {
+          for (int x = 0; x < w; ++x) {
+            differ += got(x, y) != want(x, y) ? 1 : 0;
+            want_cleared += in(x, y) != 0 && want(x, y) == 0 ? 1 : 0;
+          }
+        }
+        EXPECT_EQ(differ, 0) << w << "x" << h << " zeros " << zeros << "% size " << max_size
+                             << " diff " << max_diff;
+        EXPECT_EQ(cleared, want_cleared);
+        cases += want_cleared > 0 ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GT(cases, 30) << "most cases must clear something, or the test shows nothing";
+}
+
+// A U-shaped region joins its arms only at the bottom row: labels met first as two regions must
+// end as one (its size counts both arms), and a chain of small steps joins values far apart
+// (100 on the left arm, 140 on the right, steps of 10 between them along the bottom).
+TEST(RemoveSpeckles, RegionsJoinedLateAndThroughChainsCountAsOne) {
+  Sixteenths d(5, 4, 0);
+  for (int y = 0; y < 3; ++y) {
+    d(0, y) = 100;
+    d(4, y) = 140;
+  }
+  for (int x = 0; x < 5; ++x) d(x, 3) = static_cast<std::uint16_t>(100 + 10 * x);
+  SpeckleScratch scratch;
+  Sixteenths a = d;
+  EXPECT_EQ(remove_speckles(a.view(), 10, 10, scratch), 0) << "one region of 11 pixels: kept";
+  Sixteenths b = d;
+  EXPECT_EQ(remove_speckles(b.view(), 11, 10, scratch), 11) << "11 pixels: at most 11 go";
+  EXPECT_EQ(b(4, 0), 0);
+  // Steps of 10 > 9: the arms (4 pixels each with their bottom corner) stay, the bottom row's
+  // three middle pixels are regions of one.
+  Sixteenths c = d;
+  EXPECT_EQ(remove_speckles(c.view(), 3, 9, scratch), 3);
+  EXPECT_EQ(c(2, 3), 0);
+  EXPECT_EQ(c(0, 3), 100);
+  EXPECT_EQ(c(4, 3), 140);
 }
 
 TEST(SgmJumpPenalty, FollowsTheIntensityStepAndStopsAtP1) {
