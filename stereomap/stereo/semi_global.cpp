@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <barrier>
+#include <condition_variable>
 #include <cassert>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
+#include <mutex>
 #include <opencv2/imgproc.hpp>
 #include <thread>
 #include <utility>
@@ -673,19 +676,78 @@ int resolve_threads(int requested) {
   return hw == 0 ? 1 : static_cast<int>(hw);
 }
 
-// Runs fn(0..count−1), each on its own thread (the first on the caller's).
-void run_parallel(int count, const std::function<void(int)>& fn) {
-  if (count <= 1) {
-    if (count == 1) fn(0);
-    return;
-  }
-  std::vector<std::jthread> others;
-  others.reserve(static_cast<std::size_t>(count - 1));
-  for (int i = 1; i < count; ++i) others.emplace_back([&fn, i] { fn(i); });
-  fn(0);
-}
-
 }  // namespace
+
+// Threads kept from frame to frame. run(count, fn) calls fn(0) on the caller's thread and
+// fn(1) … fn(count − 1) on the team's, all at once (a band's two passes wait for each other, so
+// they must run side by side), and returns when every call has returned. Starting a thread costs
+// about 70 µs here, several times a frame; and OpenCV keeps thread-local data for every thread
+// that calls it, which threads made anew each frame leaked (the 10^5-frame soak,
+// docs/reliability.md).
+class SemiGlobal::Team {
+ public:
+  Team() = default;
+  Team(const Team&) = delete;
+  Team& operator=(const Team&) = delete;
+  ~Team() {
+    {
+      const std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    start_.notify_all();
+    // threads_ joins them on destruction.
+  }
+
+  void run(int count, const std::function<void(int)>& fn) {
+    if (count <= 1) {
+      if (count == 1) fn(0);
+      return;
+    }
+    while (static_cast<int>(threads_.size()) < count - 1) {
+      const int index = static_cast<int>(threads_.size()) + 1;
+      threads_.emplace_back([this, index, seen = generation_] { serve(index, seen); });
+    }
+    {
+      const std::lock_guard lock(mutex_);
+      task_ = &fn;
+      count_ = count;
+      pending_ = count - 1;
+      ++generation_;
+    }
+    start_.notify_all();
+    fn(0);
+    std::unique_lock lock(mutex_);
+    done_.wait(lock, [this] { return pending_ == 0; });
+    task_ = nullptr;
+  }
+
+ private:
+  // Thread `index`: each new generation, fn(index) if the task has that many calls.
+  void serve(int index, std::uint64_t seen) {
+    std::unique_lock lock(mutex_);
+    for (;;) {
+      start_.wait(lock, [&] { return stop_ || generation_ != seen; });
+      if (stop_) return;
+      seen = generation_;
+      if (index >= count_) continue;
+      const std::function<void(int)>* fn = task_;
+      lock.unlock();
+      (*fn)(index);
+      lock.lock();
+      if (--pending_ == 0) done_.notify_one();
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable start_;
+  std::condition_variable done_;
+  const std::function<void(int)>* task_ = nullptr;
+  int count_ = 0;
+  int pending_ = 0;
+  std::uint64_t generation_ = 0;
+  bool stop_ = false;
+  std::vector<std::jthread> threads_;  // last: joined before the rest is destroyed
+};
 
 CensusShape census_shape(CensusWindow window) {
   switch (window) {
@@ -1014,7 +1076,8 @@ SemiGlobal::SemiGlobal(int max_disparity, const SemiGlobalOptions& options)
     : max_disparity_(max_disparity),
       options_(options),
       threads_(resolve_threads(options.threads)),
-      kernels_(sgm_supported_kernels()) {}
+      kernels_(sgm_supported_kernels()),
+      team_(std::make_unique<Team>()) {}
 
 void SemiGlobal::use_kernels(SgmKernels kernels) {
   kernels_ = std::min(kernels, sgm_supported_kernels());
@@ -1133,13 +1196,18 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   }
 
   // The images smoothed first when asked (texture near the Nyquist frequency aliases census at
-  // whole disparities). On this thread: OpenCV keeps thread-local data for every thread that
-  // calls it, and run_parallel's threads are new each frame, so a blur there leaked one block a
-  // frame (the 10^5-frame soak, docs/reliability.md); GaussianBlur is parallel by itself.
+  // whole disparities), one on each of two threads when there are (the team's threads stay, so
+  // OpenCV's thread-local data is made once).
   GrayView left_in = left, right_in = right;
   if (o.prefilter_sigma_px > 0) {
-    cv::GaussianBlur(as_mat(left), smoothed_left_, cv::Size(0, 0), o.prefilter_sigma_px);
-    cv::GaussianBlur(as_mat(right), smoothed_right_, cv::Size(0, 0), o.prefilter_sigma_px);
+    team_->run(std::min(threads_, 2), [&](int i) {
+      if (i == 0) {
+        cv::GaussianBlur(as_mat(left), smoothed_left_, cv::Size(0, 0), o.prefilter_sigma_px);
+      }
+      if (i == 1 || threads_ < 2) {
+        cv::GaussianBlur(as_mat(right), smoothed_right_, cv::Size(0, 0), o.prefilter_sigma_px);
+      }
+    });
     left_in = as_view<std::uint8_t>(std::as_const(smoothed_left_));
     right_in = as_view<std::uint8_t>(std::as_const(smoothed_right_));
   }
@@ -1404,30 +1472,31 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       Worker& wk = *workers_[static_cast<std::size_t>(b)];
       // (32 entries more: find_winner_avx512 reads whole vectors past a row's last pixel.)
       ensure(wk.sum, static_cast<std::size_t>(band.y1 - band.y0) * unit + 32);
+      wk.census_y0 = std::max(0, band.ys - census_ry);
       wk.pass[0].stored.store(band.y0);
       wk.pass[1].stored.store(band.y1);
       wk.pass[0].handed.store(0);
       wk.pass[1].handed.store(0);
     }
-    // Each band's census, of both images for the rows its passes step and those its window
-    // reaches, split over two threads a band when there are.
-    run_parallel(std::min(threads_, 2 * group), [&](int t) {
-      for (int task = t; task < 2 * group; task += std::max(1, std::min(threads_, 2 * group))) {
-        const Band& band = bands[static_cast<std::size_t>(task / 2)];
-        Worker& wk = *workers_[static_cast<std::size_t>(task / 2)];
-        const int y0 = std::max(0, band.ys - census_ry);
-        const int y1 = std::min(h, band.ye + census_ry);
-        const GrayView image = task % 2 == 0 ? left_in : right_in;
-        Image<std::uint64_t>& census = task % 2 == 0 ? wk.census_left : wk.census_right;
-        census.resize(w, y1 - y0);
-        wk.census_y0 = y0;
-        census_transform(GrayView(image.row(y0), w, y1 - y0, image.stride()), o.census,
-                         census.view(), kernels_);
-      }
-    });
-    // Tasks: per band, its `per_band` threads.
+    // Tasks: per band, its `per_band` threads. Each band's census first, of both images for the
+    // rows its passes step and those its window reaches (one image each when the band has two
+    // threads); then, once every band's census is there, the passes.
     const int tasks = group * per_band;
-    run_parallel(tasks, [&](int t) {
+    std::barrier census_done(tasks);
+    team_->run(tasks, [&](int t) {
+      for (int image = 0; image < 2; ++image) {
+        if (per_band == 2 && image != t % 2) continue;
+        const Band& band = bands[static_cast<std::size_t>(t / per_band)];
+        Worker& wk = *workers_[static_cast<std::size_t>(t / per_band)];
+        const int y0 = wk.census_y0;
+        const int y1 = std::min(h, band.ye + census_ry);
+        const GrayView in = image == 0 ? left_in : right_in;
+        Image<std::uint64_t>& census = image == 0 ? wk.census_left : wk.census_right;
+        census.resize(w, y1 - y0);
+        census_transform(GrayView(in.row(y0), w, y1 - y0, in.stride()), o.census, census.view(),
+                         kernels_);
+      }
+      census_done.arrive_and_wait();
       const Band& band = bands[static_cast<std::size_t>(t / per_band)];
       Worker& wk = *workers_[static_cast<std::size_t>(t / per_band)];
       if (per_band == 1) {

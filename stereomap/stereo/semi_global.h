@@ -116,12 +116,14 @@ class SemiGlobal {
 
  private:
   struct Worker;
+  class Team;
   void prepare(int width, int height);
 
   int max_disparity_;
   SemiGlobalOptions options_;
   int threads_ = 1;
   SgmKernels kernels_;
+  std::unique_ptr<Team> team_;  // the threads besides the caller's, kept from frame to frame
   int width_ = 0;
   int height_ = 0;
   Disparity filled_;
