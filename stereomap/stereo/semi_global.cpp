@@ -715,7 +715,9 @@ class SemiGlobal::Team {
       ++generation_;
     }
     start_.notify_all();
-    fn(0);
+    // An exception out of fn(0) would leave the team's threads running fn on a frame that is
+    // gone: stop instead, as an exception on one of the team's threads does.
+    [&fn]() noexcept { fn(0); }();
     std::unique_lock lock(mutex_);
     done_.wait(lock, [this] { return pending_ == 0; });
     task_ = nullptr;
