@@ -71,7 +71,8 @@ long fill_missing_background(ImageView<T> disparity, int max_width,
 struct SpeckleScratch {
   std::vector<std::int32_t> labels;  ///< per pixel: its provisional region, 0 = no estimate
   std::vector<std::int32_t> parent;  ///< per provisional region: the one it joined (≤ itself)
-  std::vector<std::int32_t> size;    ///< per provisional region, then per region: its pixels
+  /// per provisional region its pixels; after the call, per label 1 where its region went
+  std::vector<std::int32_t> size;
 };
 
 /// Sets to 0 each region of at most `max_size` pixels. Regions are 4-connected: two neighbouring
