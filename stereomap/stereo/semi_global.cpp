@@ -61,9 +61,10 @@ alignas(64) constexpr std::uint16_t kReversed32[32] = {31, 30, 29, 28, 27, 26, 2
 #endif
 
 // What a pixel's path step does with the sum of its paths: nothing (a row outside the band),
-// store it (the pass that reaches the row first), or store it added to the sum that the other
-// pass left there (`base`: the pass that completes the row).
-enum class SumMode { kNone, kStore, kAddFrom };
+// store it (the pass that reaches the row first; kStream with non-temporal stores, for a pass
+// whose sums another thread completes: `sum` then on a 32-byte boundary), or store it added to
+// the sum that the other pass left there (`base`: the pass that completes the row).
+enum class SumMode { kNone, kStore, kStream, kAddFrom };
 
 // What a row of the vertical and diagonal paths needs: the row's costs, for each path the
 // predecessor row's vectors (each of `stride` = n + 2 entries, level 0 at offset 1) and minima,
@@ -124,7 +125,7 @@ template <SumMode kSum, int K>
       const auto v = static_cast<std::uint16_t>(c[d] + best - prev_min);
       cur[d] = v;
       lowest = std::min(lowest, v);
-      if constexpr (kSum == SumMode::kStore) {
+      if constexpr (kSum == SumMode::kStore || kSum == SumMode::kStream) {
         sum[d] = k == 0 ? v : static_cast<std::uint16_t>(sum[d] + v);
       }
       if constexpr (kSum == SumMode::kAddFrom) {
@@ -186,9 +187,11 @@ namespace avx512 {
 #define STEREOMAP_SGM_ROWS(attr, ns, suffix)                                                     \
   attr void rows_none1##suffix(const PathRow& r) { ns::path_row<SumMode::kNone, 1, false>(r); }  \
   attr void rows_store1##suffix(const PathRow& r) { ns::path_row<SumMode::kStore, 1, true>(r); } \
+  attr void rows_stream1##suffix(const PathRow& r) { ns::path_row<SumMode::kStream, 1, true>(r); } \
   attr void rows_from1##suffix(const PathRow& r) { ns::path_row<SumMode::kAddFrom, 1, true>(r); } \
   attr void rows_none3##suffix(const PathRow& r) { ns::path_row<SumMode::kNone, 3, false>(r); }  \
   attr void rows_store3##suffix(const PathRow& r) { ns::path_row<SumMode::kStore, 3, true>(r); } \
+  attr void rows_stream3##suffix(const PathRow& r) { ns::path_row<SumMode::kStream, 3, true>(r); } \
   attr void rows_from3##suffix(const PathRow& r) { ns::path_row<SumMode::kAddFrom, 3, true>(r); }
 STEREOMAP_SGM_ROWS(STEREOMAP_SGM_CLONES, portable, )
 #if STEREOMAP_SGM_X86
@@ -205,11 +208,13 @@ void path_row_any(SumMode mode, int paths, const PathRow& r, SgmKernels kernels)
   if (kernels >= SgmKernels::kAvx512) {
     if (mode == SumMode::kNone) return three ? rows_none3_avx512(r) : rows_none1_avx512(r);
     if (mode == SumMode::kStore) return three ? rows_store3_avx512(r) : rows_store1_avx512(r);
+    if (mode == SumMode::kStream) return three ? rows_stream3_avx512(r) : rows_stream1_avx512(r);
     return three ? rows_from3_avx512(r) : rows_from1_avx512(r);
   }
   if (kernels >= SgmKernels::kAvx2) {
     if (mode == SumMode::kNone) return three ? rows_none3_avx2(r) : rows_none1_avx2(r);
     if (mode == SumMode::kStore) return three ? rows_store3_avx2(r) : rows_store1_avx2(r);
+    if (mode == SumMode::kStream) return three ? rows_stream3_avx2(r) : rows_stream1_avx2(r);
     return three ? rows_from3_avx2(r) : rows_from1_avx2(r);
   }
 #else
@@ -217,6 +222,7 @@ void path_row_any(SumMode mode, int paths, const PathRow& r, SgmKernels kernels)
 #endif
   if (mode == SumMode::kNone) return three ? rows_none3(r) : rows_none1(r);
   if (mode == SumMode::kStore) return three ? rows_store3(r) : rows_store1(r);
+    if (mode == SumMode::kStream) return three ? rows_stream3(r) : rows_stream1(r);
   return three ? rows_from3(r) : rows_from1(r);
 }
 
@@ -1330,6 +1336,19 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   // round; a pass waits before a row it completes until the other has stored it. On two threads
   // the passes run side by side (mid halfway: each stores while the other reaches the rows it
   // completes), on one the downward pass runs first with mid = y1.
+  // Row `row` of a band's stored sums (from a 64-byte boundary, for the streaming stores).
+  auto sum_row = [&](Worker& wk, int row) {
+    auto at = reinterpret_cast<std::uintptr_t>(wk.sum.data());
+    at = (at + 63) & ~std::uintptr_t{63};
+    return reinterpret_cast<std::uint16_t*>(at) + static_cast<std::size_t>(row) * unit;
+  };
+  // With the two passes of a band on two threads, the sums one stores are read by the other,
+  // on another core, many rows later: written with ordinary stores they wait, modified, in the
+  // storing core's cache, and every line the completing pass reads is fetched from there.
+  // Streaming (non-temporal) stores send them to memory at once, and the other core reads them
+  // from there, as one thread reads its own. (On one thread they are slower: there the
+  // completing pass finds the last rows stored still in its cache.)
+  const bool stream = per_band == 2 && kernels_ >= SgmKernels::kAvx2;
   auto run_pass = [&](Worker& wk, int dir, const Band& band) {
     Worker::Pass& ps = wk.pass[dir > 0 ? 0 : 1];
     const Worker::Pass& other = wk.pass[dir > 0 ? 1 : 0];
@@ -1378,8 +1397,8 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       const bool completes = in_band && (dir > 0 ? y >= band.mid : y < band.mid);
       const bool hands = completes && y >= hand_from && y < hand_to;
       const bool path_start = y == start;
-      std::uint16_t* stored =
-          in_band ? wk.sum.data() + static_cast<std::size_t>(y - band.y0) * unit : nullptr;
+      std::uint16_t* stored = in_band ? sum_row(wk, y - band.y0) : nullptr;
+      assert((reinterpret_cast<std::uintptr_t>(stored) & 31) == 0);
       if (completes) {
         // Until the other pass has stored row y.
         int seen = other.stored.load(std::memory_order_acquire);
@@ -1413,7 +1432,10 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       pr.dir = dir;
       pr.horizontal[0] = ps.row_prev.data();
       pr.horizontal[1] = ps.row_cur.data();
-      path_row_any(!in_band ? SumMode::kNone : (completes ? SumMode::kAddFrom : SumMode::kStore),
+      path_row_any(!in_band    ? SumMode::kNone
+                   : completes ? SumMode::kAddFrom
+                   : stream    ? SumMode::kStream
+                               : SumMode::kStore,
                    path_count, pr, kernels_);
       for (int k = 0; k < path_count; ++k) {
         std::swap(ps.prev[k], ps.cur[k]);
@@ -1426,6 +1448,9 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       } else if (completes) {
         select_row(ps, y, ps.row_sum.data());
       } else {
+#if STEREOMAP_SGM_X86
+        if (stream) _mm_sfence();  // (streaming stores are not ordered by the release below)
+#endif
         ps.stored.store(dir > 0 ? y + 1 : y, std::memory_order_release);
         ps.stored.notify_all();
       }
@@ -1438,7 +1463,7 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
         seen = other.handed.load(std::memory_order_acquire);
       }
       const int y = dir > 0 ? band.mid - 1 - i : band.mid + i;
-      select_row(ps, y, wk.sum.data() + static_cast<std::size_t>(y - band.y0) * unit);
+      select_row(ps, y, sum_row(wk, y - band.y0));
     }
   };
 
@@ -1472,8 +1497,9 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
       if (per_band == 2) balance_passes(band);
       bands.push_back(band);
       Worker& wk = *workers_[static_cast<std::size_t>(b)];
-      // (32 entries more: find_winner_avx512 reads whole vectors past a row's last pixel.)
-      ensure(wk.sum, static_cast<std::size_t>(band.y1 - band.y0) * unit + 32);
+      // (32 entries more: find_winner_avx512 reads whole vectors past a row's last pixel; and
+      // 32 for sum_row's alignment.)
+      ensure(wk.sum, static_cast<std::size_t>(band.y1 - band.y0) * unit + 32 + 32);
       wk.census_y0 = std::max(0, band.ys - census_ry);
       wk.pass[0].stored.store(band.y0);
       wk.pass[1].stored.store(band.y1);

@@ -64,6 +64,12 @@ template <SumMode kSum, int K>
         total = _mm512_add_epi16(total, v);
       }
       if constexpr (kSum == SumMode::kStore) _mm512_storeu_si512(sum + d, total);
+      if constexpr (kSum == SumMode::kStream) {
+        _mm256_stream_si256(reinterpret_cast<__m256i*>(sum + d),
+                            _mm512_maskz_extracti64x4_epi64(0xff, total, 0));
+        _mm256_stream_si256(reinterpret_cast<__m256i*>(sum + d + 16),
+                            _mm512_maskz_extracti64x4_epi64(0xff, total, 1));
+      }
       if constexpr (kSum == SumMode::kAddFrom) {
         _mm512_storeu_si512(sum + d, _mm512_add_epi16(_mm512_loadu_si512(base + d), total));
       }
@@ -90,6 +96,7 @@ template <SumMode kSum, int K>
     }
     auto* out = reinterpret_cast<__m256i*>(sum + d);
     if constexpr (kSum == SumMode::kStore) _mm256_storeu_si256(out, total);
+    if constexpr (kSum == SumMode::kStream) _mm256_stream_si256(out, total);
     if constexpr (kSum == SumMode::kAddFrom) {
       _mm256_storeu_si256(out, _mm256_add_epi16(load(base + d), total));
     }
