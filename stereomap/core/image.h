@@ -85,10 +85,13 @@ class Image {
   operator ImageView<const T>() const { return view(); }
 
   /// Resizes to width×height; contents are unspecified afterwards unless `fill` is used.
+  /// Growing, holds exactly the new size (a vector's resize may take up to twice what it needs).
   void resize(int width, int height) {
     width_ = width;
     height_ = height;
-    pixels_.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+    const std::size_t count = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+    pixels_.reserve(count);
+    pixels_.resize(count);
   }
   void fill(T value) { pixels_.assign(pixels_.size(), value); }
   /// Bytes of pixel memory held: a resize to fewer pixels keeps the memory of the larger size.

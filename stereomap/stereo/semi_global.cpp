@@ -919,31 +919,40 @@ template long fill_missing_background<std::uint8_t>(ImageView<std::uint8_t>, int
 template long fill_missing_background<std::uint16_t>(ImageView<std::uint16_t>, int,
                                                      ImageView<std::uint8_t>);
 
-long remove_speckles(ImageView<std::uint16_t> disparity, int max_size, int max_diff,
-                     SpeckleScratch& scratch) {
+namespace {
+
+// The root of label a, halving the path on the way.
+std::int32_t speckle_root(std::vector<std::int32_t>& parent, std::int32_t a) {
+  while (parent[static_cast<std::size_t>(a)] != a) {
+    const std::int32_t up = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
+    parent[static_cast<std::size_t>(a)] = up;
+    a = up;
+  }
+  return a;
+}
+
+// Joins the regions of labels a and b: the smaller root stays the root, so that parent[l] ≤ l.
+std::int32_t speckle_join(std::vector<std::int32_t>& parent, std::int32_t a, std::int32_t b) {
+  const std::int32_t ra = speckle_root(parent, a);
+  const std::int32_t rb = speckle_root(parent, b);
+  const std::int32_t low = std::min(ra, rb);
+  parent[static_cast<std::size_t>(std::max(ra, rb))] = low;
+  return low;
+}
+
+// Pass 1 of remove_speckles over rows [y0, y1) as an image of their own: a provisional label per
+// estimate, from its left or upper neighbour where they join; where both join with different
+// labels the two regions are one. `parent` and `size` start with label 0, no estimate.
+void label_speckle_rows(ImageView<std::uint16_t> disparity, int y0, int y1, int max_diff,
+                        std::int32_t* labels, std::vector<std::int32_t>& parent,
+                        std::vector<std::int32_t>& size) {
   const int w = disparity.width();
-  const int h = disparity.height();
-  std::vector<std::int32_t>& labels = scratch.labels;
-  std::vector<std::int32_t>& parent = scratch.parent;
-  std::vector<std::int32_t>& size = scratch.size;
-  labels.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
-  parent.assign(1, 0);  // label 0: no estimate
+  parent.assign(1, 0);
   size.assign(1, 0);
-  const auto root = [&parent](std::int32_t a) {
-    while (parent[static_cast<std::size_t>(a)] != a) {
-      const std::int32_t up = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
-      parent[static_cast<std::size_t>(a)] = up;  // (path halving)
-      a = up;
-    }
-    return a;
-  };
-  // Pass 1: a provisional label per estimate, from its left or upper neighbour where they join;
-  // where both join with different labels the two regions are one (the smaller label stays the
-  // root, so that parent[l] ≤ l).
-  for (int y = 0; y < h; ++y) {
+  for (int y = y0; y < y1; ++y) {
     const std::uint16_t* row = disparity.row(y);
-    const std::uint16_t* up = y > 0 ? disparity.row(y - 1) : nullptr;
-    std::int32_t* lab = labels.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    const std::uint16_t* up = y > y0 ? disparity.row(y - 1) : nullptr;
+    std::int32_t* lab = labels + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
     const std::int32_t* lab_up = lab - w;
     // The pixels of the current run of one label, counted here and added to its size when the
     // label changes (not an increment in memory per pixel, a chain through the store).
@@ -961,10 +970,7 @@ long remove_speckles(ImageView<std::uint16_t> disparity, int max_size, int max_d
           if (l == 0) {
             l = u;
           } else if (u != l) {
-            const std::int32_t a = root(l);
-            const std::int32_t b = root(u);
-            l = std::min(a, b);
-            parent[static_cast<std::size_t>(std::max(a, b))] = l;
+            l = speckle_join(parent, l, u);
           }
         }
         if (l == 0) {
@@ -985,6 +991,69 @@ long remove_speckles(ImageView<std::uint16_t> disparity, int max_size, int max_d
     }
     size[static_cast<std::size_t>(run_label)] += run;
   }
+}
+
+// Pass 2 over rows [y0, y1): clears each pixel whose label (plus `offset`) goes.
+long clear_speckle_rows(ImageView<std::uint16_t> disparity, int y0, int y1,
+                        const std::int32_t* labels, const std::int32_t* goes) {
+  const int w = disparity.width();
+  long cleared = 0;
+  for (int y = y0; y < y1; ++y) {
+    std::uint16_t* row = disparity.row(y);
+    const std::int32_t* lab = labels + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    for (int x = 0; x < w; ++x) {
+      const std::int32_t g = goes[lab[x]];
+      row[x] = g != 0 ? std::uint16_t{0} : row[x];
+      cleared += g;
+    }
+  }
+  return cleared;
+}
+
+}  // namespace
+
+long remove_speckles(ImageView<std::uint16_t> disparity, int max_size, int max_diff,
+                     SpeckleScratch& scratch, const RunBoth& both) {
+  const int w = disparity.width();
+  const int h = disparity.height();
+  const int seam = h / 2;  // the lower half's first row
+  const int from[3] = {0, seam, h};
+  const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  scratch.labels.resize(pixels);
+  std::int32_t* labels = scratch.labels.data();
+  // At most a region per pixel: reserved once, so that the scratch memory has a bound (16 bytes
+  // a pixel with the labels) and no half grows its arrays while the other runs.
+  const std::size_t lower = static_cast<std::size_t>(w) * static_cast<std::size_t>(h - seam) + 1;
+  for (auto* v : {&scratch.parent[0], &scratch.size[0]}) v->reserve(pixels + 2);
+  for (auto* v : {&scratch.parent[1], &scratch.size[1]}) v->reserve(lower);
+  const auto run = [&](const std::function<void(int)>& fn) {
+    if (both) return both(fn);
+    fn(0);
+    fn(1);
+  };
+  run([&](int half) {
+    label_speckle_rows(disparity, from[half], from[half + 1], max_diff, labels,
+                       scratch.parent[half], scratch.size[half]);
+  });
+  // The lower half's labels after the upper's (its label l is offset + l; its label 0, no
+  // estimate, becomes a region of none that never goes), then its regions joined to the upper's
+  // where they touch across the seam.
+  std::vector<std::int32_t>& parent = scratch.parent[0];
+  std::vector<std::int32_t>& size = scratch.size[0];
+  const auto offset = static_cast<std::int32_t>(parent.size());
+  for (const std::int32_t p : scratch.parent[1]) parent.push_back(p + offset);
+  size.insert(size.end(), scratch.size[1].begin(), scratch.size[1].end());
+  if (seam > 0 && seam < h) {
+    const std::uint16_t* up = disparity.row(seam - 1);
+    const std::uint16_t* row = disparity.row(seam);
+    const std::int32_t* lab_up = labels + static_cast<std::size_t>(seam - 1) * w;
+    const std::int32_t* lab = labels + static_cast<std::size_t>(seam) * w;
+    for (int x = 0; x < w; ++x) {
+      if (row[x] != 0 && up[x] != 0 && std::abs(row[x] - up[x]) <= max_diff) {
+        speckle_join(parent, lab_up[x], lab[x] + offset);
+      }
+    }
+  }
   // Each label's root (its parent is smaller, so already resolved) and the sizes summed into
   // the roots; then, from the last label down so that a root is read before it is rewritten,
   // each label says whether its region goes (1) or stays (0).
@@ -998,18 +1067,13 @@ long remove_speckles(ImageView<std::uint16_t> disparity, int max_size, int max_d
     size[l] = size[static_cast<std::size_t>(parent[l])] <= max_size ? 1 : 0;
   }
   size[0] = 0;  // no estimate: nothing to clear
-  long cleared = 0;
-  for (int y = 0; y < h; ++y) {
-    std::uint16_t* row = disparity.row(y);
-    const std::int32_t* lab =
-        labels.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
-    for (int x = 0; x < w; ++x) {
-      const std::int32_t goes = size[static_cast<std::size_t>(lab[x])];
-      row[x] = goes != 0 ? std::uint16_t{0} : row[x];
-      cleared += goes;
-    }
-  }
-  return cleared;
+  size[static_cast<std::size_t>(offset)] = 0;
+  long cleared[2] = {0, 0};
+  run([&](int half) {
+    cleared[half] = clear_speckle_rows(disparity, from[half], from[half + 1], labels,
+                                       size.data() + (half == 0 ? 0 : offset));
+  });
+  return cleared[0] + cleared[1];
 }
 
 // The buffers of one band: the sums that the pass that reaches a row first leaves there for the
@@ -1116,18 +1180,25 @@ Layout make_layout(int width, int height, int max_disparity, int threads,
   l.unit = static_cast<std::size_t>(width) * static_cast<std::size_t>(l.n);
   const auto w = static_cast<std::size_t>(width);
   const std::size_t vec = w * static_cast<std::size_t>(l.n + 2);
-  // Per pass: 3 paths × (prev + cur) vectors and minima, the row's costs and their scratch, the
-  // completed row's sum, the winners.
-  l.fixed_per_worker = 2 * (6 * vec * 2 + 6 * w * 2 + l.unit * 3 + 7 * (w + 32) +
-                            8 * (w + static_cast<std::size_t>(l.n)) + (w + 16) * 4);
+  // Per pass (the buffers of Worker::Pass, as compute sizes them): 3 paths × (prev + cur)
+  // vectors and minima; the horizontal path's two vectors and the start vector; the completed
+  // row's sum and the row's costs, each padded; the costs' scratch and the reversed census row;
+  // the winners' levels and the right image's winners. Per worker: the sums' pad and alignment.
+  const std::size_t levels = static_cast<std::size_t>(l.n);
+  const std::size_t per_pass = 6 * vec * 2 + 6 * w * 2 + 3 * (levels + 2) * 2 +
+                               (l.unit + 32) * 2 + (l.unit + 64) + 7 * (w + 64) +
+                               8 * (w + levels) + 4 * w + 2 * (w + 32) * 2;
+  l.fixed_per_worker = 2 * per_pass + 64 * 2;
   // Each band holds the census of both images (8 bytes a pixel each) for the rows its passes
   // step, and the rows its window reaches beyond them.
   l.census_row = w * 16;
   l.per_row = l.unit * 2 + l.census_row;
   l.edge_rows = 2 * o.band_overlap_rows + 2 * (census_shape(o.census).height / 2);
   // Per pixel of the image: the fill mark (1 byte), the smoothed images (2), the median's output
-  // (2) and the speckle removal's labels (at most 12).
-  l.fixed_shared = w * static_cast<std::size_t>(height) * (1 + 2 + 2 + 12);
+  // (2) and the speckle removal's labels and regions (at most 16).
+  // (The median's two rows more: its halves' windows, written apart; the speckle removal's six
+  // entries more, its labels 0 and the seam's.)
+  l.fixed_shared = w * static_cast<std::size_t>(height) * (1 + 2 + 2 + 16) + 2 * w * 2 + 6 * 4;
   return l;
 }
 }  // namespace
@@ -1163,8 +1234,10 @@ std::size_t SemiGlobal::held_bytes() const {
   const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   const auto mat = [](const cv::Mat& m) { return m.total() * m.elemSize(); };
   std::size_t total = filled_.capacity_bytes() + mat(smoothed_left_) + mat(smoothed_right_) +
-                      mat(median_) + bytes(speckles_.labels) + bytes(speckles_.parent) +
-                      bytes(speckles_.size);
+                      mat(median_) + bytes(speckles_.labels);
+  for (int half = 0; half < 2; ++half) {
+    total += bytes(speckles_.parent[half]) + bytes(speckles_.size[half]);
+  }
   for (const auto& wk : workers_) {
     total += bytes(wk->sum) + wk->census_left.capacity_bytes() + wk->census_right.capacity_bytes();
     for (const Worker::Pass& ps : wk->pass) {
@@ -1242,8 +1315,12 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   }
   const int path_count = o.paths == 8 ? 3 : 1;  // per pass, besides the horizontal one
 
+  // (Exactly `size` when it grows: a vector's resize may take up to twice what it needs.)
   auto ensure = [](auto& v, std::size_t size) {
-    if (v.size() < size) v.resize(size);
+    if (v.size() < size) {
+      v.reserve(size);
+      v.resize(size);
+    }
   };
   struct Band {
     int y0, y1;  // the band's own rows
@@ -1537,18 +1614,48 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   };
   for (int b = 0; b < band_count; b += concurrent) run_band_group(b);
 
-  // Post-processing on the whole image, with OpenCV's filters (a 3×3 median works on 16-bit).
-  // The Mats are members so that their memory is reused from frame to frame.
-  cv::Mat disp = as_mat(out);
+  // Post-processing: the 3×3 median (OpenCV's, which works on 16-bit), speckles and fill, each
+  // on the upper and the lower half of the rows, on two threads when there are. The Mats are
+  // members so that their memory is reused from frame to frame.
+  const auto halves = [&](const std::function<void(int)>& fn) {
+    if (threads_ < 2) {
+      fn(0);
+      fn(1);
+    } else {
+      team_->run(2, fn);
+    }
+  };
+  const int seam = h / 2;
+  const int from[3] = {0, seam, h};
   if (o.median == MedianMode::k3x3) {
-    cv::medianBlur(disp, median_, 3);
-    median_.copyTo(disp);
+    // Each half's rows with one more on each side for the window, into rows of median_ of its
+    // own (the lower half's two rows further down), so that the halves write apart; then, once
+    // both have read the image, back into it.
+    cv::Mat disp = as_mat(out);
+    median_.create(h + 2, w, CV_16U);
+    halves([&](int half) {
+      if (from[half] == from[half + 1]) return;
+      const int s0 = std::max(0, from[half] - 1);
+      const int s1 = std::min(h, from[half + 1] + 1);
+      cv::Mat window = median_.rowRange(s0 + 2 * half, s1 + 2 * half);
+      cv::medianBlur(disp.rowRange(s0, s1), window, 3);
+    });
+    halves([&](int half) {
+      median_.rowRange(from[half] + 2 * half, from[half + 1] + 2 * half)
+          .copyTo(disp.rowRange(from[half], from[half + 1]));
+    });
   }
   if (o.speckle_window_size > 0) {
-    remove_speckles(out, o.speckle_window_size, o.speckle_range_px * 16, speckles_);
+    remove_speckles(out, o.speckle_window_size, o.speckle_range_px * 16, speckles_, halves);
   }
   if (o.fill == FillMode::kBackground) {
-    fill_missing_background(out, o.fill_max_width_px, filled_.view());
+    halves([&](int half) {
+      const int count = from[half + 1] - from[half];
+      if (count == 0) return;
+      fill_missing_background(
+          ImageView<std::uint16_t>(out.row(from[half]), w, count, out.stride()),
+          o.fill_max_width_px, ImageView<std::uint8_t>(filled_.view().row(from[half]), w, count));
+    });
   } else {
     filled_.fill(0);
   }

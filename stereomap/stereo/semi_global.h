@@ -7,6 +7,7 @@
 // each one against the plain reference in semi_global_reference.h.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string_view>
 #include <opencv2/core.hpp>
@@ -69,19 +70,25 @@ long fill_missing_background(ImageView<T> disparity, int max_width,
 
 /// Scratch memory of remove_speckles, kept from call to call.
 struct SpeckleScratch {
-  std::vector<std::int32_t> labels;  ///< per pixel: its provisional region, 0 = no estimate
-  std::vector<std::int32_t> parent;  ///< per provisional region: the one it joined (≤ itself)
-  /// per provisional region its pixels; after the call, per label 1 where its region went
-  std::vector<std::int32_t> size;
+  std::vector<std::int32_t> labels;  ///< per pixel: its provisional region in its half, 0 = none
+  /// Per half of the image, per provisional region: the one it joined (≤ itself), and its
+  /// pixels. After the call the second half's are appended to the first's, and size[0] says per
+  /// label 1 where its region went.
+  std::vector<std::int32_t> parent[2], size[2];
 };
+
+/// Runs fn(0) and fn(1), one after the other or at once (on two threads).
+using RunBoth = std::function<void(const std::function<void(int)>&)>;
 
 /// Sets to 0 each region of at most `max_size` pixels. Regions are 4-connected: two neighbouring
 /// estimates (≠ 0) belong to one where they differ by at most `max_diff`. The same pixels as
 /// OpenCV's cv::filterSpeckles with newVal 0 (tested), by one labelling pass with union–find
-/// (Wu, Otoo & Suzuki's two-pass scheme) rather than a flood fill per region. Bytes of scratch:
-/// at most 12 per pixel. Returns the number of pixels cleared.
+/// (Wu, Otoo & Suzuki's two-pass scheme) rather than a flood fill per region. The upper and the
+/// lower half of the rows are labelled, and later cleared, each on its own (by `both`, in turn
+/// when it is empty), and their regions joined across the seam in between. Bytes of scratch: at
+/// most 16 per pixel. Returns the number of pixels cleared.
 long remove_speckles(ImageView<std::uint16_t> disparity, int max_size, int max_diff,
-                     SpeckleScratch& scratch);
+                     SpeckleScratch& scratch, const RunBoth& both = {});
 
 
 /// The semi-global matcher's stages with its scratch memory, sized on the first image and reused

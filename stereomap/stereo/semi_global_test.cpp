@@ -5,6 +5,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <thread>
 #include <utility>
 #include <sstream>
 #include <string>
@@ -492,6 +493,52 @@ TEST(RemoveSpeckles, RegionsJoinedLateAndThroughChainsCountAsOne) {
   EXPECT_EQ(c(2, 3), 0);
   EXPECT_EQ(c(0, 3), 100);
   EXPECT_EQ(c(4, 3), 140);
+}
+
+// The two halves at once on two threads, and the lower one first: the same pixels as OpenCV's
+// (the regions cross the seam at h / 2 in most cases, and the U above joins its arms below it).
+TEST(RemoveSpeckles, HalvesOnTwoThreadsOrInEitherOrderClearTheSamePixels) {
+  const RunBoth at_once = [](const std::function<void(int)>& fn) {
+    std::thread lower(fn, 1);
+    fn(0);
+    lower.join();
+  };
+  const RunBoth lower_first = [](const std::function<void(int)>& fn) {
+    fn(1);
+    fn(0);
+  };
+  SpeckleScratch scratch;
+  int crossing = 0;
+  for (const auto& [w, h] : {std::pair{1, 2}, std::pair{3, 1}, std::pair{64, 48},
+                            std::pair{203, 117}}) {
+    for (const auto& [max_size, max_diff] : {std::pair{20, 48}, std::pair{100, 32}}) {
+      const Sixteenths in = speckled(w, h, static_cast<unsigned>(w + 7 * h), 15);
+      const Sixteenths want = opencv_speckles(in, max_size, max_diff);
+      for (const RunBoth* both : {&at_once, &lower_first}) {
+        Sixteenths got = in;
+        remove_speckles(got.view(), max_size, max_diff, scratch, *both);
+        long differ = 0;
+        for (int y = 0; y < h; ++y) {
+          for (int x = 0; x < w; ++x) differ += got(x, y) != want(x, y) ? 1 : 0;
+        }
+        EXPECT_EQ(differ, 0) << w << "x" << h << " size " << max_size << " diff " << max_diff;
+      }
+      // Kept estimates joined across the seam: the join matters in this case.
+      for (int x = 0; h > 1 && x < w; ++x) {
+        const int a = want(x, h / 2);
+        const int b = want(x, h / 2 - 1);
+        crossing += a != 0 && b != 0 && std::abs(a - b) <= max_diff ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GE(crossing, 10) << "(15 when written)";
+  Sixteenths u(5, 4, 0);  // the U of the test above: arms in the upper half, bottom in the lower
+  for (int y = 0; y < 3; ++y) {
+    u(0, y) = 100;
+    u(4, y) = 140;
+  }
+  for (int x = 0; x < 5; ++x) u(x, 3) = static_cast<std::uint16_t>(100 + 10 * x);
+  EXPECT_EQ(remove_speckles(u.view(), 10, 10, scratch, at_once), 0);
 }
 
 TEST(SgmJumpPenalty, FollowsTheIntensityStepAndStopsAtP1) {
