@@ -222,7 +222,7 @@ void path_row_any(SumMode mode, int paths, const PathRow& r, SgmKernels kernels)
 #endif
   if (mode == SumMode::kNone) return three ? rows_none3(r) : rows_none1(r);
   if (mode == SumMode::kStore) return three ? rows_store3(r) : rows_store1(r);
-    if (mode == SumMode::kStream) return three ? rows_stream3(r) : rows_stream1(r);
+  if (mode == SumMode::kStream) return three ? rows_stream3(r) : rows_stream1(r);
   return three ? rows_from3(r) : rows_from1(r);
 }
 
@@ -993,7 +993,8 @@ void label_speckle_rows(ImageView<std::uint16_t> disparity, int y0, int y1, int 
   }
 }
 
-// Pass 2 over rows [y0, y1): clears each pixel whose label (plus `offset`) goes.
+// Pass 2 over rows [y0, y1): clears each pixel whose label goes (goes[label] is 1; the lower
+// half's `goes` starts at its labels' offset).
 long clear_speckle_rows(ImageView<std::uint16_t> disparity, int y0, int y1,
                         const std::int32_t* labels, const std::int32_t* goes) {
   const int w = disparity.width();
@@ -1403,16 +1404,6 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
     add_intensity_row(row, w, max_disparity_, n, c);
   };
 
-  // One pass over a band's rows: downward (dir = +1: paths from above and from the left) or
-  // upward (dir = −1: paths from below and from the right). Vertical and diagonal paths start
-  // `overlap` rows outside the band, so that they arrive with some history; only the band's own
-  // rows are summed. Of each band row, the pass that reaches it first stores its four paths'
-  // sum; the other adds its own four to that sum in a row buffer and picks the row's winners
-  // while the row is still in the cache, so the whole sum is written once and read once. The
-  // downward pass stores rows [y0, mid) and completes [mid, y1), the upward pass the other way
-  // round; a pass waits before a row it completes until the other has stored it. On two threads
-  // the passes run side by side (mid halfway: each stores while the other reaches the rows it
-  // completes), on one the downward pass runs first with mid = y1.
   // Row `row` of a band's stored sums (from a 64-byte boundary, for the streaming stores).
   auto sum_row = [&](Worker& wk, int row) {
     auto at = reinterpret_cast<std::uintptr_t>(wk.sum.data());
@@ -1426,6 +1417,17 @@ void SemiGlobal::compute(GrayView left, GrayView right, ImageView<std::uint16_t>
   // from there, as one thread reads its own. (On one thread they are slower: there the
   // completing pass finds the last rows stored still in its cache.)
   const bool stream = per_band == 2 && kernels_ >= SgmKernels::kAvx2;
+
+  // One pass over a band's rows: downward (dir = +1: paths from above and from the left) or
+  // upward (dir = −1: paths from below and from the right). Vertical and diagonal paths start
+  // `overlap` rows outside the band, so that they arrive with some history; only the band's own
+  // rows are summed. Of each band row, the pass that reaches it first stores its four paths'
+  // sum; the other adds its own four to that sum in a row buffer and picks the row's winners
+  // while the row is still in the cache, so the whole sum is written once and read once. The
+  // downward pass stores rows [y0, mid) and completes [mid, y1), the upward pass the other way
+  // round; a pass waits before a row it completes until the other has stored it. On two threads
+  // the passes run side by side (mid halfway: each stores while the other reaches the rows it
+  // completes), on one the downward pass runs first with mid = y1.
   auto run_pass = [&](Worker& wk, int dir, const Band& band) {
     Worker::Pass& ps = wk.pass[dir > 0 ? 0 : 1];
     const Worker::Pass& other = wk.pass[dir > 0 ? 1 : 0];
